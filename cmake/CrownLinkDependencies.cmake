@@ -1,0 +1,32 @@
+# Finds every third-party library through find_package (CMake configs from Debian's packages or vcpkg)
+# and pkg-config where a package ships no config, always as imported targets.
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMesh REQUIRED)
+find_package(nanoflann REQUIRED)
+
+if(CROWNLINK_BUILD_GUI)
+  set(OpenGL_GL_PREFERENCE GLVND)
+  find_package(OpenGL REQUIRED)
+  find_package(glfw3 3.3 REQUIRED)
+  find_package(glm REQUIRED)
+  if(NOT TARGET glm::glm AND TARGET glm)
+    add_library(glm::glm ALIAS glm)
+  endif()
+  # Dear ImGui: vcpkg ships a CMake config (imgui::imgui); Debian ships libimgui.a (with the GLFW and
+  # OpenGL3 backends inside) and a pkg-config file whose `Requires: stb` adds stb.
+  find_package(imgui CONFIG QUIET)
+  if(NOT TARGET imgui::imgui)
+    find_package(PkgConfig REQUIRED)
+    pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+    add_library(imgui::imgui ALIAS PkgConfig::IMGUI)
+    target_link_libraries(PkgConfig::IMGUI INTERFACE ${CMAKE_DL_LIBS})
+  endif()
+endif()
+
+if(CROWNLINK_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(CROWNLINK_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
