@@ -1,0 +1,29 @@
+#pragma once
+// Shared mesh builders and paths for the unit tests. Analytic shapes with known answers.
+#include <crownlink/mesh/tri_mesh.h>
+
+#include <string>
+
+namespace crownlink::test {
+
+/// Closed icosphere of radius r centred at c, `subdivisions` loop-style refinements (0 = icosahedron,
+/// 20 faces; each level multiplies faces by 4). Outward oriented.
+TriMesh icosphere(double r, int subdivisions, const Vec3& c = Vec3::Zero());
+/// Open upper hemisphere (z >= 0) of radius r: `rings` latitude rings, `segments` around. One boundary
+/// loop of `segments` edges on z = 0. Outward oriented.
+TriMesh hemisphere(double r, int rings, int segments);
+/// Closed axis-aligned box [min, max] split into `n` x `n` quads per face (2 triangles each). Outward.
+TriMesh box(const Vec3& min, const Vec3& max, int n = 1);
+/// Flat grid in z = 0 over [0, size]^2 with n x n quads; one boundary loop. Normals +z.
+TriMesh grid(double size, int n);
+/// Concatenates two meshes (no welding).
+TriMesh concatenate(const TriMesh& a, const TriMesh& b);
+
+/// assets/ in the source tree (compile-time path).
+std::string asset_dir();
+/// ../shared/teeth beside the source tree, or "" when absent (tests then GTEST_SKIP with a message).
+std::string shared_teeth_dir();
+/// A fresh empty temporary folder for the calling test (removed at exit by the OS's tmp policy).
+std::string temp_dir();
+
+}  // namespace crownlink::test
