@@ -1,0 +1,68 @@
+#pragma once
+/// @file design_params.h
+/// Every parameter of a design, with the paper's defaults, and their JSON form (the params file of
+/// `crownlink-cli design --params`, the "params" of report.json and of session files).
+#include <crownlink/core/json.h>
+#include <crownlink/design/thickness.h>
+
+#include <array>
+#include <string>
+
+namespace crownlink {
+
+/// How the abutment follows a crown drag (paper Fig. 8).
+enum class LinkageMode {
+  None,          ///< Fig. 8b: q moves by the same D as Q (Δd = 0)
+  Proportional,  ///< Fig. 8c: d = s ⊙ D (Eq. 4.6)
+  Limited        ///< Fig. 8d: Eq. 4.6, then limited so the thickness at the drag stays in range (default)
+};
+
+/// The thickness loop after a drag (paper Sec. 4.2, Eq. 4.7).
+enum class LoopVariant {
+  Paper,     ///< abutment-side detection, Eq. 4.7 (sign corrected) through one 5x5x5 DMFFD, uniform smoothing
+  CrownLink  ///< ours: crown-side exact detection, per-vertex correction field, shrink-free smoothing (default)
+};
+
+/// How the initial abutment is scaled (Sec. 3).
+enum class InitialScaling {
+  Paper,   ///< Eq. 3.1 as printed: each box extent shrinks by D in total (≈ D/2 per side)
+  PerSide  ///< each side moves in by ≈ D (s = 1 − D / distance of the side from O) (default)
+};
+
+/// All design parameters (lengths in mm).
+struct DesignParams {
+  ThicknessRanges ranges;                 ///< axial [1.0, 1.5], occlusal [1.5, 2.0]
+  double margin_band = 1.0;               ///< vertices this close to the margin loop are reported apart
+  double cement_gap = 0.05;               ///< inner crown = abutment offset outward by this
+  double d_axial = 1.25;                  ///< Eq. 3.1, in (1.2, 1.3) in the paper
+  double d_occlusion = 1.75;              ///< Eq. 3.1, in (1.7, 1.8) in the paper
+  int abutment_smoothing_iterations = 10; ///< Eq. 3.3 passes on the initial abutment
+  std::array<int, 3> crown_lattice{10, 10, 10};  ///< DMFFD cells for crown editing
+  std::array<int, 3> local_lattice{5, 5, 5};     ///< DMFFD cells for the abutment's local adjustment
+  LinkageMode linkage = LinkageMode::Limited;
+  LoopVariant loop = LoopVariant::CrownLink;
+  InitialScaling initial_scaling = InitialScaling::PerSide;
+  int max_iterations = 30;                ///< thickness loop iterations at most
+  double max_abutment_reduction = 2.0;    ///< how far the abutment may retreat inside the initial one (mm)
+  double brush_falloff_exponent = 2.0;    ///< weight = (1 − (r/R)²)^exponent inside a brush radius R
+
+  /// @throws InputError naming the parameter and its allowed range.
+  void validate() const;
+};
+
+/// JSON form: {"axial_range": [lo, hi], "occlusal_range": [...], "margin_band": .., "cement_gap": ..,
+/// "d_axial": .., "d_occlusion": .., "smoothing_iterations": .., "crown_lattice": [l,m,n],
+/// "local_lattice": [..], "linkage": "none"|"proportional"|"limited", "loop": "paper"|"crownlink",
+/// "initial_scaling": "paper"|"per-side", "max_iterations": .., "max_abutment_reduction": ..}.
+json::Value params_to_json(const DesignParams& params);
+/// Reads the members present over `base` (unknown keys are an InputError naming them); validates.
+DesignParams params_from_json(const json::Value& v, const DesignParams& base = {},
+                              const std::string& source = "params");
+/// Reads a params file. @throws InputError.
+DesignParams read_params_file(const std::string& path);
+
+const char* to_string(LinkageMode m);
+const char* to_string(LoopVariant v);
+const char* to_string(InitialScaling s);
+
+}  // namespace crownlink
