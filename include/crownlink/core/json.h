@@ -67,8 +67,16 @@ class Value {
   void push_back(Value v);
   /// Number of elements of an array or members of an object, else 0.
   [[nodiscard]] std::size_t size() const;
+  /// Mutable object members; throws InputError "<what> must be an object, not ..." otherwise.
+  [[nodiscard]] Object& as_object(std::string_view what = "value");
+
+  /// Deep equality: same type and contents. Numbers compare with == (so 0.0 == -0.0, NaN != NaN);
+  /// objects compare as unordered sets of members (insertion order is ignored).
+  friend bool operator==(const Value& a, const Value& b);
 
  private:
+  friend struct ValueAccess;  // the parser in json.cpp builds values in place
+
   Type type_ = Type::Null;
   bool bool_ = false;
   double number_ = 0.0;
