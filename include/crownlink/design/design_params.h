@@ -43,7 +43,7 @@ struct DesignParams {
   LoopVariant loop = LoopVariant::CrownLink;
   InitialScaling initial_scaling = InitialScaling::PerSide;
   int max_iterations = 30;                ///< thickness loop iterations at most
-  double max_abutment_reduction = 2.0;    ///< how far the abutment may retreat inside the initial one (mm)
+  double max_abutment_reduction = 1.0;    ///< the linkage limit: how far the abutment may retreat inside the initial one (mm)
   double brush_falloff_exponent = 2.0;    ///< weight = (1 − (r/R)²)^exponent inside a brush radius R
 
   /// @throws InputError naming the parameter and its allowed range.

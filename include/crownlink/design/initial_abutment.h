@@ -1,0 +1,37 @@
+#pragma once
+/// @file initial_abutment.h
+/// The initial abutment (paper Sec. 3): the crown's connectivity (C' = C), scaled about the frame origin
+/// O (Eq. 3.1/3.2), then smoothed (Eq. 3.3) with the margin loop held fixed.
+#include <crownlink/design/design_params.h>
+#include <crownlink/frame/local_frame.h>
+#include <crownlink/mesh/mesh_topology.h>
+#include <crownlink/mesh/tri_mesh.h>
+
+namespace crownlink {
+
+/// Per-axis scale factors in the local frame: `positive` applies to local coordinates > 0 (the buccal,
+/// mesial and occlusal sides of O), `negative` to those < 0. With InitialScaling::Paper both are the
+/// paper's s = (l − D) / l (Eq. 3.1).
+struct AbutmentScale {
+  Vec3 positive = Vec3::Ones();
+  Vec3 negative = Vec3::Ones();
+  /// The paper's s_x, s_y, s_z (Eq. 3.1) — also the linkage ratio of Eq. 4.6.
+  Vec3 paper = Vec3::Ones();
+};
+
+/// Scale factors for a crown whose local box is `box` (mm, in the frame of O).
+/// @throws InputError when D is not smaller than a box extent (the abutment would vanish or invert).
+AbutmentScale abutment_scale(const LocalBox& box, double d_axial, double d_occlusion, InitialScaling scaling);
+
+/// Eq. 3.2: scales every vertex about O (piecewise per side for InitialScaling::PerSide; below O the
+/// Z scale of PerSide is 1, so the abutment margin keeps the crown margin's height).
+std::vector<Vec3> scale_about_origin(const std::vector<Vec3>& crown, const LocalFrame& frame,
+                                     const AbutmentScale& scale);
+
+/// The whole Sec. 3 step: scale, then `params.abutment_smoothing_iterations` passes of uniform Laplacian
+/// smoothing (Eq. 3.3) with the margin loop (the longest boundary loop) fixed, so the abutment's margin
+/// stays a clean shoulder line under the crown's margin. Result has the crown's faces.
+TriMesh initial_abutment(const TriMesh& crown, const MeshTopology& topology, const LocalFrame& frame,
+                         const LocalBox& box, const DesignParams& params);
+
+}  // namespace crownlink

@@ -1,0 +1,37 @@
+#pragma once
+/// @file solids.h
+/// The watertight exports: the abutment closed at its base, and the crown solid (outer surface, inner
+/// surface facing the abutment, and the band joining their margin loops, which the shared connectivity
+/// makes direct: margin vertex i of the crown pairs with margin vertex i of the inner surface).
+#include <crownlink/frame/local_frame.h>
+#include <crownlink/mesh/tri_mesh.h>
+
+#include <string>
+#include <vector>
+
+namespace crownlink {
+
+/// Closes an open surface at its boundary loop `loop` (ordered as MeshTopology gives it) with a cap
+/// triangulated by ear clipping in the plane normal to `axis`. The cap faces continue the surface's
+/// orientation. @throws InputError when the loop is not simple seen along `axis`.
+TriMesh close_loop(const TriMesh& open, const std::vector<int>& loop, const Vec3& axis);
+
+/// Outer crown + inner crown (reversed, so its normals face the abutment) + the margin band.
+/// `outer` and `inner` share connectivity; `margin` is their common margin loop.
+TriMesh crown_solid(const TriMesh& outer, const TriMesh& inner, const std::vector<int>& margin);
+
+/// What check_watertight found.
+struct WatertightReport {
+  bool watertight = false;       ///< every edge in exactly two faces, consistently oriented
+  bool outward = false;          ///< positive signed volume
+  int boundary_edges = 0;        ///< edges in one face
+  int non_manifold_edges = 0;    ///< edges in more than two faces
+  int inconsistent_edges = 0;    ///< edges used twice in the same direction
+  int degenerate_faces = 0;      ///< area below 1e-12 mm²
+  double volume = 0;             ///< mm³
+  [[nodiscard]] bool ok() const { return watertight && outward && degenerate_faces == 0; }
+  [[nodiscard]] std::string describe() const;
+};
+WatertightReport check_watertight(const TriMesh& mesh);
+
+}  // namespace crownlink

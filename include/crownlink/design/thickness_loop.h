@@ -1,0 +1,63 @@
+#pragma once
+/// @file thickness_loop.h
+/// The abutment half of L-FFD (paper Sec. 4.2, Fig. 7): thickness detection → local adjustment →
+/// smoothing, repeated until every thickness outside the margin band is in range.
+///
+/// Two variants (LoopVariant):
+/// - Paper: abutment-side detection (each abutment vertex r to its closest crown point R); every
+///   out-of-range r moves along unit(r − R) by 1.5·(D_demand − |r − R|) (Eq. 4.7 with its sign corrected)
+///   through one DMFFD on the local lattice (5×5×5); then uniform Laplacian smoothing (Eq. 3.3).
+/// - CrownLink: crown-side exact detection (what the technician is shown and what is judged); each
+///   out-of-range crown vertex asks the abutment triangle under it to move so its thickness becomes
+///   D_demand; the requests are spread over a few rings with decay (a smooth correction bump), then one
+///   Taubin λ|μ pass (no shrinkage). The margin loop stays fixed throughout.
+/// Both keep the abutment within `max_abutment_reduction` of the reference (initial) abutment.
+#include <crownlink/deform/dmffd.h>
+#include <crownlink/design/design_params.h>
+#include <crownlink/design/thickness.h>
+#include <crownlink/frame/regions.h>
+#include <crownlink/mesh/mesh_topology.h>
+
+#include <span>
+#include <vector>
+
+namespace crownlink {
+
+/// What the loop needs besides the two surfaces.
+struct LoopContext {
+  const MeshTopology* topology = nullptr;       ///< shared by crown and abutment
+  const std::vector<Triangle>* faces = nullptr; ///< shared faces
+  const RegionLabels* labels = nullptr;         ///< per vertex (crown vertex i ↔ abutment vertex i)
+  const DesignParams* params = nullptr;
+  std::span<const char> fixed;                  ///< #V, abutment vertices that never move (margin loop)
+  std::span<const Vec3> reference;              ///< #V, the initial abutment (for the reduction limit)
+  std::span<const Vec3> reference_normals;      ///< #V, its unit outward normals
+};
+
+/// What one run of the loop did.
+struct LoopResult {
+  int iterations = 0;
+  bool converged = false;      ///< the variant's own criterion was met
+  int limited_vertices = 0;    ///< abutment vertices held at max_abutment_reduction
+  double thickness_ms = 0, dmffd_ms = 0, smoothing_ms = 0;
+};
+
+/// Target thickness of a region: the middle of its range (DESIGN.md: D_demand).
+double demand_thickness(const ThicknessRange& range);
+
+/// Runs up to `max_iterations` iterations on `abutment` (#V positions, modified in place).
+/// `local_dmffd` is the abutment's local lattice bound to its vertices (used by the Paper variant).
+LoopResult run_thickness_loop(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment, Dmffd& local_dmffd,
+                              const LoopContext& context, int max_iterations);
+
+/// Crown-side exact thickness of every crown vertex (point to abutment surface), with the crown vertex i
+/// → abutment vertex i hint (shared connectivity).
+ThicknessField measure_crown_thickness(const std::vector<Vec3>& crown, const std::vector<Vec3>& abutment,
+                                       const LoopContext& context);
+
+/// Holds every abutment vertex within `max_reduction` mm inside its reference position (along the
+/// reference normal). Returns how many were held.
+int limit_reduction(std::vector<Vec3>& abutment, std::span<const Vec3> reference,
+                    std::span<const Vec3> reference_normals, double max_reduction);
+
+}  // namespace crownlink

@@ -1,0 +1,147 @@
+#include <crownlink/core/exceptions.h>
+#include <crownlink/design/solids.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <cstdint>
+#include <sstream>
+#include <unordered_map>
+
+namespace crownlink {
+namespace {
+
+double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+bool point_in_triangle(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                       const Eigen::Vector2d& c) {
+  const double d1 = cross2(b - a, p - a), d2 = cross2(c - b, p - b), d3 = cross2(a - c, p - c);
+  return d1 >= 0 && d2 >= 0 && d3 >= 0;
+}
+
+/// Ear clipping of a simple polygon given counter-clockwise; returns index triples into `poly`.
+std::vector<std::array<int, 3>> ear_clip(const std::vector<Eigen::Vector2d>& poly) {
+  const int n = static_cast<int>(poly.size());
+  std::vector<int> idx(n);
+  for (int i = 0; i < n; ++i) idx[i] = i;
+  std::vector<std::array<int, 3>> tris;
+  int guard = 0;
+  while (idx.size() > 3 && guard < 4 * n * n) {
+    ++guard;
+    const int m = static_cast<int>(idx.size());
+    int best = -1;
+    double best_quality = -1;
+    for (int k = 0; k < m; ++k) {
+      const int a = idx[(k + m - 1) % m], b = idx[k], c = idx[(k + 1) % m];
+      if (cross2(poly[b] - poly[a], poly[c] - poly[b]) <= 1e-14) continue;  // reflex or flat
+      bool empty = true;
+      for (int q = 0; q < m && empty; ++q) {
+        const int j = idx[q];
+        if (j == a || j == b || j == c) continue;
+        if (point_in_triangle(poly[j], poly[a], poly[b], poly[c])) empty = false;
+      }
+      if (!empty) continue;
+      // Prefer well-shaped ears: the smallest angle of the triangle.
+      const Eigen::Vector2d ab = poly[b] - poly[a], bc = poly[c] - poly[b], ca = poly[a] - poly[c];
+      const double area2 = cross2(ab, bc);
+      const double quality = area2 / (ab.squaredNorm() + bc.squaredNorm() + ca.squaredNorm());
+      if (quality > best_quality) {
+        best_quality = quality;
+        best = k;
+      }
+    }
+    if (best < 0) throw InputError("the margin loop folds over itself seen along the tooth axis: cannot close it");
+    tris.push_back({idx[(best + m - 1) % m], idx[best], idx[(best + 1) % m]});
+    idx.erase(idx.begin() + best);
+  }
+  if (idx.size() == 3) tris.push_back({idx[0], idx[1], idx[2]});
+  return tris;
+}
+
+}  // namespace
+
+TriMesh close_loop(const TriMesh& open, const std::vector<int>& loop, const Vec3& axis) {
+  if (loop.size() < 3) throw InputError("the margin loop has fewer than 3 vertices: cannot close it");
+  const Vec3 z = axis.normalized();
+  const Vec3 x = z.unitOrthogonal();
+  const Vec3 y = z.cross(x);
+  std::vector<Eigen::Vector2d> poly;
+  poly.reserve(loop.size());
+  for (int v : loop) poly.emplace_back(open.vertices[v].dot(x), open.vertices[v].dot(y));
+  double area2 = 0;
+  for (size_t i = 0; i < poly.size(); ++i) area2 += cross2(poly[i], poly[(i + 1) % poly.size()]);
+  const bool ccw = area2 > 0;
+  std::vector<Eigen::Vector2d> ordered(poly);
+  if (!ccw) std::reverse(ordered.begin(), ordered.end());
+  const auto tris = ear_clip(ordered);
+  const int n = static_cast<int>(loop.size());
+  auto vertex_of = [&](int k) { return ccw ? loop[k] : loop[n - 1 - k]; };
+  TriMesh closed = open;
+  // A boundary loop runs along its faces' edges (a→b in some face); the cap must use b→a. Ears are
+  // counter-clockwise in `ordered`: in loop order when ccw (so flip them), against it otherwise.
+  for (const auto& t : tris) {
+    const int a = vertex_of(t[0]), b = vertex_of(t[1]), c = vertex_of(t[2]);
+    if (ccw) closed.faces.push_back({a, c, b});
+    else closed.faces.push_back({a, b, c});
+  }
+  return closed;
+}
+
+TriMesh crown_solid(const TriMesh& outer, const TriMesh& inner, const std::vector<int>& margin) {
+  const int n = outer.num_vertices();
+  TriMesh solid;
+  solid.vertices = outer.vertices;
+  solid.vertices.insert(solid.vertices.end(), inner.vertices.begin(), inner.vertices.end());
+  solid.faces = outer.faces;
+  for (const Triangle& f : inner.faces) solid.faces.push_back({f[0] + n, f[2] + n, f[1] + n});  // reversed
+  // The margin loop runs along outer's boundary edges a→b (as in its faces); the band quad uses b→a on
+  // the outer side and a'→b' on the reversed inner side.
+  const int m = static_cast<int>(margin.size());
+  for (int k = 0; k < m; ++k) {
+    const int a = margin[k], b = margin[(k + 1) % m];
+    solid.faces.push_back({b, a, a + n});
+    solid.faces.push_back({b, a + n, b + n});
+  }
+  return solid;
+}
+
+std::string WatertightReport::describe() const {
+  std::ostringstream s;
+  s << (watertight ? "closed" : "not closed") << ", " << (outward ? "outward" : "inward") << ", volume " << volume
+    << " mm³, boundary edges " << boundary_edges << ", non-manifold edges " << non_manifold_edges
+    << ", inconsistent edges " << inconsistent_edges << ", degenerate faces " << degenerate_faces;
+  return s.str();
+}
+
+WatertightReport check_watertight(const TriMesh& mesh) {
+  WatertightReport r;
+  std::unordered_map<std::uint64_t, int> directed;  // (a,b) → count
+  directed.reserve(mesh.faces.size() * 3);
+  auto key = [](int a, int b) { return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b); };
+  double vol6 = 0;
+  for (const Triangle& f : mesh.faces) {
+    const Vec3& a = mesh.vertices[f[0]];
+    const Vec3& b = mesh.vertices[f[1]];
+    const Vec3& c = mesh.vertices[f[2]];
+    if ((b - a).cross(c - a).norm() * 0.5 < 1e-12) ++r.degenerate_faces;
+    vol6 += a.dot(b.cross(c));
+    for (int k = 0; k < 3; ++k) ++directed[key(f[k], f[(k + 1) % 3])];
+  }
+  for (const auto& [k, count] : directed) {
+    const int a = static_cast<int>(k >> 32), b = static_cast<int>(k & 0xffffffffu);
+    const auto it = directed.find(key(b, a));
+    const int back = it == directed.end() ? 0 : it->second;
+    if (a < b || back == 0) {
+      const int uses = count + back;
+      if (uses == 1) ++r.boundary_edges;
+      else if (uses > 2) ++r.non_manifold_edges;
+      else if (count != 1 || back != 1) ++r.inconsistent_edges;
+    }
+  }
+  r.volume = vol6 / 6.0;
+  r.watertight = r.boundary_edges == 0 && r.non_manifold_edges == 0 && r.inconsistent_edges == 0;
+  r.outward = r.volume > 0;
+  return r;
+}
+
+}  // namespace crownlink
