@@ -1,0 +1,20 @@
+#pragma once
+/// @file colormap.h
+/// Colours for scalar fields against a target range, e.g. crown thickness against its region's clinical
+/// range: below the range red (darker the further below), inside the range greens (light at the low
+/// end, deep at the high end), above the range blue (darker the further above). NaN is grey.
+#include <glm/glm.hpp>
+
+namespace crownlink::viewer {
+
+/// Colour of `value` against the range [lo, hi]. Outside the range the colour saturates at one range
+/// width (hi − lo) beyond the bound.
+glm::vec3 range_color(float value, float lo, float hi);
+
+/// The three families of range_color, for legends.
+inline constexpr glm::vec3 kTooThinColor{0.85f, 0.10f, 0.10f};
+inline constexpr glm::vec3 kTooThickColor{0.12f, 0.30f, 0.90f};
+inline constexpr glm::vec3 kInRangeColor{0.20f, 0.70f, 0.30f};
+inline constexpr glm::vec3 kNoValueColor{0.55f, 0.55f, 0.55f};
+
+}  // namespace crownlink::viewer
