@@ -1,0 +1,109 @@
+#include <crownlink/core/exceptions.h>
+#include <crownlink/frame/sef.h>
+#include <crownlink/mesh/mesh_topology.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <random>
+
+#include "test_helpers.h"
+#include "test_helpers_frame.h"
+
+using namespace crownlink;
+
+namespace {
+// 10 mm grid, 0.2 mm spacing, a 1 mm tall bump of σ = 1 mm whose apex is vertex (25, 25).
+constexpr int kN = 50;
+constexpr int kApex = 25 * (kN + 1) + 25;
+TriMesh bump() { return test::bump_grid(10.0, kN, 1.0, 1.0, {5.0, 5.0}); }
+
+class SefAllCriteria : public ::testing::TestWithParam<SefCriterion> {};
+}  // namespace
+
+TEST_P(SefAllCriteria, FindsTheApexOfABumpFromASeedOneAndAHalfMillimetresAway) {
+  const TriMesh m = bump();
+  const MeshTopology t(m);
+  SefOptions o;
+  o.criterion = GetParam();
+  // A seed on the surface 1.5 mm from the apex in the plane, and one floating 0.5 mm above the surface.
+  for (const Vec3& seed : {Vec3(6.5, 5.0, std::exp(-1.125)), Vec3(5.0, 3.5, std::exp(-1.125) + 0.5)}) {
+    const SefResult r = pick_feature(m, t, seed, o);
+    EXPECT_EQ(r.vertex, kApex) << to_string(o.criterion) << " picked " << r.point.transpose();
+    EXPECT_NEAR(r.gaussian_curvature, 1.0, 0.1);  // K at the apex of A·exp(−r²/2σ²) is (A/σ²)²
+    EXPECT_GT(r.region_vertices, 100);
+    EXPECT_FALSE(r.reason.empty());
+    EXPECT_EQ(r.criterion, o.criterion);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Sef, SefAllCriteria,
+                         ::testing::Values(SefCriterion::RawGaussian, SefCriterion::SmoothedGaussian,
+                                           SefCriterion::NormalPeak),
+                         [](const auto& info) {
+                           std::string s = to_string(info.param);
+                           for (char& c : s) c = c == '-' ? '_' : c;
+                           return s;
+                         });
+
+TEST(Sef, SeedFiveMillimetresAboveTheSurfaceIsAClearInputError) {
+  const TriMesh m = bump();
+  const MeshTopology t(m);
+  SefOptions o;
+  o.label = "the seed for A";
+  try {
+    (void)pick_feature(m, t, Vec3(5.0, 5.0, 6.0), o);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "the seed for A is 5.0 mm from the surface; click within 2 mm");
+  }
+}
+
+TEST(Sef, RegionIsGeodesicNotEuclidean) {
+  // Two parallel sheets 1 mm apart (a thin wall seen from both sides): a seed on the lower sheet must
+  // not pick a vertex of the upper one although it is within 2 mm in space.
+  TriMesh lower = test::bump_grid(10.0, 50, 0.2, 1.0, {5.0, 5.0});
+  TriMesh upper = test::transformed(test::bump_grid(10.0, 50, 0.9, 0.5, {5.0, 5.0}), Eigen::Matrix3d::Identity(),
+                                    Vec3(0, 0, 1.0));
+  const TriMesh m = test::concatenate(lower, upper);
+  const MeshTopology t(m);
+  for (SefCriterion c : {SefCriterion::RawGaussian, SefCriterion::NormalPeak}) {
+    SefOptions o;
+    o.criterion = c;
+    const SefResult r = pick_feature(m, t, Vec3(5.0, 5.0, 0.1), o);
+    EXPECT_LT(r.vertex, lower.num_vertices()) << to_string(c);
+  }
+}
+
+TEST(Sef, BoundaryVerticesAreKeptOut) {
+  // On a flat grid with a sharp corner the raw |K| would peak at the boundary corner (π/2 defect).
+  const TriMesh m = test::grid(4.0, 20);
+  const MeshTopology t(m);
+  SefOptions o;
+  o.criterion = SefCriterion::RawGaussian;
+  const SefResult r = pick_feature(m, t, Vec3(0.1, 0.1, 0.0), o);
+  EXPECT_FALSE(t.is_boundary_vertex(r.vertex));
+  o.radius = 0.1;  // only the corner and its boundary neighbours are that close
+  EXPECT_THROW((void)pick_feature(m, t, Vec3(0.0, 0.0, 0.0), o), InputError);
+}
+
+TEST(Sef, RejectsEmptyMeshNonFiniteSeedAndBadRadius) {
+  const TriMesh m = bump();
+  const MeshTopology t(m);
+  EXPECT_THROW((void)pick_feature(TriMesh{}, MeshTopology{}, Vec3::Zero()), InputError);
+  EXPECT_THROW((void)pick_feature(m, t, Vec3(NAN, 0, 0)), InputError);
+  SefOptions o;
+  o.radius = 0;
+  EXPECT_THROW((void)pick_feature(m, t, Vec3(5, 5, 1), o), InputError);
+}
+
+TEST(Sef, ClosestSurfacePointOnABox) {
+  const TriMesh m = test::box({0, 0, 0}, {2, 2, 2}, 2);
+  const auto [p, f] = closest_surface_point(m, Vec3(1.2, 0.7, 5.0));
+  EXPECT_NEAR((p - Vec3(1.2, 0.7, 2.0)).norm(), 0.0, 1e-12);
+  EXPECT_GE(f, 0);
+  const auto [q, g] = closest_surface_point(m, Vec3(3, 3, 3));  // nearest is the corner
+  EXPECT_NEAR((q - Vec3(2, 2, 2)).norm(), 0.0, 1e-12);
+  (void)g;
+}
