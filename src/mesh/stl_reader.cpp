@@ -207,13 +207,17 @@ ParsedMesh parse_ascii(std::string_view data, const std::string& name) {
 ParsedMesh parse_stl(std::string_view data, const std::string& name) {
   if (data.empty()) throw InputError(name + ": the file is empty (0 bytes); re-export the mesh");
   if (!starts_with_solid(data)) return parse_binary(data, name);
+  // A binary STL whose 80-byte header happens to start with "solid" fails the ASCII parse or, when its
+  // bytes hold no newline, reads as a solid without facets.
+  const bool size_matches = data.size() >= kHeaderBytes &&
+                            data.size() == kHeaderBytes + kTriangleBytes * get_u32_le(data.data() + 80);
+  const bool binary_like = size_matches || looks_binary(data);
   try {
-    return parse_ascii(data, name);
+    ParsedMesh ascii = parse_ascii(data, name);
+    if (ascii.mesh.faces.empty() && binary_like) return parse_binary(data, name);
+    return ascii;
   } catch (const InputError&) {
-    // A binary STL whose 80-byte header happens to start with "solid".
-    const bool size_matches = data.size() >= kHeaderBytes &&
-                              data.size() == kHeaderBytes + kTriangleBytes * get_u32_le(data.data() + 80);
-    if (size_matches || looks_binary(data)) return parse_binary(data, name);
+    if (binary_like) return parse_binary(data, name);
     throw;
   }
 }
