@@ -9,6 +9,8 @@
 #include <limits>
 #include <string>
 
+#include <unistd.h>
+
 using namespace crownlink;
 using crownlink::json::Value;
 
@@ -143,7 +145,8 @@ TEST(JsonRoundTrip, Vec3ConstructorAndAccessor) {
 }
 
 TEST(JsonRoundTrip, ParseFileUsesThePathAsSource) {
-  const auto dir = std::filesystem::temp_directory_path() / "crownlink_test_json";
+  // Unique per process: other build folders may run the same test at the same time.
+  const auto dir = std::filesystem::temp_directory_path() / ("crownlink_test_json_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string good = (dir / "good.json").string();
   const std::string bad = (dir / "edits.json").string();
@@ -227,6 +230,12 @@ TEST(JsonErrors, StructureErrorsNameLineAndColumn) {
   EXPECT_EQ(parse_error("1 2"), "t.json:1:3: unexpected '2' after the document");
   EXPECT_EQ(parse_error("[\x01]"), "t.json:1:2: unexpected byte 0x01, expected a value");
   EXPECT_EQ(parse_error("\xEF\xBB\xBF\xEF\xBB\xBF"), "t.json:1:2: unexpected byte 0xEF, expected a value");
+}
+
+TEST(JsonErrors, LinesCountLineFeedsIncludingCrLf) {
+  EXPECT_EQ(parse_error("[\r\n1 2]"), "t.json:2:3: expected ',' or ']' in array");
+  EXPECT_EQ(parse_error("\n\n\n   }"), "t.json:4:4: unexpected '}', expected a value");
+  EXPECT_EQ(parse_error("[1,\n", "edits.json"), "edits.json:2:1: unexpected end of input, expected a value");
 }
 
 TEST(JsonErrors, ColumnsCountCodePointsNotBytes) {

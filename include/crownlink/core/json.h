@@ -92,11 +92,18 @@ struct ParseOptions {
 };
 
 /// Parses one JSON document (trailing whitespace only). @throws InputError "<source>:<line>:<col>: ...".
+/// Strict RFC 8259: no comments, trailing commas, NaN/Infinity, leading zeros, lone surrogates, invalid
+/// UTF-8, raw control characters in strings or duplicate keys; a number too large for a double is an
+/// error ("number out of range"), one too small rounds to zero. A leading UTF-8 byte order mark is
+/// ignored. Line and column are 1-based; the column counts UTF-8 code points. The parser is iterative,
+/// so nesting beyond options.max_depth is an error, never a stack overflow.
 Value parse(std::string_view text, std::string_view source = "input", const ParseOptions& options = {});
 /// Reads and parses a file. @throws InputError (missing file, malformed JSON) naming the path.
 Value parse_file(const std::string& path, const ParseOptions& options = {});
-/// Serializes; indent < 0 gives one line. Doubles round-trip (shortest form that reads back equal);
-/// non-finite numbers are written as null.
+/// Serializes; indent < 0 gives one line, indent >= 0 one member per line indented by `indent` spaces
+/// per level (no trailing newline). Integers up to 2^53 print without a decimal point, other doubles in
+/// the shortest form that reads back equal; non-finite numbers are written as null. Strings are escaped
+/// (control characters as \u00XX); invalid UTF-8 bytes in strings built in code become \ufffd.
 std::string dump(const Value& v, int indent = 2);
 
 }  // namespace crownlink::json
