@@ -2,6 +2,7 @@
 /// @file tri_mesh.h
 /// The triangle mesh every algorithm of the core library works on: plain arrays, millimetres.
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products on Vec3 everywhere
 #include <array>
 #include <vector>
 
