@@ -1,0 +1,83 @@
+// The params and edits files: defaults, round trips and every documented error.
+#include <crownlink/core/exceptions.h>
+#include <crownlink/design/design_params.h>
+#include <crownlink/design/edits.h>
+#include <gtest/gtest.h>
+
+using namespace crownlink;
+
+namespace {
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(DesignParams, DefaultsAreThePapers) {
+  const DesignParams p;
+  EXPECT_DOUBLE_EQ(p.ranges.axial.lo, 1.0);
+  EXPECT_DOUBLE_EQ(p.ranges.axial.hi, 1.5);
+  EXPECT_DOUBLE_EQ(p.ranges.occlusal.lo, 1.5);
+  EXPECT_DOUBLE_EQ(p.ranges.occlusal.hi, 2.0);
+  EXPECT_DOUBLE_EQ(p.cement_gap, 0.05);
+  EXPECT_DOUBLE_EQ(p.d_axial, 1.25);
+  EXPECT_DOUBLE_EQ(p.d_occlusion, 1.75);
+  EXPECT_EQ(p.crown_lattice, (std::array<int, 3>{10, 10, 10}));
+  EXPECT_EQ(p.local_lattice, (std::array<int, 3>{5, 5, 5}));
+  EXPECT_NO_THROW(p.validate());
+}
+
+TEST(DesignParams, JsonRoundTrip) {
+  DesignParams p;
+  p.d_axial = 1.2;
+  p.linkage = LinkageMode::Proportional;
+  p.loop = LoopVariant::Paper;
+  p.local_lattice = {6, 7, 8};
+  const DesignParams q = params_from_json(params_to_json(p));
+  EXPECT_EQ(json::dump(params_to_json(p)), json::dump(params_to_json(q)));
+}
+
+TEST(DesignParams, BadValuesNameTheParameter) {
+  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"cement_gap": -0.05})")); }).find("cement_gap"), std::string::npos);
+  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"axial_range": [1.5, 1.0]})")); }).find("lower end must be below"), std::string::npos);
+  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"crown_lattice": 0})")); }).find("between 1 and 40"), std::string::npos);
+  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"local_lattice": 200})")); }).find("between 1 and 40"), std::string::npos);
+  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"dx": 1})")); }).find("unknown parameter \"dx\""), std::string::npos);
+  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"linkage": "rigid"})")); }).find("\"none\", \"proportional\" or \"limited\""), std::string::npos);
+  EXPECT_NE(error_of([] { params_from_json(json::parse(R"([1])")); }).find("JSON object"), std::string::npos);
+}
+
+TEST(Edits, StandardEditsParse) {
+  const auto edits = edits_from_json(json::parse(
+      R"([{"at":"A","normal":0.5},{"at":"occlusal","normal":0.4},{"at":"C","normal":-0.4},{"at":"D","normal":0.3,"radius":1.5}])"));
+  ASSERT_EQ(edits.size(), 4u);
+  EXPECT_EQ(edits[0].anchor, Edit::Anchor::Landmark);
+  EXPECT_EQ(edits[0].landmark, 'A');
+  EXPECT_DOUBLE_EQ(edits[0].normal, 0.5);
+  EXPECT_EQ(edits[1].anchor, Edit::Anchor::Occlusal);
+  EXPECT_DOUBLE_EQ(edits[3].radius, 1.5);
+  EXPECT_EQ(json::dump(edits_to_json(edits)), json::dump(edits_to_json(edits_from_json(edits_to_json(edits)))));
+}
+
+TEST(Edits, MoveInLocalFrameAndPointAnchor) {
+  const auto edits = edits_from_json(json::parse(R"([{"at":[1,2,3],"move":[0,0,0.3],"frame":"local"}])"));
+  ASSERT_EQ(edits.size(), 1u);
+  EXPECT_EQ(edits[0].anchor, Edit::Anchor::Point);
+  EXPECT_EQ(edits[0].point, Vec3(1, 2, 3));
+  EXPECT_TRUE(edits[0].move_in_local_frame);
+}
+
+TEST(Edits, EveryErrorSaysWhichEditAndWhat) {
+  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"E","normal":0.5}])")); }).find("edits[0].at: unknown landmark \"E\""), std::string::npos);
+  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A"}])")); }).find("exactly one of"), std::string::npos);
+  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A","normal":0.5,"move":[0,0,1]}])")); }).find("exactly one of"), std::string::npos);
+  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A","normal":50}])")); }).find("beyond"), std::string::npos);
+  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A","normal":0.5,"radius":-1}])")); }).find("radius"), std::string::npos);
+  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A","normal":0.5,"colour":1}])")); }).find("unknown key \"colour\""), std::string::npos);
+  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"({"at":"A"})")); }).find("JSON list"), std::string::npos);
+  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A","move":[0,0,1],"frame":"global"}])")); }).find("\"local\" or \"world\""), std::string::npos);
+}
