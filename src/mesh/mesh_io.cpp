@@ -136,8 +136,8 @@ ReadResult clean(mesh_parsers::ParsedMesh parsed, const std::string& name, const
         name + ": the mesh was not manifold (" + what + "); repaired: dropped " +
         std::to_string(repair.duplicate_faces_dropped) + " duplicate faces and " +
         std::to_string(repair.edge_faces_dropped) + " extra faces on non-manifold edges, split " +
-        std::to_string(repair.vertices_split) + " vertices into " +
-        std::to_string(repair.vertices_split + repair.vertices_added) + "");
+        std::to_string(repair.vertices_split) + " vertices (adding " + std::to_string(repair.vertices_added) +
+        " copies)");
   }
 
   const std::vector<int> components = component_face_counts(mesh);
