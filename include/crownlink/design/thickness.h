@@ -1,0 +1,110 @@
+#pragma once
+/// @file thickness.h
+/// Crown–abutment thickness (paper Sec. 4.2): per-vertex distance between the crown's outer surface and
+/// the abutment, per-region ranges (Fig. 1) and per-region statistics. See docs/algorithms/thickness.md.
+///
+/// What a figure means: the distance between the designed (outer) crown surface and the abutment
+/// surface. The ceramic itself is thinner by the cement gap (0.05 mm by default), because the inner crown
+/// surface is the abutment offset outward by that gap. The clinical ranges are checked against this
+/// crown–abutment distance, as in the paper.
+#include <crownlink/frame/regions.h>
+#include <crownlink/geometry/closest_point.h>
+#include <crownlink/mesh/tri_mesh.h>
+
+#include <span>
+#include <vector>
+
+namespace crownlink {
+
+/// How a thickness is measured.
+enum class ThicknessMethod {
+  PointToSurface,  ///< exact distance to the other surface (closest point on its triangles); reported
+  NearestVertex,   ///< the paper's: distance to the nearest vertex of the other surface; over-estimates by
+                   ///< at most the covering radius of a triangle (about 0.58 of its longest edge)
+};
+
+/// "point-to-surface" or "nearest-vertex" (the report's spelling).
+[[nodiscard]] const char* to_string(ThicknessMethod method);
+
+/// Thickness at every vertex of the measured mesh.
+struct ThicknessField {
+  /// #V of the measured mesh, mm: the distance to the other surface, negated when `inside` is 1.
+  /// NaN at vertices that were not measured (a subset was asked for).
+  std::vector<double> value;
+  std::vector<Vec3> closest;       ///< #V: the matching point on the other surface (a vertex for NearestVertex)
+  std::vector<int> closest_vertex; ///< #V: the other surface's vertex nearest to this vertex (-1 = unmeasured)
+  /// #V: 1 when the vertex lies on the wrong side of the other surface (interpenetration): a crown vertex
+  /// inside the abutment, or an abutment vertex outside the crown. `value` is then -distance (<= 0).
+  std::vector<char> inside;
+  ThicknessMethod method = ThicknessMethod::PointToSurface;
+};
+
+/// Thickness at each crown vertex: its distance to the abutment surface (#V of crown). Builds a
+/// SurfaceDistance of the abutment. Throws InputError when the abutment has no triangles or a coordinate
+/// is not finite.
+[[nodiscard]] ThicknessField crown_thickness(const TriMesh& crown, const TriMesh& abutment,
+                                             ThicknessMethod method = ThicknessMethod::PointToSurface);
+/// Thickness at each abutment vertex: its distance to the crown's outer surface (#V of abutment); what
+/// the L-FFD loop uses (Eq. 4.7 moves abutment point r away from its crown point R).
+[[nodiscard]] ThicknessField abutment_thickness(const TriMesh& abutment, const TriMesh& crown,
+                                                ThicknessMethod method = ThicknessMethod::PointToSurface);
+
+/// crown_thickness() with a prebuilt SurfaceDistance of the abutment. `subset`: the crown vertices to
+/// measure (empty = all); the others get NaN / -1 / 0. When both meshes have the same vertex count (the
+/// shared connectivity of crown and abutment) crown vertex i starts its search at abutment vertex i.
+/// Throws InputError on a subset index out of range.
+[[nodiscard]] ThicknessField crown_thickness(const std::vector<Vec3>& crown_vertices, const SurfaceDistance& abutment,
+                                             ThicknessMethod method = ThicknessMethod::PointToSurface,
+                                             std::span<const int> subset = {});
+/// abutment_thickness() with a prebuilt SurfaceDistance of the crown; as above.
+[[nodiscard]] ThicknessField abutment_thickness(const std::vector<Vec3>& abutment_vertices,
+                                                const SurfaceDistance& crown,
+                                                ThicknessMethod method = ThicknessMethod::PointToSurface,
+                                                std::span<const int> subset = {});
+/// Re-measures only `vertices` of an existing abutment field in place (after the loop moved them), with
+/// field.method. The field must have #V = abutment_vertices.size() entries (InputError otherwise).
+void update_abutment_thickness(ThicknessField& field, const std::vector<Vec3>& abutment_vertices,
+                               const SurfaceDistance& crown, std::span<const int> vertices);
+
+/// A closed thickness interval, mm.
+struct ThicknessRange {
+  double lo = 0.0, hi = 0.0;
+  [[nodiscard]] bool contains(double t) const { return t >= lo && t <= hi; }
+};
+
+/// The clinical ranges per region (paper Fig. 1), mm.
+struct ThicknessRanges {
+  ThicknessRange axial{1.0, 1.5};
+  ThicknessRange occlusal{1.5, 2.0};
+  /// The range of a region.
+  [[nodiscard]] const ThicknessRange& of(Region region) const;
+  /// Throws InputError when a bound is not finite or negative, or lo > hi.
+  void validate() const;
+};
+
+/// Statistics of one region's measured vertices (unmeasured NaN entries are skipped).
+struct RegionStats {
+  int count = 0;                  ///< measured vertices
+  double min = 0.0, max = 0.0, mean = 0.0;  ///< mm; 0 when count is 0
+  double in_range_fraction = 1.0; ///< in [0, 1]; 1 when count is 0 (nothing is out of range)
+  int below = 0, above = 0;       ///< vertices under lo / over hi
+  std::vector<int> worst;         ///< up to worst_count out-of-range vertices, most out of range first
+};
+
+/// The thickness summary of a design.
+struct ThicknessReport {
+  RegionStats axial, occlusal;
+  /// Margin-band vertices (either region), each judged against its own region's range for the in-range
+  /// fraction, below/above and worst; not part of all_in_range.
+  RegionStats margin;
+  int margin_excluded = 0;  ///< = margin.count
+  bool all_in_range = true; ///< every measured axial and occlusal vertex outside the band is in range
+  ThicknessMethod method = ThicknessMethod::PointToSurface;
+};
+
+/// Summarizes a field by region. `labels` must have #V entries (in_margin_band may be empty = no band);
+/// throws InputError on a size mismatch, a bad range (ranges.validate()) or worst_count < 0.
+[[nodiscard]] ThicknessReport summarize(const ThicknessField& field, const RegionLabels& labels,
+                                        const ThicknessRanges& ranges = {}, int worst_count = 10);
+
+}  // namespace crownlink

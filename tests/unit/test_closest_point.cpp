@@ -1,0 +1,210 @@
+#include <crownlink/core/exceptions.h>
+#include <crownlink/geometry/closest_point.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "test_helpers.h"
+
+using namespace crownlink;
+
+namespace {
+
+/// Independent reference: the plane projection when it falls inside, else the best of the three edges.
+double reference_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  auto segment = [&](const Vec3& s, const Vec3& t) {
+    const Vec3 d = t - s;
+    const double u = std::clamp((p - s).dot(d) / d.squaredNorm(), 0.0, 1.0);
+    return (p - (s + u * d)).norm();
+  };
+  const Vec3 n = (b - a).cross(c - a).normalized();
+  const Vec3 q = p - (p - a).dot(n) * n;
+  const bool inside = (b - a).cross(q - a).dot(n) >= 0 && (c - b).cross(q - b).dot(n) >= 0 &&
+                      (a - c).cross(q - c).dot(n) >= 0;
+  if (inside) return (p - q).norm();
+  return std::min({segment(a, b), segment(b, c), segment(c, a)});
+}
+
+double brute_force(const TriMesh& m, const Vec3& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Triangle& f : m.faces)
+    best = std::min(best, std::sqrt(closest_point_on_triangle(p, m.vertices[f[0]], m.vertices[f[1]],
+                                                              m.vertices[f[2]]).squared_distance));
+  return best;
+}
+
+double brute_nearest_vertex(const TriMesh& m, const Vec3& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Vec3& v : m.vertices) best = std::min(best, (v - p).norm());
+  return best;
+}
+
+TriMesh bumpy_sphere(unsigned seed) {
+  TriMesh m = test::icosphere(4.0, 3);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.85, 1.15);
+  for (Vec3& v : m.vertices) v *= u(rng);
+  return m;
+}
+
+std::vector<Vec3> random_points(int n, unsigned seed, double extent) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-extent, extent);
+  std::vector<Vec3> pts(n);
+  for (Vec3& p : pts) p = Vec3(u(rng), u(rng), u(rng));
+  return pts;
+}
+
+void expect_exact(const TriMesh& m, const std::vector<Vec3>& queries) {
+  const SurfaceDistance sd(m);
+  for (const Vec3& q : queries) {
+    const SurfaceHit hit = sd.closest(q);
+    ASSERT_GE(hit.face, 0);
+    EXPECT_NEAR(hit.distance, brute_force(m, q), 1e-12) << "query " << q.transpose();
+    EXPECT_NEAR((hit.point - q).norm(), hit.distance, 1e-12);
+    EXPECT_NEAR(hit.nearest_vertex_distance, brute_nearest_vertex(m, q), 1e-12);
+    EXPECT_NEAR((m.vertices[hit.nearest_vertex] - q).norm(), hit.nearest_vertex_distance, 1e-12);
+    const Triangle& f = m.faces[hit.face];
+    const Vec3 rebuilt = hit.barycentric[0] * m.vertices[f[0]] + hit.barycentric[1] * m.vertices[f[1]] +
+                         hit.barycentric[2] * m.vertices[f[2]];
+    EXPECT_NEAR((rebuilt - hit.point).norm(), 0.0, 1e-9);
+  }
+}
+
+}  // namespace
+
+TEST(ClosestPointOnTriangle, MatchesAnIndependentReference) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Vec3 a(u(rng), u(rng), u(rng)), b(u(rng), u(rng), u(rng)), c(u(rng), u(rng), u(rng));
+    const Vec3 p(2 * u(rng), 2 * u(rng), 2 * u(rng));
+    const TrianglePoint r = closest_point_on_triangle(p, a, b, c);
+    EXPECT_NEAR(std::sqrt(r.squared_distance), reference_distance(p, a, b, c), 1e-10);
+    EXPECT_NEAR(r.barycentric.sum(), 1.0, 1e-12);
+    EXPECT_GE(r.barycentric.minCoeff(), -1e-12);
+    EXPECT_NEAR((r.barycentric[0] * a + r.barycentric[1] * b + r.barycentric[2] * c - r.point).norm(), 0.0, 1e-10);
+    EXPECT_NEAR((p - r.point).squaredNorm(), r.squared_distance, 1e-12);
+  }
+}
+
+TEST(ClosestPointOnTriangle, RegionsGiveExactBarycentrics) {
+  const Vec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
+  TrianglePoint r = closest_point_on_triangle(Vec3(-1, -1, 3), a, b, c);  // corner A
+  EXPECT_EQ(r.barycentric, Vec3(1, 0, 0));
+  EXPECT_DOUBLE_EQ(r.squared_distance, 11.0);
+  r = closest_point_on_triangle(Vec3(0.5, -2, 0), a, b, c);  // edge AB
+  EXPECT_EQ(r.barycentric[2], 0.0);
+  EXPECT_DOUBLE_EQ(r.point.x(), 0.5);
+  EXPECT_DOUBLE_EQ(r.squared_distance, 4.0);
+  r = closest_point_on_triangle(Vec3(0.25, 0.25, -2), a, b, c);  // face
+  EXPECT_DOUBLE_EQ(r.squared_distance, 4.0);
+  EXPECT_NEAR((r.point - Vec3(0.25, 0.25, 0)).norm(), 0.0, 1e-15);
+}
+
+TEST(ClosestPointOnTriangle, DegenerateTrianglesAreTheirSegments) {
+  const Vec3 a(0, 0, 0), b(2, 0, 0), c(1, 0, 0);  // collinear
+  const TrianglePoint r = closest_point_on_triangle(Vec3(1.5, 1, 0), a, b, c);
+  EXPECT_TRUE(r.point.allFinite());
+  EXPECT_DOUBLE_EQ(r.squared_distance, 1.0);
+  const TrianglePoint s = closest_point_on_triangle(Vec3(0, 0, 3), a, a, a);  // a point
+  EXPECT_DOUBLE_EQ(s.squared_distance, 9.0);
+  EXPECT_NEAR(s.barycentric.sum(), 1.0, 1e-15);
+}
+
+TEST(SurfaceDistance, ExactAgainstBruteForceOnABumpySphere) {
+  expect_exact(bumpy_sphere(3), random_points(400, 21, 7.0));
+}
+
+TEST(SurfaceDistance, ExactOnAnOpenHemisphere) {
+  expect_exact(test::hemisphere(5.0, 10, 36), random_points(300, 22, 8.0));
+}
+
+TEST(SurfaceDistance, ExactWithLongFaces) {
+  // A dense sphere beside a coarse box: the box's faces are long faces, tested on every query.
+  const TriMesh m = test::concatenate(test::icosphere(1.0, 3), test::box({3, -2, -2}, {7, 2, 2}, 1));
+  const SurfaceDistance sd(m);
+  EXPECT_EQ(sd.long_faces().size(), 12u);
+  EXPECT_LT(sd.short_edge_bound(), sd.longest_edge());
+  expect_exact(m, random_points(400, 23, 9.0));
+}
+
+TEST(SurfaceDistance, HintGivesTheSameAnswerFromAnywhere) {
+  const TriMesh m = bumpy_sphere(5);
+  const SurfaceDistance sd(m);
+  std::mt19937 rng(31);
+  std::uniform_int_distribution<int> vertex(0, m.num_vertices() - 1);
+  for (const Vec3& q : random_points(300, 24, 7.0)) {
+    const SurfaceHit a = sd.closest(q);
+    const SurfaceHit b = sd.closest_from_hint(q, vertex(rng));  // usually far from the answer
+    EXPECT_NEAR(a.distance, b.distance, 1e-12);
+    EXPECT_NEAR(a.nearest_vertex_distance, b.nearest_vertex_distance, 1e-12);
+    EXPECT_EQ(a.outside, b.outside);
+  }
+  // Walking over a surface of two components (the hint on the wrong one) is still exact.
+  const TriMesh two = test::concatenate(test::icosphere(1.0, 2), test::icosphere(1.0, 2, Vec3(5, 0, 0)));
+  const SurfaceDistance sd2(two);
+  const SurfaceHit h = sd2.closest_from_hint(Vec3(3.5, 0, 0), 0);  // hint on the left sphere
+  EXPECT_NEAR(h.distance, brute_force(two, Vec3(3.5, 0, 0)), 1e-12);
+  EXPECT_GT(h.point.x(), 3.0);
+}
+
+TEST(SurfaceDistance, SideOfASphereAndOfABox) {
+  for (const TriMesh& m : {test::icosphere(2.0, 3), test::box({-1, -1, -1}, {1, 1, 1}, 2)}) {
+    const SurfaceDistance sd(m);
+    std::mt19937 rng(41);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int i = 0; i < 500; ++i) {
+      const Vec3 dir = Vec3(u(rng), u(rng), u(rng)).normalized();
+      // Inside: well within both shapes; outside: beyond both, including near box edges and corners.
+      EXPECT_FALSE(sd.closest(0.8 * std::abs(u(rng)) * dir).outside);
+      const Vec3 out = dir * (2.1 + std::abs(u(rng)));
+      EXPECT_TRUE(sd.closest(out).outside) << out.transpose();
+      EXPECT_GT(sd.closest(out).signed_distance(), 0.0);
+    }
+    // Diagonal points outside a box corner and edge (closest point on a corner / an edge).
+    EXPECT_TRUE(sd.closest(Vec3(3, 3, 3)).outside);
+    EXPECT_TRUE(sd.closest(Vec3(3, 3, 0.1)).outside);
+  }
+}
+
+TEST(SurfaceDistance, UpdateFollowsTheDeformedMesh) {
+  TriMesh m = bumpy_sphere(7);
+  SurfaceDistance sd(m);
+  for (Vec3& v : m.vertices) v = 1.5 * v + Vec3(0.3, 0, 0);
+  sd.update(m.vertices);
+  for (const Vec3& q : random_points(100, 25, 8.0)) {
+    EXPECT_NEAR(sd.closest(q).distance, brute_force(m, q), 1e-12);
+    EXPECT_NEAR(sd.closest_from_hint(q, 0).distance, brute_force(m, q), 1e-12);
+  }
+  EXPECT_THROW(sd.update(std::vector<Vec3>(3, Vec3::Zero())), InputError);
+}
+
+TEST(SurfaceDistance, UnreferencedVertexIsANearestVertexButNotSurface) {
+  TriMesh m = test::icosphere(1.0, 2);
+  m.vertices.push_back(Vec3(0, 0, 3));  // no face uses it
+  const SurfaceDistance sd(m);
+  const SurfaceHit a = sd.closest(Vec3(0, 0, 3.1));
+  EXPECT_EQ(a.nearest_vertex, m.num_vertices() - 1);
+  EXPECT_NEAR(a.distance, 2.1, 1e-12);
+  const SurfaceHit b = sd.closest_from_hint(Vec3(0, 0, 3.1), m.num_vertices() - 1);
+  EXPECT_NEAR(b.distance, 2.1, 1e-12);
+  EXPECT_EQ(b.nearest_vertex, m.num_vertices() - 1);
+}
+
+TEST(SurfaceDistance, BadInputIsInputError) {
+  EXPECT_THROW(SurfaceDistance(TriMesh{}), InputError);
+  TriMesh bad = test::icosphere(1.0, 0);
+  bad.faces[3][1] = 99;
+  EXPECT_THROW(SurfaceDistance{bad}, InputError);
+  TriMesh nan = test::icosphere(1.0, 0);
+  nan.vertices[2].x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(SurfaceDistance{nan}, InputError);
+  const SurfaceDistance sd(test::icosphere(1.0, 1));
+  EXPECT_THROW((void)sd.closest_from_hint(Vec3::Zero(), -1), InputError);
+  EXPECT_THROW((void)sd.closest_from_hint(Vec3::Zero(), 1000), InputError);
+  EXPECT_THROW((void)SurfaceDistance().closest(Vec3::Zero()), InputError);
+}

@@ -1,0 +1,263 @@
+#include <crownlink/core/exceptions.h>
+#include <crownlink/design/thickness.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <limits>
+
+#include "test_helpers.h"
+
+using namespace crownlink;
+
+namespace {
+
+constexpr double kR1 = 5.0;  // crown (outer sphere)
+constexpr double kR2 = 3.5;  // abutment (inner sphere)
+
+/// Largest circumradius over the faces of a mesh.
+double max_circumradius(const TriMesh& m) {
+  double r = 0.0;
+  for (const Triangle& f : m.faces) {
+    const Vec3 a = m.vertices[f[0]], b = m.vertices[f[1]], c = m.vertices[f[2]];
+    const double ab = (b - a).norm(), bc = (c - b).norm(), ca = (a - c).norm();
+    r = std::max(r, ab * bc * ca / (2.0 * (b - a).cross(c - a).norm()));
+  }
+  return r;
+}
+
+double longest_edge(const TriMesh& m) {
+  double l = 0.0;
+  for (const Triangle& f : m.faces)
+    for (int k = 0; k < 3; ++k) l = std::max(l, (m.vertices[f[k]] - m.vertices[f[(k + 1) % 3]]).norm());
+  return l;
+}
+
+/// The abutment sphere turned by an arbitrary rotation so that its vertices do not line up radially with
+/// the crown's (then nearest-vertex and point-to-surface differ).
+TriMesh rotated_inner_sphere() {
+  TriMesh m = test::icosphere(kR2, 4);
+  const Eigen::Matrix3d rot = Eigen::AngleAxisd(0.37, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  for (Vec3& v : m.vertices) v = rot * v;
+  return m;
+}
+
+}  // namespace
+
+TEST(Thickness, ConcentricSpheresPointToSurfaceIsTheGapUpToTheChordalError) {
+  const TriMesh crown = test::icosphere(kR1, 4);
+  const TriMesh abutment = rotated_inner_sphere();
+  // Chordal error of the inner sphere: its vertices lie on radius R2, so every face lies inside the
+  // sphere and its plane is at sqrt(R2^2 - rho^2) from the centre (rho its circumradius). From a crown
+  // vertex p (|p| = R1), every abutment point x has |x| <= R2, so d >= R1 - R2; the ray from the centre
+  // through p crosses a face at radius >= sqrt(R2^2 - rho^2), so d <= R1 - R2 + e with
+  // e = R2 - sqrt(R2^2 - rho_max^2) ~ rho_max^2 / (2 R2). Subdivision 4 has 20 * 4^4 = 5120 faces with
+  // edges subtending about 63.4 deg / 16 ~ 4 deg (up to ~1.2x that), so rho ~ 0.14 mm and e ~ 3e-3 mm.
+  const double rho = max_circumradius(abutment);
+  const double e = kR2 - std::sqrt(kR2 * kR2 - rho * rho);
+  EXPECT_LT(e, 5e-3);
+  EXPECT_GT(e, 1e-3);
+
+  const ThicknessField f = crown_thickness(crown, abutment, ThicknessMethod::PointToSurface);
+  ASSERT_EQ(f.value.size(), crown.vertices.size());
+  EXPECT_EQ(f.method, ThicknessMethod::PointToSurface);
+  double lo = 1e9, hi = -1e9;
+  for (int i = 0; i < crown.num_vertices(); ++i) {
+    EXPECT_GE(f.value[i], kR1 - kR2 - 1e-12);
+    EXPECT_LE(f.value[i], kR1 - kR2 + e + 1e-12);
+    EXPECT_EQ(f.inside[i], 0);
+    EXPECT_NEAR((f.closest[i] - crown.vertices[i]).norm(), f.value[i], 1e-12);
+    EXPECT_GE(f.closest_vertex[i], 0);
+    lo = std::min(lo, f.value[i]);
+    hi = std::max(hi, f.value[i]);
+  }
+  EXPECT_GT(hi - lo, 1e-4);  // the chordal error is real, and within e
+}
+
+TEST(Thickness, NearestVertexOverestimatesByLessThanSixTenthsOfAnEdge) {
+  const TriMesh crown = test::icosphere(kR1, 4);
+  const TriMesh abutment = rotated_inner_sphere();
+  const ThicknessField exact = crown_thickness(crown, abutment, ThicknessMethod::PointToSurface);
+  const ThicknessField paper = crown_thickness(crown, abutment, ThicknessMethod::NearestVertex);
+  EXPECT_EQ(paper.method, ThicknessMethod::NearestVertex);
+  const double edge = longest_edge(abutment);
+  double worst = 0.0;
+  for (int i = 0; i < crown.num_vertices(); ++i) {
+    const double over = paper.value[i] - exact.value[i];
+    EXPECT_GE(over, -1e-12);
+    EXPECT_LE(over, 0.6 * edge);
+    worst = std::max(worst, over);
+    EXPECT_NEAR((abutment.vertices[paper.closest_vertex[i]] - paper.closest[i]).norm(), 0.0, 0.0);
+    EXPECT_EQ(paper.closest_vertex[i], exact.closest_vertex[i]);
+  }
+  EXPECT_GT(worst, 0.01 * edge);  // the paper's measure does over-estimate
+}
+
+TEST(Thickness, AbutmentToCrownAndTheWrongSide) {
+  const TriMesh crown = test::icosphere(kR1, 4);
+  const TriMesh abutment = rotated_inner_sphere();
+  // Abutment vertices (on radius R2) to the crown, which is inscribed in radius R1.
+  const double rho = max_circumradius(crown);
+  const ThicknessField a = abutment_thickness(abutment, crown);
+  for (int i = 0; i < abutment.num_vertices(); ++i) {
+    EXPECT_LE(a.value[i], kR1 - kR2 + 1e-12);
+    EXPECT_GE(a.value[i], std::sqrt(kR1 * kR1 - rho * rho) - kR2 - 1e-12);
+    EXPECT_EQ(a.inside[i], 0);
+  }
+  // Swapped roles: a "crown" inside its "abutment" interpenetrates everywhere; values are negative.
+  const ThicknessField c = crown_thickness(abutment, crown);
+  const ThicknessField d = abutment_thickness(crown, abutment);
+  for (size_t i = 0; i < c.value.size(); ++i) {
+    EXPECT_EQ(c.inside[i], 1);
+    EXPECT_LT(c.value[i], -1.4);
+  }
+  for (size_t i = 0; i < d.value.size(); ++i) {
+    EXPECT_EQ(d.inside[i], 1);
+    EXPECT_LT(d.value[i], -1.4);
+  }
+  // The paper's measure flags the wrong side too.
+  const ThicknessField e = crown_thickness(abutment, crown, ThicknessMethod::NearestVertex);
+  for (char inside : e.inside) EXPECT_EQ(inside, 1);
+}
+
+TEST(Thickness, SharedConnectivityPrebuiltAndSubset) {
+  // Crown and abutment with the same connectivity (the abutment is a scaled crown): crown vertex i
+  // starts at abutment vertex i; answers equal the plain queries.
+  const TriMesh crown = test::hemisphere(6.0, 12, 48);
+  TriMesh abutment = crown;
+  for (Vec3& v : abutment.vertices) v = Vec3(0.8 * v.x(), 0.8 * v.y(), 0.75 * v.z());
+  const SurfaceDistance crown_surface(crown);
+  const ThicknessField all = abutment_thickness(abutment.vertices, crown_surface);
+  const ThicknessField plain = abutment_thickness(abutment, crown);
+  for (size_t i = 0; i < all.value.size(); ++i) {
+    EXPECT_NEAR(all.value[i], plain.value[i], 1e-12);
+    EXPECT_NEAR(all.value[i], std::abs(crown_surface.closest(abutment.vertices[i]).distance), 1e-12);
+  }
+
+  const std::vector<int> subset = {0, 5, 17};
+  const ThicknessField some = abutment_thickness(abutment.vertices, crown_surface,
+                                                 ThicknessMethod::PointToSurface, subset);
+  for (int i = 0; i < static_cast<int>(some.value.size()); ++i) {
+    const bool measured = i == 0 || i == 5 || i == 17;
+    EXPECT_EQ(std::isnan(some.value[i]), !measured);
+    EXPECT_EQ(some.closest_vertex[i] >= 0, measured);
+    if (measured) {
+      EXPECT_NEAR(some.value[i], all.value[i], 1e-12);
+    }
+  }
+
+  // In-place re-measure after moving a few abutment vertices.
+  ThicknessField field = all;
+  std::vector<Vec3> moved = abutment.vertices;
+  moved[5] *= 0.9;
+  moved[17] *= 0.9;
+  const std::vector<int> changed = {5, 17};
+  update_abutment_thickness(field, moved, crown_surface, changed);
+  const ThicknessField fresh = abutment_thickness(moved, crown_surface);
+  for (size_t i = 0; i < field.value.size(); ++i) EXPECT_NEAR(field.value[i], fresh.value[i], 1e-12);
+  EXPECT_GT(field.value[5], all.value[5]);
+
+  EXPECT_THROW((void)abutment_thickness(abutment.vertices, crown_surface, ThicknessMethod::PointToSurface,
+                                        std::vector<int>{-1}),
+               InputError);
+  ThicknessField short_field;
+  EXPECT_THROW(update_abutment_thickness(short_field, moved, crown_surface, changed), InputError);
+  EXPECT_THROW((void)crown_thickness(crown, TriMesh{}), InputError);
+}
+
+TEST(Thickness, SummaryByRegionWithTheMarginBandApart) {
+  ThicknessField f;
+  f.method = ThicknessMethod::NearestVertex;
+  //            axial:  in    in    below  above  |  occlusal: in   in   below | band: axial-in, occlusal-below | unmeasured
+  f.value = {1.2, 1.0, 0.7, 1.6, 1.8, 2.0, 1.2, 1.1, 1.0, std::numeric_limits<double>::quiet_NaN()};
+  RegionLabels labels;
+  using R = Region;
+  labels.region = {R::Axial, R::Axial, R::Axial, R::Axial, R::Occlusal, R::Occlusal, R::Occlusal,
+                   R::Axial, R::Occlusal, R::Axial};
+  labels.in_margin_band = {0, 0, 0, 0, 0, 0, 0, 1, 1, 0};
+
+  const ThicknessReport r = summarize(f, labels);
+  EXPECT_EQ(r.method, ThicknessMethod::NearestVertex);
+  EXPECT_EQ(r.axial.count, 4);
+  EXPECT_DOUBLE_EQ(r.axial.min, 0.7);
+  EXPECT_DOUBLE_EQ(r.axial.max, 1.6);
+  EXPECT_DOUBLE_EQ(r.axial.mean, (1.2 + 1.0 + 0.7 + 1.6) / 4);
+  EXPECT_DOUBLE_EQ(r.axial.in_range_fraction, 0.5);
+  EXPECT_EQ(r.axial.below, 1);
+  EXPECT_EQ(r.axial.above, 1);
+  EXPECT_EQ(r.axial.worst, (std::vector<int>{2, 3}));  // 0.3 below before 0.1 above
+
+  EXPECT_EQ(r.occlusal.count, 3);
+  EXPECT_DOUBLE_EQ(r.occlusal.min, 1.2);
+  EXPECT_DOUBLE_EQ(r.occlusal.max, 2.0);
+  EXPECT_NEAR(r.occlusal.in_range_fraction, 2.0 / 3.0, 1e-15);
+  EXPECT_EQ(r.occlusal.below, 1);
+  EXPECT_EQ(r.occlusal.above, 0);
+  EXPECT_EQ(r.occlusal.worst, (std::vector<int>{6}));
+
+  EXPECT_EQ(r.margin.count, 2);
+  EXPECT_EQ(r.margin_excluded, 2);
+  EXPECT_DOUBLE_EQ(r.margin.in_range_fraction, 0.5);  // 1.1 in the axial range, 1.0 below the occlusal one
+  EXPECT_EQ(r.margin.below, 1);
+  EXPECT_EQ(r.margin.worst, (std::vector<int>{8}));
+  EXPECT_FALSE(r.all_in_range);
+
+  // worst_count caps the list; in-range values only make all_in_range true.
+  EXPECT_EQ(summarize(f, labels, {}, 1).axial.worst, (std::vector<int>{2}));
+  ThicknessField good = f;
+  good.value[2] = 1.0;
+  good.value[3] = 1.5;
+  good.value[6] = 1.5;
+  const ThicknessReport ok = summarize(good, labels);
+  EXPECT_TRUE(ok.all_in_range);  // the margin band's 1.0 (occlusal, below) does not count
+  EXPECT_TRUE(ok.axial.worst.empty());
+  EXPECT_DOUBLE_EQ(ok.axial.in_range_fraction, 1.0);
+
+  // Custom ranges; an empty region reports zeros and a fraction of 1.
+  ThicknessRanges wide;
+  wide.axial = {0.0, 3.0};
+  wide.occlusal = {0.0, 3.0};
+  EXPECT_TRUE(summarize(f, labels, wide).all_in_range);
+  RegionLabels no_band = labels;
+  no_band.in_margin_band.clear();
+  const ThicknessReport nb = summarize(f, no_band);
+  EXPECT_EQ(nb.margin.count, 0);
+  EXPECT_DOUBLE_EQ(nb.margin.in_range_fraction, 1.0);
+  EXPECT_EQ(nb.axial.count + nb.occlusal.count, 9);
+}
+
+TEST(Thickness, RangesAndBadInput) {
+  const ThicknessRanges d;
+  EXPECT_DOUBLE_EQ(d.of(Region::Axial).lo, 1.0);
+  EXPECT_DOUBLE_EQ(d.of(Region::Axial).hi, 1.5);
+  EXPECT_DOUBLE_EQ(d.of(Region::Occlusal).lo, 1.5);
+  EXPECT_DOUBLE_EQ(d.of(Region::Occlusal).hi, 2.0);
+  EXPECT_NO_THROW(d.validate());
+  EXPECT_TRUE(d.axial.contains(1.0));
+  EXPECT_TRUE(d.axial.contains(1.5));
+  EXPECT_FALSE(d.axial.contains(1.5000001));
+
+  ThicknessField f;
+  f.value = {1.2};
+  RegionLabels labels{{Region::Axial}, {0}};
+  auto bad = [&](ThicknessRange axial, ThicknessRange occlusal) {
+    ThicknessRanges r;
+    r.axial = axial;
+    r.occlusal = occlusal;
+    EXPECT_THROW(r.validate(), InputError);
+    EXPECT_THROW((void)summarize(f, labels, r), InputError);
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  bad({1.6, 1.5}, {1.5, 2.0});
+  bad({1.0, 1.5}, {2.1, 2.0});
+  bad({nan, 1.5}, {1.5, 2.0});
+  bad({1.0, inf}, {1.5, 2.0});
+  bad({-0.5, 1.5}, {1.5, 2.0});
+  bad({1.0, 1.5}, {-2.0, -1.0});
+
+  EXPECT_THROW((void)summarize(f, RegionLabels{{Region::Axial, Region::Axial}, {}}, {}), InputError);
+  EXPECT_THROW((void)summarize(f, RegionLabels{{Region::Axial}, {0, 1}}, {}), InputError);
+  EXPECT_THROW((void)summarize(f, labels, {}, -1), InputError);
+  EXPECT_STREQ(to_string(ThicknessMethod::PointToSurface), "point-to-surface");
+  EXPECT_STREQ(to_string(ThicknessMethod::NearestVertex), "nearest-vertex");
+}
