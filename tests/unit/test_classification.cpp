@@ -1,0 +1,119 @@
+#include <crownlink/core/exceptions.h>
+#include <crownlink/frame/classification.h>
+#include <crownlink/mesh/mesh_topology.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "test_helpers.h"
+#include "test_helpers_frame.h"
+
+using namespace crownlink;
+
+namespace {
+LocalBox box_of(const TriMesh& m, const LocalFrame& f) {
+  LocalBox b{Vec3::Constant(1e300), Vec3::Constant(-1e300)};
+  for (const Vec3& v : m.vertices) {
+    b.min = b.min.cwiseMin(f.to_local(v));
+    b.max = b.max.cwiseMax(f.to_local(v));
+  }
+  return b;
+}
+}  // namespace
+
+TEST(Classification, OpenCubeShellHasExactCounts) {
+  // Cube [−1,1]³ without its bottom, 4×4 quads per face, O at the centre. Every vertex leaves the box
+  // through its own face, and the top face owns its rim: occlusal = the 5×5 top vertices. Vertices:
+  // 98 on the closed cube minus the bottom's 9 interior ones = 89.
+  const TriMesh m = test::open_box({-1, -1, -1}, {1, 1, 1}, 4);
+  const MeshTopology t(m);
+  ASSERT_EQ(m.num_vertices(), 89);
+  ASSERT_EQ(t.boundary_loops().size(), 1u);
+  LocalFrame f;
+  ClassifyOptions o;
+  o.margin_band = 0.75;  // the rings at z = −1 and −0.5: 2 × 16 vertices
+  const RegionLabels l = classify_regions(m, t, f, box_of(m, f), o);
+  const RegionCounts c = count_regions(l);
+  EXPECT_EQ(c.occlusal, 25);
+  EXPECT_EQ(c.axial, 64);
+  EXPECT_EQ(c.margin, 32);
+  for (int v = 0; v < m.num_vertices(); ++v) {
+    EXPECT_EQ(l.region[v] == Region::Occlusal, m.vertices[v].z() == 1.0) << v;
+    EXPECT_EQ(l.in_margin_band[v] != 0, m.vertices[v].z() <= -0.5) << v;
+  }
+}
+
+TEST(Classification, FrameIsUsedNotWorldAxes) {
+  // The same shell rotated and moved, with the frame rotated along: identical labels.
+  const TriMesh m0 = test::open_box({-1, -1, -1}, {1, 1, 1}, 4);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  const Vec3 tr(5, -3, 2);
+  const TriMesh m = test::transformed(m0, R, tr);
+  LocalFrame f{tr, R.col(0), R.col(1), R.col(2)};
+  const RegionLabels l = classify_regions(m, MeshTopology(m), f, box_of(m, f));
+  for (int v = 0; v < m.num_vertices(); ++v) EXPECT_EQ(l.region[v] == Region::Occlusal, m0.vertices[v].z() == 1.0);
+}
+
+TEST(Classification, HemisphereFollowsTheRayRule) {
+  // Dome of radius 1 over O: box [−1,1]²×[0,1]. The ray through polar angle θ, azimuth φ leaves through
+  // the top when cos θ ≥ sin θ·max(|cos φ|, |sin φ|).
+  const TriMesh m = test::hemisphere(1.0, 24, 64);
+  LocalFrame f;
+  const LocalBox b = box_of(m, f);
+  const RegionLabels l = classify_regions(m, MeshTopology(m), f, b);
+  int occlusal = 0;
+  for (int v = 0; v < m.num_vertices(); ++v) {
+    const Vec3& p = m.vertices[v];
+    const double lateral = std::max(std::abs(p.x()) / b.max.x(), std::abs(p.y()) / b.max.y());
+    const bool expect = p.z() > 0 && p.z() / b.max.z() >= lateral * (1 - 1e-12);
+    EXPECT_EQ(l.region[v] == Region::Occlusal, expect) << p.transpose();
+    occlusal += expect;
+  }
+  EXPECT_GT(occlusal, 0);
+  EXPECT_LT(occlusal, m.num_vertices());
+}
+
+TEST(Classification, SinglePointsAndEdgeCases) {
+  const LocalBox b{{-1, -1, -1}, {1, 1, 1}};
+  EXPECT_EQ(classify_local_point({0.5, 0.0, 0.9}, b), Region::Occlusal);
+  EXPECT_EQ(classify_local_point({0.9, 0.0, 0.5}, b), Region::Axial);
+  EXPECT_EQ(classify_local_point({0.5, 0.5, 0.5}, b), Region::Occlusal);  // through the top corner: a tie
+  EXPECT_EQ(classify_local_point({0.0, 0.0, -0.5}, b), Region::Axial);    // straight down
+  EXPECT_EQ(classify_local_point({0.0, 0.0, 0.0}, b), Region::Axial);     // at O (documented choice)
+  // O outside the box (box in x from 1 to 3): the first exit beyond the vertex decides.
+  const LocalBox side{{1, -1, -1}, {3, 1, 1}};
+  EXPECT_EQ(classify_local_point({2.0, 0.0, 0.9}, side), Region::Occlusal);  // t_x = 1.5 > t_z = 1.11
+  EXPECT_EQ(classify_local_point({2.9, 0.0, 0.5}, side), Region::Axial);     // t_x = 1.03 < t_z = 2
+}
+
+TEST(Classification, FlatBoxAndBadOptionsAreInputErrors) {
+  const TriMesh m = test::grid(2.0, 4);
+  const MeshTopology t(m);
+  LocalFrame f;
+  EXPECT_THROW((void)classify_regions(m, t, f, box_of(m, f)), InputError);
+  const TriMesh s = test::hemisphere(1.0, 4, 8);
+  ClassifyOptions o;
+  o.margin_band = -1;
+  EXPECT_THROW((void)classify_regions(s, MeshTopology(s), f, box_of(s, f), o), InputError);
+  EXPECT_THROW((void)classify_regions(s, t, f, box_of(s, f)), InputError);  // topology of another mesh
+}
+
+TEST(Classification, ClosedMeshHasNoMarginBand) {
+  const TriMesh m = test::icosphere(1.0, 2);
+  LocalFrame f;
+  const RegionCounts c = count_regions(classify_regions(m, MeshTopology(m), f, box_of(m, f)));
+  EXPECT_EQ(c.margin, 0);
+  EXPECT_EQ(c.occlusal + c.axial, m.num_vertices());
+}
+
+TEST(Classification, DistanceToMarginPolylineIsExact) {
+  // Hemisphere margin is the circle r = 2 at z = 0 (polygon of 64 sides); the pole is √(4 + 4) away from
+  // every polygon vertex, slightly less from an edge midpoint (radius 2·cos(π/64)).
+  const TriMesh m = test::hemisphere(2.0, 8, 64);
+  const MeshTopology t(m);
+  const auto d = distance_to_margin(m, t);
+  const double rc = 2.0 * std::cos(M_PI / 64);
+  EXPECT_NEAR(d[0], std::sqrt(rc * rc + 4.0), 1e-12);
+  for (int v : t.boundary_loops().front()) EXPECT_EQ(d[v], 0.0);
+}
