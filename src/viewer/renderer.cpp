@@ -225,19 +225,19 @@ void Renderer::init(const std::string& shader_dir) {
   ready_ = true;
 }
 
-void Renderer::begin_frame(const Camera& camera, const glm::vec4& clear_color) {
+void Renderer::begin_frame(const Camera& camera, const glm::vec4& clear_color, int x, int y) {
   width_ = camera.width();
   height_ = camera.height();
   view_ = camera.view_matrix();
   proj_ = camera.projection_matrix();
   ortho_ = camera.projection() == Projection::Orthographic;
-  glViewport(0, 0, width_, height_);
   glDisable(GL_SCISSOR_TEST);
   glDepthMask(GL_TRUE);
   glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   glClearColor(clear_color.r, clear_color.g, clear_color.b, clear_color.a);
   glClearDepth(1.0);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glViewport(x, y, width_, height_);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LEQUAL);
   glDisable(GL_CULL_FACE);

@@ -95,8 +95,9 @@ class Renderer {
   void init(const std::string& shader_dir);
   [[nodiscard]] bool ready() const { return ready_; }
 
-  /// Sets the viewport to the camera's size and clears colour and depth.
-  void begin_frame(const Camera& camera, const glm::vec4& clear_color);
+  /// Clears the whole framebuffer (colour and depth) and sets the GL viewport to the camera's size with
+  /// its lower-left corner at (x, y) framebuffer pixels (the 3D view between the panels).
+  void begin_frame(const Camera& camera, const glm::vec4& clear_color, int x = 0, int y = 0);
   /// Draws a mesh. Translucent meshes write depth in a first pass so that only their front layer is
   /// blended (draw opaque meshes first).
   void draw_mesh(const GpuMesh& mesh, const MeshStyle& style);
