@@ -1,11 +1,15 @@
 #include <crownlink/core/exceptions.h>
+#include <crownlink/frame/auto_landmarks.h>
 #include <crownlink/frame/sef.h>
+#include <crownlink/geometry/edge_geodesic.h>
+#include <crownlink/mesh/mesh_io.h>
 #include <crownlink/mesh/mesh_topology.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "test_helpers.h"
@@ -106,4 +110,64 @@ TEST(Sef, ClosestSurfacePointOnABox) {
   const auto [q, g] = closest_surface_point(m, Vec3(3, 3, 3));  // nearest is the corner
   EXPECT_NEAR((q - Vec3(2, 2, 2)).norm(), 0.0, 1e-12);
   (void)g;
+}
+
+TEST(SefRealCrowns, DefaultCriterionLandsCloserToTheFeatureThanRawCurvature) {
+  // The measurement behind SefOptions::criterion (docs/algorithms/frame.md). Reference feature: the
+  // extreme vertex along ±buccolingual / ±mesiodistal (the height of contour and the contact
+  // convexity, from auto_landmarks without refinement). Clicks: 10 random vertices within 1.5 mm
+  // (geodesic) of it. Error: distance from the pick to the reference.
+  const auto crowns = test::shared_crowns();
+  if (crowns.empty()) GTEST_SKIP() << "no real crowns: " << CROWNLINK_SHARED_DIR << "/teeth is absent";
+  struct Criterion {
+    const char* name;
+    SefCriterion c;
+    double smoothing;
+  };
+  const Criterion criteria[] = {{"raw-gaussian", SefCriterion::RawGaussian, 0.6},
+                                {"smoothed-gaussian r=0.6", SefCriterion::SmoothedGaussian, 0.6},
+                                {"smoothed-gaussian r=1.0", SefCriterion::SmoothedGaussian, 1.0},
+                                {"normal-peak", SefCriterion::NormalPeak, 0.6}};
+  std::vector<double> total(std::size(criteria), 0.0);
+  int features = 0;
+  double click_total = 0;
+  std::mt19937_64 rng(5);
+  for (const std::string& path : crowns) {
+    const TriMesh m = read_mesh(path).mesh;
+    const MeshTopology t(m);
+    const GaussianCurvature g = gaussian_curvature(m, t);
+    AutoOptions ao;
+    ao.refine = false;
+    const AutoLandmarks al = auto_landmarks(m, t, ao);
+    EdgeGeodesic geodesic(m, t);
+    std::printf("%s\n", path.c_str());
+    for (int i = 0; i < 4; ++i) {
+      const int ref = al.picks[i].vertex;
+      const auto disc = geodesic.ball({{ref, 0.0}}, 1.5);
+      std::vector<int> clicks;
+      for (int k = 0; k < 10; ++k) clicks.push_back(disc[rng() % disc.size()].first);
+      double click_error = 0;
+      for (int v : clicks) click_error += (m.vertices[v] - m.vertices[ref]).norm();
+      click_total += click_error / clicks.size();
+      std::printf("  %s: click itself %.2f mm", Landmarks::name(i), click_error / clicks.size());
+      for (size_t c = 0; c < std::size(criteria); ++c) {
+        SefOptions o;
+        o.criterion = criteria[c].c;
+        o.smoothing_radius = criteria[c].smoothing;
+        double sum = 0;
+        for (int v : clicks) sum += (pick_feature(m, t, g, m.vertices[v], o).point - m.vertices[ref]).norm();
+        total[c] += sum / clicks.size();
+        std::printf("  %s %.2f mm", criteria[c].name, sum / clicks.size());
+      }
+      std::printf("\n");
+      ++features;
+    }
+  }
+  std::printf("mean over %d features: click itself %.2f mm", features, click_total / features);
+  for (size_t c = 0; c < std::size(criteria); ++c) std::printf("  %s %.2f mm", criteria[c].name, total[c] / features);
+  std::printf("\n");
+  EXPECT_EQ(SefOptions{}.criterion, SefCriterion::NormalPeak);
+  EXPECT_LT(total[3], total[0]);  // normal-peak beats the paper's raw |K|
+  EXPECT_LT(total[3], total[1]);
+  EXPECT_LT(total[3], total[2]);
 }
