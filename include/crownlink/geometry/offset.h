@@ -1,0 +1,30 @@
+#pragma once
+/// @file offset.h
+/// Offset of a surface along its unit vertex normals (pipeline step 8: the inner crown is the abutment
+/// offset outward by the cement gap, 0.05 mm). Same connectivity; positive distances move outward (along
+/// the normals of counter-clockwise faces). For small distances compared with the curvature radius and
+/// the edge lengths the result stays free of fold-overs; that is why |distance| is limited to 1 mm.
+#include <crownlink/geometry/vertex_normals.h>
+#include <crownlink/mesh/tri_mesh.h>
+
+#include <span>
+#include <vector>
+
+namespace crownlink {
+
+/// Largest |distance| (mm) accepted by the offsets.
+inline constexpr double kMaxOffsetDistance = 1.0;
+
+/// The mesh with every vertex moved by distance·n(v) (mm); faces copied. A vertex without a normal (no
+/// non-degenerate incident face) stays where it is.
+/// @throws InputError when distance is not finite or |distance| > 1 mm, or a face index is out of range.
+[[nodiscard]] TriMesh offset_along_normals(const TriMesh& mesh, double distance,
+                                           NormalWeighting weighting = NormalWeighting::Angle);
+
+/// The offset positions only (no TriMesh copy): positions[v] + distance·n(v).
+/// @throws InputError as above.
+[[nodiscard]] std::vector<Vec3> offset_along_normals(std::span<const Vec3> positions, std::span<const Triangle> faces,
+                                                     double distance,
+                                                     NormalWeighting weighting = NormalWeighting::Angle);
+
+}  // namespace crownlink

@@ -1,0 +1,257 @@
+#include <crownlink/core/exceptions.h>
+#include <crownlink/deform/dmffd.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace crownlink {
+
+namespace {
+
+bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+
+// Dot product of two short arrays with four independent accumulators (keeps the FMA pipeline busy
+// without -ffast-math reassociation).
+inline double dot(const double* a, const double* b, int n) {
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    s0 += a[i] * b[i];
+    s1 += a[i + 1] * b[i + 1];
+    s2 += a[i + 2] * b[i + 2];
+    s3 += a[i + 3] * b[i + 3];
+  }
+  for (; i < n; ++i) s0 += a[i] * b[i];
+  return (s0 + s1) + (s2 + s3);
+}
+
+// Truncated pseudo-inverse of a symmetric positive semi-definite matrix A (n×n) by a self-adjoint
+// eigen-decomposition: eigenvalues λ <= max(reg, n·ε)·λ_max are dropped (treated as exact zeros).
+struct TruncatedPinv {
+  Eigen::MatrixXd v;    // n × rank kept eigenvectors
+  Eigen::VectorXd inv;  // rank: 1/λ
+  int rank = 0;
+
+  TruncatedPinv(const Eigen::MatrixXd& a, double reg) {
+    const Eigen::Index n = a.rows();
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(a);
+    if (es.info() != Eigen::Success) throw SolveError("DMFFD: the eigen-decomposition of the handle system failed");
+    const Eigen::VectorXd& lambda = es.eigenvalues();  // ascending
+    const double lmax = lambda(n - 1);
+    if (!std::isfinite(lmax)) throw SolveError("DMFFD: the handle system is not finite");
+    if (!(lmax > 0.0)) return;
+    const double thr = std::max(reg, static_cast<double>(n) * std::numeric_limits<double>::epsilon()) * lmax;
+    Eigen::Index first = 0;
+    while (first < n && !(lambda(first) > thr)) ++first;
+    rank = static_cast<int>(n - first);
+    v = es.eigenvectors().rightCols(rank);
+    inv = lambda.tail(rank).cwiseInverse();
+  }
+  // A⁺ r (r: n × 3).
+  [[nodiscard]] Eigen::MatrixXd solve(const Eigen::MatrixXd& r) const {
+    if (rank == 0) return Eigen::MatrixXd::Zero(r.rows(), r.cols());
+    return v * (inv.asDiagonal() * (v.transpose() * r));
+  }
+};
+
+}  // namespace
+
+Dmffd::Dmffd(BernsteinLattice lattice, std::span<const Vec3> points, const DmffdOptions& options)
+    : lattice_(std::move(lattice)), options_(options) {
+  if (!std::isfinite(options.regularization) || options.regularization < 0.0 || options.regularization >= 1.0)
+    throw InputError("DMFFD: regularization must be in [0, 1), got " + std::to_string(options.regularization));
+  deg_ = lattice_.cells();
+  stride_ = deg_[0] + deg_[1] + deg_[2] + 3;
+  const size_t n = points.size();
+  basis_.assign(n * static_cast<size_t>(stride_), 0.0);
+  params_.resize(n);
+  frozen_.assign(n, 0);
+  constexpr double tol = 1e-9;
+  for (size_t v = 0; v < n; ++v) {
+    if (!finite(points[v])) throw InputError("DMFFD: point " + std::to_string(v) + " is not finite");
+    const Vec3 stu = lattice_.parameters(points[v]);  // Eq. 4.2
+    params_[v] = stu;
+    const bool outside = (stu.array() < -tol).any() || (stu.array() > 1.0 + tol).any();
+    if (outside) {
+      if (!options.freeze_outside)
+        throw InputError("DMFFD: point " + std::to_string(v) +
+                         " lies outside the lattice box; enlarge the box or its padding");
+      frozen_[v] = 1;
+      continue;  // zero weights: never moves
+    }
+    double* b = basis_.data() + v * static_cast<size_t>(stride_);
+    bernstein_values(deg_[0], stu.x(), b);
+    bernstein_values(deg_[1], stu.y(), b + deg_[0] + 1);
+    bernstein_values(deg_[2], stu.z(), b + deg_[0] + deg_[1] + 2);
+  }
+  rest_ = lattice_.rest_control_points();
+}
+
+DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displacements, std::vector<Vec3>& points) {
+  if (handles.size() != displacements.size())
+    throw InputError("DMFFD: " + std::to_string(handles.size()) + " handles but " +
+                     std::to_string(displacements.size()) + " displacements");
+  if (points.size() != params_.size())
+    throw InputError("DMFFD: " + std::to_string(points.size()) + " points passed, " +
+                     std::to_string(params_.size()) + " bound");
+  const int nv = num_points();
+  for (size_t a = 0; a < handles.size(); ++a) {
+    if (handles[a] < 0 || handles[a] >= nv)
+      throw InputError("DMFFD: handle " + std::to_string(handles[a]) + " is not a bound point (0.." +
+                       std::to_string(nv - 1) + ")");
+    if (!finite(displacements[a])) throw InputError("DMFFD: the displacement of handle " + std::to_string(a) + " is not finite");
+  }
+  DragResult result;
+  const int k = static_cast<int>(handles.size());
+  result.handles = k;
+  if (k == 0) return result;
+
+  const int sx = deg_[0] + 1, sy = deg_[1] + 1, sz = deg_[2] + 1, st = stride_;
+  const int np = lattice_.num_control_points();
+  hbasis_.resize(static_cast<size_t>(k) * st);
+  for (int a = 0; a < k; ++a)
+    std::copy_n(basis_.data() + static_cast<size_t>(handles[a]) * st, st, hbasis_.data() + static_cast<size_t>(a) * st);
+  const double* hb = hbasis_.data();
+
+  Eigen::MatrixXd dv(k, 3);
+  for (int a = 0; a < k; ++a) dv.row(a) = displacements[a].transpose();
+
+  std::vector<Vec3>& dp = dp_;
+  dp.assign(static_cast<size_t>(np), Vec3::Zero());
+  Eigen::MatrixXd achieved;
+  bool kernel_route = false;
+  if (k <= np) {
+    // G = B_h B_hᵀ from the separable kernel K(a,b) = Π_axis Σ_i b_i(s_a) b_i(s_b).
+    Eigen::MatrixXd g(k, k);
+    for (int a = 0; a < k; ++a) {
+      const double* ha = hb + static_cast<size_t>(a) * st;
+      for (int b = 0; b <= a; ++b) {
+        const double* hq = hb + static_cast<size_t>(b) * st;
+        g(a, b) = g(b, a) = dot(ha, hq, sx) * dot(ha + sx, hq + sx, sy) * dot(ha + sx + sy, hq + sx + sy, sz);
+      }
+    }
+    const TruncatedPinv gp(g, options_.regularization);
+    result.rank = gp.rank;
+    Eigen::MatrixXd y = gp.solve(dv);  // y = G⁺ ΔV_h
+    y += gp.solve(dv - g * y);          // one step of iterative refinement
+    achieved = g * y;
+    y_.resize(static_cast<size_t>(k) * 3);
+    for (int a = 0; a < k; ++a)
+      for (int c = 0; c < 3; ++c) y_[static_cast<size_t>(a) * 3 + c] = y(a, c);
+    // ΔP = B_hᵀ y (Eq. 4.5 through the closed form).
+    for (int a = 0; a < k; ++a) {
+      const double* h = hb + static_cast<size_t>(a) * st;
+      const Vec3 ya(y(a, 0), y(a, 1), y(a, 2));
+      Vec3* d = dp.data();
+      for (int kk = 0; kk < sz; ++kk)
+        for (int j = 0; j < sy; ++j) {
+          const Vec3 w = (h[sx + sy + kk] * h[sx + j]) * ya;
+          for (int i = 0; i < sx; ++i) *d++ += h[i] * w;
+        }
+    }
+    // Points: the kernel route costs ~k·(stride+8) per point, the ΔP route ~3·#P.
+    const long kernel_cost = static_cast<long>(k) * (st + 8);
+    const long eval_cost = 3L * (np + sy * sz + sz);
+    kernel_route = kernel_cost <= eval_cost;
+  } else {
+    // More handles than control points: ΔP = B_h⁺ ΔV_h = (B_hᵀ B_h)⁺ B_hᵀ ΔV_h, the #P-sized side.
+    Eigen::MatrixXd bh(k, np);
+    for (int a = 0; a < k; ++a) {
+      const double* h = hb + static_cast<size_t>(a) * st;
+      int q = 0;
+      for (int kk = 0; kk < sz; ++kk)
+        for (int j = 0; j < sy; ++j) {
+          const double w = h[sx + sy + kk] * h[sx + j];
+          for (int i = 0; i < sx; ++i) bh(a, q++) = h[i] * w;
+        }
+    }
+    // Rank-revealing complete orthogonal decomposition of B_h itself (not of B_hᵀ B_h, which would square
+    // its condition number): the minimum-norm least-squares solution, pivots |R_ii| <= sqrt(thr)·|R_00|
+    // treated as zero (the same truncation as σ <= sqrt(thr)·σ_max up to the pivoting's factor).
+    const double dim = static_cast<double>(np);
+    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod;
+    cod.setThreshold(std::sqrt(std::max(options_.regularization, dim * std::numeric_limits<double>::epsilon())));
+    cod.compute(bh);
+    result.rank = static_cast<int>(cod.rank());
+    const Eigen::MatrixXd x = result.rank > 0 ? Eigen::MatrixXd(cod.solve(dv)) : Eigen::MatrixXd::Zero(np, 3);
+    if (!x.allFinite()) throw SolveError("DMFFD: the least-squares solve of the handle system is not finite");
+    achieved = bh * x;
+    for (int q = 0; q < np; ++q) dp[static_cast<size_t>(q)] = x.row(q).transpose();
+  }
+  for (int a = 0; a < k; ++a)
+    result.max_handle_error = std::max(result.max_handle_error, (achieved.row(a) - dv.row(a)).norm());
+  lattice_.add_to_control_points(dp);  // P = P + ΔP
+  if (result.rank == 0) return result;
+
+  const double* basis = basis_.data();
+  if (kernel_route) {
+    // ΔV(v) = Σ_q K(v, q) y_q.
+    const double* yv = y_.data();
+    for (int v = 0; v < nv; ++v) {
+      if (frozen_[static_cast<size_t>(v)]) continue;
+      const double* b = basis + static_cast<size_t>(v) * st;
+      double d0 = 0.0, d1 = 0.0, d2 = 0.0;
+      for (int a = 0; a < k; ++a) {
+        const double* h = hb + static_cast<size_t>(a) * st;
+        const double w = dot(b, h, sx) * dot(b + sx, h + sx, sy) * dot(b + sx + sy, h + sx + sy, sz);
+        d0 += w * yv[3 * a];
+        d1 += w * yv[3 * a + 1];
+        d2 += w * yv[3 * a + 2];
+      }
+      points[static_cast<size_t>(v)] += Vec3(d0, d1, d2);
+    }
+  } else {
+    // ΔV(v) = B_v ΔP, Eq. 4.4 applied to ΔP, summed axis by axis.
+    for (int v = 0; v < nv; ++v) {
+      if (frozen_[static_cast<size_t>(v)]) continue;
+      const double* bx = basis + static_cast<size_t>(v) * st;
+      const double* by = bx + sx;
+      const double* bz = by + sy;
+      const Vec3* d = dp.data();
+      double a0 = 0.0, a1 = 0.0, a2 = 0.0;
+      for (int kk = 0; kk < sz; ++kk) {
+        double c0 = 0.0, c1 = 0.0, c2 = 0.0;
+        for (int j = 0; j < sy; ++j) {
+          double r0 = 0.0, r1 = 0.0, r2 = 0.0;
+          for (int i = 0; i < sx; ++i, ++d) {
+            r0 += bx[i] * d->x();
+            r1 += bx[i] * d->y();
+            r2 += bx[i] * d->z();
+          }
+          c0 += by[j] * r0;
+          c1 += by[j] * r1;
+          c2 += by[j] * r2;
+        }
+        a0 += bz[kk] * c0;
+        a1 += bz[kk] * c1;
+        a2 += bz[kk] * c2;
+      }
+      points[static_cast<size_t>(v)] += Vec3(a0, a1, a2);
+    }
+  }
+  return result;
+}
+
+Vec3 Dmffd::displacement(int i) const {
+  assert(i >= 0 && i < num_points());
+  if (frozen_[static_cast<size_t>(i)]) return Vec3::Zero();
+  const int sx = deg_[0] + 1, sy = deg_[1] + 1, sz = deg_[2] + 1;
+  const double* bx = basis_.data() + static_cast<size_t>(i) * stride_;
+  const double* by = bx + sx;
+  const double* bz = by + sy;
+  const std::vector<Vec3>& p = lattice_.control_points();
+  Vec3 out = Vec3::Zero();
+  size_t q = 0;
+  for (int kk = 0; kk < sz; ++kk)
+    for (int j = 0; j < sy; ++j)
+      for (int ii = 0; ii < sx; ++ii, ++q) out += (bx[ii] * by[j] * bz[kk]) * (p[q] - rest_[q]);
+  return out;
+}
+
+}  // namespace crownlink

@@ -1,0 +1,61 @@
+// Offset along vertex normals (the inner crown: abutment + cement gap).
+#include <crownlink/core/exceptions.h>
+#include <crownlink/geometry/offset.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "test_helpers.h"
+
+namespace crownlink {
+namespace {
+
+TEST(Offset, IcosphereByCementGapIsExactlyConcentric) {
+  // One subdivision: every vertex normal is radial by symmetry, so the offset is exact.
+  const Vec3 c(0.3, 0.2, -1.0);
+  const double r = 4.0;
+  const TriMesh s = test::icosphere(r, 1, c);
+  for (auto w : {NormalWeighting::Angle, NormalWeighting::Area}) {
+    const TriMesh o = offset_along_normals(s, 0.05, w);
+    EXPECT_EQ(o.faces, s.faces);
+    ASSERT_EQ(o.vertices.size(), s.vertices.size());
+    for (const Vec3& p : o.vertices) EXPECT_NEAR((p - c).norm(), r + 0.05, 1e-12);
+  }
+  const TriMesh in = offset_along_normals(s, -0.05);
+  for (const Vec3& p : in.vertices) EXPECT_NEAR((p - c).norm(), r - 0.05, 1e-12);
+}
+
+TEST(Offset, FineIcosphereWithinTheNormalAngleBound) {
+  // 2562 vertices whose normals are up to a few mrad off radial (θ): the offset point is at
+  // |v + d n − c| = sqrt((r + d cos θ)² + (d sin θ)²), within d(1 − cos θ) of r + d (a few 1e-7 mm).
+  const Vec3 c(0.3, 0.2, -1.0);
+  const double r = 4.0, d = 0.05;
+  const TriMesh s = test::icosphere(r, 4, c);
+  const std::vector<Vec3> n = vertex_normals(s);
+  const TriMesh o = offset_along_normals(s, d);
+  for (size_t v = 0; v < o.vertices.size(); ++v) {
+    const double cos_theta = n[v].dot((s.vertices[v] - c).normalized());
+    const double expected = std::sqrt(std::pow(r + d * cos_theta, 2) + d * d * (1 - cos_theta * cos_theta));
+    EXPECT_NEAR((o.vertices[v] - c).norm(), expected, 1e-12);
+    EXPECT_NEAR((o.vertices[v] - c).norm(), r + d, 2e-7);
+  }
+}
+
+TEST(Offset, PositionsOverloadAndPlane) {
+  const TriMesh g = test::grid(3.0, 5);
+  const std::vector<Vec3> p = offset_along_normals(g.vertices, g.faces, 0.2);
+  for (size_t v = 0; v < p.size(); ++v) EXPECT_LT((p[v] - g.vertices[v] - Vec3(0, 0, 0.2)).norm(), 1e-15);
+}
+
+TEST(Offset, InputErrors) {
+  const TriMesh s = test::icosphere(1.0, 1);
+  EXPECT_THROW((void)offset_along_normals(s, std::nan("")), InputError);
+  EXPECT_THROW((void)offset_along_normals(s, INFINITY), InputError);
+  EXPECT_THROW((void)offset_along_normals(s, 1.01), InputError);
+  EXPECT_THROW((void)offset_along_normals(s, -1.5), InputError);
+  EXPECT_NO_THROW((void)offset_along_normals(s, 1.0));
+}
+
+}  // namespace
+}  // namespace crownlink
