@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <thread>
 #include <unordered_map>
 #include <vector>
 
@@ -14,7 +15,21 @@ namespace crownlink::toothgen {
 
 namespace {
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+/// Runs body(i) for i in [0, n) on two threads (the machine budget). Every i writes only its own
+/// outputs, so the result does not depend on the scheduling.
+template <class Body>
+void parallel_for(int n, const Body& body) {
+  constexpr int kThreads = 2;
+  std::vector<std::thread> threads;
+  for (int t = 1; t < kThreads; ++t)
+    threads.emplace_back([&, t] {
+      for (int i = t; i < n; i += kThreads) body(i);
+    });
+  for (int i = 0; i < n; i += kThreads) body(i);
+  for (std::thread& th : threads) th.join();
 }
+}  // namespace
 
 // ---- CrownSurface -------------------------------------------------------------------------------------
 
@@ -72,6 +87,29 @@ Vec3 CrownSurface::project(const Vec3& p) const {
   return on_ray(d / r, r);
 }
 
+Vec3 CrownSurface::gradient(const Vec3& p) const {
+  constexpr double h = 1e-5;
+  Vec3 g;
+  for (int a = 0; a < 3; ++a) {
+    Vec3 q = p, r = p;
+    q[a] += h;
+    r[a] -= h;
+    g[a] = (shape_.field(q) - shape_.field(r)) / (2.0 * h);
+  }
+  return g;
+}
+
+Vec3 CrownSurface::project_along_gradient(const Vec3& p) const {
+  Vec3 x = p;
+  for (int it = 0; it < 8; ++it) {
+    const double f = shape_.field(x);
+    if (std::abs(f) < 1e-11) break;
+    const Vec3 g = gradient(x);
+    x -= f * g / g.squaredNorm();
+  }
+  return x;
+}
+
 Vec3 CrownSurface::margin_point(double theta) const {
   const Vec3 origin(0.0, 0.0, shape_.margin_height(theta));
   const Vec3 dir(std::cos(theta), std::sin(theta), 0.0);
@@ -112,16 +150,16 @@ struct MeridianTable {
 };
 
 MeridianTable build_meridians(const CrownSurface& surface, int n_theta, int n_t) {
-  constexpr int kFine = 600;  // samples per meridian before resampling by arc length
+  constexpr int kFine = 400;  // samples per meridian before resampling by arc length
   MeridianTable table;
   table.n_theta = n_theta;
   table.n_t = n_t;
   table.psi.resize(static_cast<size_t>(n_theta) * n_t);
   table.points.resize(table.psi.size());
   table.length.resize(n_theta);
-  std::vector<double> fine_psi(kFine + 1), arc(kFine + 1);
-  std::vector<Vec3> fine(kFine + 1);
-  for (int i = 0; i < n_theta; ++i) {
+  parallel_for(n_theta, [&](int i) {
+    std::vector<double> fine_psi(kFine + 1), arc(kFine + 1);
+    std::vector<Vec3> fine(kFine + 1);
     const double th = table.theta(i);
     const double psi_max = surface.margin_polar_angle(th);
     double guess = 4.0;
@@ -141,7 +179,7 @@ MeridianTable build_meridians(const CrownSurface& surface, int n_theta, int n_t)
       table.psi[i * n_t + k] = fine_psi[j] + f * (fine_psi[j + 1] - fine_psi[j]);
       table.points[i * n_t + k] = fine[j] + f * (fine[j + 1] - fine[j]);
     }
-  }
+  });
   return table;
 }
 
@@ -322,10 +360,10 @@ void relax(const CrownSurface& surface, std::vector<Vec3>& x, const std::vector<
       const Vec3 n = (x[f[1]] - x[f[0]]).cross(x[f[2]] - x[f[0]]);
       for (int c : f) normal[c] += n;
     }
-    for (int v = 0; v < nv; ++v) {
+    parallel_for(nv, [&](int v) {
       if (on_margin[v]) {
         next[v] = x[v];
-        continue;
+        return;
       }
       Vec3 centroid = Vec3::Zero();
       for (int w : nbrs[v]) centroid += x[w];
@@ -333,8 +371,8 @@ void relax(const CrownSurface& surface, std::vector<Vec3>& x, const std::vector<
       const Vec3 n = normal[v].normalized();
       Vec3 move = centroid - x[v];
       move -= move.dot(n) * n;
-      next[v] = surface.project(x[v] + step * move);
-    }
+      next[v] = surface.project_along_gradient(x[v] + step * move);
+    });
     x.swap(next);
   }
 }
@@ -343,7 +381,7 @@ void relax(const CrownSurface& surface, std::vector<Vec3>& x, const std::vector<
 
 TriMesh mesh_crown(const ToothShape& shape, const MesherOptions& options, MesherReport* report) {
   const CrownSurface surface(shape);
-  const MeridianTable table = build_meridians(surface, 360, 256);
+  const MeridianTable table = build_meridians(surface, 240, 256);
 
   // Choose the edge length so the vertex count lands near the target (count ~ 1 / edge^2).
   double area_estimate = 0.0;

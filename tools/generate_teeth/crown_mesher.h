@@ -19,6 +19,11 @@ class CrownSurface {
   [[nodiscard]] Vec3 on_ray(const Vec3& dir, double guess) const;
   /// Central projection of p onto the surface.
   [[nodiscard]] Vec3 project(const Vec3& p) const;
+  /// Closest-point projection of p (near the surface) by Newton steps along the field gradient; unlike
+  /// the central projection it needs no star shape, so steep fissure walls do not fold the mesh.
+  [[nodiscard]] Vec3 project_along_gradient(const Vec3& p) const;
+  /// Field gradient by central differences.
+  [[nodiscard]] Vec3 gradient(const Vec3& p) const;
   /// The margin point at azimuth theta: the surface point at height margin_height(theta).
   [[nodiscard]] Vec3 margin_point(double theta) const;
   /// The first surface point on the ray origin + r * dir, r >= 0 (origin inside the crown).
@@ -43,8 +48,8 @@ class CrownSurface {
 
 struct MesherOptions {
   int target_vertices = 9000;   ///< the ring spacing is chosen to land within about 1 % of this
-  int relax_rounds = 6;         ///< rounds of (Delaunay flips + relaxation sweeps)
-  int sweeps_per_round = 6;     ///< tangential relaxation sweeps per round
+  int relax_rounds = 5;         ///< rounds of (Delaunay flips + relaxation sweeps)
+  int sweeps_per_round = 5;     ///< tangential relaxation sweeps per round
   double relax_step = 0.5;      ///< fraction of the move to the neighbour centroid per sweep
 };
 

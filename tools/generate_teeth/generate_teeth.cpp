@@ -9,6 +9,7 @@
 #include "tooth_shape.h"
 
 #include <Eigen/Geometry>
+#include <Eigen/Eigenvalues>
 #include <crownlink/core/exceptions.h>
 #include <crownlink/mesh/mesh_io.h>
 #include <crownlink/mesh/mesh_topology.h>
@@ -23,6 +24,8 @@
 
 namespace crownlink::toothgen {
 namespace {
+
+double g_vertex_scale = 1.0;  // --draft F: fewer vertices for quick looks while tuning shapes
 
 struct Landmarks {
   std::array<Vec3, 4> points;  // A, B, C, D: mesh vertices nearest the probed surface points
@@ -72,7 +75,7 @@ double angle_deg(const Vec3& a, const Vec3& b) {
 bool generate(const ToothSpec& spec, const std::filesystem::path& out_dir, const std::string& preview_dir) {
   const auto start = std::chrono::steady_clock::now();
   MesherOptions options;
-  options.target_vertices = spec.target_vertices;
+  options.target_vertices = static_cast<int>(spec.target_vertices * g_vertex_scale);
   MesherReport report;
   const TriMesh mesh = mesh_crown(*spec.shape, options, &report);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -91,6 +94,15 @@ bool generate(const ToothSpec& spec, const std::filesystem::path& out_dir, const
   }
   std::printf("  vertices on the analytic surface: max |field| %.2e mm (vertex %d at %s)\n", worst, worst_v,
               json_vec(mesh.vertices[worst_v]).c_str());
+  // Orientation against the analytic outward direction: every face normal must agree with the field
+  // gradient at its centroid.
+  const CrownSurface surface(*spec.shape);
+  int against_field = 0;
+  for (const Triangle& f : mesh.faces) {
+    const Vec3 &a = mesh.vertices[f[0]], &b = mesh.vertices[f[1]], &c = mesh.vertices[f[2]];
+    if ((b - a).cross(c - a).dot(surface.gradient((a + b + c) / 3.0)) <= 0.0) ++against_field;
+  }
+  std::printf("  faces whose normal disagrees with the outward field gradient: %d\n", against_field);
 
   const std::string stl = (out_dir / (spec.file_stem + ".stl")).string();
   write_stl(mesh, stl);
@@ -115,30 +127,59 @@ bool generate(const ToothSpec& spec, const std::filesystem::path& out_dir, const
 
   const bool ok = counts_ok && back.warnings.empty() && topology.boundary_loops().size() == 1 &&
                   facts.components == 1 && facts.euler == 1 && facts.non_manifold_edges == 0 &&
-                  facts.inconsistent_edges == 0 && facts.inward_faces == 0 && facts.enclosed_volume > 0.0;
+                  facts.inconsistent_edges == 0 && against_field == 0 && facts.enclosed_volume > 0.0;
   std::printf("  checks: %s\n", ok ? "all passed" : "FAILED");
 
   if (!preview_dir.empty()) {
     const std::string png = (std::filesystem::path(preview_dir) / ("teeth-" + spec.file_stem + ".png")).string();
     char title[256];
     std::snprintf(title, sizeof title, "%s (FDI %d)  %d vertices", spec.name.c_str(), spec.fdi, mesh.num_vertices());
-    render_preview(mesh, standard_views(), 300, title, png);
+    render_preview(mesh, standard_views(), 260, title, png);
     std::printf("  preview %s\n", png.c_str());
   }
   return ok;
 }
 
+/// Puts an open crown of unknown pose into a comparable pose: the margin loop's centroid at the origin,
+/// its plane normal (toward the crown's bulk) along +Z, then a turn by `azimuth` about Z.
+void orient_open_crown(TriMesh& mesh, double azimuth) {
+  const MeshTopology topology(mesh);
+  if (topology.boundary_loops().empty()) return;
+  const auto& loop = topology.boundary_loops().front();
+  Vec3 centre = Vec3::Zero();
+  for (int v : loop) centre += mesh.vertices[v];
+  centre /= static_cast<double>(loop.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (int v : loop) cov += (mesh.vertices[v] - centre) * (mesh.vertices[v] - centre).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Vec3 z = eig.eigenvectors().col(0);
+  Vec3 bulk = Vec3::Zero();
+  for (const Vec3& p : mesh.vertices) bulk += p;
+  bulk /= static_cast<double>(mesh.num_vertices());
+  if (z.dot(bulk - centre) < 0.0) z = -z;
+  const Vec3 x0 = eig.eigenvectors().col(2);
+  const Vec3 y0 = z.cross(x0);
+  const Vec3 x = std::cos(azimuth) * x0 + std::sin(azimuth) * y0, y = z.cross(x);
+  for (Vec3& p : mesh.vertices) {
+    const Vec3 d = p - centre;
+    p = Vec3(d.dot(x), d.dot(y), d.dot(z));
+  }
+}
+
 int run(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.size() == 3 && args[0] == "--render") {
-    const ReadResult r = read_mesh(args[1]);
-    render_preview(r.mesh, standard_views(), 300, std::filesystem::path(args[1]).filename().string(), args[2]);
+  if ((args.size() == 3 || args.size() == 4) && args[0] == "--render") {
+    ReadResult r = read_mesh(args[1]);
+    if (args.size() == 4) orient_open_crown(r.mesh, std::stod(args[3]) * std::numbers::pi / 180.0);
+    render_preview(r.mesh, standard_views(), 260, std::filesystem::path(args[1]).filename().string(), args[2]);
     return 0;
   }
   std::string out_dir, preview_dir, only;
   for (size_t i = 0; i < args.size(); ++i) {
     if (args[i] == "--preview" && i + 1 < args.size()) {
       preview_dir = args[++i];
+    } else if (args[i] == "--draft" && i + 1 < args.size()) {
+      g_vertex_scale = std::stod(args[++i]);
     } else if (args[i] == "--only" && i + 1 < args.size()) {
       only = args[++i];
     } else if (out_dir.empty() && args[i].rfind("--", 0) != 0) {

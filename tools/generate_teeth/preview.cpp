@@ -34,8 +34,8 @@ struct Canvas {
 };
 
 /// Renders one view into a (size x size) supersampled block of `canvas` at (ox, oy).
-void render_view(const TriMesh& mesh, const std::vector<Vec3>& normals, const PreviewView& view, const Vec3& centre,
-                 double scale, int size, int ox, int oy, Canvas& canvas) {
+void render_view(const TriMesh& mesh, const std::vector<Vec3>& normals, const std::vector<double>& cavity,
+                 const PreviewView& view, const Vec3& centre, double scale, int size, int ox, int oy, Canvas& canvas) {
   const Vec3 e = view.toward_camera.normalized();
   const Vec3 right = view.up.cross(e).normalized();
   const Vec3 up = e.cross(right);
@@ -47,6 +47,7 @@ void render_view(const TriMesh& mesh, const std::vector<Vec3>& normals, const Pr
   }
   std::vector<double> depth(static_cast<size_t>(size) * size, -std::numeric_limits<double>::infinity());
   std::vector<Vec3> pixel_normal(depth.size(), Vec3::Zero());
+  std::vector<double> pixel_cavity(depth.size(), 0.0);
   std::vector<char> inside(depth.size(), 0);
   for (const Triangle& f : mesh.faces) {
     const Eigen::Vector3d &a = screen[f[0]], &b = screen[f[1]], &c = screen[f[2]];
@@ -70,6 +71,7 @@ void render_view(const TriMesh& mesh, const std::vector<Vec3>& normals, const Pr
         if (z <= depth[i]) continue;
         depth[i] = z;
         pixel_normal[i] = w0 * normals[f[0]] + w1 * normals[f[1]] + w2 * normals[f[2]];
+        pixel_cavity[i] = w0 * cavity[f[0]] + w1 * cavity[f[1]] + w2 * cavity[f[2]];
         inside[i] = back ? 1 : 0;
       }
   }
@@ -83,10 +85,12 @@ void render_view(const TriMesh& mesh, const std::vector<Vec3>& normals, const Pr
       if (!std::isfinite(depth[i])) continue;
       Vec3 nrm = pixel_normal[i].normalized();
       if (inside[i]) nrm = -nrm;
-      const double diffuse = 0.72 * std::max(0.0, nrm.dot(key)) + 0.22 * std::max(0.0, nrm.dot(fill));
+      const double diffuse = 0.8 * std::max(0.0, nrm.dot(key)) + 0.2 * std::max(0.0, nrm.dot(fill));
       const double spec = inside[i] ? 0.0 : 0.28 * std::pow(std::max(0.0, nrm.dot(half)), 48.0);
       const Rgb base = inside[i] ? kInside : kEnamel;
-      const double light = 0.16 + diffuse;
+      // Cavity shading: valleys (fissures, fossae) darker, crests a little brighter, like ambient occlusion.
+      const double occlusion = inside[i] ? 1.0 : std::clamp(1.0 - 3.0 * pixel_cavity[i], 0.45, 1.12);
+      const double light = (0.1 + diffuse) * occlusion;
       canvas.at(ox + x, oy + y) = {static_cast<float>(base.r * light + spec), static_cast<float>(base.g * light + spec),
                                    static_cast<float>(base.b * light + spec)};
     }
@@ -120,14 +124,16 @@ std::vector<PreviewView> standard_views() {
   return {
       {"occlusal (buccal up, mesial left)", Vec3::UnitZ(), Vec3::UnitX()},
       {"buccal (occlusal up, mesial right)", Vec3::UnitX(), Vec3::UnitZ()},
+      {"lingual (occlusal up, mesial left)", -Vec3::UnitX(), Vec3::UnitZ()},
       {"mesial (occlusal up, buccal left)", Vec3::UnitY(), Vec3::UnitZ()},
       {"isometric (buccal-mesial-occlusal)", Vec3(1.0, 0.8, 0.9), Vec3::UnitZ()},
+      {"isometric (lingual-distal-occlusal)", Vec3(-1.0, -0.8, 1.1), Vec3::UnitZ()},
   };
 }
 
 void render_preview(const TriMesh& mesh, const std::vector<PreviewView>& views, int view_px,
                     const std::string& title, const std::string& png_path) {
-  const int cols = 2, rows = (static_cast<int>(views.size()) + 1) / 2;
+  const int cols = 3, rows = (static_cast<int>(views.size()) + cols - 1) / cols;
   const int title_px = 28;
   const int cell = view_px * kSuper;
   Canvas canvas;
@@ -139,6 +145,25 @@ void render_preview(const TriMesh& mesh, const std::vector<PreviewView>& views, 
   for (const Triangle& f : mesh.faces) {
     const Vec3 nrm = (mesh.vertices[f[1]] - mesh.vertices[f[0]]).cross(mesh.vertices[f[2]] - mesh.vertices[f[0]]);
     for (int c : f) normals[c] += nrm;
+  }
+  // Concavity per vertex: how far the 1-ring centroid lies above the vertex along its normal, relative
+  // to the ring's mean edge length (about edge / (4 radius of curvature)).
+  std::vector<Vec3> ring_sum(mesh.num_vertices(), Vec3::Zero());
+  std::vector<double> ring_length(mesh.num_vertices(), 0.0);
+  std::vector<int> ring_count(mesh.num_vertices(), 0);
+  for (const Triangle& f : mesh.faces)
+    for (int c = 0; c < 3; ++c)
+      for (int k = 1; k <= 2; ++k) {
+        const Vec3& other = mesh.vertices[f[(c + k) % 3]];
+        ring_sum[f[c]] += other;
+        ring_length[f[c]] += (other - mesh.vertices[f[c]]).norm();
+        ++ring_count[f[c]];
+      }
+  std::vector<double> cavity(mesh.num_vertices(), 0.0);
+  for (int v = 0; v < mesh.num_vertices(); ++v) {
+    if (ring_count[v] == 0) continue;
+    const Vec3 d = ring_sum[v] / ring_count[v] - mesh.vertices[v];
+    cavity[v] = d.dot(normals[v].normalized()) / (ring_length[v] / ring_count[v]);
   }
   Vec3 lo = mesh.vertices.front(), hi = lo;
   for (const Vec3& p : mesh.vertices) {
@@ -152,7 +177,7 @@ void render_preview(const TriMesh& mesh, const std::vector<PreviewView>& views, 
 
   for (size_t i = 0; i < views.size(); ++i) {
     const int ox = static_cast<int>(i % cols) * cell, oy = title_px * kSuper + static_cast<int>(i / cols) * cell;
-    render_view(mesh, normals, views[i], centre, scale, cell, ox, oy, canvas);
+    render_view(mesh, normals, cavity, views[i], centre, scale, cell, ox, oy, canvas);
     draw_text(canvas, ox + 8 * kSuper, oy + 6 * kSuper, views[i].label, kSuper);
   }
   draw_text(canvas, 8 * kSuper, 8 * kSuper, title, 2 * kSuper);

@@ -16,10 +16,10 @@ struct PreviewView {
   Vec3 up;
 };
 
-/// The standard views of a crown in the tooth frame: occlusal, buccal, mesial, isometric.
+/// The standard views of a crown in the tooth frame: occlusal, buccal, lingual, mesial and two isometric.
 std::vector<PreviewView> standard_views();
 
-/// Renders the views in a grid (2 columns) of view_px square cells, a title on top, and writes a PNG.
+/// Renders the views in a grid (3 columns) of view_px square cells, a title on top, and writes a PNG.
 /// The scale is the same in every cell. Inner (back-facing) surfaces are drawn in a darker tint.
 /// @throws IoError when the PNG cannot be written.
 void render_preview(const TriMesh& mesh, const std::vector<PreviewView>& views, int view_px,

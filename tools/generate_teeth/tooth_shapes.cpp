@@ -21,7 +21,7 @@ double graph_term(double w, double u, double v, const Graph& g) {
 }
 
 /// The bottom far below the margin closes the field so every ray from the star centre leaves it.
-double close_bottom(double f, double z) { return soft_max(f, -4.0 - z, 0.3); }
+double close_bottom(double f, double z) { return soft_max(f, -20.0 - z, 0.3); }
 
 // ---------------------------------------------------------------------------------------------------
 // Upper central incisor
@@ -45,7 +45,7 @@ class Incisor11 final : public ToothShape {
   double margin_height(double theta) const override {
     // The cemento-enamel junction of an incisor curves up on the proximal sides, more mesially.
     const double s = std::sin(theta);
-    return (s > 0.0 ? 2.6 : 2.1) * s * s;
+    return (s > 0.0 ? 1.9 : 1.6) * s * s;
   }
 
   Vec3 star_centre() const override { return {0.0, 0.0, 3.6}; }
@@ -83,19 +83,19 @@ class Incisor11 final : public ToothShape {
     return 10.5 + 0.03 * y + mamelons - 0.15 * x * x;
   }
 
-  Profile lab_{{-1.0, 2.8}, {0.0, 3.05}, {1.0, 3.25}, {2.0, 3.33}, {3.0, 3.28}, {4.5, 3.05},
-               {6.0, 2.65}, {7.5, 2.1},   {9.0, 1.45}, {10.5, 0.72}, {11.5, 0.25}};
+  Profile lab_{{-1.0, 2.8}, {0.0, 3.05}, {1.0, 3.25}, {2.0, 3.33}, {3.0, 3.28}, {4.5, 3.08},
+               {6.0, 2.75}, {7.5, 2.28},  {9.0, 1.68}, {10.5, 0.9},  {11.5, 0.35}};
   Profile lab_curv_{{0.0, 0.085}, {3.0, 0.075}, {7.0, 0.05}, {10.5, 0.045}};
-  Profile fossa_{{-1.0, 2.75}, {0.0, 2.9}, {1.0, 2.95}, {2.0, 2.8}, {3.0, 2.35}, {4.0, 1.85},
-                 {5.0, 1.45}, {6.0, 1.2},  {7.5, 0.95}, {9.0, 0.72}, {10.5, 0.5},  {11.5, 0.35}};
+  Profile fossa_{{-1.0, 2.75}, {0.0, 2.9}, {1.0, 2.95}, {2.0, 2.8}, {3.0, 2.4}, {4.0, 1.95},
+                 {5.0, 1.6},  {6.0, 1.35}, {7.5, 1.1},  {9.0, 0.88}, {10.5, 0.62}, {11.5, 0.45}};
   Profile lin_curv_{{0.0, 0.11}, {2.0, 0.1}, {4.0, 0.05}, {6.0, 0.03}, {10.5, 0.025}};
   Profile mr_height_{{1.5, 0.0}, {3.5, 0.38}, {6.0, 0.45}, {9.0, 0.4}, {10.2, 0.12}, {11.0, 0.0}};
   Profile mr_y_m_{{2.0, 1.8}, {4.0, 2.8}, {7.0, 3.2}, {10.5, 3.2}};
   Profile mr_y_d_{{2.0, 1.8}, {4.0, 2.75}, {7.0, 3.1}, {10.5, 2.9}};
-  Profile mes_{{-1.0, 3.2}, {0.0, 3.35}, {2.6, 3.6}, {5.0, 3.95}, {7.0, 4.2},
-               {8.0, 4.25}, {9.2, 4.2}, {10.5, 4.05}, {11.5, 3.8}};
-  Profile dis_{{-1.0, 3.2}, {0.0, 3.35}, {2.1, 3.55}, {5.0, 3.9}, {7.3, 4.1},
-               {8.5, 4.0},  {9.6, 3.7},  {10.5, 3.1}, {11.5, 2.3}};
+  Profile mes_{{-1.0, 3.3}, {0.0, 3.45}, {2.6, 3.75}, {5.0, 4.15}, {7.0, 4.42},
+               {8.0, 4.47}, {9.2, 4.42}, {10.5, 4.3}, {11.5, 4.1}};
+  Profile dis_{{-1.0, 3.3}, {0.0, 3.45}, {2.1, 3.7}, {5.0, 4.1}, {7.3, 4.32},
+               {8.5, 4.22}, {9.6, 3.95}, {10.5, 3.45}, {11.5, 2.7}};
 };
 
 // ---------------------------------------------------------------------------------------------------
@@ -106,21 +106,27 @@ struct Vec2 {
   double x, y;
 };
 
-/// A cusp: a rounded, elongated cone. Its gentler slope runs from the tip toward the central fossa, so
-/// the cone carries the cusp's triangular ridge.
+/// A cusp: a rounded four-sided pyramid. Its four ridges run from the tip toward the fossa (the
+/// triangular ridge), along the occlusal outline on either side (the cusp ridges, gentlest, meeting the
+/// neighbouring cusps' ridges in the notches) and down the outer surface; between the ridges the slope is
+/// steeper. Slopes are heights per mm of horizontal distance.
 struct Cusp {
   Vec2 tip;
   double height;
-  Vec2 toward;  ///< unit direction from the tip toward the fossa (the triangular ridge)
-  double slope_ridge, slope_outer, slope_side, roundness;
+  double toward;  ///< azimuth (rad) of the triangular ridge, from the tip toward the fossa
+  double slope_triangular, slope_rim, slope_outer, slope_between, roundness;
 
   double operator()(double x, double y) const {
     const double dx = x - tip.x, dy = y - tip.y;
-    const double along = dx * toward.x + dy * toward.y;
-    const double side = -dx * toward.y + dy * toward.x;
-    const double a = along * (along > 0.0 ? slope_ridge : slope_outer);
-    const double s = side * slope_side;
-    return height - (std::sqrt(a * a + s * s + roundness * roundness) - roundness);
+    const double r = std::hypot(dx, dy);
+    const double phi = std::atan2(dy, dx) - toward;
+    const double ridge_slopes[4] = {slope_triangular, slope_rim, slope_outer, slope_rim};
+    double slope = slope_between;
+    for (int k = 0; k < 4; ++k) {
+      const double d = std::remainder(phi - k * std::numbers::pi / 2.0, 2.0 * std::numbers::pi);
+      slope += (ridge_slopes[k] - slope_between) * std::exp(-(d * d) / (0.55 * 0.55));
+    }
+    return height - slope * (std::sqrt(r * r + roundness * roundness) - roundness);
   }
 };
 
@@ -155,26 +161,28 @@ Vec2 unit_toward(Vec2 from, Vec2 to) {
 class Molar16 final : public ToothShape {
  public:
   Molar16() {
-    const Vec2 fossa{0.35, 0.35};
-    auto cusp = [&](Vec2 tip, double h, double ridge, double side, double round) {
-      return Cusp{tip, h, unit_toward(tip, fossa), ridge, 0.95, side, round};
+    // Layout (top view): the central fossa mesial of the oblique ridge, the distal fossa distal of it.
+    const Vec2 central_fossa{0.4, 0.9}, distal_fossa{-0.5, -2.2};
+    auto cusp = [](Vec2 tip, double h, Vec2 toward, double triangular, double between, double round) {
+      const Vec2 u = unit_toward(tip, toward);
+      return Cusp{tip, h, std::atan2(u.y, u.x), triangular, 0.45, 0.85, between, round};
     };
-    cusps_[kMB] = cusp({2.65, 2.45}, 7.25, 0.80, 1.15, 0.8);
-    cusps_[kDB] = cusp({2.75, -2.2}, 6.95, 0.82, 1.15, 0.8);
-    cusps_[kML] = cusp({-2.35, 1.75}, 7.5, 0.70, 0.95, 1.1);  // the largest cusp
-    cusps_[kDL] = cusp({-3.0, -2.65}, 6.3, 0.90, 1.25, 0.7);   // the smallest
-    ridges_[0] = Ridge{{2.6, 3.85}, {-2.2, 3.55}, 6.45, 6.55, 0.25, 1.0, 0.8, 1.0, 0.45};   // mesial marginal
-    ridges_[1] = Ridge{{-2.6, -3.95}, {2.5, -3.55}, 5.95, 6.15, 0.2, 1.0, 0.8, 1.0, 0.45};  // distal marginal
-    ridges_[2] = Ridge{{-2.35, 1.75}, {2.75, -2.2}, 7.2, 6.7, 0.8, 0.9, 0.9, 1.0, 0.6};     // oblique ridge
+    cusps_[kMB] = cusp({2.6, 2.4}, 7.3, central_fossa, 0.8, 1.05, 0.6);
+    cusps_[kDB] = cusp({2.75, -2.3}, 7.0, {0.2, -0.9}, 0.8, 1.05, 0.55);
+    cusps_[kML] = cusp({-2.4, 1.45}, 7.5, central_fossa, 0.72, 0.95, 0.8);  // the largest cusp
+    cusps_[kDL] = cusp({-2.95, -2.9}, 6.4, distal_fossa, 0.85, 1.1, 0.5);   // the smallest
+    ridges_[0] = Ridge{{2.4, 3.75}, {-2.1, 3.4}, 6.35, 6.45, 0.25, 1.3, 1.0, 1.0, 0.35};     // mesial marginal
+    ridges_[1] = Ridge{{-2.5, -3.95}, {2.45, -3.65}, 5.95, 6.05, 0.2, 1.3, 1.0, 1.0, 0.35};  // distal marginal
+    ridges_[2] = Ridge{{-2.4, 1.45}, {2.75, -2.3}, 7.2, 6.7, 1.3, 1.2, 1.2, 1.0, 0.5};       // oblique ridge
     // Fissure depth between each pair of elements whose slopes meet in a valley (0 = a continuous ridge).
-    depth_[kMB][kDB] = 0.55;  // buccal groove
-    depth_[kMB][kML] = 0.6;   // central groove, mesial part
-    depth_[kMB][kOR] = 0.55;  // central fossa / central groove
-    depth_[kDL][kOR] = 0.5;   // distal oblique groove
-    depth_[kML][kDL] = 0.55;  // distolingual (lingual) groove
-    depth_[kDB][kDL] = 0.4;
-    depth_[kMB][kMMR] = depth_[kML][kMMR] = 0.25;  // mesial triangular fossa
-    depth_[kDB][kDMR] = depth_[kDL][kDMR] = depth_[kOR][kDMR] = 0.25;  // distal fossa
+    depth_[kMB][kDB] = 0.45;  // buccal groove
+    depth_[kMB][kML] = 0.5;   // central groove, mesial part
+    depth_[kMB][kOR] = 0.45;  // central fossa
+    depth_[kDL][kOR] = 0.45;  // distal oblique groove
+    depth_[kML][kDL] = 0.45;  // distolingual (lingual) groove
+    depth_[kDB][kDL] = 0.35;
+    depth_[kMB][kMMR] = depth_[kML][kMMR] = 0.35;                      // mesial triangular fossa
+    depth_[kDB][kDMR] = depth_[kDL][kDMR] = depth_[kOR][kDMR] = 0.35;  // distal fossa
   }
 
   double field(const Vec3& p) const override {
@@ -195,7 +203,7 @@ class Molar16 final : public ToothShape {
     return (s > 0.0 ? 0.55 : 0.45) * s * s;
   }
 
-  Vec3 star_centre() const override { return {0.0, 0.0, 2.6}; }
+  Vec3 star_centre() const override { return {0.0, 0.0, -9.0}; }
 
  private:
   enum { kMB, kDB, kML, kDL, kMMR, kDMR, kOR, kCount };
@@ -212,10 +220,14 @@ class Molar16 final : public ToothShape {
       for (int j = i + 1; j < kCount; ++j) {
         const double d = depth_[i][j] + depth_[j][i];
         if (d <= 0.0) continue;
-        const double gap = (h[i] - h[j]) / 0.3;
+        const double gap = (h[i] - h[j]) / 0.36;
         fissures += d * std::exp(-gap * gap) * std::exp(-(top - 0.5 * (h[i] + h[j])) / 0.25);
       }
-    return top - fissures;
+    // Fissures fade out over the rim of the occlusal table (the walls carry their own grooves).
+    const double rim = std::hypot(x / 4.4, y / 4.1);
+    // Where several fissures meet (the pits) their depths saturate instead of adding up.
+    const double depth = 0.6 * std::tanh(fissures / 0.6);
+    return top - depth * (1.0 - smooth_step(0.8, 1.05, rim));
   }
 
   // Buccal face: height of contour in the cervical third, two lobes and the buccal groove running down
