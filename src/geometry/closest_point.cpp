@@ -71,6 +71,24 @@ Scratch& scratch() {
 
 }  // namespace
 
+double triangle_covering_radius(const Vec3& pa, const Vec3& pb, const Vec3& pc) {
+  double e[3] = {(pb - pc).norm(), (pc - pa).norm(), (pa - pb).norm()};
+  std::sort(e, e + 3);
+  const double a = e[0], b = e[1], c = e[2];  // c longest
+  const double area2 = (pb - pa).cross(pc - pa).norm();  // twice the area
+  double h = 0.5 * c;
+  if (area2 > 0.0) {
+    if (a * a + b * b >= c * c) {
+      h = a * b * c / (2.0 * area2);  // circumradius abc / (4 area)
+    } else {
+      const double d1 = b * b + c * c - a * a, d2 = a * a + c * c - b * b;
+      h = std::max(d1 > 0.0 ? b * b * c / d1 : c, d2 > 0.0 ? a * a * c / d2 : c);
+    }
+  }
+  if (!std::isfinite(h)) h = c;
+  return std::min(h * (1.0 + 1e-9), c);
+}
+
 TrianglePoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 ab = b - a, ac = c - a, bc = c - b;
   // Degenerate (zero-area) triangle: it is the union of its edges.
@@ -194,23 +212,60 @@ void SurfaceDistance::rebuild_geometry() {
     if (len > 0.0) n /= len;
   }
 
-  // Long faces: tested on every query so that the search radius only needs the short faces' edges.
+  // Long faces: tested on every query so that the search radius only needs the short faces' size.
   std::vector<double> sorted = face_longest_edge_;
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(nf / 2), sorted.end());
   const double cut = options_.long_face_factor * sorted[nf / 2];
   is_long_face_.assign(nf, 0);
   long_faces_.clear();
-  vertex_reach_.assign(nv, 0.0);
-  short_edge_bound_ = 0.0;
+  allowance_ = 0.0;
   for (size_t f = 0; f < nf; ++f) {
     if (face_longest_edge_[f] > cut) {
       is_long_face_[f] = 1;
       long_faces_.push_back(static_cast<int>(f));
       continue;
     }
-    short_edge_bound_ = std::max(short_edge_bound_, face_longest_edge_[f]);
-    for (int c : faces_[f]) vertex_reach_[c] = std::max(vertex_reach_[c], face_longest_edge_[f]);
+    const Triangle& t = faces_[f];
+    allowance_ = std::max(allowance_, triangle_covering_radius(positions_[t[0]], positions_[t[1]], positions_[t[2]]));
   }
+
+  // Star cylinders: the 1-ring (non-long faces) of v, a union of triangles on v and its neighbours, lies
+  // within max |(u - v) . n| of the tangent plane and max lateral |u - v| of the axis (both convex).
+  stars_.assign(nv, Star{});
+  for (size_t v = 0; v < nv; ++v) {
+    const Vec3& n = vertex_normals_[v];
+    stars_[v].axis = n.squaredNorm() > 0.5 ? n : Vec3::UnitX();
+  }
+  for (size_t f = 0; f < nf; ++f) {
+    if (is_long_face_[f]) continue;
+    for (int v : faces_[f]) {
+      Star& star = stars_[v];
+      for (int u : faces_[f]) {
+        const Vec3 e = positions_[u] - positions_[v];
+        const double z = e.dot(star.axis);
+        star.height = std::max(star.height, std::abs(z));
+        star.radius = std::max(star.radius, (e - z * star.axis).norm());
+      }
+    }
+  }
+  for (Star& star : stars_) {  // a hair of slack against rounding
+    star.height = star.height * (1.0 + 1e-9) + 1e-12;
+    star.radius = star.radius * (1.0 + 1e-9) + 1e-12;
+  }
+}
+
+bool SurfaceDistance::star_farther_than(const Vec3& p, int v, double limit) const {
+  const Star& star = stars_[v];
+  const Vec3 e = p - positions_[v];
+  const double z = e.dot(star.axis);
+  const double dz = std::max(0.0, std::abs(z) - star.height);
+  const double r2 = std::max(0.0, e.squaredNorm() - z * z);
+  double lb2 = dz * dz;
+  if (r2 > star.radius * star.radius) {
+    const double dr = std::sqrt(r2) - star.radius;
+    lb2 += dr * dr;
+  }
+  return lb2 > limit * limit;
 }
 
 bool SurfaceDistance::outside_of_vertex(const Vec3& p, int v) const {
@@ -323,17 +378,17 @@ SurfaceDistance::Hit SurfaceDistance::solve(const Vec3& p, int start, bool start
   for (int f : long_faces_)
     if (s.first_visit(f)) test(f);
 
-  // 2. Certification. The closest face T* (if short) has all vertices within d* + L_T* <= best + bound.
+  // 2. Certification. The closest face T* (if short) has a corner within d* + h_T* <= best + allowance,
+  // and that corner's star contains T*, so its star bound is <= d* <= best: it is not skipped.
   double best = std::sqrt(best_sq);
-  const double radius = (best + short_edge_bound_) * (1.0 + 1e-12) + 1e-12;
+  const double radius = (best + allowance_) * (1.0 + 1e-12) + 1e-12;
   index_.radius_neighbors(p, radius, s.neighbors, false);
   for (const Neighbor& nb : s.neighbors) {
     if (nb.distance < nearest_d || (nb.distance == nearest_d && nb.index < nearest)) {
       nearest = nb.index;
       nearest_d = nb.distance;
     }
-    // Every point of a face at nb has distance >= nb.distance - (its longest edge) from p.
-    if (nb.distance - vertex_reach_[nb.index] > best * (1.0 + 1e-12) + 1e-12) continue;
+    if (star_farther_than(p, nb.index, best * (1.0 + 1e-12) + 1e-12)) continue;
     const double before = best_sq;
     test_around(nb.index);
     if (best_sq < before) best = std::sqrt(best_sq);

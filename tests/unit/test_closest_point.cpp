@@ -115,6 +115,34 @@ TEST(ClosestPointOnTriangle, DegenerateTrianglesAreTheirSegments) {
   EXPECT_NEAR(s.barycentric.sum(), 1.0, 1e-15);
 }
 
+TEST(TriangleCoveringRadius, MatchesDenseSamplingAndKnownShapes) {
+  const double s3 = std::sqrt(3.0);
+  EXPECT_NEAR(triangle_covering_radius(Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.5, s3 / 2, 0)), 1 / s3, 1e-8);
+  EXPECT_NEAR(triangle_covering_radius(Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(0, 2, 0)), std::sqrt(2.0), 1e-8);  // right
+  // Obtuse: the bisector points on the long edge, not its midpoint (which is close to C).
+  EXPECT_NEAR(triangle_covering_radius(Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(1, 0.1, 0)), 0.505, 1e-8);
+  EXPECT_NEAR(triangle_covering_radius(Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(1, 0, 0)), 1.0, 1e-8);  // degenerate
+
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int t = 0; t < 300; ++t) {
+    const Vec3 a(u(rng), u(rng), u(rng)), b(u(rng), u(rng), u(rng));
+    const Vec3 c = t % 2 ? Vec3(u(rng), u(rng), u(rng)) : a + std::abs(u(rng)) * (b - a) + 0.05 * Vec3(u(rng), u(rng), 0);
+    const double h = triangle_covering_radius(a, b, c);
+    double sampled = 0.0;
+    const int n = 60;
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; j <= n - i; ++j) {
+        const Vec3 x = a + (double(i) / n) * (b - a) + (double(j) / n) * (c - a);
+        sampled = std::max(sampled, std::min({(x - a).norm(), (x - b).norm(), (x - c).norm()}));
+      }
+    const double longest = std::max({(a - b).norm(), (b - c).norm(), (c - a).norm()});
+    EXPECT_LE(sampled, h * (1 + 1e-12));
+    EXPECT_GE(sampled, h - 0.02 * longest);  // tight up to the sampling step
+    EXPECT_LE(h, longest / s3 * (1 + 1e-8));
+  }
+}
+
 TEST(SurfaceDistance, ExactAgainstBruteForceOnABumpySphere) {
   expect_exact(bumpy_sphere(3), random_points(400, 21, 7.0));
 }
@@ -128,8 +156,26 @@ TEST(SurfaceDistance, ExactWithLongFaces) {
   const TriMesh m = test::concatenate(test::icosphere(1.0, 3), test::box({3, -2, -2}, {7, 2, 2}, 1));
   const SurfaceDistance sd(m);
   EXPECT_EQ(sd.long_faces().size(), 12u);
-  EXPECT_LT(sd.short_edge_bound(), sd.longest_edge());
+  EXPECT_LT(sd.search_allowance(), 0.58 * sd.longest_edge());
   expect_exact(m, random_points(400, 23, 9.0));
+}
+
+TEST(SurfaceDistance, ExactOnAJaggedGridOfObtuseSlivers) {
+  // In-plane jitter makes many obtuse triangles (covering radius set by the bisector points, not the
+  // circumradius) and height noise makes the stars' cylinders thick; queries close to the surface stress
+  // the certification bound most.
+  TriMesh m = test::grid(4.0, 24);
+  std::mt19937 rng(27);
+  std::uniform_real_distribution<double> jitter(-0.07, 0.07), height(-0.05, 0.05);
+  for (Vec3& v : m.vertices) v += Vec3(jitter(rng), jitter(rng), height(rng));
+  std::vector<Vec3> queries;
+  std::uniform_real_distribution<double> u(-0.5, 4.5), z(-0.4, 0.4);
+  for (int i = 0; i < 400; ++i) queries.emplace_back(u(rng), u(rng), z(rng));
+  expect_exact(m, queries);
+  const SurfaceDistance sd(m);
+  for (const Vec3& q : queries) {
+    EXPECT_NEAR(sd.closest_from_hint(q, 0).distance, sd.closest(q).distance, 1e-12);
+  }
 }
 
 TEST(SurfaceDistance, HintGivesTheSameAnswerFromAnywhere) {

@@ -5,8 +5,10 @@
 ///
 /// SurfaceDistance is exact, not approximate: the candidate triangles come from a radius search in the
 /// vertex kd-tree whose radius is provably large enough (see docs/algorithms/thickness.md):
-/// if x is the closest surface point, in triangle T, every vertex a of T has |a - x| <= L_T (the longest
-/// edge of T), so |p - a| <= |p - x| + L_T <= d_best + L_T for any distance d_best already achieved.
+/// if x is the closest surface point, in triangle T, some vertex a of T has |a - x| <= h_T (the covering
+/// radius of T by its corners: its circumradius when acute, always <= L_T/sqrt(3) for the longest edge
+/// L_T), so |p - a| <= |p - x| + h_T <= d_best + h_T for any distance d_best already achieved. Vertices
+/// whose 1-ring provably lies farther than d_best are skipped without testing their faces.
 #include <crownlink/geometry/spatial_index.h>
 #include <crownlink/mesh/mesh_topology.h>
 #include <crownlink/mesh/tri_mesh.h>
@@ -27,6 +29,13 @@ struct TrianglePoint {
 /// Exact closest point of p on the closed triangle (a, b, c) by Ericson's Voronoi-region test.
 /// Degenerate (zero-area) triangles are handled as their longest segment.
 [[nodiscard]] TrianglePoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
+
+/// Covering radius of the triangle (a, b, c) by its corners, mm: the largest distance from a point of the
+/// triangle to its nearest corner. Acute or right: the circumradius. Obtuse at C (longest edge c = AB): the
+/// points of AB on the perpendicular bisectors of AC and BC, at b^2 c / (b^2 + c^2 - a^2) and
+/// a^2 c / (a^2 + c^2 - b^2) from A and B. Always <= c / sqrt(3) (equilateral). Degenerate: c / 2 (an upper
+/// bound). Returned with a relative margin of 1e-9.
+[[nodiscard]] double triangle_covering_radius(const Vec3& a, const Vec3& b, const Vec3& c);
 
 /// The closest point of a triangle mesh to a query point.
 struct SurfaceHit {
@@ -98,8 +107,9 @@ class SurfaceDistance {
   [[nodiscard]] const std::vector<Vec3>& vertex_normals() const { return vertex_normals_; }
   /// Longest edge of the mesh, mm.
   [[nodiscard]] double longest_edge() const { return longest_edge_; }
-  /// The search-radius allowance: longest edge among the faces that are not long faces, mm.
-  [[nodiscard]] double short_edge_bound() const { return short_edge_bound_; }
+  /// The search-radius allowance: the largest covering radius h_T among the faces that are not long
+  /// faces, mm (<= 0.58 of their longest edge).
+  [[nodiscard]] double search_allowance() const { return allowance_; }
   /// Faces tested on every query (see SurfaceDistanceOptions::long_face_factor).
   [[nodiscard]] const std::vector<int>& long_faces() const { return long_faces_; }
   [[nodiscard]] const PointIndex& vertex_index() const { return index_; }
@@ -108,6 +118,9 @@ class SurfaceDistance {
   void rebuild_geometry();
   [[nodiscard]] Hit solve(const Vec3& p, int start_vertex, bool start_is_nearest) const;
   [[nodiscard]] Vec3 pseudonormal(int face, const Vec3& barycentric) const;
+  /// True when the star (non-long faces) of v provably lies farther than `limit` from p: the distance
+  /// from p to the star's cylinder exceeds it.
+  [[nodiscard]] bool star_farther_than(const Vec3& p, int v, double limit) const;
 
   std::vector<Vec3> positions_;
   std::vector<Triangle> faces_;
@@ -116,10 +129,16 @@ class SurfaceDistance {
   PointIndex index_;
   std::vector<Vec3> face_normals_, vertex_normals_;
   std::vector<double> face_longest_edge_;    ///< #F
-  std::vector<double> vertex_reach_;         ///< #V: longest edge of the incident non-long faces
+  /// A cylinder around a vertex containing its 1-ring (its non-long faces): axis = its pseudonormal (x when
+  /// that is zero), half-height along the axis and radius across it, mm.
+  struct Star {
+    Vec3 axis = Vec3::UnitX();
+    double height = 0.0, radius = 0.0;
+  };
+  std::vector<Star> stars_;  ///< #V
   std::vector<char> is_long_face_;           ///< #F
   std::vector<int> long_faces_;
-  double longest_edge_ = 0.0, short_edge_bound_ = 0.0;
+  double longest_edge_ = 0.0, allowance_ = 0.0;
 };
 
 }  // namespace crownlink
