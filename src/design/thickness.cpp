@@ -5,8 +5,10 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <string>
+#include <thread>
 #include <utility>
 
 namespace crownlink {
@@ -52,6 +54,50 @@ void measure_one(ThicknessField& f, const std::vector<Vec3>& points, int i, cons
   f.value[i] = bad ? -distance : distance;
 }
 
+/// Runs body(i) for i in [0, n) on up to 8 hardware threads when n is large (each vertex is independent
+/// and SurfaceDistance queries are thread safe, so the result does not depend on the thread count).
+template <class Body>
+void parallel_for(int n, const Body& body) {
+  constexpr int kMinPerThread = 2048;
+  const int hw = static_cast<int>(std::thread::hardware_concurrency());
+  const int threads = std::clamp(std::min(hw, n / kMinPerThread), 1, 8);
+  if (threads == 1) {
+    for (int i = 0; i < n; ++i) body(i);
+    return;
+  }
+  std::vector<std::thread> pool;
+  std::vector<std::exception_ptr> errors(threads);
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      try {
+        for (int i = static_cast<int>(static_cast<long>(n) * t / threads);
+             i < static_cast<int>(static_cast<long>(n) * (t + 1) / threads); ++i)
+          body(i);
+      } catch (...) {
+        errors[t] = std::current_exception();
+      }
+    });
+  for (std::thread& th : pool) th.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+/// Measures the listed vertices (in parallel when they are many and distinct).
+void measure_subset(ThicknessField& f, const std::vector<Vec3>& points, std::span<const int> subset,
+                    const SurfaceDistance& other, WrongSide wrong) {
+  std::vector<char> seen(points.size(), 0);
+  bool distinct = true;
+  for (int i : subset) {
+    if (seen[i]) distinct = false;
+    seen[i] = 1;
+  }
+  if (distinct) {
+    parallel_for(static_cast<int>(subset.size()), [&](int k) { measure_one(f, points, subset[k], other, wrong); });
+  } else {
+    for (int i : subset) measure_one(f, points, i, other, wrong);
+  }
+}
+
 void check_points(const std::vector<Vec3>& points, const char* what) {
   for (size_t i = 0; i < points.size(); ++i)
     if (!points[i].allFinite())
@@ -71,10 +117,11 @@ ThicknessField measure(const std::vector<Vec3>& points, const SurfaceDistance& o
   check_points(points, what);
   check_subset(subset, points.size(), what);
   ThicknessField f = empty_field(points.size(), method);
+  // Each vertex writes only its own entries (a subset with repeats is measured on one thread).
   if (subset.empty()) {
-    for (int i = 0; i < static_cast<int>(points.size()); ++i) measure_one(f, points, i, other, wrong);
+    parallel_for(static_cast<int>(points.size()), [&](int i) { measure_one(f, points, i, other, wrong); });
   } else {
-    for (int i : subset) measure_one(f, points, i, other, wrong);
+    measure_subset(f, points, subset, other, wrong);
   }
   return f;
 }
@@ -117,11 +164,10 @@ void update_abutment_thickness(ThicknessField& field, const std::vector<Vec3>& a
     throw InputError("update_abutment_thickness: the field does not have " + std::to_string(n) + " entries");
   if (crown.empty()) throw InputError("update_abutment_thickness: the crown surface has no triangles");
   check_subset(vertices, n, "update_abutment_thickness");
-  for (int i : vertices) {
+  for (int i : vertices)
     if (!abutment_vertices[i].allFinite())
       throw InputError("update_abutment_thickness: vertex " + std::to_string(i) + " has a non-finite coordinate");
-    measure_one(field, abutment_vertices, i, crown, WrongSide::Outside);
-  }
+  measure_subset(field, abutment_vertices, vertices, crown, WrongSide::Outside);
 }
 
 // ---- ranges and summary ---------------------------------------------------------------------------------

@@ -165,6 +165,20 @@ TEST(Thickness, SharedConnectivityPrebuiltAndSubset) {
   EXPECT_THROW((void)crown_thickness(crown, TriMesh{}), InputError);
 }
 
+TEST(Thickness, LargeFieldsMatchSingleQueries) {
+  // 10,242 vertices: measured on several threads when the machine has them; same numbers as one by one.
+  const TriMesh crown = test::icosphere(kR1, 5);
+  TriMesh abutment = crown;
+  for (Vec3& v : abutment.vertices) v = Vec3(0.9 * v.x(), 0.92 * v.y(), 0.88 * v.z());
+  const SurfaceDistance surface(abutment);
+  const ThicknessField f = crown_thickness(crown.vertices, surface);
+  for (int i = 0; i < crown.num_vertices(); i += 7) {
+    const SurfaceHit h = surface.closest(crown.vertices[i]);
+    EXPECT_NEAR(f.value[i], h.distance, 1e-12);
+    EXPECT_EQ(f.closest_vertex[i], h.nearest_vertex);
+  }
+}
+
 TEST(Thickness, SummaryByRegionWithTheMarginBandApart) {
   ThicknessField f;
   f.method = ThicknessMethod::NearestVertex;
