@@ -86,10 +86,10 @@ class SurfaceDistance {
   [[nodiscard]] Hit closest(const Vec3& p) const;
   /// Same result (same distance; the point may differ only on exact ties), found by walking the mesh from
   /// `hint_vertex` first: greedy descent over vertices, then over faces, which gives a tight upper bound
-  /// d; a kd-tree radius query of d + longest edge then certifies it, testing only the faces whose
-  /// vertex is close enough to beat d (and replacing the walk's answer when it was a local minimum only).
-  /// Skips the nearest-vertex query and keeps the certifying radius small. Throws InputError on a hint
-  /// out of range.
+  /// d; a kd-tree radius query of d + search_allowance() then certifies it, testing only the faces of
+  /// vertices whose 1-ring could beat d (and replacing the walk's answer when it was a local minimum
+  /// only). Skips the nearest-vertex query; the certification costs the same as in closest(), so the
+  /// saving is small (~5-10% on real teeth). Throws InputError on a hint out of range.
   [[nodiscard]] Hit closest_from_hint(const Vec3& p, int hint_vertex) const;
   /// The mesh vertex nearest to p (exact, kd-tree).
   [[nodiscard]] Neighbor nearest_vertex(const Vec3& p) const { return index_.nearest(p); }
