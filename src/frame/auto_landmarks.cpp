@@ -190,10 +190,23 @@ AutoLandmarks auto_landmarks(const TriMesh& mesh, const MeshTopology& topology, 
   out.buccolingual = bl;
   out.mesiodistal = bl.cross(n);
 
-  out.seeds.A = mesh.vertices[extreme(mesh, candidates, bl)];
-  out.seeds.B = mesh.vertices[extreme(mesh, candidates, -bl)];
-  out.seeds.D = mesh.vertices[extreme(mesh, candidates, out.mesiodistal)];
-  out.seeds.C = mesh.vertices[extreme(mesh, candidates, -out.mesiodistal)];
+  // Each pair level: Z = AB × CD tilts by the pair's height difference over its span (a molar's lingual
+  // contour sits ~1.5 mm above the buccal one: 8°), so both ends are taken at the pair's mean height.
+  auto level_pair = [&](const Vec3& d, Vec3& plus, Vec3& minus) {
+    const int p0 = extreme(mesh, candidates, d), m0 = extreme(mesh, candidates, -d);
+    plus = mesh.vertices[p0];
+    minus = mesh.vertices[m0];
+    if (!(options.level_band > 0)) return;
+    const double level = 0.5 * (plus.dot(n) + minus.dot(n));
+    std::vector<int> band;
+    for (int v : candidates)
+      if (std::abs(mesh.vertices[v].dot(n) - level) <= options.level_band) band.push_back(v);
+    if (band.empty()) return;
+    plus = mesh.vertices[extreme(mesh, band, d)];
+    minus = mesh.vertices[extreme(mesh, band, -d)];
+  };
+  level_pair(bl, out.seeds.A, out.seeds.B);
+  level_pair(out.mesiodistal, out.seeds.D, out.seeds.C);
 
   const auto curvature = gaussian_curvature(mesh, topology);
   for (int i = 0; i < 4; ++i) {

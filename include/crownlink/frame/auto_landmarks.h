@@ -12,7 +12,9 @@
 ///     `ambiguity_mm`, the tooth type decides: anterior (height/width >= 0.95) -> buccolingual is the
 ///     shorter axis; posterior -> the longer (upper molars; lower molars are the other way round);
 ///  4. A, B: the extreme points along ±buccolingual; C, D: along ∓(n × AB) so that AB × CD points
-///     occlusal; vertices within `margin_clearance` of the margin are not candidates;
+///     occlusal; vertices within `margin_clearance` of the margin are not candidates; each pair is then
+///     levelled: both ends are the extremes among vertices within `level_band` of the pair's mean
+///     height, so that AB and CD lie across n and Z = AB × CD stays close to n;
 ///  5. SEF refines each seed (options.sef).
 /// Shape alone cannot tell buccal from lingual or mesial from distal: A may be lingual and C distal. The
 /// frame is still valid (X and Y may point the other way); the notes say so.
@@ -37,6 +39,8 @@ struct AutoOptions {
   double margin_clearance = 1.0;  ///< mm; seeds keep at least this far from the margin loop
   double ambiguity_mm = 0.2;      ///< below this the buccolingual cue defers to the tooth kind
   double anterior_ratio = 0.95;   ///< height / outline width at or above which the tooth is anterior
+  double level_band = 0.5;        ///< mm; each pair's ends are the extremes within this of the pair's mean
+                                  ///< height (0 = the plain extremes)
 };
 
 /// Automatic landmarks and the evidence behind them.
