@@ -379,6 +379,78 @@ void relax(const CrownSurface& surface, std::vector<Vec3>& x, const std::vector<
 
 }  // namespace
 
+bool is_folded(const CrownSurface& surface, const Vec3& a, const Vec3& b, const Vec3& c) {
+  // The surface normals at the corners (the corners lie on the surface); a face bridging a narrow
+  // fissure has corners on both walls but still agrees with their mean, a folded face does not.
+  const Vec3 mean_normal =
+      surface.gradient(a).normalized() + surface.gradient(b).normalized() + surface.gradient(c).normalized();
+  return (b - a).cross(c - a).dot(mean_normal) <= 0.0;
+}
+
+namespace {
+
+/// Faces folded against the surface's outward normal (left in steep fissures).
+std::vector<int> folded_faces(const CrownSurface& surface, const std::vector<Vec3>& x,
+                              const std::vector<Triangle>& faces) {
+  std::vector<char> bad(faces.size(), 0);
+  parallel_for(static_cast<int>(faces.size()), [&](int f) {
+    bad[f] = is_folded(surface, x[faces[f][0]], x[faces[f][1]], x[faces[f][2]]) ? 1 : 0;
+  });
+  std::vector<int> out;
+  for (int f = 0; f < static_cast<int>(faces.size()); ++f)
+    if (bad[f]) out.push_back(f);
+  return out;
+}
+
+/// Unfolds what the relaxation left folded: the vertices around each folded face (two rings) are
+/// relaxed again with the field gradient as their normal (the mesh normal is meaningless in a fold).
+int unfold(const CrownSurface& surface, std::vector<Vec3>& x, std::vector<Triangle>& faces,
+           const std::vector<char>& on_margin) {
+  const int nv = static_cast<int>(x.size());
+  std::vector<std::vector<int>> nbrs(nv);
+  for (const Triangle& f : faces)
+    for (int c = 0; c < 3; ++c) {
+      nbrs[f[c]].push_back(f[(c + 1) % 3]);
+      nbrs[f[c]].push_back(f[(c + 2) % 3]);
+    }
+  int iterations = 0;
+  for (; iterations < 40; ++iterations) {
+    const std::vector<int> bad = folded_faces(surface, x, faces);
+    if (bad.empty()) break;
+    std::vector<char> active(nv, 0);
+    for (int f : bad)
+      for (int c : faces[f]) active[c] = 1;
+    for (int ring = 0; ring < 2; ++ring) {
+      std::vector<char> grown = active;
+      for (int v = 0; v < nv; ++v)
+        if (active[v])
+          for (int w : nbrs[v]) grown[w] = 1;
+      active.swap(grown);
+    }
+    std::vector<int> ids;
+    for (int v = 0; v < nv; ++v)
+      if (active[v] && !on_margin[v]) ids.push_back(v);
+    for (int sweep = 0; sweep < 4; ++sweep) {
+      std::vector<Vec3> next(ids.size());
+      parallel_for(static_cast<int>(ids.size()), [&](int i) {
+        const int v = ids[i];
+        Vec3 centroid = Vec3::Zero();
+        for (int w : nbrs[v]) centroid += x[w];
+        centroid /= static_cast<double>(nbrs[v].size());
+        const Vec3 n = surface.gradient(x[v]).normalized();
+        Vec3 move = centroid - x[v];
+        move -= move.dot(n) * n;
+        next[i] = surface.project_along_gradient(x[v] + 0.8 * move);
+      });
+      for (size_t i = 0; i < ids.size(); ++i) x[ids[i]] = next[i];
+    }
+    delaunay_flip_pass(x, faces);
+  }
+  return iterations;
+}
+
+}  // namespace
+
 TriMesh mesh_crown(const ToothShape& shape, const MesherOptions& options, MesherReport* report) {
   const CrownSurface surface(shape);
   const MeridianTable table = build_meridians(surface, 240, 256);
@@ -435,10 +507,12 @@ TriMesh mesh_crown(const ToothShape& shape, const MesherOptions& options, Mesher
     }
     relax(surface, mesh.vertices, mesh.faces, on_margin, options.sweeps_per_round, options.relax_step);
   }
+  const int unfold_iterations = unfold(surface, mesh.vertices, mesh.faces, on_margin);
   if (report) {
     report->target_edge = edge;
     report->rings = layout.rings;
     report->flips = flips;
+    report->unfold_iterations = unfold_iterations;
   }
   return mesh;
 }

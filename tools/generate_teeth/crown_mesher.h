@@ -46,6 +46,10 @@ class CrownSurface {
   Vec3 centre_;
 };
 
+/// True when the triangle (corners on the surface) faces against the mean outward surface normal of
+/// its corners.
+bool is_folded(const CrownSurface& surface, const Vec3& a, const Vec3& b, const Vec3& c);
+
 struct MesherOptions {
   int target_vertices = 9000;   ///< the ring spacing is chosen to land within about 1 % of this
   int relax_rounds = 5;         ///< rounds of (Delaunay flips + relaxation sweeps)
@@ -58,6 +62,7 @@ struct MesherReport {
   double target_edge = 0.0;  ///< mm
   int rings = 0;
   int flips = 0;
+  int unfold_iterations = 0;  ///< rounds of local re-relaxation needed to remove folds (0 = none)
 };
 
 /// Meshes the crown. Deterministic: no randomness, a fixed order of operations.

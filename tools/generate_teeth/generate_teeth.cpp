@@ -79,8 +79,9 @@ bool generate(const ToothSpec& spec, const std::filesystem::path& out_dir, const
   MesherReport report;
   const TriMesh mesh = mesh_crown(*spec.shape, options, &report);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("%s (FDI %d): %d rings, target edge %.3f mm, %d Delaunay flips, %.1f s\n", spec.name.c_str(), spec.fdi,
-              report.rings, report.target_edge, report.flips, seconds);
+  std::printf("%s (FDI %d): %d rings, target edge %.3f mm, %d Delaunay flips, %d unfold rounds, %.1f s\n",
+              spec.name.c_str(), spec.fdi, report.rings, report.target_edge, report.flips, report.unfold_iterations,
+              seconds);
   const MeshFacts facts = measure(mesh, spec.shape->star_centre());
   std::printf("%s", describe(facts).c_str());
   double worst = 0.0;
@@ -94,15 +95,13 @@ bool generate(const ToothSpec& spec, const std::filesystem::path& out_dir, const
   }
   std::printf("  vertices on the analytic surface: max |field| %.2e mm (vertex %d at %s)\n", worst, worst_v,
               json_vec(mesh.vertices[worst_v]).c_str());
-  // Orientation against the analytic outward direction: every face normal must agree with the field
-  // gradient at its centroid.
+  // Orientation against the analytic outward direction: every face normal must agree with the mean
+  // surface normal (field gradient) at its corners.
   const CrownSurface surface(*spec.shape);
   int against_field = 0;
-  for (const Triangle& f : mesh.faces) {
-    const Vec3 &a = mesh.vertices[f[0]], &b = mesh.vertices[f[1]], &c = mesh.vertices[f[2]];
-    if ((b - a).cross(c - a).dot(surface.gradient((a + b + c) / 3.0)) <= 0.0) ++against_field;
-  }
-  std::printf("  faces whose normal disagrees with the outward field gradient: %d\n", against_field);
+  for (const Triangle& f : mesh.faces)
+    if (is_folded(surface, mesh.vertices[f[0]], mesh.vertices[f[1]], mesh.vertices[f[2]])) ++against_field;
+  std::printf("  faces against the analytic outward normal: %d\n", against_field);
 
   const std::string stl = (out_dir / (spec.file_stem + ".stl")).string();
   write_stl(mesh, stl);

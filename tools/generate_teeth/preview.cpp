@@ -89,7 +89,7 @@ void render_view(const TriMesh& mesh, const std::vector<Vec3>& normals, const st
       const double spec = inside[i] ? 0.0 : 0.28 * std::pow(std::max(0.0, nrm.dot(half)), 48.0);
       const Rgb base = inside[i] ? kInside : kEnamel;
       // Cavity shading: valleys (fissures, fossae) darker, crests a little brighter, like ambient occlusion.
-      const double occlusion = inside[i] ? 1.0 : std::clamp(1.0 - 3.0 * pixel_cavity[i], 0.45, 1.12);
+      const double occlusion = inside[i] ? 1.0 : std::clamp(1.0 - 0.15 * pixel_cavity[i], 0.45, 1.1);
       const double light = (0.1 + diffuse) * occlusion;
       canvas.at(ox + x, oy + y) = {static_cast<float>(base.r * light + spec), static_cast<float>(base.g * light + spec),
                                    static_cast<float>(base.b * light + spec)};
@@ -146,8 +146,8 @@ void render_preview(const TriMesh& mesh, const std::vector<PreviewView>& views, 
     const Vec3 nrm = (mesh.vertices[f[1]] - mesh.vertices[f[0]]).cross(mesh.vertices[f[2]] - mesh.vertices[f[0]]);
     for (int c : f) normals[c] += nrm;
   }
-  // Concavity per vertex: how far the 1-ring centroid lies above the vertex along its normal, relative
-  // to the ring's mean edge length (about edge / (4 radius of curvature)).
+  // Concavity per vertex: 2 (height of the 1-ring centroid above the vertex along its normal) / edge^2,
+  // about 1 / (radius of curvature) in 1/mm whatever the mesh resolution; > 0 in valleys.
   std::vector<Vec3> ring_sum(mesh.num_vertices(), Vec3::Zero());
   std::vector<double> ring_length(mesh.num_vertices(), 0.0);
   std::vector<int> ring_count(mesh.num_vertices(), 0);
@@ -163,7 +163,8 @@ void render_preview(const TriMesh& mesh, const std::vector<PreviewView>& views, 
   for (int v = 0; v < mesh.num_vertices(); ++v) {
     if (ring_count[v] == 0) continue;
     const Vec3 d = ring_sum[v] / ring_count[v] - mesh.vertices[v];
-    cavity[v] = d.dot(normals[v].normalized()) / (ring_length[v] / ring_count[v]);
+    const double edge = ring_length[v] / ring_count[v];
+    cavity[v] = 2.0 * d.dot(normals[v].normalized()) / (edge * edge);
   }
   Vec3 lo = mesh.vertices.front(), hi = lo;
   for (const Vec3& p : mesh.vertices) {

@@ -126,7 +126,9 @@ struct Cusp {
       const double d = std::remainder(phi - k * std::numbers::pi / 2.0, 2.0 * std::numbers::pi);
       slope += (ridge_slopes[k] - slope_between) * std::exp(-(d * d) / (0.55 * 0.55));
     }
-    return height - slope * (std::sqrt(r * r + roundness * roundness) - roundness);
+    // Steepening with distance makes the cusp a rounded dome, as on library crowns, not a cone.
+    const double q = std::sqrt(r * r + roundness * roundness) - roundness;
+    return height - slope * q * (1.0 + q / 2.2);
   }
 };
 
@@ -165,24 +167,24 @@ class Molar16 final : public ToothShape {
     const Vec2 central_fossa{0.4, 0.9}, distal_fossa{-0.5, -2.2};
     auto cusp = [](Vec2 tip, double h, Vec2 toward, double triangular, double between, double round) {
       const Vec2 u = unit_toward(tip, toward);
-      return Cusp{tip, h, std::atan2(u.y, u.x), triangular, 0.45, 0.85, between, round};
+      return Cusp{tip, h, std::atan2(u.y, u.x), triangular, 0.3, 0.6, between, round};
     };
-    cusps_[kMB] = cusp({2.6, 2.4}, 7.3, central_fossa, 0.8, 1.05, 0.6);
-    cusps_[kDB] = cusp({2.75, -2.3}, 7.0, {0.2, -0.9}, 0.8, 1.05, 0.55);
-    cusps_[kML] = cusp({-2.4, 1.45}, 7.5, central_fossa, 0.72, 0.95, 0.8);  // the largest cusp
-    cusps_[kDL] = cusp({-2.95, -2.9}, 6.4, distal_fossa, 0.85, 1.1, 0.5);   // the smallest
+    cusps_[kMB] = cusp({2.6, 2.4}, 7.3, central_fossa, 0.45, 0.65, 0.6);
+    cusps_[kDB] = cusp({2.75, -2.3}, 7.0, {0.2, -0.9}, 0.45, 0.65, 0.55);
+    cusps_[kML] = cusp({-2.4, 1.45}, 7.5, central_fossa, 0.4, 0.58, 0.8);  // the largest cusp
+    cusps_[kDL] = cusp({-2.95, -2.9}, 6.4, distal_fossa, 0.5, 0.72, 0.5);  // the smallest
     ridges_[0] = Ridge{{2.4, 3.75}, {-2.1, 3.4}, 6.35, 6.45, 0.25, 1.3, 1.0, 1.0, 0.35};     // mesial marginal
     ridges_[1] = Ridge{{-2.5, -3.95}, {2.45, -3.65}, 5.95, 6.05, 0.2, 1.3, 1.0, 1.0, 0.35};  // distal marginal
     ridges_[2] = Ridge{{-2.4, 1.45}, {2.75, -2.3}, 7.2, 6.7, 1.3, 1.2, 1.2, 1.0, 0.5};       // oblique ridge
     // Fissure depth between each pair of elements whose slopes meet in a valley (0 = a continuous ridge).
-    depth_[kMB][kDB] = 0.45;  // buccal groove
-    depth_[kMB][kML] = 0.5;   // central groove, mesial part
-    depth_[kMB][kOR] = 0.45;  // central fossa
-    depth_[kDL][kOR] = 0.45;  // distal oblique groove
-    depth_[kML][kDL] = 0.45;  // distolingual (lingual) groove
-    depth_[kDB][kDL] = 0.35;
-    depth_[kMB][kMMR] = depth_[kML][kMMR] = 0.35;                      // mesial triangular fossa
-    depth_[kDB][kDMR] = depth_[kDL][kDMR] = depth_[kOR][kDMR] = 0.35;  // distal fossa
+    depth_[kMB][kDB] = 0.59;  // buccal groove
+    depth_[kMB][kML] = 0.65;   // central groove, mesial part
+    depth_[kMB][kOR] = 0.59;  // central fossa
+    depth_[kDL][kOR] = 0.59;  // distal oblique groove
+    depth_[kML][kDL] = 0.59;  // distolingual (lingual) groove
+    depth_[kDB][kDL] = 0.45;
+    depth_[kMB][kMMR] = depth_[kML][kMMR] = 0.45;                      // mesial triangular fossa
+    depth_[kDB][kDMR] = depth_[kDL][kDMR] = depth_[kOR][kDMR] = 0.45;  // distal fossa
   }
 
   double field(const Vec3& p) const override {
@@ -220,13 +222,13 @@ class Molar16 final : public ToothShape {
       for (int j = i + 1; j < kCount; ++j) {
         const double d = depth_[i][j] + depth_[j][i];
         if (d <= 0.0) continue;
-        const double gap = (h[i] - h[j]) / 0.36;
+        const double gap = (h[i] - h[j]) / 0.3;
         fissures += d * std::exp(-gap * gap) * std::exp(-(top - 0.5 * (h[i] + h[j])) / 0.25);
       }
     // Fissures fade out over the rim of the occlusal table (the walls carry their own grooves).
     const double rim = std::hypot(x / 4.4, y / 4.1);
     // Where several fissures meet (the pits) their depths saturate instead of adding up.
-    const double depth = 0.6 * std::tanh(fissures / 0.6);
+    const double depth = 0.75 * std::tanh(fissures / 0.75);
     return top - depth * (1.0 - smooth_step(0.8, 1.05, rim));
   }
 
@@ -257,10 +259,10 @@ class Molar16 final : public ToothShape {
   Cusp cusps_[4];
   Ridge ridges_[3];
   double depth_[kCount][kCount] = {};
-  Profile buc_{{-1.0, 4.65}, {0.0, 4.95}, {1.0, 5.28}, {2.0, 5.4}, {3.0, 5.35},
-               {4.5, 5.1},   {6.0, 4.7},  {7.5, 4.1},  {9.0, 3.3}};
-  Profile lin_{{-1.0, 4.75}, {0.0, 5.0}, {1.5, 5.35}, {3.5, 5.6}, {5.0, 5.4},
-               {6.5, 4.9},   {7.8, 4.1}, {9.0, 3.3}};
+  Profile buc_{{-1.0, 4.65}, {0.0, 4.95}, {1.0, 5.28}, {2.0, 5.4}, {3.0, 5.33},
+               {4.5, 5.0},   {6.0, 4.45}, {7.5, 3.65}, {9.0, 2.7}};
+  Profile lin_{{-1.0, 4.75}, {0.0, 5.0}, {1.5, 5.35}, {3.5, 5.6}, {5.0, 5.35},
+               {6.5, 4.65},  {7.8, 3.75}, {9.0, 2.8}};
   Profile mes_{{-1.0, 3.7}, {0.0, 4.0}, {2.0, 4.45}, {3.5, 4.8}, {5.0, 5.0},
                {6.2, 4.8},  {7.5, 4.2}, {9.0, 3.4}};
   Profile dis_{{-1.0, 3.7}, {0.0, 4.0}, {2.0, 4.4}, {3.3, 4.8}, {4.6, 5.0},
