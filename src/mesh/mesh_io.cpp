@@ -209,6 +209,9 @@ ReadResult read_mesh_from_memory(std::string_view data, const std::string& name,
   if (ext != ".stl" && ext != ".ply" && ext != ".obj")
     throw InputError(name + ": unknown extension '" + ext + "'; CrownLink reads .stl, .ply and .obj meshes");
   if (data.empty()) throw InputError(name + ": the file is empty (0 bytes); re-export the mesh");
+  if (!(options.weld_tolerance >= 0.0) || !std::isfinite(options.weld_tolerance))
+    throw InputError(name + ": weld tolerance must be a finite number of mm >= 0, not " +
+                     std::to_string(options.weld_tolerance));
   if (ext == ".stl") return clean(mesh_parsers::parse_stl(data, name), name, options);
   if (ext == ".ply") return clean(mesh_parsers::parse_ply(data, name), name, options);
   return clean(mesh_parsers::parse_obj(data, name), name, options);

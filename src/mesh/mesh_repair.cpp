@@ -1,3 +1,4 @@
+#include <crownlink/core/exceptions.h>
 #include <crownlink/mesh/mesh_repair.h>
 
 #include <Eigen/Geometry>
@@ -9,6 +10,7 @@
 #include <cstring>
 #include <limits>
 #include <numeric>
+#include <string>
 #include <span>
 #include <unordered_map>
 #include <unordered_set>
@@ -142,6 +144,8 @@ bool runs(const Triangle& f, int a, int b) {
 }  // namespace
 
 WeldResult weld_vertices(TriMesh& mesh, double tolerance) {
+  if (!(tolerance >= 0.0) || !std::isfinite(tolerance))
+    throw InputError("weld tolerance must be a finite number of mm >= 0, not " + std::to_string(tolerance));
   WeldResult result;
   const int nv = mesh.num_vertices();
   result.vertices_before = nv;

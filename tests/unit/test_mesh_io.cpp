@@ -395,6 +395,12 @@ TEST(MeshIoErrors, FileLargerThanTheLimit) {
   EXPECT_HAS(read_error("big.stl", stl_binary(tooth_sized_sphere()), options), HasSubstr("limit"));
 }
 
+TEST(MeshIoErrors, BadWeldTolerance) {
+  ReadOptions options;
+  options.weld_tolerance = -0.1;
+  EXPECT_HAS(read_error("w.stl", stl_binary(tooth_sized_sphere()), options), HasSubstr("weld tolerance"));
+}
+
 TEST(MeshIoErrors, UnreadableFile) {
   const std::string path = test::temp_dir() + "/locked.stl";
   write_bytes(path, stl_binary(tooth_sized_sphere()));

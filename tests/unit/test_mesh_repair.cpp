@@ -1,6 +1,7 @@
 // The cleaning steps one by one, on small meshes with known answers.
 #include "test_helpers.h"
 
+#include <crownlink/core/exceptions.h>
 #include <crownlink/mesh/mesh_facts.h>
 #include <crownlink/mesh/mesh_repair.h>
 
@@ -67,6 +68,14 @@ TEST(MeshRepair, ToleranceWeldMergesNearbyOnly) {
   EXPECT_EQ(r.vertices_after, 3);  // {0,1}, {2}, {3,4}
   EXPECT_EQ(m.faces[0], (Triangle{0, 1, 2}));
   EXPECT_EQ(m.faces[1], (Triangle{0, 2, 2}));  // collapsed face: for drop_degenerate_faces
+}
+
+TEST(MeshRepair, WeldRejectsABadTolerance) {
+  TriMesh m = test::icosphere(1.0, 0);
+  EXPECT_THROW(weld_vertices(m, -1.0), InputError);
+  EXPECT_THROW(weld_vertices(m, std::nan("")), InputError);
+  EXPECT_THROW(weld_vertices(m, HUGE_VAL), InputError);
+  EXPECT_EQ(weld_vertices(m, 1e-300).vertices_after, 12);  // a tiny cell size must not overflow the grid
 }
 
 TEST(MeshRepair, DegenerateFacesAreCountedByKind) {

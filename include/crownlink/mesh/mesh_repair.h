@@ -20,6 +20,7 @@ struct WeldResult {
 /// Merges vertices closer than `tolerance` (mm; 0 = identical coordinates, +0 and -0 equal) into one,
 /// keeping the first of each cluster, and re-indexes the faces. Unused vertices are kept.
 /// A cluster is formed greedily: a vertex joins the first earlier kept vertex within `tolerance`.
+/// @throws InputError when tolerance is negative or not finite.
 WeldResult weld_vertices(TriMesh& mesh, double tolerance = 0.0);
 
 /// Options of drop_degenerate_faces.
