@@ -1,5 +1,5 @@
-// crownlink-cli frame FILE (--landmarks L.json | --auto) [--json OUT.json] [--flip-z] [--criterion C]
-// [--radius MM]: SEF picks, the tooth frame, its box and the occlusal/axial/margin counts; a summary on
+// crownlink-cli frame FILE (--landmarks L.json | --auto [--no-refine]) [--json OUT.json] [--flip-z]
+// [--criterion C] [--radius MM]: SEF picks, the tooth frame, its box and the occlusal/axial/margin counts; a summary on
 // stdout, the frame JSON of DESIGN.md written atomically with --json.
 #include "command_registry.h"
 
@@ -19,7 +19,7 @@
 namespace crownlink::cli {
 namespace {
 
-const char* kUsage = "frame FILE (--landmarks L.json | --auto) [--json OUT.json] [--flip-z] "
+const char* kUsage = "frame FILE (--landmarks L.json | --auto [--no-refine]) [--json OUT.json] [--flip-z] "
                      "[--criterion normal-peak|smoothed-gaussian|raw-gaussian] [--radius MM]";
 
 std::string num(double x, const char* fmt = "%.3f") {
@@ -42,6 +42,7 @@ int run_frame(const std::vector<std::string>& args) {
   std::string file, landmarks_path, json_out;
   bool use_auto = false;
   FrameStepOptions options;
+  AutoOptions auto_options;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](const char* what) -> const std::string& {
@@ -54,6 +55,8 @@ int run_frame(const std::vector<std::string>& args) {
       use_auto = true;
     } else if (a == "--json") {
       json_out = value("an output file");
+    } else if (a == "--no-refine") {
+      auto_options.refine = false;
     } else if (a == "--flip-z") {
       options.frame.flip_z = true;
     } else if (a == "--criterion") {
@@ -97,7 +100,7 @@ int run_frame(const std::vector<std::string>& args) {
   const ReadResult read = read_mesh(file);
   const MeshTopology topology(read.mesh);
   FrameReport report = seeds ? run_frame_step(read.mesh, topology, *seeds, options)
-                             : run_frame_step_auto(read.mesh, topology, AutoOptions{}, options);
+                             : run_frame_step_auto(read.mesh, topology, auto_options, options);
   if (seeds && use_auto) report.notes.insert(report.notes.begin(), "--auto used the sidecar's seeds " + sidecar_path(file));
   for (const std::string& w : read.warnings) report.notes.push_back("reading: " + w);
 
