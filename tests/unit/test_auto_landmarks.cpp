@@ -166,7 +166,7 @@ TEST(AutoLandmarksBundled, SidecarAxesAgree) {
     const MeshTopology t(m);
     const Checked c = check_auto_frame(m, 20.0, path);
     // The automatic occlusal direction within 10°. The frame's Z = AB × CD also tilts with the picks'
-    // height differences (measured 13° on the bundled molar, 18° from its own sidecar seeds after SEF:
+    // height differences (measured 16° on the bundled molar, 13° from its own sidecar seeds after SEF:
     // see docs/algorithms/frame.md), so it gets the 20° of the real crowns.
     EXPECT_LT(test::angle_deg(c.al.occlusal, occlusal), 10.0) << path;
     EXPECT_LT(test::angle_deg(c.tf.frame.z, occlusal), 20.0) << path;
