@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/Eigenvalues>
 #include <crownlink/core/exceptions.h>
+#include <crownlink/frame/frame_report.h>
 #include <crownlink/mesh/mesh_io.h>
 #include <crownlink/mesh/mesh_topology.h>
 
@@ -27,13 +28,13 @@ namespace {
 
 double g_vertex_scale = 1.0;  // --draft F: fewer vertices for quick looks while tuning shapes
 
-struct Landmarks {
+struct SeedPoints {
   std::array<Vec3, 4> points;  // A, B, C, D: mesh vertices nearest the probed surface points
 };
 
-Landmarks find_landmarks(const ToothSpec& spec, const TriMesh& mesh) {
+SeedPoints find_landmarks(const ToothSpec& spec, const TriMesh& mesh) {
   const CrownSurface surface(*spec.shape);
-  Landmarks out;
+  SeedPoints out;
   for (int i = 0; i < 4; ++i) {
     const LandmarkProbe& probe = spec.landmark_probes[i];
     const Vec3 on_surface = surface.hit(probe.origin, probe.direction.normalized(), 4.0);
@@ -55,7 +56,7 @@ std::string json_vec(const Vec3& v) {
   return buf;
 }
 
-void write_sidecar(const ToothSpec& spec, const Landmarks& lm, const std::string& path) {
+void write_sidecar(const ToothSpec& spec, const SeedPoints& lm, const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) throw IoError("cannot write " + path);
   std::fprintf(f,
@@ -105,15 +106,6 @@ bool generate(const ToothSpec& spec, const std::filesystem::path& out_dir, const
 
   const std::string stl = (out_dir / (spec.file_stem + ".stl")).string();
   write_stl(mesh, stl);
-  const Landmarks lm = find_landmarks(spec, mesh);
-  write_sidecar(spec, lm, (out_dir / (spec.file_stem + ".json")).string());
-  std::printf("  landmarks A %s B %s C %s D %s\n", json_vec(lm.points[0]).c_str(), json_vec(lm.points[1]).c_str(),
-              json_vec(lm.points[2]).c_str(), json_vec(lm.points[3]).c_str());
-  const Vec3 ab = lm.points[1] - lm.points[0], cd = lm.points[3] - lm.points[2];
-  const Vec3 z = ab.cross(cd).normalized();
-  std::printf("  A-B is %.1f deg off X, C-D %.1f deg off Y; AB x CD = %s (%.1f deg off +Z)\n",
-              angle_deg(ab, Vec3::UnitX()), angle_deg(cd, Vec3::UnitY()), json_vec(z).c_str(),
-              std::acos(std::clamp(z.z(), -1.0, 1.0)) * 180.0 / std::numbers::pi);
 
   // Read back what was written, as every user of the file will.
   const ReadResult back = read_mesh(stl);
@@ -123,6 +115,22 @@ bool generate(const ToothSpec& spec, const std::filesystem::path& out_dir, const
               stl.c_str(), back.format.c_str(), static_cast<std::uintmax_t>(std::filesystem::file_size(stl)),
               back.mesh.num_vertices(), back.mesh.num_faces(), topology.boundary_loops().size(), back.warnings.size());
   for (const std::string& w : back.warnings) std::printf("    warning: %s\n", w.c_str());
+
+  // Landmark seeds: the analytic landmark points snapped to the nearest vertex. Then the application's
+  // frame step on them (SEF picks within 2 mm, frame), to report what it will make of them.
+  const SeedPoints lm = find_landmarks(spec, back.mesh);
+  Landmarks seeds;
+  for (int i = 0; i < 4; ++i) seeds[i] = lm.points[i];
+  const FrameReport frame = run_frame_step(back.mesh, topology, seeds);
+  for (int i = 0; i < 4; ++i)
+    std::printf("  landmark %s %s, SEF pick %s (%.2f mm away)\n", Landmarks::name(i), json_vec(seeds[i]).c_str(),
+                json_vec(frame.picks[i].point).c_str(), (frame.picks[i].point - seeds[i]).norm());
+  write_sidecar(spec, lm, (out_dir / (spec.file_stem + ".json")).string());
+  const Vec3 ab = lm.points[1] - lm.points[0], cd = lm.points[3] - lm.points[2];
+  std::printf("  A-B is %.1f deg off X, C-D %.1f deg off Y\n", angle_deg(ab, Vec3::UnitX()), angle_deg(cd, Vec3::UnitY()));
+  const double z_tilt = std::acos(std::clamp(frame.frame.frame.z.dot(Vec3::UnitZ()), -1.0, 1.0)) * 180.0 / std::numbers::pi;
+  std::printf("  frame from the seeds after SEF: Z %s (%.1f deg off +Z), X %s\n", json_vec(frame.frame.frame.z).c_str(),
+              z_tilt, json_vec(frame.frame.frame.x).c_str());
 
   const bool ok = counts_ok && back.warnings.empty() && topology.boundary_loops().size() == 1 &&
                   facts.components == 1 && facts.euler == 1 && facts.non_manifold_edges == 0 &&

@@ -20,6 +20,13 @@ double graph_term(double w, double u, double v, const Graph& g) {
   return (w - g(u, v)) / std::sqrt(1.0 + gu * gu + gv * gv);
 }
 
+/// A gentle local convexity (0.15 mm high) at a landmark on a face graph over (u, v): it gives the
+/// application's feature picking (SEF) a clear most-protruding point at the intended spot.
+double landmark_bulge(double u, double v, double u0, double v0) {
+  const double a = (u - u0) / 1.3, b = (v - v0) / 1.0;
+  return 0.15 * std::exp(-a * a - b * b);
+}
+
 /// The bottom far below the margin closes the field so every ray from the star centre leaves it.
 double close_bottom(double f, double z) { return soft_max(f, -20.0 - z, 0.3); }
 
@@ -56,7 +63,7 @@ class Incisor11 final : public ToothShape {
   double labial(double y, double z) const {
     const double curvature = lab_curv_(z);
     const double lobes = 0.07 * (gauss(y, 1.45, 0.55) + gauss(y, -1.45, 0.55)) * smooth_step(4.5, 9.0, z);
-    return lab_(z) - curvature * y * y - lobes;
+    return lab_(z) - curvature * y * y - lobes + landmark_bulge(y, z, 0.0, 2.0);
   }
   // Lingual face x = -lingual(y, z): cingulum bulge in the cervical third, concave fossa above it bounded
   // by the mesial and distal marginal ridges.
@@ -70,11 +77,11 @@ class Incisor11 final : public ToothShape {
   // (the widest points) in the incisal third, the distal one a little more cervical.
   double mesial(double x, double z) const {
     const double c = x - 0.25;
-    return mes_(z) - 0.13 * c * c;
+    return mes_(z) - 0.13 * c * c + landmark_bulge(x, z, 0.25, 8.0);
   }
   double distal(double x, double z) const {
     const double c = x - 0.2;
-    return dis_(z) - 0.13 * c * c;
+    return dis_(z) - 0.13 * c * c + landmark_bulge(x, z, 0.2, 7.3);
   }
   // Incisal edge z = incisal(x, y): nearly straight, faint mamelon undulation, the distal end lower.
   double incisal(double x, double y) const {
@@ -84,18 +91,18 @@ class Incisor11 final : public ToothShape {
   }
 
   Profile lab_{{-1.0, 2.8}, {0.0, 3.05}, {1.0, 3.25}, {2.0, 3.33}, {3.0, 3.28}, {4.5, 3.08},
-               {6.0, 2.75}, {7.5, 2.28},  {9.0, 1.68}, {10.5, 0.9},  {11.5, 0.35}};
+               {6.0, 2.78}, {7.5, 2.35},  {9.0, 1.8},  {10.5, 1.0},  {11.5, 0.4}};
   Profile lab_curv_{{0.0, 0.085}, {3.0, 0.075}, {7.0, 0.05}, {10.5, 0.045}};
   Profile fossa_{{-1.0, 2.75}, {0.0, 2.9}, {1.0, 2.95}, {2.0, 2.8}, {3.0, 2.4}, {4.0, 1.95},
-                 {5.0, 1.6},  {6.0, 1.35}, {7.5, 1.1},  {9.0, 0.88}, {10.5, 0.62}, {11.5, 0.45}};
+                 {5.0, 1.62}, {6.0, 1.4},  {7.5, 1.17}, {9.0, 0.97}, {10.5, 0.7},  {11.5, 0.5}};
   Profile lin_curv_{{0.0, 0.11}, {2.0, 0.1}, {4.0, 0.05}, {6.0, 0.03}, {10.5, 0.025}};
   Profile mr_height_{{1.5, 0.0}, {3.5, 0.38}, {6.0, 0.45}, {9.0, 0.4}, {10.2, 0.12}, {11.0, 0.0}};
   Profile mr_y_m_{{2.0, 1.8}, {4.0, 2.8}, {7.0, 3.2}, {10.5, 3.2}};
   Profile mr_y_d_{{2.0, 1.8}, {4.0, 2.75}, {7.0, 3.1}, {10.5, 2.9}};
-  Profile mes_{{-1.0, 3.3}, {0.0, 3.45}, {2.6, 3.75}, {5.0, 4.15}, {7.0, 4.42},
-               {8.0, 4.47}, {9.2, 4.42}, {10.5, 4.3}, {11.5, 4.1}};
-  Profile dis_{{-1.0, 3.3}, {0.0, 3.45}, {2.1, 3.7}, {5.0, 4.1}, {7.3, 4.32},
-               {8.5, 4.22}, {9.6, 3.95}, {10.5, 3.45}, {11.5, 2.7}};
+  Profile mes_{{-1.0, 3.3}, {0.0, 3.45}, {2.6, 3.72}, {5.0, 4.08}, {7.0, 4.3},
+               {8.0, 4.34}, {9.2, 4.28}, {10.5, 4.15}, {11.5, 3.95}};
+  Profile dis_{{-1.0, 3.3}, {0.0, 3.45}, {2.1, 3.68}, {5.0, 4.02}, {7.3, 4.2},
+               {8.5, 4.1},  {9.6, 3.83}, {10.5, 3.35}, {11.5, 2.6}};
 };
 
 // ---------------------------------------------------------------------------------------------------
@@ -237,31 +244,31 @@ class Molar16 final : public ToothShape {
   double buccal(double y, double z) const {
     const double lobes = 0.12 * (gauss(y, 2.4, 1.3) + gauss(y, -2.3, 1.3)) * smooth_step(2.5, 5.5, z);
     const double groove = 0.28 * gauss(y, 0.05, 0.5) * smooth_step(3.5, 6.5, z);
-    return buc_(z) - 0.045 * y * y + lobes - groove;
+    return buc_(z) - 0.045 * y * y + lobes - groove + landmark_bulge(y, z, 1.6, 2.2);
   }
   // Lingual face: height of contour in the middle third, the large mesiolingual lobe, the lingual groove.
   double lingual(double y, double z) const {
     const double lobe = 0.15 * gauss(y, 1.4, 1.8) * smooth_step(2.0, 5.0, z);
     const double groove = 0.28 * gauss(y, -0.95, 0.55) * smooth_step(2.5, 6.0, z);
-    return lin_(z) - 0.05 * y * y + lobe - groove;
+    return lin_(z) - 0.05 * y * y + lobe - groove + landmark_bulge(y, z, 1.6, 3.0);
   }
   // Proximal faces: contact convexities near the occlusal/middle third junction, buccal of the centre;
   // the 0.07 x terms skew the outline into the rhomboid of an upper molar (acute mesiobuccal angle).
   double mesial(double x, double z) const {
     const double c = x - 0.8;
-    return mes_(z) + 0.07 * x - 0.035 * c * c;
+    return mes_(z) + 0.07 * x - 0.035 * c * c + landmark_bulge(x, z, 0.8, 5.0);
   }
   double distal(double x, double z) const {
     const double c = x - 0.3;
-    return dis_(z) - 0.07 * x - 0.035 * c * c;
+    return dis_(z) - 0.07 * x - 0.035 * c * c + landmark_bulge(x, z, 0.3, 4.6);
   }
 
   Cusp cusps_[4];
   Ridge ridges_[3];
   double depth_[kCount][kCount] = {};
-  Profile buc_{{-1.0, 4.65}, {0.0, 4.95}, {1.0, 5.28}, {2.0, 5.4}, {3.0, 5.33},
+  Profile buc_{{-1.0, 4.65}, {0.0, 4.95}, {1.0, 5.26}, {2.2, 5.4}, {3.2, 5.32},
                {4.5, 5.0},   {6.0, 4.45}, {7.5, 3.65}, {9.0, 2.7}};
-  Profile lin_{{-1.0, 4.75}, {0.0, 5.0}, {1.5, 5.35}, {3.5, 5.6}, {5.0, 5.35},
+  Profile lin_{{-1.0, 4.75}, {0.0, 5.0}, {1.5, 5.4}, {3.0, 5.6}, {4.5, 5.42},
                {6.5, 4.65},  {7.8, 3.75}, {9.0, 2.8}};
   Profile mes_{{-1.0, 3.7}, {0.0, 4.0}, {2.0, 4.45}, {3.5, 4.8}, {5.0, 5.0},
                {6.2, 4.8},  {7.5, 4.2}, {9.0, 3.4}};
@@ -295,8 +302,8 @@ ToothSpec make_molar_16() {
   spec.target_vertices = 13000;
   spec.shape = std::make_unique<Molar16>();
   spec.landmark_probes = {{
-      {{0.0, 1.0, 2.0}, {1.0, 0.0, 0.0}},   // A: buccal height of contour (cervical third)
-      {{0.0, 1.0, 3.5}, {-1.0, 0.0, 0.0}},  // B: lingual height of contour (middle third)
+      {{0.0, 1.6, 2.2}, {1.0, 0.0, 0.0}},   // A: buccal height of contour (cervical third)
+      {{0.0, 1.6, 3.0}, {-1.0, 0.0, 0.0}},  // B: lingual height of contour (middle third)
       {{0.8, 0.0, 5.0}, {0.0, 1.0, 0.0}},   // C: mesial contact
       {{0.3, 0.0, 4.6}, {0.0, -1.0, 0.0}},  // D: distal contact
   }};
