@@ -190,11 +190,13 @@ DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displ
   if (result.rank == 0) return result;
 
   const double* basis = basis_.data();
-  if (kernel_route) {
-    // ΔV(v) = Σ_q K(v, q) y_q.
+  using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  using StridedMap = Eigen::Map<const RowMat, 0, Eigen::OuterStride<>>;
+  constexpr int kBlock = 256;  // points per block: the block's scratch stays in L2
+  if (kernel_route && k <= 2) {
+    // ΔV(v) = Σ_q K(v, q) y_q, point by point (one or two handles: the interactive drag).
     const double* yv = y_.data();
     for (int v = 0; v < nv; ++v) {
-      if (frozen_[static_cast<size_t>(v)]) continue;
       const double* b = basis + static_cast<size_t>(v) * st;
       double d0 = 0.0, d1 = 0.0, d2 = 0.0;
       for (int a = 0; a < k; ++a) {
@@ -204,35 +206,56 @@ DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displ
         d1 += w * yv[3 * a + 1];
         d2 += w * yv[3 * a + 2];
       }
-      points[static_cast<size_t>(v)] += Vec3(d0, d1, d2);
+      points[static_cast<size_t>(v)] += Vec3(d0, d1, d2);  // frozen points have zero weights
+    }
+  } else if (kernel_route) {
+    // The same sum by blocks of points as matrix products: K_axis = B_axis,block H_axisᵀ (block × k),
+    // W = K_x ∘ K_y ∘ K_z, ΔV_block = W y.
+    const StridedMap hx(hb, k, sx, Eigen::OuterStride<>(st));
+    const StridedMap hy(hb + sx, k, sy, Eigen::OuterStride<>(st));
+    const StridedMap hz(hb + sx + sy, k, sz, Eigen::OuterStride<>(st));
+    const Eigen::Map<const RowMat> yv(y_.data(), k, 3);
+    for (int v0 = 0; v0 < nv; v0 += kBlock) {
+      const int c = std::min(kBlock, nv - v0);
+      const double* b = basis + static_cast<size_t>(v0) * st;
+      kx_.noalias() = StridedMap(b, c, sx, Eigen::OuterStride<>(st)) * hx.transpose();
+      ky_.noalias() = StridedMap(b + sx, c, sy, Eigen::OuterStride<>(st)) * hy.transpose();
+      kz_.noalias() = StridedMap(b + sx + sy, c, sz, Eigen::OuterStride<>(st)) * hz.transpose();
+      kx_.array() *= ky_.array() * kz_.array();
+      dv_block_.noalias() = kx_ * yv;
+      for (int r = 0; r < c; ++r) points[static_cast<size_t>(v0 + r)] += dv_block_.row(r).transpose();
     }
   } else {
-    // ΔV(v) = B_v ΔP, Eq. 4.4 applied to ΔP, summed axis by axis.
-    for (int v = 0; v < nv; ++v) {
-      if (frozen_[static_cast<size_t>(v)]) continue;
-      const double* bx = basis + static_cast<size_t>(v) * st;
-      const double* by = bx + sx;
-      const double* bz = by + sy;
-      const Vec3* d = dp.data();
-      double a0 = 0.0, a1 = 0.0, a2 = 0.0;
-      for (int kk = 0; kk < sz; ++kk) {
-        double c0 = 0.0, c1 = 0.0, c2 = 0.0;
-        for (int j = 0; j < sy; ++j) {
-          double r0 = 0.0, r1 = 0.0, r2 = 0.0;
-          for (int i = 0; i < sx; ++i, ++d) {
-            r0 += bx[i] * d->x();
-            r1 += bx[i] * d->y();
-            r2 += bx[i] * d->z();
+    // ΔV(v) = B_v ΔP, Eq. 4.4 applied to ΔP: the x contraction for a block of points as one matrix product
+    // T = B_x,block · ΔP(i; j, k, xyz), then the y and z contractions point by point.
+    dp_mat_.resize(sx, static_cast<Eigen::Index>(sy) * sz * 3);
+    for (int kk = 0; kk < sz; ++kk)
+      for (int j = 0; j < sy; ++j)
+        for (int i = 0; i < sx; ++i)
+          for (int cc = 0; cc < 3; ++cc)
+            dp_mat_(i, (j + sy * kk) * 3 + cc) = dp[static_cast<size_t>(i + sx * (j + sy * kk))][cc];
+    for (int v0 = 0; v0 < nv; v0 += kBlock) {
+      const int c = std::min(kBlock, nv - v0);
+      const double* b = basis + static_cast<size_t>(v0) * st;
+      t_.noalias() = StridedMap(b, c, sx, Eigen::OuterStride<>(st)) * dp_mat_;
+      for (int r = 0; r < c; ++r) {
+        const double* by = b + static_cast<size_t>(r) * st + sx;
+        const double* bz = by + sy;
+        const double* t = t_.data() + static_cast<size_t>(r) * t_.cols();
+        double a0 = 0.0, a1 = 0.0, a2 = 0.0;
+        for (int kk = 0; kk < sz; ++kk) {
+          double c0 = 0.0, c1 = 0.0, c2 = 0.0;
+          for (int j = 0; j < sy; ++j, t += 3) {
+            c0 += by[j] * t[0];
+            c1 += by[j] * t[1];
+            c2 += by[j] * t[2];
           }
-          c0 += by[j] * r0;
-          c1 += by[j] * r1;
-          c2 += by[j] * r2;
+          a0 += bz[kk] * c0;
+          a1 += bz[kk] * c1;
+          a2 += bz[kk] * c2;
         }
-        a0 += bz[kk] * c0;
-        a1 += bz[kk] * c1;
-        a2 += bz[kk] * c2;
+        points[static_cast<size_t>(v0 + r)] += Vec3(a0, a1, a2);
       }
-      points[static_cast<size_t>(v)] += Vec3(a0, a1, a2);
     }
   }
   return result;

@@ -79,6 +79,8 @@ class Dmffd {
   // Scratch reused across drags (sizes O(k) and O(#P), never O(#V)).
   std::vector<double> hbasis_, y_;
   std::vector<Vec3> dp_;
+  Eigen::MatrixXd kx_, ky_, kz_, dv_block_;                                         // block × k, block × 3
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> dp_mat_, t_;  // (l+1) × 3(m+1)(n+1)
 };
 
 }  // namespace crownlink
