@@ -131,11 +131,11 @@ struct Cusp {
     double slope = slope_between;
     for (int k = 0; k < 4; ++k) {
       const double d = std::remainder(phi - k * std::numbers::pi / 2.0, 2.0 * std::numbers::pi);
-      slope += (ridge_slopes[k] - slope_between) * std::exp(-(d * d) / (0.55 * 0.55));
+      slope += (ridge_slopes[k] - slope_between) * std::exp(-(d * d) / (0.6 * 0.6));
     }
     // Steepening with distance makes the cusp a rounded dome, as on library crowns, not a cone.
     const double q = std::sqrt(r * r + roundness * roundness) - roundness;
-    return height - slope * q * (1.0 + q / 2.2);
+    return height - slope * q * (1.0 + q / 1.8);
   }
 };
 
@@ -174,15 +174,15 @@ class Molar16 final : public ToothShape {
     const Vec2 central_fossa{0.4, 0.9}, distal_fossa{-0.5, -2.2};
     auto cusp = [](Vec2 tip, double h, Vec2 toward, double triangular, double between, double round) {
       const Vec2 u = unit_toward(tip, toward);
-      return Cusp{tip, h, std::atan2(u.y, u.x), triangular, 0.3, 0.6, between, round};
+      return Cusp{tip, h, std::atan2(u.y, u.x), triangular, 0.28, 0.55, between, round};
     };
-    cusps_[kMB] = cusp({2.6, 2.4}, 7.3, central_fossa, 0.45, 0.65, 0.6);
-    cusps_[kDB] = cusp({2.75, -2.3}, 7.0, {0.2, -0.9}, 0.45, 0.65, 0.55);
-    cusps_[kML] = cusp({-2.4, 1.45}, 7.5, central_fossa, 0.4, 0.58, 0.8);  // the largest cusp
-    cusps_[kDL] = cusp({-2.95, -2.9}, 6.4, distal_fossa, 0.5, 0.72, 0.5);  // the smallest
+    cusps_[kMB] = cusp({2.6, 2.4}, 7.3, central_fossa, 0.42, 0.55, 0.6);
+    cusps_[kDB] = cusp({2.75, -2.3}, 7.0, {0.2, -0.9}, 0.42, 0.55, 0.55);
+    cusps_[kML] = cusp({-2.4, 1.45}, 7.5, central_fossa, 0.38, 0.5, 0.8);  // the largest cusp
+    cusps_[kDL] = cusp({-2.95, -2.9}, 6.4, distal_fossa, 0.46, 0.6, 0.5);  // the smallest
     ridges_[0] = Ridge{{2.4, 3.75}, {-2.1, 3.4}, 6.35, 6.45, 0.25, 1.3, 1.0, 1.0, 0.35};     // mesial marginal
     ridges_[1] = Ridge{{-2.5, -3.95}, {2.45, -3.65}, 5.95, 6.05, 0.2, 1.3, 1.0, 1.0, 0.35};  // distal marginal
-    ridges_[2] = Ridge{{-2.4, 1.45}, {2.75, -2.3}, 7.2, 6.7, 1.3, 1.2, 1.2, 1.0, 0.5};       // oblique ridge
+    ridges_[2] = Ridge{{-2.4, 1.45}, {2.75, -2.3}, 7.2, 6.7, 1.0, 1.0, 1.0, 1.0, 0.6};       // oblique ridge
     // Fissure depth between each pair of elements whose slopes meet in a valley (0 = a continuous ridge).
     depth_[kMB][kDB] = 0.59;  // buccal groove
     depth_[kMB][kML] = 0.65;   // central groove, mesial part
