@@ -59,8 +59,8 @@ TEST(Smoothing, SphereShrinksUnderUniformMuchLessUnderTaubin) {
   smooth(tau, topo, o);
   const double shrink_uniform = 5.0 - mean_radius(uni);
   const double shrink_taubin = std::abs(5.0 - mean_radius(tau));
-  EXPECT_GT(shrink_uniform, 0.05);                  // ~2.7 % of the radius in 10 passes
-  EXPECT_LT(shrink_taubin, 0.1 * shrink_uniform);   // at least ten times less
+  EXPECT_GT(shrink_uniform, 0.25);                  // measured 0.54 mm (11 % of the radius) in 10 passes
+  EXPECT_LT(shrink_taubin, 0.1 * shrink_uniform);   // measured 0.015 mm (slight growth): 36x less
   // Uniform smoothing of a sphere keeps it a sphere (about the centre), only smaller.
   const double r = mean_radius(uni);
   for (const Vec3& v : uni) EXPECT_NEAR(v.norm(), r, 0.02 * r);
