@@ -3,7 +3,7 @@
 /// The paper-faithful DMFFD baseline (Sec. 4.1, Eq. 4.4–4.5), for tests and the benchmark: the dense
 /// Bernstein matrix B (#V × #P) from Eq. 4.4 with binomial coefficients and powers, the handle rows' pseudo-
 /// inverse by a JacobiSVD, P += B_h⁺ ΔV_h, then every point re-evaluated as V = B P. Same inputs and outputs
-/// as Dmffd. Memory is #V·#P doubles (142 MB for 13k points on a 10x10x10 lattice): use it to compare.
+/// as Dmffd. Memory is #V·#P doubles (136 MB for 12,800 points on a 10x10x10 lattice): use it to compare.
 #include <crownlink/deform/dmffd.h>
 
 #include <Eigen/Core>
