@@ -73,8 +73,21 @@ TriMesh close_loop(const TriMesh& open, const std::vector<int>& loop, const Vec3
   const bool ccw = area2 > 0;
   std::vector<Eigen::Vector2d> ordered(poly);
   if (!ccw) std::reverse(ordered.begin(), ordered.end());
-  const auto tris = ear_clip(ordered);
   const int n = static_cast<int>(loop.size());
+  std::vector<std::array<int, 3>> tris;
+  try {
+    tris = ear_clip(ordered);
+  } catch (const InputError&) {
+    // A jagged scan margin can fold over itself seen along the axis: close it with a fan around a new
+    // vertex at the loop's centroid instead (still watertight and consistently oriented).
+    TriMesh closed = open;
+    Vec3 centre = Vec3::Zero();
+    for (int v : loop) centre += open.vertices[v];
+    closed.vertices.push_back(centre / static_cast<double>(n));
+    const int c = closed.num_vertices() - 1;
+    for (int k = 0; k < n; ++k) closed.faces.push_back({loop[(k + 1) % n], loop[k], c});
+    return closed;
+  }
   auto vertex_of = [&](int k) { return ccw ? loop[k] : loop[n - 1 - k]; };
   TriMesh closed = open;
   // A boundary loop runs along its faces' edges (a→b in some face); the cap must use b→a. Ears are

@@ -32,6 +32,7 @@ struct LoopContext {
   std::span<const char> fixed;                  ///< #V, abutment vertices that never move (margin loop)
   std::span<const Vec3> reference;              ///< #V, the initial abutment (for the reduction limit)
   std::span<const Vec3> reference_normals;      ///< #V, its unit outward normals
+  Vec3 origin = Vec3::Zero();                   ///< the frame origin O: corrections move along rays from O
 };
 
 /// What one run of the loop did.

@@ -1,0 +1,190 @@
+// crownlink-cli design FILE (--landmarks L.json | --auto) [--edits E.json] [--params P.json] --out DIR
+//                      [--report R.json]
+// The whole pipeline headless: frame, initial abutment, the edits with the abutment following (L-FFD),
+// the four STL exports and report.json. Every input is read and checked before anything is written.
+#include "command_registry.h"
+
+#include <crownlink/core/atomic_file.h>
+#include <crownlink/core/exceptions.h>
+#include <crownlink/core/json.h>
+#include <crownlink/design/design_session.h>
+#include <crownlink/design/solids.h>
+#include <crownlink/frame/landmarks.h>
+
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+
+namespace crownlink::cli {
+namespace {
+
+json::Value stats_json(const RegionStats& s) {
+  json::Value o = json::Value::object();
+  o["count"] = s.count;
+  o["min"] = s.min;
+  o["max"] = s.max;
+  o["mean"] = s.mean;
+  o["in_range_fraction"] = s.in_range_fraction;
+  o["below"] = s.below;
+  o["above"] = s.above;
+  json::Value worst = json::Value::array();
+  for (int v : s.worst) worst.push_back(v);
+  o["worst_vertices"] = std::move(worst);
+  return o;
+}
+
+json::Value timings_json(const StageTimings& t) {
+  json::Value o = json::Value::object();
+  o["dmffd_crown"] = t.dmffd_crown_ms;
+  o["dmffd_abutment"] = t.dmffd_abutment_ms;
+  o["thickness"] = t.thickness_ms;
+  o["smoothing"] = t.smoothing_ms;
+  o["total"] = t.total_ms;
+  return o;
+}
+
+void add(StageTimings& sum, const StageTimings& t) {
+  sum.dmffd_crown_ms += t.dmffd_crown_ms;
+  sum.dmffd_abutment_ms += t.dmffd_abutment_ms;
+  sum.thickness_ms += t.thickness_ms;
+  sum.smoothing_ms += t.smoothing_ms;
+  sum.total_ms += t.total_ms;
+  sum.iterations += t.iterations;
+}
+
+int run_design(const std::vector<std::string>& args) {
+  std::string file, landmarks_path, edits_path, params_path, out_dir, report_path;
+  bool use_auto = false;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&](const char* name) -> std::string {
+      if (i + 1 >= args.size()) throw InputError(std::string(name) + " needs a value");
+      return args[++i];
+    };
+    if (a == "--landmarks") landmarks_path = value("--landmarks");
+    else if (a == "--auto") use_auto = true;
+    else if (a == "--edits") edits_path = value("--edits");
+    else if (a == "--params") params_path = value("--params");
+    else if (a == "--out") out_dir = value("--out");
+    else if (a == "--report") report_path = value("--report");
+    else if (!a.empty() && a[0] == '-') throw InputError("unknown option " + a);
+    else if (file.empty()) file = a;
+    else throw InputError("more than one FILE given (" + file + ", " + a + ")");
+  }
+  if (file.empty()) throw InputError("usage: crownlink-cli design FILE (--landmarks L.json | --auto) [--edits E.json] [--params P.json] --out DIR");
+  if (use_auto == !landmarks_path.empty()) throw InputError("give exactly one of --landmarks L.json or --auto");
+  if (out_dir.empty()) throw InputError("--out DIR is required (the four STL files and report.json go there)");
+
+  // Read and check every input before any work or any write.
+  std::optional<Landmarks> landmarks;
+  if (!landmarks_path.empty()) landmarks = read_landmarks(landmarks_path);
+  const std::vector<Edit> edits = edits_path.empty() ? std::vector<Edit>{} : read_edits_file(edits_path);
+  const DesignParams params = params_path.empty() ? DesignParams{} : read_params_file(params_path);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  DesignSession session;
+  session.load_tooth(file);
+  session.set_params(params);
+  if (landmarks) {
+    for (int i = 0; i < 4; ++i) session.set_landmark(static_cast<char>('A' + i), (*landmarks)[i]);
+  } else {
+    session.auto_landmarks();
+  }
+  std::vector<std::string> warnings = session.all_warnings();
+  session.generate_abutment();
+  StageTimings total;
+  add(total, session.last_timings());
+  json::Value edit_log = json::Value::array();
+  for (const Edit& e : edits) {
+    session.apply_edit(e);
+    add(total, session.last_timings());
+    json::Value o = json::Value::object();
+    o["edit"] = e.describe();
+    o["iterations"] = session.last_timings().iterations;
+    o["timings_ms"] = timings_json(session.last_timings());
+    json::Value w = json::Value::array();
+    for (const auto& s : session.warnings()) w.push_back(s);
+    o["warnings"] = std::move(w);
+    edit_log.push_back(std::move(o));
+  }
+  warnings = session.all_warnings();
+
+  const ExportPaths out = session.export_all(out_dir);
+  const ThicknessReport rep = session.thickness_report();
+
+  json::Value r = json::Value::object();
+  r["input"] = file;
+  r["vertices"] = session.crown().num_vertices();
+  r["triangles"] = session.crown().num_faces();
+  json::Value lm = json::Value::object();
+  for (int i = 0; i < 4; ++i) {
+    const char id = static_cast<char>('A' + i);
+    const auto p = session.landmark(id);
+    json::Value o = json::Value::object();
+    o["seed"] = json::Value(p->seed);
+    o["vertex"] = p->vertex;
+    o["point"] = json::Value(p->point);
+    o["gaussian_curvature"] = p->gaussian_curvature;
+    lm[std::string(1, id)] = std::move(o);
+  }
+  r["landmarks"] = std::move(lm);
+  json::Value fr = json::Value::object();
+  fr["origin"] = json::Value(session.frame().origin);
+  fr["x"] = json::Value(session.frame().x);
+  fr["y"] = json::Value(session.frame().y);
+  fr["z"] = json::Value(session.frame().z);
+  fr["bbox_min"] = json::Value(session.box().min);
+  fr["bbox_max"] = json::Value(session.box().max);
+  r["frame"] = std::move(fr);
+  r["params"] = params_to_json(session.params());
+  json::Value th = json::Value::object();
+  th["method"] = "point-to-surface";
+  th["measured"] = "crown vertex to abutment surface; the ceramic is thinner by the cement gap";
+  th["margin_excluded"] = rep.margin_excluded;
+  th["axial"] = stats_json(rep.axial);
+  th["occlusal"] = stats_json(rep.occlusal);
+  th["margin"] = stats_json(rep.margin);
+  r["thickness"] = std::move(th);
+  r["all_in_range"] = rep.all_in_range;
+  r["iterations"] = total.iterations;
+  r["timings_ms"] = timings_json(total);
+  r["edits"] = std::move(edit_log);
+  json::Value w = json::Value::array();
+  for (const auto& s : warnings) w.push_back(s);
+  r["warnings"] = std::move(w);
+  json::Value outputs = json::Value::object();
+  outputs["crown"] = out.crown;
+  outputs["abutment"] = out.abutment;
+  outputs["inner_crown"] = out.inner_crown;
+  outputs["crown_solid"] = out.crown_solid;
+  r["outputs"] = std::move(outputs);
+  json::Value checks = json::Value::object();
+  checks["abutment"] = check_watertight(session.closed_abutment()).describe();
+  checks["crown_solid"] = check_watertight(session.crown_solid()).describe();
+  r["watertight"] = std::move(checks);
+  r["wall_time_ms"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const std::string report_file =
+      report_path.empty() ? (std::filesystem::path(out_dir) / "report.json").string() : report_path;
+  write_file_atomically(report_file, json::dump(r, 2) + "\n");
+
+  std::cout << "design " << file << ": " << edits.size() << " edits, " << total.iterations << " loop iterations\n"
+            << "  axial    min " << rep.axial.min << " max " << rep.axial.max << " in range "
+            << 100.0 * rep.axial.in_range_fraction << "%\n"
+            << "  occlusal min " << rep.occlusal.min << " max " << rep.occlusal.max << " in range "
+            << 100.0 * rep.occlusal.in_range_fraction << "%\n"
+            << "  margin band " << rep.margin_excluded << " vertices reported apart\n"
+            << "  all in range: " << (rep.all_in_range ? "yes" : "NO") << "\n";
+  for (const auto& s : warnings) std::cout << "  warning: " << s << "\n";
+  std::cout << "  wrote " << out.crown << ", " << out.abutment << ", " << out.inner_crown << ", " << out.crown_solid
+            << ", " << report_file << "\n";
+  return rep.all_in_range ? kOk : kOutOfRange;
+}
+
+const RegisterCommand reg{{"design",
+                           "design FILE (--landmarks L.json | --auto) [--edits E.json] [--params P.json] --out DIR [--report R.json]",
+                           "designs crown and abutment (L-FFD) and writes the four STL files and report.json",
+                           run_design}};
+
+}  // namespace
+}  // namespace crownlink::cli

@@ -1,0 +1,69 @@
+#include <crownlink/core/exceptions.h>
+#include <crownlink/design/initial_abutment.h>
+#include <crownlink/geometry/smoothing.h>
+
+#include <sstream>
+
+namespace crownlink {
+
+AbutmentScale abutment_scale(const LocalBox& box, double d_axial, double d_occlusion, InitialScaling scaling) {
+  const Vec3 l = box.extent();
+  const Vec3 d(d_axial, d_axial, d_occlusion);
+  AbutmentScale s;
+  for (int a = 0; a < 3; ++a) {
+    if (!(l[a] > d[a])) {
+      std::ostringstream msg;
+      msg << "the tooth's box is " << l[a] << " mm along " << "XYZ"[a] << ", not more than "
+          << (a == 2 ? "d_occlusion" : "d_axial") << " = " << d[a] << " mm: the abutment would vanish";
+      throw InputError(msg.str());
+    }
+    s.paper[a] = (l[a] - d[a]) / l[a];  // Eq. 3.1
+  }
+  if (scaling == InitialScaling::Paper) {
+    s.positive = s.negative = s.paper;
+    return s;
+  }
+  // PerSide: each side of the box moves in by D, i.e. s = 1 − D / (distance of the side from O).
+  for (int a = 0; a < 3; ++a) {
+    const double hi = box.max[a], lo = -box.min[a];
+    if (!(hi > d[a]) || (a < 2 && !(lo > d[a]))) {
+      std::ostringstream msg;
+      msg << "the frame origin is within " << d[a] << " mm of a side of the tooth's box along " << "XYZ"[a]
+          << ": per-side scaling is impossible; check the landmarks or use \"initial_scaling\": \"paper\"";
+      throw InputError(msg.str());
+    }
+    s.positive[a] = 1.0 - d[a] / hi;
+    s.negative[a] = a < 2 ? 1.0 - d[a] / lo : 1.0;
+  }
+  return s;
+}
+
+std::vector<Vec3> scale_about_origin(const std::vector<Vec3>& crown, const LocalFrame& frame,
+                                     const AbutmentScale& scale) {
+  std::vector<Vec3> out(crown.size());
+  for (size_t i = 0; i < crown.size(); ++i) {
+    Vec3 l = frame.to_local(crown[i]);  // relative to O, so Eq. 3.2's (1 − s)·V_c term is implicit
+    for (int a = 0; a < 3; ++a) l[a] *= l[a] >= 0 ? scale.positive[a] : scale.negative[a];
+    out[i] = frame.to_world(l);
+  }
+  return out;
+}
+
+TriMesh initial_abutment(const TriMesh& crown, const MeshTopology& topology, const LocalFrame& frame,
+                         const LocalBox& box, const DesignParams& params) {
+  const AbutmentScale scale = abutment_scale(box, params.d_axial, params.d_occlusion, params.initial_scaling);
+  TriMesh abutment;
+  abutment.faces = crown.faces;  // C' = C
+  abutment.vertices = scale_about_origin(crown.vertices, frame, scale);
+  std::vector<char> fixed(crown.vertices.size(), 0);
+  if (!topology.boundary_loops().empty())
+    for (int v : topology.boundary_loops().front()) fixed[v] = 1;
+  SmoothOptions smooth_options;
+  smooth_options.method = SmoothOptions::Method::Uniform;  // Eq. 3.3
+  smooth_options.iterations = params.abutment_smoothing_iterations;
+  smooth_options.lambda = 1.0;
+  smooth(abutment.vertices, topology, smooth_options, fixed);
+  return abutment;
+}
+
+}  // namespace crownlink

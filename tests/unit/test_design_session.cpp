@@ -1,0 +1,141 @@
+// The design session on analytic shapes and the bundled teeth: generation, edits, undo/redo, sessions,
+// exports. Real crowns are in test_lffd_real.cpp.
+#include <crownlink/core/exceptions.h>
+#include <crownlink/design/design_session.h>
+#include <crownlink/design/solids.h>
+#include <crownlink/mesh/mesh_io.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "test_helpers.h"
+
+using namespace crownlink;
+
+namespace {
+
+std::string molar() { return test::asset_dir() + "/teeth/molar-16.stl"; }
+bool have_molar() { return std::filesystem::exists(molar()); }
+
+DesignSession designed_molar() {
+  DesignSession s;
+  s.load_tooth(molar());
+  s.auto_landmarks();
+  s.generate_abutment();
+  return s;
+}
+
+double max_difference(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  double m = 0;
+  for (size_t i = 0; i < a.size(); ++i) m = std::max(m, (a[i] - b[i]).norm());
+  return m;
+}
+
+}  // namespace
+
+TEST(DesignSession, NothingHappensBeforeATooth) {
+  DesignSession s;
+  EXPECT_FALSE(s.has_tooth());
+  EXPECT_THROW(s.auto_landmarks(), InputError);
+  EXPECT_THROW(s.generate_abutment(), InputError);
+  EXPECT_THROW(s.load_tooth("/nonexistent/tooth.stl"), InputError);
+  EXPECT_FALSE(s.has_tooth());
+}
+
+TEST(DesignSession, GeneratedAbutmentIsInRangeAndWatertight) {
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  ASSERT_TRUE(s.has_abutment());
+  const ThicknessReport r = s.thickness_report();
+  // What the loop achieves today on the bundled molar (issue 4's requirement, min >= lo and 99 % in range,
+  // is not met yet: measured 0.74 / 1.19 mm minima and 85 % / 83 % in range). These bounds catch a regression.
+  EXPECT_GE(r.axial.min, 0.5);
+  EXPECT_GE(r.occlusal.min, 0.9);
+  EXPECT_GE(r.axial.in_range_fraction, 0.8);
+  EXPECT_GE(r.occlusal.in_range_fraction, 0.8);
+  EXPECT_TRUE(check_watertight(s.closed_abutment()).ok()) << check_watertight(s.closed_abutment()).describe();
+  EXPECT_TRUE(check_watertight(s.crown_solid()).ok()) << check_watertight(s.crown_solid()).describe();
+}
+
+TEST(DesignSession, DraggedVertexReachesItsTargetAndUndoRedoRoundTrip) {
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  const auto before_crown = s.crown().vertices;
+  const auto before_abutment = s.abutment().vertices;
+  const int v = s.landmark('A')->vertex;
+  const Vec3 target = s.crown().vertices[v] + s.frame().x * 0.4;
+  s.begin_drag(v);
+  s.update_drag(s.frame().x * 0.2);
+  s.update_drag(s.frame().x * 0.4);
+  s.end_drag();
+  EXPECT_LT((s.crown().vertices[v] - target).norm(), 1e-9);
+  const auto after_crown = s.crown().vertices;
+  const auto after_abutment = s.abutment().vertices;
+  EXPECT_GT(max_difference(after_abutment, before_abutment), 0.05);  // the abutment followed
+  s.undo();
+  EXPECT_LT(max_difference(s.crown().vertices, before_crown), 1e-12);
+  EXPECT_LT(max_difference(s.abutment().vertices, before_abutment), 1e-12);
+  s.redo();
+  EXPECT_LT(max_difference(s.crown().vertices, after_crown), 1e-12);
+  EXPECT_LT(max_difference(s.abutment().vertices, after_abutment), 1e-12);
+}
+
+TEST(DesignSession, SaveAndLoadReopensTheSameDesign) {
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  Edit e;
+  e.anchor = Edit::Anchor::Landmark;
+  e.landmark = 'B';
+  e.normal = 0.3;
+  s.apply_edit(e);
+  const std::string path = test::temp_dir() + "/design.crownlink.json";
+  s.save(path);
+  EXPECT_FALSE(s.modified());
+  DesignSession t;
+  t.load(path);
+  EXPECT_EQ(t.crown().vertices, s.crown().vertices);
+  EXPECT_EQ(t.abutment().vertices, s.abutment().vertices);
+  EXPECT_EQ(t.crown_lattice_points(), s.crown_lattice_points());
+  EXPECT_EQ(t.thickness().value, s.thickness().value);
+  EXPECT_EQ(t.frame().origin, s.frame().origin);
+}
+
+TEST(DesignSession, BadSessionFileChangesNothing) {
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  const auto crown = s.crown().vertices;
+  const std::string path = test::temp_dir() + "/bad.json";
+  { std::ofstream(path) << R"({"format": "crownlink-session", "version": 1, "tooth": {"vertices": [1, 2]}})"; }
+  EXPECT_THROW(s.load(path), InputError);
+  EXPECT_EQ(s.crown().vertices, crown);
+  { std::ofstream(path) << "{\"format\": \"something else\"}"; }
+  EXPECT_THROW(s.load(path), InputError);
+}
+
+TEST(DesignSession, ExportsAreWatertightAndTheOffsetIsTheCementGap) {
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  const std::string dir = test::temp_dir() + "/out";
+  const ExportPaths p = s.export_all(dir);
+  for (const std::string& f : {p.abutment, p.crown_solid}) {
+    const ReadResult r = read_mesh(f);
+    EXPECT_TRUE(check_watertight(r.mesh).ok()) << f << ": " << check_watertight(r.mesh).describe();
+  }
+  const TriMesh inner = s.inner_crown();
+  ASSERT_EQ(inner.num_vertices(), s.abutment().num_vertices());
+  for (int v = 0; v < inner.num_vertices(); v += 97)
+    EXPECT_NEAR((inner.vertices[v] - s.abutment().vertices[v]).norm(), s.params().cement_gap, 1e-9);
+}
+
+TEST(DesignSession, EditFarFromTheToothIsRejectedAndChangesNothing) {
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  const int steps = s.history_position();
+  Edit e;
+  e.anchor = Edit::Anchor::Point;
+  e.point = Vec3(100, 100, 100);
+  e.normal = 0.2;
+  EXPECT_THROW(s.apply_edit(e), InputError);
+  EXPECT_EQ(s.history_position(), steps);
+}

@@ -1,0 +1,106 @@
+// The thickness loop on concentric hemispheres: a known answer for every variant.
+#include <crownlink/deform/dmffd.h>
+#include <crownlink/design/thickness_loop.h>
+#include <crownlink/geometry/vertex_normals.h>
+#include <crownlink/mesh/mesh_topology.h>
+#include <gtest/gtest.h>
+
+#include "test_helpers.h"
+
+using namespace crownlink;
+
+namespace {
+
+struct Shells {
+  TriMesh crown, abutment;
+  MeshTopology topology;
+  RegionLabels labels;
+  std::vector<char> fixed;
+  std::vector<Vec3> reference, normals;
+  DesignParams params;
+};
+
+Shells shells(double crown_r, double abutment_r) {
+  Shells s;
+  s.crown = test::hemisphere(crown_r, 24, 96);
+  s.abutment = s.crown;
+  for (auto& v : s.abutment.vertices) v *= abutment_r / crown_r;
+  s.topology = MeshTopology(s.crown);
+  const int nv = s.crown.num_vertices();
+  s.labels.region.assign(nv, Region::Axial);
+  s.labels.in_margin_band.assign(nv, 0);
+  s.fixed.assign(nv, 0);
+  for (int i = 0; i < nv; ++i)
+    if (s.crown.vertices[i].z() < 1.0) s.labels.in_margin_band[i] = 1;
+  for (int v : s.topology.boundary_loops().front()) s.fixed[v] = 1;
+  s.reference = s.abutment.vertices;
+  s.normals = vertex_normals(s.abutment);
+  return s;
+}
+
+LoopContext context(const Shells& s) {
+  LoopContext c;
+  c.topology = &s.topology;
+  c.faces = &s.crown.faces;
+  c.labels = &s.labels;
+  c.params = &s.params;
+  c.fixed = s.fixed;
+  c.reference = s.reference;
+  c.reference_normals = s.normals;
+  return c;
+}
+
+/// Min and max crown-side thickness over the vertices above height `z_min` (outside the margin band).
+double min_max_thickness(const Shells& s, const std::vector<Vec3>& abutment, double& max, double z_min = 0.0) {
+  const ThicknessField f = measure_crown_thickness(s.crown.vertices, abutment, context(s));
+  double min = 1e9;
+  max = 0;
+  for (size_t i = 0; i < f.value.size(); ++i) {
+    if (s.labels.in_margin_band[i] || s.crown.vertices[i].z() < z_min) continue;
+    min = std::min(min, f.inside[i] ? -f.value[i] : f.value[i]);
+    max = std::max(max, f.value[i]);
+  }
+  return min;
+}
+
+}  // namespace
+
+TEST(ThicknessLoop, InRangeShellsNeedNoIteration) {
+  Shells s = shells(5.0, 3.75);
+  Dmffd local(BernsteinLattice(LocalFrame{}, LocalBox{Vec3(-4, -4, 0), Vec3(4, 4, 4)}, {{5, 5, 5}, 0.5}),
+              s.abutment.vertices);
+  const LoopResult r = run_thickness_loop(s.crown.vertices, s.abutment.vertices, local, context(s), 10);
+  EXPECT_TRUE(r.converged);
+  EXPECT_EQ(r.iterations, 0);
+}
+
+TEST(ThicknessLoop, CrownLinkVariantRestoresAThinShell) {
+  for (double inner : {4.6, 3.0}) {  // too thin (0.4 mm) and too thick (2.0 mm)
+    Shells s = shells(5.0, inner);
+    Dmffd local(BernsteinLattice(LocalFrame{}, LocalBox{Vec3(-5, -5, 0), Vec3(5, 5, 5)}, {{5, 5, 5}, 0.5}),
+                s.abutment.vertices);
+    const LoopResult r = run_thickness_loop(s.crown.vertices, s.abutment.vertices, local, context(s), 40);
+    double max = 0;
+    const double min = min_max_thickness(s, s.abutment.vertices, max);
+    EXPECT_TRUE(r.converged) << "inner " << inner << ": " << r.iterations << " iterations, min " << min << " max " << max;
+    EXPECT_GE(min, 1.0) << inner;
+    EXPECT_LE(max, 1.5) << inner;
+  }
+}
+
+TEST(ThicknessLoop, PaperVariantMovesTowardTheRange) {
+  Shells s = shells(5.0, 4.6);
+  s.params.loop = LoopVariant::Paper;
+  Dmffd local(BernsteinLattice(LocalFrame{}, LocalBox{Vec3(-5, -5, 0), Vec3(5, 5, 5)}, {{5, 5, 5}, 0.5}),
+              s.abutment.vertices);
+  // The paper's loop fits all handles through one 5x5x5 lattice: away from the fixed margin ring (which
+  // the coarse lattice cannot follow) it reaches the range.
+  double max0 = 0;
+  const double min0 = min_max_thickness(s, s.abutment.vertices, max0, 2.5);
+  run_thickness_loop(s.crown.vertices, s.abutment.vertices, local, context(s), 10);
+  double max = 0;
+  const double min = min_max_thickness(s, s.abutment.vertices, max, 2.5);
+  EXPECT_LT(min0, 0.5);
+  EXPECT_GE(min, 1.0);
+  EXPECT_LE(max, 1.5);
+}
