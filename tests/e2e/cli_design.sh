@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# crownlink-cli design end to end: bad inputs exit 2 and write nothing; a real design writes the four
+# watertight STL files and report.json and exits 0 (in range) or 3 (out of range, reported).
+set -u
+cli="$CROWNLINK_BUILD_DIR/crownlink-cli"
+src="$CROWNLINK_SOURCE_DIR"
+molar="$src/assets/teeth/molar-16.stl"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+expect_bad() {  # expect exit 2, one stderr line, and no output folder
+  local what=$1; shift
+  "$cli" design "$@" > "$tmp/out.txt" 2> "$tmp/err.txt"
+  local rc=$?
+  [[ $rc -eq 2 ]] || fail "$what: exit $rc, expected 2 ($(cat "$tmp/err.txt"))"
+  [[ $(wc -l < "$tmp/err.txt") -eq 1 ]] || fail "$what: stderr is not one line: $(cat "$tmp/err.txt")"
+  [[ ! -e "$tmp/never" ]] || fail "$what: wrote $tmp/never"
+  echo "ok: $what -> $(cat "$tmp/err.txt")"
+}
+
+echo '{"cement_gap": -0.05}' > "$tmp/neg.json"
+echo '{"axial_range": [1.5, 1.0]}' > "$tmp/range.json"
+echo '{"local_lattice": 200}' > "$tmp/lattice.json"
+echo '[{"at": "E", "normal": 0.5}]' > "$tmp/edit.json"
+echo '[{"at": "A", "normal": ' > "$tmp/broken.json"
+expect_bad "missing file" /nonexistent.stl --auto --out "$tmp/never"
+expect_bad "no landmarks option" "$molar" --out "$tmp/never"
+expect_bad "no --out" "$molar" --auto
+expect_bad "negative cement gap" "$molar" --auto --params "$tmp/neg.json" --out "$tmp/never"
+expect_bad "range lo > hi" "$molar" --auto --params "$tmp/range.json" --out "$tmp/never"
+expect_bad "lattice 200" "$molar" --auto --params "$tmp/lattice.json" --out "$tmp/never"
+expect_bad "unknown landmark in edits" "$molar" --auto --edits "$tmp/edit.json" --out "$tmp/never"
+expect_bad "malformed edits JSON" "$molar" --auto --edits "$tmp/broken.json" --out "$tmp/never"
+
+"$cli" design "$molar" --auto --edits "$src/assets/edits/standard.json" --out "$tmp/design" > "$tmp/log.txt" 2>&1
+rc=$?
+cat "$tmp/log.txt"
+[[ $rc -eq 0 || $rc -eq 3 ]] || fail "design exit $rc"
+for f in crown abutment inner_crown crown_solid; do
+  [[ -s "$tmp/design/$f.stl" ]] || fail "missing $f.stl"
+done
+[[ -s "$tmp/design/report.json" ]] || fail "missing report.json"
+grep -q '"all_in_range"' "$tmp/design/report.json" || fail "report has no all_in_range"
+if [[ $rc -eq 0 ]]; then grep -q '"all_in_range": true' "$tmp/design/report.json" || fail "exit 0 but not all in range"; fi
+if [[ $rc -eq 3 ]]; then grep -q '"all_in_range": false' "$tmp/design/report.json" || fail "exit 3 but all in range"; fi
+grep -q '"abutment": "closed, outward' "$tmp/design/report.json" || fail "abutment not watertight and outward"
+grep -q '"crown_solid": "closed, outward' "$tmp/design/report.json" || fail "crown solid not watertight and outward"
+"$cli" info "$tmp/design/crown_solid.stl" > /dev/null || fail "crown_solid.stl does not read back"
+echo "ok: design exit $rc with four STL files and report.json"
