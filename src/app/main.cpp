@@ -1,2 +1,26 @@
+// crownlink: the technician's application (GUI). See docs/user-guide.md.
+#include "app.h"
+#include "app_options.h"
+
 #include <cstdio>
-int main() { std::puts("crownlink"); return 0; }
+#include <exception>
+
+int main(int argc, char** argv) {
+  std::string error;
+  const auto options = crownlink::app::parse_options(argc, argv, error);
+  if (!options) {
+    std::fprintf(stderr, "crownlink: %s\n%s", error.c_str(), crownlink::app::usage());
+    return 2;
+  }
+  if (options->help) {
+    std::fputs(crownlink::app::usage(), stdout);
+    return 0;
+  }
+  try {
+    crownlink::app::App app(*options);
+    return app.run();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "crownlink: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,195 @@
+#pragma once
+/// @file app.h
+/// The technician's application: one window, the 3D view between two panels, the six-step workflow.
+/// All UI state lives in AppState, owned by App (no globals); the design lives in the SessionWorker's
+/// DesignSession and reaches the UI as snapshots.
+#include "app_options.h"
+#include "session_worker.h"
+
+#include <crownlink/viewer/camera.h>
+#include <crownlink/viewer/file_browser.h>
+#include <crownlink/viewer/picking.h>
+#include <crownlink/viewer/renderer.h>
+
+#include <chrono>
+#include <deque>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+struct GLFWwindow;
+
+namespace crownlink::app {
+
+/// What a left click in the view does.
+enum class Tool {
+  Navigate,      ///< left drag orbits everywhere
+  PickLandmark,  ///< a click on the tooth picks landmark pick_index by SEF
+  Design,        ///< a left drag on the crown deforms it (the abutment follows)
+};
+
+/// How the crown is coloured.
+enum class ColorMode { Plain, Regions, Thickness };
+
+/// What the view shows.
+struct ViewSettings {
+  bool show_crown = true;
+  bool show_abutment = true;
+  bool wireframe = false;
+  bool show_frame = true;
+  bool show_box = false;
+  bool show_lattice = false;
+  bool show_landmarks = true;
+  float crown_opacity = 1.0f;
+  ColorMode color = ColorMode::Plain;
+  viewer::Projection projection = viewer::Projection::Perspective;
+};
+
+/// Frame-time statistics (render thread).
+struct FrameStats {
+  std::deque<float> recent_ms;       ///< the last 240 frames
+  std::vector<float> drag_frame_ms;  ///< every frame while a drag was active
+  std::vector<float> drag_engine_ms; ///< engine time of every drag update seen
+  long long frames = 0;
+  double total_ms = 0.0;
+  void add(float ms, bool dragging);
+};
+
+/// What a file dialog is open for.
+enum class DialogPurpose { None = 0, OpenTooth, OpenSession, SaveSession, ExportDir, Screenshot, OpenLandmarks };
+
+/// The whole UI state.
+struct AppState {
+  AppOptions options;
+  std::shared_ptr<const DesignSnapshot> design;  ///< the snapshot on screen
+  long long uploaded_serial = -1;                ///< snapshot serial on the GPU
+  long long uploaded_topology = -1;
+  bool colors_dirty = true;
+
+  Tool tool = Tool::Navigate;
+  int pick_index = 0;          ///< landmark being picked (0..3 = A..D)
+  float brush_radius = 1.0f;   ///< mm; 0 = the vertex alone
+  ViewSettings view;
+  DesignParams param_edit;     ///< step 4's editable copy
+  bool param_edit_valid = false;
+
+  // Mouse interaction (framebuffer pixels relative to the 3D view's top-left corner).
+  bool orbiting = false, panning = false;
+  bool dragging = false;       ///< a crown drag is in progress (UI side)
+  int drag_vertex = -1;
+  glm::vec3 drag_anchor{0.0f}; ///< dragged vertex's position at the press
+  glm::vec2 drag_press{0.0f};
+  float drag_wpp = 0.0f;       ///< world units per pixel at the anchor
+  glm::vec2 mouse{0.0f}, last_mouse{0.0f};
+  bool mouse_in_view = false;
+  std::optional<viewer::MeshHit> hover;
+  float hover_thickness = 0.0f;
+  bool hover_valid = false;
+
+  // Files.
+  std::vector<std::string> recent;
+  std::string session_path;
+  std::string export_dir;
+  std::vector<std::string> last_exports;
+  std::string last_screenshot;
+  viewer::FileBrowser browser;
+  std::vector<std::string> dropped;
+  /// Key presses since the last frame (GLFW key, modifier bits). Kept here rather than read from ImGui,
+  /// whose key state (1.86) loses a press and release that arrive within one frame.
+  std::vector<std::pair<int, int>> key_presses;
+
+  // Messages.
+  std::deque<JobError> modal_errors;   ///< shown one at a time
+  std::deque<std::string> toasts;      ///< short notes in the status bar
+  std::string status_line;
+  bool quit_requested = false;         ///< close asked; confirm when modified
+  bool quit_confirm_open = false;
+  bool quit_now = false;
+  bool show_help = false;
+  bool show_metrics = false;
+
+  // View layout (framebuffer pixels).
+  int view_x = 0, view_y = 0, view_w = 1, view_h = 1;  ///< 3D view rectangle, top-left origin
+  float ui_scale = 1.0f;
+
+  FrameStats stats;
+  std::chrono::steady_clock::time_point last_frame;
+  bool camera_fitted = false;
+  bool fold_early_steps = false;  ///< fold steps 1-3 in the next frame (the abutment just appeared)
+  long long last_status_serial = -1;
+  bool last_status_busy = true;
+  int export_count = 0;       ///< exports submitted
+  int screenshot_count = 0;
+};
+
+/// The application.
+class App {
+ public:
+  explicit App(AppOptions options);
+  ~App();
+  App(const App&) = delete;
+  App& operator=(const App&) = delete;
+  /// Runs until the window closes (or the screenshot is written). Returns the exit code.
+  int run();
+
+  // Called by GLFW callbacks.
+  void on_drop(int count, const char** paths);
+  void on_key(int key, int action, int mods);
+
+ private:
+  bool init_window();
+  void shutdown();
+  void start_initial_jobs();
+  void frame();
+  void sync_snapshot();
+  void update_colors();
+  void handle_input();
+  void handle_shortcuts();
+  void handle_key(int key, bool ctrl, bool shift);
+  void render_scene();
+  void draw_ui();
+  void draw_menu();
+  void draw_workflow_panel();
+  void draw_thickness_panel();
+  void draw_status_bar();
+  void draw_overlays();
+  void draw_modals();
+  void layout();
+  void write_status_file();
+  void write_stats_file();
+
+  // Actions (submitted to the worker).
+  void open_tooth(const std::string& path);
+  void open_session(const std::string& path);
+  void save_session(const std::string& path);
+  void export_design(const std::string& dir);
+  void request_screenshot(const std::string& path);
+  void auto_landmarks();
+  void generate_abutment();
+  void undo();
+  void redo();
+  void undo_to(int position);
+  void add_recent(const std::string& path);
+  void load_recent();
+  void save_recent() const;
+  void fit_view();
+  void set_standard_view(viewer::StandardView v);
+  void frame_vertex(int vertex);
+  [[nodiscard]] viewer::ViewFrame view_frame() const;
+  [[nodiscard]] bool busy() const;
+
+  AppState state_;
+  SessionWorker worker_;
+  viewer::Camera camera_;
+  std::unique_ptr<viewer::Renderer> renderer_;
+  std::unique_ptr<viewer::GpuMesh> crown_gpu_, abutment_gpu_;
+  std::vector<glm::vec4> crown_colors_;
+  GLFWwindow* window_ = nullptr;
+  bool imgui_ready_ = false;
+  std::string pending_screenshot_;   ///< written at the end of this frame
+  int screenshot_frames_left_ = -1;  ///< --screenshot: frames to render after the design is done
+  int exit_code_ = 0;
+};
+
+}  // namespace crownlink::app

@@ -1,0 +1,95 @@
+#include "app_options.h"
+
+#include <cstdlib>
+#include <string_view>
+
+namespace crownlink::app {
+
+const char* usage() {
+  return "usage: crownlink [FILE] [--landmarks L.json | --auto] [--session S] [--screenshot PNG]\n"
+         "                 [--export-dir DIR] [--status-file F] [--stats F.json] [--size WxH]\n"
+         "\n"
+         "  FILE               tooth mesh (STL/PLY/OBJ, mm); default: the bundled molar assets/teeth/molar-16.stl\n"
+         "  --landmarks L.json click points for A (buccal bump), B (lingual bump), C (mesial), D (distal)\n"
+         "  --auto             find the four landmarks automatically\n"
+         "  --session S        open a saved design session\n"
+         "  --screenshot PNG   design the tooth (frame, abutment, thickness loop), render the design view\n"
+         "                     with heatmap and panels, save it as PNG and exit\n"
+         "  --export-dir DIR   Ctrl+E exports into DIR without asking\n"
+         "  --status-file F    keep one line describing the design state in F (for scripts and tests)\n"
+         "  --stats F.json     write frame-time statistics (also during drags) to F.json on exit\n"
+         "  --size WxH         window size (default 1280x800)\n";
+}
+
+std::optional<AppOptions> parse_options(int argc, char** argv, std::string& error) {
+  AppOptions o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    auto value = [&](std::string& out) -> bool {
+      if (i + 1 >= argc) {
+        error = std::string(a) + " needs a value";
+        return false;
+      }
+      out = argv[++i];
+      return true;
+    };
+    if (a == "-h" || a == "--help") {
+      o.help = true;
+    } else if (a == "--landmarks") {
+      if (!value(o.landmarks)) return std::nullopt;
+    } else if (a == "--auto") {
+      o.auto_landmarks = true;
+    } else if (a == "--session") {
+      if (!value(o.session)) return std::nullopt;
+    } else if (a == "--screenshot") {
+      if (!value(o.screenshot)) return std::nullopt;
+    } else if (a == "--export-dir") {
+      if (!value(o.export_dir)) return std::nullopt;
+    } else if (a == "--status-file") {
+      if (!value(o.status_file)) return std::nullopt;
+    } else if (a == "--stats") {
+      if (!value(o.stats_file)) return std::nullopt;
+    } else if (a == "--size") {
+      std::string s;
+      if (!value(s)) return std::nullopt;
+      const auto x = s.find('x');
+      const int w = x == std::string::npos ? 0 : std::atoi(s.substr(0, x).c_str());
+      const int h = x == std::string::npos ? 0 : std::atoi(s.substr(x + 1).c_str());
+      if (w < 640 || h < 480 || w > 16384 || h > 16384) {
+        error = "--size must be WxH with W >= 640 and H >= 480, not \"" + s + "\"";
+        return std::nullopt;
+      }
+      o.width = w;
+      o.height = h;
+    } else if (!a.empty() && a[0] == '-') {
+      error = "unknown option " + std::string(a);
+      return std::nullopt;
+    } else if (o.file.empty()) {
+      o.file = std::string(a);
+    } else {
+      error = "more than one FILE given (" + o.file + ", " + std::string(a) + ")";
+      return std::nullopt;
+    }
+  }
+  if (!o.landmarks.empty() && o.auto_landmarks) {
+    error = "give either --landmarks or --auto, not both";
+    return std::nullopt;
+  }
+  if (!o.session.empty() && !o.file.empty()) {
+    error = "give either FILE or --session, not both";
+    return std::nullopt;
+  }
+  return o;
+}
+
+std::string asset_teeth_dir() {
+#ifdef CROWNLINK_ASSET_DIR
+  return std::string(CROWNLINK_ASSET_DIR) + "/teeth";
+#else
+  return "assets/teeth";
+#endif
+}
+
+std::string default_tooth_path() { return asset_teeth_dir() + "/molar-16.stl"; }
+
+}  // namespace crownlink::app

@@ -1,0 +1,825 @@
+// The ImGui panels of the application: menu, workflow (six steps), thickness, status bar, overlays, modals.
+#include "app.h"
+
+#include <crownlink/frame/landmarks.h>
+#include <crownlink/viewer/colormap.h>
+
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+
+#include <imgui.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <numeric>
+#include <string>
+
+namespace crownlink::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kLandmarkNames[4] = {"A  buccal bump", "B  lingual bump", "C  mesial contact", "D  distal contact"};
+const ImVec4 kDone(0.45f, 0.85f, 0.45f, 1.0f);
+const ImVec4 kWarn(1.0f, 0.75f, 0.25f, 1.0f);
+const ImVec4 kBad(1.0f, 0.40f, 0.35f, 1.0f);
+const ImVec4 kDim(0.65f, 0.65f, 0.68f, 1.0f);
+
+ImU32 to_u32(const glm::vec3& c, float a = 1.0f) { return ImGui::GetColorU32(ImVec4(c.r, c.g, c.b, a)); }
+
+/// A step header: "3  Frame and classes" with a done mark.
+bool step_header(int number, const char* title, bool done, bool open_default) {
+  char label[128];
+  std::snprintf(label, sizeof label, "%d  %s%s###step%d", number, title, done ? "   (done)" : "", number);
+  if (done) ImGui::PushStyleColor(ImGuiCol_Text, kDone);
+  const bool open = ImGui::CollapsingHeader(label, open_default ? ImGuiTreeNodeFlags_DefaultOpen : 0);
+  if (done) ImGui::PopStyleColor();
+  return open;
+}
+
+/// The colour bar of one region's range with the numbers under it.
+void legend_bar(const char* name, const ThicknessRange& r, float width) {
+  const float lo = static_cast<float>(r.lo), hi = static_cast<float>(r.hi);
+  const float w = std::max(hi - lo, 1e-3f);
+  const float v0 = std::max(0.0f, lo - w), v1 = hi + w;
+  ImGui::Text("%s  %.2f - %.2f mm", name, lo, hi);
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  const ImVec2 p = ImGui::GetCursorScreenPos();
+  const float h = ImGui::GetFontSize() * 0.9f;
+  const int n = 90;
+  for (int i = 0; i < n; ++i) {
+    const float t = (static_cast<float>(i) + 0.5f) / n;
+    const glm::vec3 c = viewer::range_color(v0 + t * (v1 - v0), lo, hi);
+    dl->AddRectFilled(ImVec2(p.x + width * static_cast<float>(i) / n, p.y),
+                      ImVec2(p.x + width * static_cast<float>(i + 1) / n + 0.5f, p.y + h), to_u32(c));
+  }
+  auto x_of = [&](float v) { return p.x + width * (v - v0) / (v1 - v0); };
+  for (float tick : {lo, hi}) {
+    dl->AddLine(ImVec2(x_of(tick), p.y - 2), ImVec2(x_of(tick), p.y + h + 2), IM_COL32(255, 255, 255, 230), 2.0f);
+  }
+  ImGui::Dummy(ImVec2(width, h + 2));
+  char buf[32];
+  const float y = ImGui::GetCursorScreenPos().y;
+  for (float tick : {v0, lo, hi, v1}) {
+    std::snprintf(buf, sizeof buf, "%.2f", tick);
+    const float tw = ImGui::CalcTextSize(buf).x;
+    dl->AddText(ImVec2(std::clamp(x_of(tick) - 0.5f * tw, p.x, p.x + width - tw), y), IM_COL32(220, 220, 220, 255),
+                buf);
+  }
+  ImGui::Dummy(ImVec2(width, ImGui::GetFontSize()));
+  ImGui::TextColored(ImVec4(0.95f, 0.45f, 0.40f, 1), "too thin");
+  ImGui::SameLine(width * 0.40f);
+  ImGui::TextColored(ImVec4(0.45f, 0.85f, 0.45f, 1), "in range");
+  ImGui::SameLine(width * 0.80f);
+  ImGui::TextColored(ImVec4(0.45f, 0.60f, 1.0f, 1), "too thick");
+}
+
+}  // namespace
+
+void App::draw_ui() {
+  draw_menu();
+  draw_workflow_panel();
+  draw_thickness_panel();
+  draw_status_bar();
+  draw_overlays();
+  draw_modals();
+
+  if (auto chosen = state_.browser.draw()) {
+    const std::string p = chosen->string();
+    switch (static_cast<DialogPurpose>(state_.browser.purpose)) {
+      case DialogPurpose::OpenTooth: open_tooth(p); break;
+      case DialogPurpose::OpenSession: open_session(p); break;
+      case DialogPurpose::SaveSession: save_session(p); break;
+      case DialogPurpose::ExportDir:
+        state_.export_dir = p;
+        export_design(p);
+        break;
+      case DialogPurpose::Screenshot: request_screenshot(p); break;
+      case DialogPurpose::OpenLandmarks: {
+        worker_.submit(
+            "landmarks from " + p,
+            [p](DesignSession& s) {
+              const Landmarks l = read_landmarks(p);
+              for (int i = 0; i < 4; ++i) s.set_landmark(static_cast<char>('A' + i), l[i]);
+            },
+            false, true);
+        break;
+      }
+      case DialogPurpose::None: break;
+    }
+  }
+}
+
+void App::draw_menu() {
+  const DesignSnapshot& d = *state_.design;
+  if (!ImGui::BeginMainMenuBar()) return;
+  if (ImGui::BeginMenu("File")) {
+    if (ImGui::MenuItem("Open tooth...", "Ctrl+O")) {
+      std::vector<fs::path> pinned;
+      std::error_code ec;
+      for (const auto& e : fs::directory_iterator(asset_teeth_dir(), ec)) {
+        if (viewer::FileBrowser::matches(e.path(), {".stl", ".ply", ".obj"})) pinned.push_back(e.path());
+      }
+      std::sort(pinned.begin(), pinned.end());
+      state_.browser.set_pinned("Bundled tooth library", pinned);
+      state_.browser.purpose = static_cast<int>(DialogPurpose::OpenTooth);
+      state_.browser.open("Open tooth", viewer::FileBrowser::Mode::OpenFile, {".stl", ".ply", ".obj"},
+                          asset_teeth_dir());
+    }
+    if (ImGui::BeginMenu("Bundled teeth")) {
+      std::vector<fs::path> files;
+      std::error_code ec;
+      for (const auto& e : fs::directory_iterator(asset_teeth_dir(), ec)) {
+        if (viewer::FileBrowser::matches(e.path(), {".stl", ".ply", ".obj"})) files.push_back(e.path());
+      }
+      std::sort(files.begin(), files.end());
+      if (files.empty()) ImGui::TextDisabled("(no teeth in %s)", asset_teeth_dir().c_str());
+      for (const auto& f : files) {
+        if (ImGui::MenuItem(f.filename().string().c_str())) open_tooth(f.string());
+      }
+      ImGui::EndMenu();
+    }
+    if (ImGui::BeginMenu("Recent", !state_.recent.empty())) {
+      std::string chosen;
+      for (const auto& r : state_.recent) {
+        if (ImGui::MenuItem(r.c_str())) chosen = r;
+      }
+      if (!chosen.empty()) {
+        if (viewer::FileBrowser::matches(chosen, {".json"})) {
+          open_session(chosen);
+        } else {
+          open_tooth(chosen);
+        }
+      }
+      ImGui::EndMenu();
+    }
+    ImGui::Separator();
+    if (ImGui::MenuItem("Open session...")) {
+      state_.browser.set_pinned("", {});
+      state_.browser.purpose = static_cast<int>(DialogPurpose::OpenSession);
+      state_.browser.open("Open session", viewer::FileBrowser::Mode::OpenFile, {".json"}, fs::current_path());
+    }
+    if (ImGui::MenuItem("Save session", "Ctrl+S", false, d.has_tooth)) {
+      if (!state_.session_path.empty()) {
+        save_session(state_.session_path);
+      } else {
+        state_.browser.purpose = static_cast<int>(DialogPurpose::SaveSession);
+        state_.browser.open("Save session", viewer::FileBrowser::Mode::SaveFile, {".json"}, fs::current_path(),
+                            "design.session.json");
+      }
+    }
+    if (ImGui::MenuItem("Save session as...", "Ctrl+Shift+S", false, d.has_tooth)) {
+      state_.browser.purpose = static_cast<int>(DialogPurpose::SaveSession);
+      state_.browser.open("Save session", viewer::FileBrowser::Mode::SaveFile, {".json"}, fs::current_path(),
+                          "design.session.json");
+    }
+    ImGui::Separator();
+    if (ImGui::MenuItem("Landmarks from file...", nullptr, false, d.has_tooth)) {
+      state_.browser.set_pinned("", {});
+      state_.browser.purpose = static_cast<int>(DialogPurpose::OpenLandmarks);
+      state_.browser.open("Landmarks file", viewer::FileBrowser::Mode::OpenFile, {".json"}, fs::current_path());
+    }
+    if (ImGui::MenuItem("Export...", "Ctrl+E", false, d.has_abutment)) {
+      if (!state_.export_dir.empty()) {
+        export_design(state_.export_dir);
+      } else {
+        state_.browser.purpose = static_cast<int>(DialogPurpose::ExportDir);
+        state_.browser.open("Export to folder", viewer::FileBrowser::Mode::SelectFolder, {}, fs::current_path());
+      }
+    }
+    if (ImGui::MenuItem("Export to another folder...", nullptr, false, d.has_abutment)) {
+      state_.browser.purpose = static_cast<int>(DialogPurpose::ExportDir);
+      state_.browser.open("Export to folder", viewer::FileBrowser::Mode::SelectFolder, {}, fs::current_path());
+    }
+    if (ImGui::MenuItem("Screenshot...", "F12")) {
+      state_.browser.purpose = static_cast<int>(DialogPurpose::Screenshot);
+      state_.browser.open("Save screenshot", viewer::FileBrowser::Mode::SaveFile, {".png"}, fs::current_path(),
+                          "crownlink.png");
+    }
+    ImGui::Separator();
+    if (ImGui::MenuItem("Quit", "Ctrl+Q")) state_.quit_requested = true;
+    ImGui::EndMenu();
+  }
+  if (ImGui::BeginMenu("Edit")) {
+    if (ImGui::MenuItem("Undo", "Ctrl+Z", false, d.can_undo)) undo();
+    if (ImGui::MenuItem("Redo", "Ctrl+Shift+Z / Ctrl+Y", false, d.can_redo)) redo();
+    ImGui::EndMenu();
+  }
+  if (ImGui::BeginMenu("View")) {
+    const viewer::StandardView views[] = {viewer::StandardView::Occlusal, viewer::StandardView::Buccal,
+                                          viewer::StandardView::Lingual, viewer::StandardView::Mesial,
+                                          viewer::StandardView::Distal};
+    for (int i = 0; i < 5; ++i) {
+      const std::string key = std::to_string(i + 1);
+      if (ImGui::MenuItem(viewer::to_string(views[i]), key.c_str(), false, d.has_tooth)) set_standard_view(views[i]);
+    }
+    if (ImGui::MenuItem("Fit to view", "F")) fit_view();
+    bool ortho = state_.view.projection == viewer::Projection::Orthographic;
+    if (ImGui::MenuItem("Orthographic", "P", &ortho)) {
+      state_.view.projection = ortho ? viewer::Projection::Orthographic : viewer::Projection::Perspective;
+    }
+    ImGui::Separator();
+    ImGui::MenuItem("Crown", nullptr, &state_.view.show_crown);
+    ImGui::MenuItem("Abutment", nullptr, &state_.view.show_abutment);
+    ImGui::MenuItem("Wireframe", "W", &state_.view.wireframe);
+    ImGui::MenuItem("Frame axes", nullptr, &state_.view.show_frame);
+    ImGui::MenuItem("Bounding box", nullptr, &state_.view.show_box);
+    ImGui::MenuItem("Crown lattice", "L", &state_.view.show_lattice);
+    ImGui::MenuItem("Landmarks", nullptr, &state_.view.show_landmarks);
+    ImGui::SliderFloat("Crown opacity", &state_.view.crown_opacity, 0.1f, 1.0f, "%.2f");
+    ImGui::EndMenu();
+  }
+  if (ImGui::BeginMenu("Help")) {
+    if (ImGui::MenuItem("Keyboard and mouse", "F1")) state_.show_help = true;
+    ImGui::EndMenu();
+  }
+  // Right side of the menu bar: what the engine is doing.
+  const std::string running = worker_.running_label();
+  if (!running.empty()) {
+    ImGui::SameLine(ImGui::GetWindowWidth() - 360.0f * state_.ui_scale);
+    ImGui::TextColored(kWarn, "working: %s", running.c_str());
+  }
+  ImGui::EndMainMenuBar();
+}
+
+void App::draw_workflow_panel() {
+  const DesignSnapshot& d = *state_.design;
+  ImGuiIO& io = ImGui::GetIO();
+  const float s = state_.ui_scale;
+  const float top = ImGui::GetFrameHeight();
+  const float status_h = ImGui::GetFrameHeight() + 6.0f * s;
+  ImGui::SetNextWindowPos(ImVec2(0, top), ImGuiCond_Always);
+  ImGui::SetNextWindowSize(ImVec2(340.0f * s, io.DisplaySize.y - top - status_h), ImGuiCond_Always);
+  ImGui::Begin("Workflow", nullptr,
+               ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
+                   ImGuiWindowFlags_NoBringToFrontOnFocus);
+
+  // Once the abutment exists the first steps fold away (the technician can reopen them).
+  const bool fold = state_.fold_early_steps;
+  state_.fold_early_steps = false;
+  if (fold) ImGui::SetNextItemOpen(false);
+  // 1 Load.
+  if (step_header(1, "Load the tooth", d.has_tooth, true)) {
+    if (d.has_tooth) {
+      ImGui::TextWrapped("%s", fs::path(d.tooth_name).filename().string().c_str());
+      ImGui::TextColored(kDim, "%zu vertices, %zu triangles", d.crown_positions.size(),
+                         d.indices ? d.indices->size() / 3 : 0);
+    } else {
+      ImGui::TextWrapped("Open a standard tooth (STL, PLY or OBJ in mm): File > Open, or drop a file here.");
+    }
+    if (ImGui::Button("Open tooth...")) {
+      std::vector<fs::path> pinned;
+      std::error_code ec;
+      for (const auto& e : fs::directory_iterator(asset_teeth_dir(), ec)) {
+        if (viewer::FileBrowser::matches(e.path(), {".stl", ".ply", ".obj"})) pinned.push_back(e.path());
+      }
+      std::sort(pinned.begin(), pinned.end());
+      state_.browser.set_pinned("Bundled tooth library", pinned);
+      state_.browser.purpose = static_cast<int>(DialogPurpose::OpenTooth);
+      state_.browser.open("Open tooth", viewer::FileBrowser::Mode::OpenFile, {".stl", ".ply", ".obj"},
+                          asset_teeth_dir());
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Bundled molar")) open_tooth(default_tooth_path());
+  }
+
+  // 2 Landmarks.
+  if (fold) ImGui::SetNextItemOpen(false);
+  if (step_header(2, "Pick landmarks A-D (SEF)", d.has_landmarks, true)) {
+    ImGui::BeginDisabled(!d.has_tooth);
+    if (ImGui::Button("Auto (A)")) auto_landmarks();
+    ImGui::SameLine();
+    const bool picking = state_.tool == Tool::PickLandmark;
+    if (ImGui::Button(picking ? "Stop picking" : "Pick all")) {
+      state_.tool = picking ? Tool::Navigate : Tool::PickLandmark;
+      state_.pick_index = 0;
+    }
+    ImGui::PushStyleColor(ImGuiCol_Text, kDim);
+    ImGui::TextWrapped("Click near each feature; SEF takes the most salient vertex within 2 mm of the click.");
+    ImGui::PopStyleColor();
+    for (int i = 0; i < 4; ++i) {
+      ImGui::PushID(i);
+      const auto& lm = d.landmarks[static_cast<std::size_t>(i)];
+      const bool active = state_.tool == Tool::PickLandmark && state_.pick_index == i;
+      if (ImGui::Button(active ? "click..." : "Pick", ImVec2(60.0f * s, 0))) {
+        state_.tool = Tool::PickLandmark;
+        state_.pick_index = i;
+      }
+      ImGui::SameLine();
+      if (lm) {
+        ImGui::TextColored(kDone, "%s", kLandmarkNames[i]);
+        ImGui::Indent(68.0f * s);
+        ImGui::PushStyleColor(ImGuiCol_Text, kDim);
+        ImGui::TextWrapped("vertex %d, K = %.3g /mm2, %.2f mm from the click", lm->vertex, lm->gaussian_curvature,
+                           (lm->point - lm->seed).norm());
+        ImGui::PopStyleColor();
+        if (!lm->why.empty()) ImGui::TextWrapped("%s", lm->why.c_str());
+        ImGui::Unindent(68.0f * s);
+      } else {
+        ImGui::Text("%s", kLandmarkNames[i]);
+      }
+      ImGui::PopID();
+    }
+    ImGui::EndDisabled();
+  }
+
+  // 3 Frame and classes.
+  if (fold) ImGui::SetNextItemOpen(false);
+  if (step_header(3, "Frame and classes", d.has_frame, d.has_landmarks)) {
+    if (!d.has_frame) {
+      ImGui::TextColored(kDim, "The frame follows from the four landmarks.");
+    } else {
+      const Vec3 e = d.box.extent();
+      ImGui::Text("box %.2f x %.2f x %.2f mm", e.x(), e.y(), e.z());
+      int occ = 0, margin = 0;
+      for (auto v : d.occlusal) occ += v;
+      for (auto v : d.margin) margin += v;
+      ImGui::Text("occlusal %d, axial %d, margin band %d", occ, static_cast<int>(d.occlusal.size()) - occ, margin);
+      for (const auto& n : d.frame_notes) ImGui::TextWrapped("%s", n.c_str());
+      const char* names[] = {"Occl", "Bucc", "Ling", "Mes", "Dist"};
+      const viewer::StandardView views[] = {viewer::StandardView::Occlusal, viewer::StandardView::Buccal,
+                                            viewer::StandardView::Lingual, viewer::StandardView::Mesial,
+                                            viewer::StandardView::Distal};
+      for (int i = 0; i < 5; ++i) {
+        if (i > 0) ImGui::SameLine();
+        if (ImGui::Button(names[i])) set_standard_view(views[i]);
+      }
+      ImGui::Checkbox("axes", &state_.view.show_frame);
+      ImGui::SameLine();
+      ImGui::Checkbox("box", &state_.view.show_box);
+      ImGui::SameLine();
+      bool regions = state_.view.color == ColorMode::Regions;
+      if (ImGui::Checkbox("classes (R)", &regions)) {
+        state_.view.color = regions ? ColorMode::Regions : ColorMode::Plain;
+        state_.colors_dirty = true;
+      }
+    }
+  }
+
+  // 4 Initial abutment.
+  if (step_header(4, "Initial abutment", d.has_abutment, d.has_frame)) {
+    ImGui::BeginDisabled(!d.has_frame);
+    DesignParams& p = state_.param_edit;
+    float da = static_cast<float>(p.d_axial), dz = static_cast<float>(p.d_occlusion);
+    ImGui::SetNextItemWidth(150.0f * s);
+    if (ImGui::SliderFloat("D_axial (mm)", &da, 0.5f, 2.5f, "%.2f")) p.d_axial = da;
+    ImGui::SetNextItemWidth(150.0f * s);
+    if (ImGui::SliderFloat("D_occlusion (mm)", &dz, 0.5f, 3.0f, "%.2f")) p.d_occlusion = dz;
+    ImGui::SetNextItemWidth(150.0f * s);
+    ImGui::SliderInt("smoothing passes", &p.abutment_smoothing_iterations, 0, 50);
+    if (ImGui::TreeNode("Ranges and more")) {
+      float ax[2] = {static_cast<float>(p.ranges.axial.lo), static_cast<float>(p.ranges.axial.hi)};
+      float oc[2] = {static_cast<float>(p.ranges.occlusal.lo), static_cast<float>(p.ranges.occlusal.hi)};
+      if (ImGui::DragFloat2("axial range", ax, 0.01f, 0.2f, 4.0f, "%.2f")) {
+        p.ranges.axial.lo = ax[0];
+        p.ranges.axial.hi = ax[1];
+      }
+      if (ImGui::DragFloat2("occlusal range", oc, 0.01f, 0.2f, 4.0f, "%.2f")) {
+        p.ranges.occlusal.lo = oc[0];
+        p.ranges.occlusal.hi = oc[1];
+      }
+      float mb = static_cast<float>(p.margin_band), cg = static_cast<float>(p.cement_gap);
+      if (ImGui::DragFloat("margin band (mm)", &mb, 0.01f, 0.0f, 3.0f, "%.2f")) p.margin_band = mb;
+      if (ImGui::DragFloat("cement gap (mm)", &cg, 0.005f, 0.0f, 0.3f, "%.3f")) p.cement_gap = cg;
+      ImGui::SliderInt("max loop iterations", &p.max_iterations, 1, 100);
+      int mode = static_cast<int>(p.linkage);
+      ImGui::Combo("linkage", &mode, "none (Fig. 8b)\0proportional (Fig. 8c)\0limited (Fig. 8d)\0");
+      p.linkage = static_cast<LinkageMode>(mode);
+      if (ImGui::Button("Defaults")) p = DesignParams{};
+      ImGui::TreePop();
+    }
+    if (ImGui::Button(d.has_abutment ? "Regenerate (G)" : "Generate (G)")) generate_abutment();
+    ImGui::SameLine();
+    if (ImGui::Button("Reset fields")) state_.param_edit = d.params;
+    ImGui::EndDisabled();
+  }
+
+  // 5 Design.
+  if (step_header(5, "Design the crown", false, d.has_abutment)) {
+    ImGui::BeginDisabled(!d.has_abutment);
+    bool design = state_.tool == Tool::Design;
+    if (ImGui::Checkbox("Drag tool (D)", &design)) state_.tool = design ? Tool::Design : Tool::Navigate;
+    ImGui::SetNextItemWidth(150.0f * s);
+    ImGui::SliderFloat("brush radius (mm)", &state_.brush_radius, 0.0f, 5.0f, "%.2f");
+    ImGui::SetNextItemWidth(150.0f * s);
+    ImGui::SliderFloat("crown opacity (T)", &state_.view.crown_opacity, 0.1f, 1.0f, "%.2f");
+    ImGui::Checkbox("abutment", &state_.view.show_abutment);
+    ImGui::SameLine();
+    ImGui::Checkbox("lattice (L)", &state_.view.show_lattice);
+    ImGui::SameLine();
+    ImGui::Checkbox("wire (W)", &state_.view.wireframe);
+    ImGui::TextColored(kDim, "Left-drag on the crown moves it in the view plane;\nthe abutment follows. Esc cancels a drag.");
+    ImGui::EndDisabled();
+  }
+
+  // 6 Export.
+  if (step_header(6, "Export", !state_.last_exports.empty(), d.has_abutment)) {
+    ImGui::BeginDisabled(!d.has_abutment);
+    ImGui::TextColored(kDim, "folder: %s", state_.export_dir.empty() ? "(ask)" : state_.export_dir.c_str());
+    if (ImGui::Button("Export (Ctrl+E)")) {
+      if (!state_.export_dir.empty()) {
+        export_design(state_.export_dir);
+      } else {
+        state_.browser.purpose = static_cast<int>(DialogPurpose::ExportDir);
+        state_.browser.open("Export to folder", viewer::FileBrowser::Mode::SelectFolder, {}, fs::current_path());
+      }
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Choose folder...")) {
+      state_.browser.purpose = static_cast<int>(DialogPurpose::ExportDir);
+      state_.browser.open("Export to folder", viewer::FileBrowser::Mode::SelectFolder, {}, fs::current_path());
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Save session")) {
+      state_.browser.purpose = static_cast<int>(DialogPurpose::SaveSession);
+      state_.browser.open("Save session", viewer::FileBrowser::Mode::SaveFile, {".json"}, fs::current_path(),
+                          "design.session.json");
+    }
+    for (const auto& e : state_.last_exports) ImGui::TextColored(kDim, "%s", fs::path(e).filename().string().c_str());
+    ImGui::EndDisabled();
+  }
+
+  // Warnings and history.
+  if (!d.all_warnings.empty()) {
+    char label[64];
+    std::snprintf(label, sizeof label, "Warnings (%zu)###warnings", d.all_warnings.size());
+    if (ImGui::CollapsingHeader(label, ImGuiTreeNodeFlags_DefaultOpen)) {
+      const std::size_t n = d.all_warnings.size();
+      ImGui::PushStyleColor(ImGuiCol_Text, kWarn);
+      for (std::size_t i = n > 8 ? n - 8 : 0; i < n; ++i) ImGui::TextWrapped("- %s", d.all_warnings[i].c_str());
+      ImGui::PopStyleColor();
+    }
+  }
+  if (ImGui::CollapsingHeader("History", ImGuiTreeNodeFlags_DefaultOpen)) {
+    ImGui::BeginDisabled(!d.can_undo);
+    if (ImGui::Button("Undo")) undo();
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    ImGui::BeginDisabled(!d.can_redo);
+    if (ImGui::Button("Redo")) redo();
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    ImGui::TextColored(kDim, "%d of %zu applied", d.history_position, d.history.size());
+    if (ImGui::Selectable("  (start)", d.history_position == 0)) undo_to(0);
+    for (std::size_t i = 0; i < d.history.size(); ++i) {
+      ImGui::PushID(static_cast<int>(i));
+      const bool applied = static_cast<int>(i) < d.history_position;
+      if (!applied) ImGui::PushStyleColor(ImGuiCol_Text, kDim);
+      const std::string label = std::to_string(i + 1) + ". " + d.history[i];
+      if (ImGui::Selectable(label.c_str(), static_cast<int>(i) + 1 == d.history_position)) {
+        undo_to(static_cast<int>(i) + 1);
+      }
+      if (!applied) ImGui::PopStyleColor();
+      ImGui::PopID();
+    }
+  }
+  ImGui::End();
+}
+
+void App::draw_thickness_panel() {
+  const DesignSnapshot& d = *state_.design;
+  ImGuiIO& io = ImGui::GetIO();
+  const float s = state_.ui_scale;
+  const float top = ImGui::GetFrameHeight();
+  const float status_h = ImGui::GetFrameHeight() + 6.0f * s;
+  const float w = 380.0f * s;
+  ImGui::SetNextWindowPos(ImVec2(io.DisplaySize.x - w, top), ImGuiCond_Always);
+  ImGui::SetNextWindowSize(ImVec2(w, io.DisplaySize.y - top - status_h), ImGuiCond_Always);
+  ImGui::Begin("Thickness", nullptr,
+               ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
+                   ImGuiWindowFlags_NoBringToFrontOnFocus);
+  int mode = static_cast<int>(state_.view.color);
+  ImGui::Text("Colour:");
+  ImGui::SameLine();
+  bool changed = ImGui::RadioButton("plain", &mode, 0);
+  ImGui::SameLine();
+  changed |= ImGui::RadioButton("classes", &mode, 1);
+  ImGui::SameLine();
+  changed |= ImGui::RadioButton("thickness (H)", &mode, 2);
+  if (changed) {
+    state_.view.color = static_cast<ColorMode>(mode);
+    state_.colors_dirty = true;
+  }
+  if (!d.has_abutment) {
+    ImGui::TextColored(kDim, "The thickness appears once the abutment exists (step 4).");
+    ImGui::End();
+    return;
+  }
+  ImGui::Separator();
+  const float bar_w = ImGui::GetContentRegionAvail().x - 8.0f * s;
+  legend_bar("Axial", d.params.ranges.axial, bar_w);
+  legend_bar("Occlusal", d.params.ranges.occlusal, bar_w);
+  ImGui::TextColored(kDim, "Crown outer surface to abutment (point-to-surface);\nthe ceramic is %.2f mm thinner (cement gap).\nGrey: margin band, not held to the range.",
+                     d.params.cement_gap);
+  ImGui::Separator();
+
+  // Under the cursor.
+  if (state_.hover_valid && state_.hover) {
+    const int v = state_.hover->nearest_vertex;
+    const bool occ = v >= 0 && static_cast<std::size_t>(v) < d.occlusal.size() && d.occlusal[static_cast<std::size_t>(v)];
+    const bool margin = v >= 0 && static_cast<std::size_t>(v) < d.margin.size() && d.margin[static_cast<std::size_t>(v)];
+    const ThicknessRange& r = occ ? d.params.ranges.occlusal : d.params.ranges.axial;
+    const float t = state_.hover_thickness;
+    const char* verdict = t < r.lo ? "too thin" : t > r.hi ? "too thick" : "in range";
+    const ImVec4 col = t < r.lo ? kBad : t > r.hi ? ImVec4(0.45f, 0.6f, 1.0f, 1.0f) : kDone;
+    ImGui::Text("Under the cursor:");
+    ImGui::SameLine();
+    ImGui::TextColored(col, "%.3f mm  %s %s%s", t, occ ? "occlusal" : "axial", verdict, margin ? " (margin band)" : "");
+  } else {
+    ImGui::TextColored(kDim, "Under the cursor: -");
+  }
+
+  // Histograms per region.
+  const ThicknessRanges& ranges = d.params.ranges;
+  for (int region = 0; region < 2; ++region) {
+    const ThicknessRange& r = region == 1 ? ranges.occlusal : ranges.axial;
+    const float lo = static_cast<float>(r.lo), hi = static_cast<float>(r.hi), wr = std::max(hi - lo, 1e-3f);
+    const float v0 = std::max(0.0f, lo - wr), v1 = hi + wr;
+    constexpr int kBins = 30;
+    float bins[kBins] = {};
+    int counted = 0;
+    for (std::size_t i = 0; i < d.thickness.size() && i < d.occlusal.size(); ++i) {
+      if (d.occlusal[i] != region || (i < d.margin.size() && d.margin[i]) || !std::isfinite(d.thickness[i])) continue;
+      const float t = std::clamp((d.thickness[i] - v0) / (v1 - v0), 0.0f, 0.9999f);
+      bins[static_cast<int>(t * kBins)] += 1.0f;
+      ++counted;
+    }
+    char overlay[96];
+    std::snprintf(overlay, sizeof overlay, "%s: %d vertices, %.2f..%.2f mm", region == 1 ? "occlusal" : "axial", counted,
+                  v0, v1);
+    ImGui::PlotHistogram(region == 1 ? "##hocc" : "##hax", bins, kBins, 0, overlay, 0.0f, FLT_MAX,
+                         ImVec2(ImGui::GetContentRegionAvail().x, 58.0f * s));
+  }
+
+  // Table per region.
+  const ThicknessReport& rep = d.report;
+  ImGui::TextColored(rep.all_in_range ? kDone : kBad, rep.all_in_range ? "All thickness in range" : "Some thickness out of range");
+  if (ImGui::BeginTable("regions", 7, ImGuiTableFlags_Borders | ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingFixedFit)) {
+    ImGui::TableSetupColumn("region");
+    ImGui::TableSetupColumn("n");
+    ImGui::TableSetupColumn("min");
+    ImGui::TableSetupColumn("max");
+    ImGui::TableSetupColumn("mean");
+    ImGui::TableSetupColumn("% ok");
+    ImGui::TableSetupColumn("worst");
+    ImGui::TableHeadersRow();
+    const struct {
+      const char* name;
+      const RegionStats* st;
+    } rows[] = {{"axial", &rep.axial}, {"occlusal", &rep.occlusal}, {"margin", &rep.margin}};
+    for (const auto& row : rows) {
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(row.name);
+      ImGui::TableNextColumn();
+      ImGui::Text("%d", row.st->count);
+      ImGui::TableNextColumn();
+      ImGui::Text("%.2f", row.st->min);
+      ImGui::TableNextColumn();
+      ImGui::Text("%.2f", row.st->max);
+      ImGui::TableNextColumn();
+      ImGui::Text("%.2f", row.st->mean);
+      ImGui::TableNextColumn();
+      ImGui::TextColored(row.st->in_range_fraction >= 0.9995 ? kDone : kWarn, "%.1f", 100.0 * row.st->in_range_fraction);
+      ImGui::TableNextColumn();
+      if (!row.st->worst.empty()) {
+        const int v = row.st->worst.front();
+        ImGui::PushID(row.name);
+        char b[32];
+        std::snprintf(b, sizeof b, "show %d", v);
+        if (ImGui::SmallButton(b)) frame_vertex(v);
+        ImGui::PopID();
+      } else {
+        ImGui::TextColored(kDim, "-");
+      }
+    }
+    ImGui::EndTable();
+  }
+
+  // Timings like the paper's Table 1.
+  ImGui::Separator();
+  const StageTimings& t = d.timings;
+  ImGui::Text("Last update (ms)");
+  if (ImGui::BeginTable("timings", 2, ImGuiTableFlags_Borders | ImGuiTableFlags_SizingFixedFit)) {
+    const struct {
+      const char* name;
+      double v;
+    } rows[] = {{"DMFFD crown", t.dmffd_crown_ms}, {"DMFFD abutment", t.dmffd_abutment_ms},
+                {"thickness detection", t.thickness_ms}, {"smoothing", t.smoothing_ms}, {"total", t.total_ms}};
+    for (const auto& row : rows) {
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(row.name);
+      ImGui::TableNextColumn();
+      ImGui::Text("%8.1f", row.v);
+    }
+    ImGui::TableNextRow();
+    ImGui::TableNextColumn();
+    ImGui::TextUnformatted("iterations");
+    ImGui::TableNextColumn();
+    ImGui::TextColored(t.converged ? kDone : kWarn, "%d%s", t.iterations, t.converged ? "" : " (not converged)");
+    ImGui::EndTable();
+  }
+  const auto& rec = state_.stats.recent_ms;
+  if (!rec.empty()) {
+    std::vector<float> v(rec.begin(), rec.end());
+    const float last = v.back();
+    const float mean = std::accumulate(v.begin(), v.end(), 0.0f) / static_cast<float>(v.size());
+    char overlay[96];
+    std::snprintf(overlay, sizeof overlay, "frame %.1f ms (mean %.1f, %.0f fps)", last, mean, mean > 0 ? 1000.0f / mean : 0.0f);
+    ImGui::PlotLines("##frames", v.data(), static_cast<int>(v.size()), 0, overlay, 0.0f, 100.0f,
+                     ImVec2(ImGui::GetContentRegionAvail().x, 44.0f * s));
+  }
+  ImGui::TextColored(kDim, "engine per drag update: %.1f ms (%lld computed, %lld merged)", worker_.last_drag_update_ms(),
+                     worker_.drag_updates_done(), worker_.drag_updates_coalesced());
+  ImGui::End();
+}
+
+void App::draw_status_bar() {
+  ImGuiIO& io = ImGui::GetIO();
+  const float h = ImGui::GetFrameHeight() + 6.0f * state_.ui_scale;
+  ImGui::SetNextWindowPos(ImVec2(0, io.DisplaySize.y - h), ImGuiCond_Always);
+  ImGui::SetNextWindowSize(ImVec2(io.DisplaySize.x, h), ImGuiCond_Always);
+  ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(8.0f, 3.0f));
+  ImGui::Begin("##status", nullptr,
+               ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoSavedSettings |
+                   ImGuiWindowFlags_NoBringToFrontOnFocus);
+  const char* tool = state_.tool == Tool::Design ? "Drag tool" : state_.tool == Tool::PickLandmark ? "Picking" : "Navigate";
+  ImGui::Text("%s", tool);
+  ImGui::SameLine();
+  if (state_.tool == Tool::PickLandmark) {
+    ImGui::TextColored(kWarn, "click near %s", kLandmarkNames[state_.pick_index]);
+  } else if (state_.tool == Tool::Design) {
+    ImGui::TextColored(kDim, "drag the crown | brush %.2f mm ([ ])", state_.brush_radius);
+  } else {
+    ImGui::TextColored(kDim, "left: orbit  middle/right: pan  wheel: zoom  1-5: views  F: fit");
+  }
+  ImGui::SameLine();
+  ImGui::TextColored(kDim, " | %s%s", state_.view.projection == viewer::Projection::Perspective ? "perspective" : "orthographic",
+                     state_.design->modified ? " | unsaved changes" : "");
+  if (!state_.toasts.empty()) {
+    ImGui::SameLine();
+    ImGui::TextColored(kDim, " | %s", state_.toasts.back().c_str());
+  }
+  ImGui::End();
+  ImGui::PopStyleVar();
+}
+
+void App::draw_overlays() {
+  const DesignSnapshot& d = *state_.design;
+  ImGuiIO& io = ImGui::GetIO();
+  const float sx = io.DisplayFramebufferScale.x > 0 ? io.DisplayFramebufferScale.x : 1.0f;
+  const float sy = io.DisplayFramebufferScale.y > 0 ? io.DisplayFramebufferScale.y : 1.0f;
+  const ImVec2 view_pos(static_cast<float>(state_.view_x) / sx, static_cast<float>(state_.view_y) / sy);
+  const float view_w = static_cast<float>(state_.view_w) / sx;
+  // Warnings of the last operation, at the top of the view, where the technician looks.
+  if (!d.warnings.empty() || !d.has_tooth) {
+    ImGui::SetNextWindowPos(ImVec2(view_pos.x + 8.0f, view_pos.y + 8.0f), ImGuiCond_Always);
+    ImGui::SetNextWindowSizeConstraints(ImVec2(0, 0), ImVec2(view_w - 16.0f, 400.0f));
+    ImGui::SetNextWindowBgAlpha(0.80f);
+    ImGui::Begin("##warnings", nullptr,
+                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoMove |
+                     ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoInputs);
+    if (!d.has_tooth) {
+      ImGui::TextUnformatted("No tooth loaded: File > Open (Ctrl+O) or drop an STL/PLY/OBJ file here.");
+    }
+    ImGui::PushTextWrapPos(view_w - 40.0f);
+    for (const auto& w : d.warnings) ImGui::TextColored(kWarn, "! %s", w.c_str());
+    ImGui::PopTextWrapPos();
+    ImGui::End();
+  }
+  // Next step hint at the bottom of the view.
+  const char* hint = nullptr;
+  if (d.has_tooth && !d.has_landmarks) {
+    hint = "Step 2: press A for automatic landmarks, or Pick and click near A, B, C, D";
+  } else if (d.has_landmarks && !d.has_abutment) {
+    hint = "Step 4: press G to generate the abutment";
+  } else if (d.has_abutment && state_.tool != Tool::Design) {
+    hint = "Step 5: press D for the drag tool, then drag the crown";
+  }
+  const std::string running = worker_.running_label();
+  if (hint != nullptr || !running.empty()) {
+    const float view_h = static_cast<float>(state_.view_h) / sy;
+    ImGui::SetNextWindowPos(ImVec2(view_pos.x + view_w * 0.5f, view_pos.y + view_h - 10.0f), ImGuiCond_Always,
+                            ImVec2(0.5f, 1.0f));
+    ImGui::SetNextWindowBgAlpha(0.65f);
+    ImGui::Begin("##hint", nullptr,
+                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoMove |
+                     ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoInputs);
+    if (!running.empty()) {
+      ImGui::TextColored(kWarn, "working: %s ...", running.c_str());
+    } else {
+      ImGui::TextUnformatted(hint);
+    }
+    ImGui::End();
+  }
+  // Thickness next to the cursor.
+  if (state_.hover_valid && state_.mouse_in_view && !state_.orbiting && !state_.panning &&
+      state_.view.color == ColorMode::Thickness) {
+    ImGui::SetNextWindowPos(ImVec2(io.MousePos.x + 18.0f, io.MousePos.y + 14.0f), ImGuiCond_Always);
+    ImGui::SetNextWindowBgAlpha(0.75f);
+    ImGui::Begin("##cursor", nullptr,
+                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoMove |
+                     ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoInputs);
+    ImGui::Text("%.2f mm", state_.hover_thickness);
+    ImGui::End();
+  }
+}
+
+void App::draw_modals() {
+  // Errors, one at a time.
+  if (!state_.modal_errors.empty() && !ImGui::IsPopupOpen("Problem")) ImGui::OpenPopup("Problem");
+  ImGui::SetNextWindowSizeConstraints(ImVec2(360, 0), ImVec2(720, 600));
+  if (ImGui::BeginPopupModal("Problem", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
+    if (!state_.modal_errors.empty()) {
+      const JobError& e = state_.modal_errors.front();
+      ImGui::TextColored(kBad, "%s failed", e.label.c_str());
+      ImGui::PushTextWrapPos(680.0f);
+      ImGui::TextUnformatted(e.message.c_str());
+      ImGui::PopTextWrapPos();
+      ImGui::TextColored(kDim, "The design was left as it was.");
+    }
+    if (ImGui::Button("OK (Enter)", ImVec2(120, 0)) && !state_.modal_errors.empty()) state_.modal_errors.pop_front();
+    if (state_.modal_errors.empty()) ImGui::CloseCurrentPopup();
+    ImGui::EndPopup();
+  }
+
+  // Quit with unsaved changes.
+  if (state_.quit_requested) {
+    state_.quit_requested = false;
+    if (state_.design->modified) {
+      state_.quit_confirm_open = true;
+      ImGui::OpenPopup("Unsaved changes");
+    } else {
+      state_.quit_now = true;
+    }
+  }
+  if (ImGui::BeginPopupModal("Unsaved changes", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
+    ImGui::TextUnformatted("The design has changes that are not saved in a session.");
+    ImGui::TextColored(kDim, "Ctrl+Q again quits without saving.");
+    if (ImGui::Button("Save and quit")) {
+      const std::string path = state_.session_path.empty() ? std::string("design.session.json") : state_.session_path;
+      save_session(path);
+      worker_.wait_idle();
+      state_.quit_now = state_.modal_errors.empty() && worker_.take_errors().empty();
+      state_.quit_confirm_open = false;
+      ImGui::CloseCurrentPopup();
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Quit without saving")) {
+      state_.quit_now = true;
+      ImGui::CloseCurrentPopup();
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Cancel") || ImGui::IsKeyPressed(GLFW_KEY_ESCAPE, false)) {
+      state_.quit_confirm_open = false;
+      ImGui::CloseCurrentPopup();
+    }
+    ImGui::EndPopup();
+  }
+
+  // Help.
+  if (state_.show_help) {
+    ImGui::SetNextWindowSize(ImVec2(560, 520), ImGuiCond_FirstUseEver);
+    ImGui::Begin("Keyboard and mouse", &state_.show_help);
+    const char* rows[][2] = {
+        {"Left drag (background)", "orbit"},
+        {"Left drag (crown, drag tool)", "move the crown in the view plane; the abutment follows"},
+        {"Left click (picking)", "pick the landmark being asked for (SEF, 2 mm)"},
+        {"Middle / right drag", "pan"},
+        {"Wheel", "zoom toward the cursor"},
+        {"1 2 3 4 5", "occlusal, buccal, lingual, mesial, distal view"},
+        {"F", "fit to view"},
+        {"P", "perspective / orthographic"},
+        {"A", "automatic landmarks"},
+        {"G", "generate / regenerate the abutment"},
+        {"D", "drag tool on/off"},
+        {"N / Esc", "navigate (Esc also cancels a drag)"},
+        {"[ ]", "brush radius -/+ 0.25 mm"},
+        {"H / R", "thickness heatmap / classes colouring"},
+        {"T", "translucent crown"},
+        {"W / L", "wireframe / crown lattice"},
+        {"Ctrl+Z", "undo"},
+        {"Ctrl+Shift+Z, Ctrl+Y", "redo"},
+        {"Ctrl+O / Ctrl+S", "open tooth / save session"},
+        {"Ctrl+E", "export (to --export-dir or a chosen folder)"},
+        {"F12", "screenshot"},
+        {"Ctrl+Q", "quit (asks when there are unsaved changes)"},
+    };
+    if (ImGui::BeginTable("keys", 2, ImGuiTableFlags_RowBg | ImGuiTableFlags_Borders)) {
+      for (const auto& r : rows) {
+        ImGui::TableNextRow();
+        ImGui::TableNextColumn();
+        ImGui::TextUnformatted(r[0]);
+        ImGui::TableNextColumn();
+        ImGui::TextUnformatted(r[1]);
+      }
+      ImGui::EndTable();
+    }
+    ImGui::End();
+  }
+}
+
+}  // namespace crownlink::app

@@ -1,0 +1,246 @@
+#!/usr/bin/env bash
+# End-to-end test of the technician's application: runs the real `crownlink` under Xvfb and drives it with
+# xdotool like a user: the bundled molar opens, A (automatic landmarks), G (abutment), 2 (buccal view),
+# D (drag tool), a mouse drag on the crown, Ctrl+E (export to --export-dir), F12 (screenshot), Ctrl+Q twice
+# (quit without saving). Then it checks the exported files (the crown moved near the drag and nowhere
+# far from it; report.json says the thickness requirement holds), the screenshot (heatmap colours), and
+# reports the frame time measured during the drag (--stats).
+#
+# Env: CROWNLINK_BUILD_DIR, CROWNLINK_SOURCE_DIR (set by ctest); GUI_TEST_TOOTH overrides the tooth;
+# GUI_TEST_KEEP=1 keeps the work folder. Exit 77 (skip) only when no X server can be started.
+set -u
+
+build=${CROWNLINK_BUILD_DIR:-build}
+src=${CROWNLINK_SOURCE_DIR:-.}
+app="$build/crownlink"
+tooth=${GUI_TEST_TOOTH:-"$src/assets/teeth/molar-16.stl"}
+work=$(mktemp -d "${TMPDIR:-/tmp}/crownlink-gui-e2e.XXXXXX")
+pid=""
+xvfb_pid=""
+
+cleanup() {
+  [ -n "$pid" ] && kill "$pid" 2>/dev/null
+  [ -n "$xvfb_pid" ] && kill "$xvfb_pid" 2>/dev/null
+  if [ "${GUI_TEST_KEEP:-0}" = 1 ]; then echo "work folder kept: $work"; else rm -rf "$work"; fi
+}
+trap cleanup EXIT
+
+fail() { echo "FAIL: $*" >&2; [ -f "$work/app.log" ] && sed 's/^/  app: /' "$work/app.log" >&2; exit 1; }
+
+[ -x "$app" ] || fail "no program at $app"
+[ -f "$tooth" ] || fail "the bundled tooth $tooth is missing"
+for tool in Xvfb xdotool convert python3; do
+  command -v "$tool" >/dev/null || { echo "SKIP: $tool is not installed"; exit 77; }
+done
+
+# ---- an X server of our own (so no other window steals the pointer) ------------------------------------
+for n in $(seq 91 140); do
+  [ -e "/tmp/.X$n-lock" ] && continue
+  Xvfb ":$n" -screen 0 1400x900x24 -nolisten tcp >"$work/xvfb.log" 2>&1 &
+  xvfb_pid=$!
+  for _ in $(seq 1 50); do
+    if xdpyinfo -display ":$n" >/dev/null 2>&1 || [ -e "/tmp/.X11-unix/X$n" ]; then break; fi
+    sleep 0.1
+  done
+  if kill -0 "$xvfb_pid" 2>/dev/null; then export DISPLAY=":$n"; break; fi
+  xvfb_pid=""
+done
+[ -n "$xvfb_pid" ] || { echo "SKIP: no X server could be started"; exit 77; }
+sleep 0.5
+export LIBGL_ALWAYS_SOFTWARE=1
+export XDG_CONFIG_HOME="$work/config"
+
+status="$work/status.txt"
+out="$work/export"
+"$app" "$tooth" --export-dir "$out" --status-file "$status" --stats "$work/stats.json" --size 1280x800 \
+  >"$work/app.log" 2>&1 &
+pid=$!
+
+# Waits until the status line matches all the given key=value words (or fails after $1 seconds).
+wait_status() {
+  local timeout=$1; shift
+  local deadline=$((SECONDS + timeout))
+  while [ $SECONDS -lt $deadline ]; do
+    kill -0 "$pid" 2>/dev/null || fail "the program exited early"
+    if [ -f "$status" ]; then
+      local line ok=1
+      line=$(cat "$status")
+      for kv in "$@"; do case " $line " in *" $kv "*) ;; *) ok=0 ;; esac; done
+      [ $ok = 1 ] && return 0
+    fi
+    sleep 0.2
+  done
+  fail "timed out waiting for [$*]; status: $(cat "$status" 2>/dev/null)"
+}
+status_value() { tr ' ' '\n' <"$status" | sed -n "s/^$1=//p"; }
+
+wait_status 120 busy=0 tooth=1
+echo "loaded: $(cat "$status")"
+wid=""
+for _ in $(seq 1 100); do
+  wid=$(xdotool search --onlyvisible --name '^CrownLink$' 2>/dev/null | head -1)
+  [ -n "$wid" ] && break
+  sleep 0.2
+done
+[ -n "$wid" ] || fail "no CrownLink window appeared"
+xdotool windowfocus "$wid" 2>/dev/null
+
+key() { xdotool key --clearmodifiers "$@"; sleep 0.3; }
+# The pointer rests over the 3D view (not a panel) while typing.
+view=$(status_value view)
+IFS=, read -r vx vy vw vh <<<"$view"
+cx=$((vx + vw / 2)); cy=$((vy + vh / 2))
+xdotool mousemove --window "$wid" "$cx" $((vy + 40)); sleep 0.3
+
+key a
+wait_status 180 busy=0 landmarks=1 frame=1
+echo "landmarks: $(cat "$status")"
+key g
+wait_status 300 busy=0 abutment=1
+echo "abutment: $(cat "$status")"
+history_before=$(status_value history)
+
+# Buccal view, fit, drag tool; drag a crown vertex at the centre of the view (the buccal surface).
+key 2
+key f
+key d
+xdotool mousemove --window "$wid" "$cx" "$cy"; sleep 0.4
+xdotool mousedown 1; sleep 0.3
+for i in $(seq 1 30); do
+  xdotool mousemove --window "$wid" $((cx + i)) $((cy - i / 2))
+  sleep 0.05
+done
+sleep 0.5
+xdotool mouseup 1
+wait_status 300 busy=0 dragging=0
+history_after=$(status_value history)
+drag_at=$(status_value drag_at)
+[ "$history_after" -gt "$history_before" ] || fail "the drag did not become a history step ($history_before -> $history_after)"
+echo "dragged: $(cat "$status")"
+
+key ctrl+e
+wait_status 120 busy=0 exports=1
+for f in crown.stl abutment.stl inner_crown.stl crown_solid.stl report.json; do
+  for _ in $(seq 1 50); do [ -s "$out/$f" ] && break; sleep 0.2; done
+  [ -s "$out/$f" ] || fail "export did not write $f"
+done
+key F12
+for _ in $(seq 1 50); do [ -s "$out/crownlink-screenshot-1.png" ] && break; sleep 0.2; done
+[ -s "$out/crownlink-screenshot-1.png" ] || fail "F12 wrote no screenshot"
+
+key ctrl+q
+sleep 0.5
+kill -0 "$pid" 2>/dev/null && key ctrl+q   # the unsaved-changes question: Ctrl+Q again quits
+for _ in $(seq 1 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.2; done
+if kill -0 "$pid" 2>/dev/null; then fail "the program did not quit on Ctrl+Q, Ctrl+Q"; fi
+wait "$pid"; rc=$?
+pid=""
+[ $rc = 0 ] || fail "the program exited with $rc"
+
+# ---- the exported design ---------------------------------------------------------------------------------
+python3 - "$tooth" "$out" "$work/stats.json" "$drag_at" <<'PY' || fail "checks of the exported design failed"
+import json, math, struct, sys
+tooth, out, stats_path, drag_at_text = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
+
+def read_stl(path):
+    data = open(path, 'rb').read()
+    if data[:5] == b'solid' and b'facet' in data[:400]:
+        pts = []
+        for line in data.decode('ascii', 'replace').splitlines():
+            t = line.split()
+            if t and t[0] == 'vertex':
+                pts.append(tuple(float(x) for x in t[1:4]))
+        return pts
+    n = struct.unpack_from('<I', data, 80)[0]
+    pts = []
+    for i in range(n):
+        v = struct.unpack_from('<12f', data, 84 + 50 * i)
+        pts += [v[3:6], v[6:9], v[9:12]]
+    return pts
+
+def unique(pts):
+    return list({(round(p[0], 5), round(p[1], 5), round(p[2], 5)) for p in pts})
+
+orig = unique(read_stl(tooth))
+crown = unique(read_stl(out + '/crown.stl'))
+cell = 0.5
+grid = {}
+for p in orig:
+    grid.setdefault(tuple(int(math.floor(c / cell)) for c in p), []).append(p)
+
+def nearest(p):
+    k = tuple(int(math.floor(c / cell)) for c in p)
+    best = float('inf')
+    for r in range(0, 7):
+        for dx in range(-r, r + 1):
+            for dy in range(-r, r + 1):
+                for dz in range(-r, r + 1):
+                    if max(abs(dx), abs(dy), abs(dz)) != r:
+                        continue
+                    for q in grid.get((k[0] + dx, k[1] + dy, k[2] + dz), ()):
+                        d = math.dist(p, q)
+                        if d < best:
+                            best = d
+        if best <= r * cell:
+            break
+    return best
+
+moved = [(nearest(p), p) for p in crown]
+maxd, pmax = max(moved)
+big = [p for d, p in moved if d > 0.05]
+print(f"crown: {len(crown)} vertices, {len(big)} moved > 0.05 mm ({100*len(big)/len(crown):.1f}%), "
+      f"max {maxd:.3f} mm at {[round(c, 2) for c in pmax]}")
+assert maxd > 0.1, "the crown did not change"
+# Near the drag: the largest change is at the dragged vertex (its new position is within the drag's reach)
+# and everything that moved more than half as much lies close to it.
+drag_at = [float(c) for c in drag_at_text.split(',')]
+print(f"dragged vertex was at {drag_at}; largest change {math.dist(pmax, drag_at):.2f} mm from it")
+assert math.dist(pmax, drag_at) < 3.0, "the crown changed away from the drag"
+half = [p for d, p in moved if d > 0.5 * maxd]
+reach = max(math.dist(p, pmax) for p in half)
+print(f"{len(half)} vertices moved more than half the maximum, all within {reach:.2f} mm of it")
+assert reach < 5.0, "the change is not local to the drag"
+
+rep = json.load(open(out + '/report.json'))
+th = rep['thickness']
+for region in ('axial', 'occlusal'):
+    r = th[region]
+    print(f"{region}: n={r['count']} min={r['min']:.3f} max={r['max']:.3f} mean={r['mean']:.3f} in range {100*r['in_range_fraction']:.1f}%")
+print("all_in_range:", rep['all_in_range'], "iterations:", rep.get('iterations'), "warnings:", rep.get('warnings'))
+assert rep['all_in_range'] is True, "the thickness requirement does not hold after the drag"
+assert len(rep['history']) >= 3, "history misses steps"
+
+s = json.load(open(stats_path))
+d = s['drag']
+if d['frames'] > 0:
+    print(f"frame time during the drag (Xvfb, llvmpipe): mean {d['mean_frame_ms']:.1f} ms, median {d['median_frame_ms']:.1f} ms, "
+          f"p95 {d['p95_frame_ms']:.1f} ms = {d['fps']:.1f} fps over {d['frames']} frames; "
+          f"engine {d['engine_updates']} updates ({d['engine_updates_coalesced']} merged), last {d['last_engine_update_ms']:.1f} ms")
+    if d['fps'] < 30:
+        print("NOTE: below the 30 fps target on this machine")
+else:
+    raise AssertionError("no frames were recorded during the drag")
+PY
+
+# ---- the screenshot: heatmap colours present ---------------------------------------------------------------
+python3 - "$out/crownlink-screenshot-1.png" <<'PY' || fail "the screenshot does not show the heatmap"
+import subprocess, sys
+png = sys.argv[1]
+size = subprocess.run(['identify', '-format', '%w %h', png], capture_output=True, text=True, check=True).stdout.split()
+w, h = int(size[0]), int(size[1])
+raw = subprocess.run(['convert', png, '-depth', '8', 'rgb:-'], capture_output=True, check=True).stdout
+assert len(raw) == w * h * 3
+# Only the 3D view (between the panels): x in [27%, 70%] of the width.
+red = green = blue = 0
+for y in range(int(0.05 * h), int(0.95 * h), 2):
+    row = raw[y * w * 3:(y + 1) * w * 3]
+    for x in range(int(0.27 * w), int(0.70 * w), 2):
+        r, g, b = row[3 * x], row[3 * x + 1], row[3 * x + 2]
+        if r > 120 and r > g + 50 and r > b + 50: red += 1
+        elif g > 90 and g > r + 30 and g > b + 20: green += 1
+        elif b > 120 and b > r + 50 and b > g + 20: blue += 1
+print(f"screenshot {w}x{h}: red-ish {red}, green-ish {green}, blue-ish {blue} (sampled pixels)")
+assert green > 500, "no in-range (green) crown on screen"
+PY
+
+echo "PASS: gui_design"
