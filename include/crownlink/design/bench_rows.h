@@ -1,0 +1,106 @@
+#pragma once
+/// @file bench_rows.h
+/// The performance rows of the paper's Table 1 (DESIGN.md "Performance"), measured on a designed tooth:
+/// shared by `crownlink-cli bench` and the Google Benchmark suite (tests/bench). Wall-clock medians over
+/// repeats, in ms. See docs/performance.md.
+#include <crownlink/core/json.h>
+#include <crownlink/design/design_session.h>
+#include <crownlink/mesh/tri_mesh.h>
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace crownlink::bench {
+
+/// A tooth after load_tooth → auto_landmarks → generate_abutment, with what the rows need.
+struct BenchTooth {
+  std::string name;
+  DesignSession session;
+  TriMesh crown, abutment;    ///< copies of session.crown() / abutment() after generation
+  int landmark_a = -1;        ///< crown vertex of landmark A
+  Vec3 normal_a = Vec3::UnitZ();  ///< outward unit normal of the crown at landmark A
+};
+
+/// Loads and designs a tooth. @throws whatever the session throws.
+std::unique_ptr<BenchTooth> prepare_tooth(const std::string& path, const std::string& name);
+
+/// Midpoint 1-to-4 subdivision (shared edge midpoints, so a closed or open manifold stays one).
+TriMesh subdivide_midpoint(const TriMesh& mesh);
+
+/// One repeatable operation of a row: run() does the measured work once; setup() (untimed) restores
+/// its inputs before each run.
+struct RowOp {
+  std::function<void()> setup;  ///< may be empty
+  std::function<void()> run;
+};
+
+/// The operations measured (each owns its state; they must outlive no BenchTooth they reference).
+/// crown DMFFD, 10x10x10 lattice, one handle (landmark A) dragged 0.3 mm along its normal (back and forth)
+RowOp op_dmffd_crown(const BenchTooth& t);
+/// the same on a given crown mesh (scaling rows): the handle is the vertex nearest `at`
+RowOp op_dmffd_crown(const TriMesh& crown, const LocalFrame& frame, const Vec3& at);
+/// the dense paper-faithful baseline (DmffdReference) for the same drag
+RowOp op_dmffd_crown_baseline(const BenchTooth& t);
+/// crown DMFFD for a 1.5 mm brush around landmark A (smooth falloff)
+RowOp op_dmffd_crown_brush(const BenchTooth& t, int* handles_out = nullptr);
+/// abutment DMFFD: 5x5x5 lattice over the abutment, the ~200 abutment vertices nearest landmark A as handles
+RowOp op_dmffd_abutment(const BenchTooth& t, int* handles_out = nullptr);
+/// thickness at all crown vertices to the abutment (prebuilt SurfaceDistance of the abutment)
+RowOp op_thickness(const TriMesh& crown, const TriMesh& abutment, ThicknessMethod method);
+/// building the abutment's SurfaceDistance (what a thickness detection costs on top after the abutment moved)
+RowOp op_thickness_index(const TriMesh& abutment);
+/// one uniform (Eq. 3.3) smoothing pass over the abutment (topology prebuilt)
+RowOp op_smoothing(const TriMesh& abutment);
+/// the whole L-FFD update after one drag: update_drag + end_drag of 0.3 mm along the normal at landmark A;
+/// undone (untimed) after each run. *iterations receives the thickness-loop iterations of the last run.
+RowOp op_lffd_update(BenchTooth& t, int* iterations);
+
+/// Median wall-clock ms of up to `repeats` runs after a warm-up run: at least 3 runs (1 when the warm-up
+/// took longer than budget_ms), then more only while the total stays under budget_ms. A warm-up longer
+/// than 500 ms counts as a run.
+double median_ms(const RowOp& op, int repeats, double budget_ms = 4000.0);
+
+struct ToothRow {
+  std::string name;
+  int vertices = 0, triangles = 0;
+  double dmffd_crown_ms = 0, dmffd_crown_brush_ms = 0, dmffd_abutment_ms = 0;
+  double thickness_ms = 0, thickness_nearest_ms = 0, thickness_index_ms = 0, smoothing_ms = 0;
+  int iterations = 0;
+  double lffd_update_ms = 0, baseline_dmffd_crown_ms = 0, speedup = 0;
+  int brush_handles = 0, abutment_handles = 0;
+};
+
+struct ScalingRow {
+  int vertices = 0;
+  double dmffd_crown_ms = 0, thickness_ms = 0;
+};
+
+struct BenchReport {
+  int nproc = 0;
+  std::string cpu_model;
+  std::vector<ToothRow> teeth;
+  std::vector<ScalingRow> scaling;
+  std::vector<std::string> notes;  ///< skipped teeth and the like
+};
+
+struct BenchOptions {
+  bool quick = false;        ///< fewer repeats, no shared teeth, smaller scaling (tests)
+  int repeats = 15;          ///< per row (quick: 3)
+  bool shared_teeth = true;  ///< also the crowns in CROWNLINK_SHARED_DIR/teeth when present
+  /// a shared tooth is skipped (with a note) once the run has taken longer than this (s)
+  double shared_budget_s = 130.0;
+  /// the exact thickness of a scaling level is skipped when predicted (16x the previous level) above this
+  double max_scaling_thickness_ms = 20000.0;
+  /// progress lines (to stderr in the CLI); may be empty
+  std::function<void(const std::string&)> progress;
+};
+
+/// Measures every row. Teeth that fail to design are skipped with a note.
+BenchReport run_bench(const BenchOptions& options);
+
+/// The JSON of DESIGN.md: {"machine": {...}, "teeth": [...], "scaling": [...]}.
+json::Value to_json(const BenchReport& report);
+
+}  // namespace crownlink::bench

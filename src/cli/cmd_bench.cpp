@@ -1,0 +1,75 @@
+// crownlink-cli bench [--json] [--quick]: measures the rows of the paper's Table 1 on the bundled teeth (and
+// the crowns in CROWNLINK_SHARED_DIR/teeth when present) plus the scaling rows on the subdivided molar, and
+// prints them as a table or as the JSON of DESIGN.md. Progress goes to stderr. See docs/performance.md.
+#include "command_registry.h"
+
+#include <crownlink/core/exceptions.h>
+#include <crownlink/core/json.h>
+#include <crownlink/design/bench_rows.h>
+
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+namespace crownlink::cli {
+namespace {
+
+std::string fmt(double x, const char* f = "%.3f") {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, x);
+  return buf;
+}
+
+void print_human(const bench::BenchReport& r, std::ostream& out) {
+  out << "machine: " << r.cpu_model << ", " << r.nproc << " logical CPUs (wall-clock medians, ms)\n\n";
+  for (const bench::ToothRow& t : r.teeth) {
+    out << t.name << " (" << t.vertices << " vertices, " << t.triangles << " triangles)\n"
+        << "  crown DMFFD, one vertex:        " << fmt(t.dmffd_crown_ms) << "  (dense baseline "
+        << fmt(t.baseline_dmffd_crown_ms, "%.1f") << ", speedup " << fmt(t.speedup, "%.0f") << "x)\n"
+        << "  crown DMFFD, 1.5 mm brush:      " << fmt(t.dmffd_crown_brush_ms) << "  (" << t.brush_handles
+        << " handles)\n"
+        << "  abutment DMFFD, 5x5x5:          " << fmt(t.dmffd_abutment_ms) << "  (" << t.abutment_handles
+        << " handles)\n"
+        << "  thickness, point-to-surface:    " << fmt(t.thickness_ms) << "  (index build " << fmt(t.thickness_index_ms)
+        << ")\n"
+        << "  thickness, nearest vertex:      " << fmt(t.thickness_nearest_ms) << "\n"
+        << "  smoothing, one pass:            " << fmt(t.smoothing_ms) << "\n"
+        << "  L-FFD update after one drag:    " << fmt(t.lffd_update_ms, "%.1f") << "  (" << t.iterations
+        << " iterations)\n\n";
+  }
+  if (!r.scaling.empty()) {
+    out << "scaling (subdivided molar): vertices, crown DMFFD ms, exact thickness ms\n";
+    for (const bench::ScalingRow& s : r.scaling)
+      out << "  " << s.vertices << "  " << fmt(s.dmffd_crown_ms) << "  " << (s.thickness_ms >= 0 ? fmt(s.thickness_ms) : std::string("n/a")) << "\n";
+  }
+  for (const std::string& n : r.notes) out << "note: " << n << "\n";
+}
+
+int run_bench(const std::vector<std::string>& args) {
+  bool as_json = false;
+  bench::BenchOptions options;
+  for (const std::string& a : args) {
+    if (a == "--json") {
+      as_json = true;
+    } else if (a == "--quick") {
+      options.quick = true;
+    } else {
+      throw InputError("unknown argument '" + a + "' (usage: crownlink-cli bench [--json] [--quick])");
+    }
+  }
+  options.progress = [](const std::string& s) { std::cerr << "bench: " << s << "\n"; };
+  const bench::BenchReport report = bench::run_bench(options);
+  if (as_json) {
+    std::cout << json::dump(bench::to_json(report), 2) << "\n";
+  } else {
+    print_human(report, std::cout);
+  }
+  return std::cout.good() ? kOk : kFailure;
+}
+
+const RegisterCommand kRegisterBench{{"bench", "bench [--json] [--quick]",
+                                      "measure the Table 1 rows (DMFFD, thickness, smoothing, L-FFD update)",
+                                      run_bench}};
+
+}  // namespace
+}  // namespace crownlink::cli

@@ -1,0 +1,447 @@
+// The Table 1 rows (see bench_rows.h and docs/performance.md).
+#include <crownlink/design/bench_rows.h>
+
+#include <crownlink/deform/bernstein_lattice.h>
+#include <crownlink/deform/dmffd.h>
+#include <crownlink/deform/dmffd_reference.h>
+#include <crownlink/design/thickness.h>
+#include <crownlink/geometry/closest_point.h>
+#include <crownlink/geometry/smoothing.h>
+#include <crownlink/geometry/vertex_normals.h>
+#include <crownlink/mesh/mesh_topology.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <thread>
+#include <utility>
+
+namespace crownlink::bench {
+namespace {
+
+constexpr double kDragMm = 0.3;
+constexpr double kBrushMm = 1.5;
+constexpr int kAbutmentHandles = 200;
+
+LocalBox local_box(const std::vector<Vec3>& points, const LocalFrame& frame) {
+  LocalBox box;
+  box.min = Vec3::Constant(std::numeric_limits<double>::infinity());
+  box.max = -box.min;
+  for (const Vec3& p : points) {
+    const Vec3 l = frame.to_local(p);
+    box.min = box.min.cwiseMin(l);
+    box.max = box.max.cwiseMax(l);
+  }
+  return box;
+}
+
+int nearest_vertex(const std::vector<Vec3>& points, const Vec3& at) {
+  int best = 0;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < points.size(); ++i) {
+    const double d = (points[i] - at).squaredNorm();
+    if (d < best_d) best_d = d, best = static_cast<int>(i);
+  }
+  return best;
+}
+
+// A drag that alternates direction, so that repeated runs stay near the rest shape.
+struct AlternatingDrag {
+  std::vector<int> handles;
+  std::vector<Vec3> displacements;
+  int sign = 1;
+  void flip() {
+    sign = -sign;
+    for (Vec3& d : displacements) d = -d;
+  }
+};
+
+// Thickness lattice of the crown: 10x10x10 over the points' box in the frame (padding 0.5 mm, as the session).
+BernsteinLattice crown_lattice(const std::vector<Vec3>& points, const LocalFrame& frame, std::array<int, 3> cells) {
+  LatticeOptions lo;
+  lo.cells = cells;
+  return BernsteinLattice(frame, local_box(points, frame), lo);
+}
+
+}  // namespace
+
+std::unique_ptr<BenchTooth> prepare_tooth(const std::string& path, const std::string& name) {
+  auto t = std::make_unique<BenchTooth>();
+  t->name = name;
+  t->session.load_tooth(path);
+  t->session.auto_landmarks();
+  t->session.generate_abutment();
+  t->crown = t->session.crown();
+  t->abutment = t->session.abutment();
+  Edit e;
+  e.anchor = Edit::Anchor::Landmark;
+  e.landmark = 'A';
+  t->landmark_a = t->session.resolve_anchor(e);
+  t->normal_a = vertex_normals(t->crown)[static_cast<size_t>(t->landmark_a)];
+  return t;
+}
+
+TriMesh subdivide_midpoint(const TriMesh& mesh) {
+  TriMesh out;
+  out.vertices = mesh.vertices;
+  out.faces.reserve(mesh.faces.size() * 4);
+  std::map<std::pair<int, int>, int> mid;
+  auto midpoint = [&](int a, int b) {
+    const std::pair<int, int> key{std::min(a, b), std::max(a, b)};
+    auto it = mid.find(key);
+    if (it != mid.end()) return it->second;
+    const int id = static_cast<int>(out.vertices.size());
+    out.vertices.push_back(0.5 * (mesh.vertices[static_cast<size_t>(a)] + mesh.vertices[static_cast<size_t>(b)]));
+    mid.emplace(key, id);
+    return id;
+  };
+  for (const Triangle& f : mesh.faces) {
+    const int ab = midpoint(f[0], f[1]), bc = midpoint(f[1], f[2]), ca = midpoint(f[2], f[0]);
+    out.faces.push_back({f[0], ab, ca});
+    out.faces.push_back({ab, f[1], bc});
+    out.faces.push_back({ca, bc, f[2]});
+    out.faces.push_back({ab, bc, ca});
+  }
+  return out;
+}
+
+RowOp op_dmffd_crown(const TriMesh& crown, const LocalFrame& frame, const Vec3& at) {
+  struct State {
+    std::vector<Vec3> points;
+    std::unique_ptr<Dmffd> dmffd;
+    AlternatingDrag drag;
+  };
+  auto s = std::make_shared<State>();
+  s->points = crown.vertices;
+  s->dmffd = std::make_unique<Dmffd>(crown_lattice(s->points, frame, {10, 10, 10}), s->points);
+  const int h = nearest_vertex(s->points, at);
+  s->drag.handles = {h};
+  s->drag.displacements = {kDragMm * vertex_normals(crown)[static_cast<size_t>(h)]};
+  return {{}, [s] {
+            s->dmffd->drag(s->drag.handles, s->drag.displacements, s->points);
+            s->drag.flip();
+          }};
+}
+
+RowOp op_dmffd_crown(const BenchTooth& t) {
+  return op_dmffd_crown(t.crown, t.session.frame(), t.crown.vertices[static_cast<size_t>(t.landmark_a)]);
+}
+
+RowOp op_dmffd_crown_baseline(const BenchTooth& t) {
+  struct State {
+    std::vector<Vec3> points;
+    std::unique_ptr<DmffdReference> dmffd;
+    AlternatingDrag drag;
+  };
+  auto s = std::make_shared<State>();
+  s->points = t.crown.vertices;
+  s->dmffd = std::make_unique<DmffdReference>(crown_lattice(s->points, t.session.frame(), {10, 10, 10}), s->points);
+  s->drag.handles = {t.landmark_a};
+  s->drag.displacements = {kDragMm * t.normal_a};
+  return {{}, [s] {
+            s->dmffd->drag(s->drag.handles, s->drag.displacements, s->points);
+            s->drag.flip();
+          }};
+}
+
+RowOp op_dmffd_crown_brush(const BenchTooth& t, int* handles_out) {
+  struct State {
+    std::vector<Vec3> points;
+    std::unique_ptr<Dmffd> dmffd;
+    AlternatingDrag drag;
+  };
+  auto s = std::make_shared<State>();
+  s->points = t.crown.vertices;
+  s->dmffd = std::make_unique<Dmffd>(crown_lattice(s->points, t.session.frame(), {10, 10, 10}), s->points);
+  const Vec3& c = t.crown.vertices[static_cast<size_t>(t.landmark_a)];
+  for (size_t i = 0; i < s->points.size(); ++i) {
+    const double d = (s->points[i] - c).norm();
+    if (d > kBrushMm) continue;
+    const double w = 1.0 - (d / kBrushMm) * (d / kBrushMm);
+    s->drag.handles.push_back(static_cast<int>(i));
+    s->drag.displacements.push_back(kDragMm * w * w * t.normal_a);
+  }
+  if (handles_out) *handles_out = static_cast<int>(s->drag.handles.size());
+  return {{}, [s] {
+            s->dmffd->drag(s->drag.handles, s->drag.displacements, s->points);
+            s->drag.flip();
+          }};
+}
+
+RowOp op_dmffd_abutment(const BenchTooth& t, int* handles_out) {
+  struct State {
+    std::vector<Vec3> points;
+    std::unique_ptr<Dmffd> dmffd;
+    AlternatingDrag drag;
+  };
+  auto s = std::make_shared<State>();
+  s->points = t.abutment.vertices;
+  s->dmffd = std::make_unique<Dmffd>(crown_lattice(s->points, t.session.frame(), {5, 5, 5}), s->points);
+  const Vec3& c = t.crown.vertices[static_cast<size_t>(t.landmark_a)];
+  std::vector<int> order(s->points.size());
+  std::iota(order.begin(), order.end(), 0);
+  const size_t k = std::min<size_t>(kAbutmentHandles, order.size());
+  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(k), order.end(), [&](int a, int b) {
+    return (s->points[static_cast<size_t>(a)] - c).squaredNorm() < (s->points[static_cast<size_t>(b)] - c).squaredNorm();
+  });
+  const std::vector<Vec3> normals = vertex_normals(t.abutment);
+  for (size_t i = 0; i < k; ++i) {
+    s->drag.handles.push_back(order[i]);
+    s->drag.displacements.push_back(0.1 * normals[static_cast<size_t>(order[i])]);
+  }
+  if (handles_out) *handles_out = static_cast<int>(k);
+  return {{}, [s] {
+            s->dmffd->drag(s->drag.handles, s->drag.displacements, s->points);
+            s->drag.flip();
+          }};
+}
+
+RowOp op_thickness(const TriMesh& crown, const TriMesh& abutment, ThicknessMethod method) {
+  struct State {
+    std::vector<Vec3> crown;
+    std::unique_ptr<SurfaceDistance> abutment;
+    double sink = 0;
+  };
+  auto s = std::make_shared<State>();
+  s->crown = crown.vertices;
+  s->abutment = std::make_unique<SurfaceDistance>(abutment);
+  return {{}, [s, method] {
+            const ThicknessField f = crown_thickness(s->crown, *s->abutment, method);
+            s->sink += f.value.empty() ? 0.0 : f.value[0];
+          }};
+}
+
+RowOp op_thickness_index(const TriMesh& abutment) {
+  auto mesh = std::make_shared<TriMesh>(abutment);
+  return {{}, [mesh] {
+            const SurfaceDistance d(*mesh);
+            (void)d;
+          }};
+}
+
+RowOp op_smoothing(const TriMesh& abutment) {
+  struct State {
+    std::vector<Vec3> rest, points;
+    MeshTopology topology;
+    SmoothOptions options;
+  };
+  auto s = std::make_shared<State>();
+  s->rest = abutment.vertices;
+  s->topology = MeshTopology(abutment);
+  s->options.iterations = 1;
+  return {[s] { s->points = s->rest; }, [s] { smooth(s->points, s->topology, s->options); }};
+}
+
+RowOp op_lffd_update(BenchTooth& t, int* iterations) {
+  BenchTooth* tp = &t;
+  auto applied = std::make_shared<bool>(false);
+  // setup (untimed): undo the previous run's drag, then begin_drag; run: update_drag + end_drag.
+  return {[tp, applied] {
+            if (*applied && tp->session.can_undo()) tp->session.undo();
+            *applied = false;
+            tp->session.begin_drag(tp->landmark_a, 0.0);
+          },
+          [tp, iterations, applied] {
+            tp->session.update_drag(kDragMm * tp->normal_a);
+            tp->session.end_drag();
+            *applied = true;
+            if (iterations) *iterations = tp->session.last_timings().iterations;
+          }};
+}
+
+double median_ms(const RowOp& op, int repeats, double budget_ms) {
+  using clock = std::chrono::steady_clock;
+  auto once = [&op] {
+    if (op.setup) op.setup();
+    const auto t0 = clock::now();
+    op.run();
+    return std::chrono::duration<double, std::milli>(clock::now() - t0).count();
+  };
+  std::vector<double> ms;
+  const double warm = once();  // warm-up; kept as a sample when it is long (caches no longer matter)
+  if (warm > 500.0) ms.push_back(warm);
+  const size_t want = static_cast<size_t>(std::max(1, repeats));
+  const size_t at_least = std::min<size_t>(want, warm > budget_ms ? 1 : 3);
+  double total = ms.empty() ? 0.0 : warm;
+  while (ms.size() < want && (ms.size() < at_least || total < budget_ms)) {
+    ms.push_back(once());
+    total += ms.back();
+  }
+  std::nth_element(ms.begin(), ms.begin() + static_cast<std::ptrdiff_t>(ms.size() / 2), ms.end());
+  return ms[ms.size() / 2];
+}
+
+namespace {
+
+std::string cpu_model() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      if (colon != std::string::npos) {
+        std::string m = line.substr(colon + 1);
+        m.erase(0, m.find_first_not_of(" \t"));
+        return m;
+      }
+    }
+  }
+  return "unknown";
+}
+
+}  // namespace
+
+BenchReport run_bench(const BenchOptions& options) {
+  namespace fs = std::filesystem;
+  BenchReport report;
+  report.nproc = static_cast<int>(std::thread::hardware_concurrency());
+  report.cpu_model = cpu_model();
+  const int repeats = options.quick ? 3 : std::max(1, options.repeats);
+  auto say = [&](const std::string& s) {
+    if (options.progress) options.progress(s);
+  };
+
+  std::vector<std::pair<std::string, std::string>> teeth{
+      {"incisor-11", std::string(CROWNLINK_ASSET_DIR) + "/teeth/incisor-11.stl"},
+      {"molar-16", std::string(CROWNLINK_ASSET_DIR) + "/teeth/molar-16.stl"}};
+  if (options.shared_teeth && !options.quick) {
+    const fs::path dir = fs::path(CROWNLINK_SHARED_DIR) / "teeth";
+    std::error_code ec;
+    if (fs::is_directory(dir, ec)) {
+      std::vector<fs::path> files;
+      for (const auto& e : fs::directory_iterator(dir, ec)) {
+        const std::string ext = e.path().extension().string();
+        if (e.is_regular_file() && (ext == ".stl" || ext == ".ply" || ext == ".obj")) files.push_back(e.path());
+      }
+      std::sort(files.begin(), files.end());
+      for (const fs::path& f : files) teeth.emplace_back(f.stem().string(), f.string());
+    } else {
+      report.notes.push_back("no shared teeth at " + dir.string() + ": bundled teeth only");
+    }
+  }
+
+  const double budget = options.quick ? 1500.0 : 4000.0;
+  auto run_scaling = [&](const BenchTooth& m) {
+    TriMesh crown = m.crown, abutment = m.abutment;
+    const Vec3 at = m.crown.vertices[static_cast<size_t>(m.landmark_a)];
+    double previous_thickness = 0;
+    const int levels = options.quick ? 1 : 2;
+    for (int level = 0; level <= levels; ++level) {
+      if (level > 0) {
+        crown = subdivide_midpoint(crown);
+        abutment = subdivide_midpoint(abutment);
+      }
+      say("scaling: " + std::to_string(crown.num_vertices()) + " vertices");
+      ScalingRow s;
+      s.vertices = crown.num_vertices();
+      const int r = level == 0 ? repeats : std::max(3, repeats / (2 * level));
+      s.dmffd_crown_ms = median_ms(op_dmffd_crown(crown, m.session.frame(), at), r, budget);
+      const double predicted = previous_thickness * 16.0;  // the search ball holds 4x the vertices, 4x queries
+      if (level > 0 && predicted > options.max_scaling_thickness_ms) {
+        s.thickness_ms = -1;
+        report.notes.push_back("scaling: exact thickness at " + std::to_string(s.vertices) +
+                               " vertices not measured (predicted " + std::to_string(static_cast<int>(predicted / 1000)) +
+                               " s per run from the previous level)");
+      } else {
+        s.thickness_ms = median_ms(op_thickness(crown, abutment, ThicknessMethod::PointToSurface), r, budget);
+        previous_thickness = s.thickness_ms;
+      }
+      report.scaling.push_back(s);
+    }
+  };
+  const auto start = std::chrono::steady_clock::now();
+  for (size_t ti = 0; ti < teeth.size(); ++ti) {
+    const auto& [name, path] = teeth[ti];
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (ti >= 2 && elapsed > options.shared_budget_s) {
+      report.notes.push_back(name + " skipped: time budget (" + std::to_string(static_cast<int>(elapsed)) +
+                             " s elapsed > " + std::to_string(static_cast<int>(options.shared_budget_s)) + " s)");
+      continue;
+    }
+    say("designing " + name);
+    std::unique_ptr<BenchTooth> t;
+    try {
+      t = prepare_tooth(path, name);
+    } catch (const std::exception& e) {
+      report.notes.push_back(name + " skipped: " + e.what());
+      continue;
+    }
+    ToothRow row;
+    row.name = name;
+    row.vertices = t->crown.num_vertices();
+    row.triangles = t->crown.num_faces();
+    say("  " + name + ": DMFFD rows");
+    row.dmffd_crown_ms = median_ms(op_dmffd_crown(*t), repeats * 3, budget);
+    row.dmffd_crown_brush_ms = median_ms(op_dmffd_crown_brush(*t, &row.brush_handles), repeats, budget);
+    row.dmffd_abutment_ms = median_ms(op_dmffd_abutment(*t, &row.abutment_handles), repeats, budget);
+    say("  " + name + ": dense baseline");
+    row.baseline_dmffd_crown_ms = median_ms(op_dmffd_crown_baseline(*t), std::max(3, repeats / 2), budget);
+    row.speedup = row.dmffd_crown_ms > 0 ? row.baseline_dmffd_crown_ms / row.dmffd_crown_ms : 0.0;
+    say("  " + name + ": thickness and smoothing");
+    row.thickness_ms = median_ms(op_thickness(t->crown, t->abutment, ThicknessMethod::PointToSurface), repeats, budget);
+    row.thickness_nearest_ms = median_ms(op_thickness(t->crown, t->abutment, ThicknessMethod::NearestVertex), repeats, budget);
+    row.thickness_index_ms = median_ms(op_thickness_index(t->abutment), repeats);
+    row.smoothing_ms = median_ms(op_smoothing(t->abutment), repeats);
+    say("  " + name + ": L-FFD update");
+    row.lffd_update_ms = median_ms(op_lffd_update(*t, &row.iterations), std::max(3, repeats / 2), budget);
+    report.teeth.push_back(row);
+    if (name == "molar-16") run_scaling(*t);
+  }
+
+  return report;
+}
+
+json::Value to_json(const BenchReport& report) {
+  json::Value j = json::Value::object();
+  json::Value machine = json::Value::object();
+  machine["nproc"] = report.nproc;
+  machine["cpu_model"] = report.cpu_model;
+  machine["timing"] = "wall-clock median, ms";
+  j["machine"] = std::move(machine);
+  json::Value teeth = json::Value::array();
+  for (const ToothRow& r : report.teeth) {
+    json::Value t = json::Value::object();
+    t["name"] = r.name;
+    t["vertices"] = r.vertices;
+    t["triangles"] = r.triangles;
+    t["dmffd_crown_ms"] = r.dmffd_crown_ms;
+    t["dmffd_crown_brush_ms"] = r.dmffd_crown_brush_ms;
+    t["brush_handles"] = r.brush_handles;
+    t["dmffd_abutment_ms"] = r.dmffd_abutment_ms;
+    t["abutment_handles"] = r.abutment_handles;
+    t["thickness_ms"] = r.thickness_ms;
+    t["thickness_nearest_ms"] = r.thickness_nearest_ms;
+    t["thickness_index_ms"] = r.thickness_index_ms;
+    t["smoothing_ms"] = r.smoothing_ms;
+    t["iterations"] = r.iterations;
+    t["lffd_update_ms"] = r.lffd_update_ms;
+    t["baseline_dmffd_crown_ms"] = r.baseline_dmffd_crown_ms;
+    t["speedup"] = r.speedup;
+    teeth.push_back(std::move(t));
+  }
+  j["teeth"] = std::move(teeth);
+  json::Value scaling = json::Value::array();
+  for (const ScalingRow& s : report.scaling) {
+    json::Value o = json::Value::object();
+    o["vertices"] = s.vertices;
+    o["dmffd_crown_ms"] = s.dmffd_crown_ms;
+    if (s.thickness_ms >= 0) {
+      o["thickness_ms"] = s.thickness_ms;
+    } else {
+      o["thickness_ms"] = nullptr;  // not measured (see notes)
+    }
+    scaling.push_back(std::move(o));
+  }
+  j["scaling"] = std::move(scaling);
+  json::Value notes = json::Value::array();
+  for (const std::string& n : report.notes) notes.push_back(n);
+  j["notes"] = std::move(notes);
+  return j;
+}
+
+}  // namespace crownlink::bench

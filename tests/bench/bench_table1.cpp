@@ -1,0 +1,82 @@
+// Google Benchmark suite of the paper's Table 1 rows (DESIGN.md "Performance"), on the bundled teeth; the
+// same operations as `crownlink-cli bench` (crownlink/design/bench_rows.h). Run:
+//   build/tests/crownlink-bench --benchmark_min_time=0.2s
+// RowOp::setup is untimed (PauseTiming/ResumeTiming).
+#include <crownlink/design/bench_rows.h>
+
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <memory>
+#include <string>
+
+namespace {
+
+using crownlink::ThicknessMethod;
+using crownlink::bench::BenchTooth;
+using crownlink::bench::RowOp;
+
+BenchTooth& tooth(const std::string& name) {
+  static std::map<std::string, std::unique_ptr<BenchTooth>> cache;
+  auto it = cache.find(name);
+  if (it == cache.end())
+    it = cache.emplace(name, crownlink::bench::prepare_tooth(std::string(CROWNLINK_ASSET_DIR) + "/teeth/" + name + ".stl",
+                                                             name))
+             .first;
+  return *it->second;
+}
+
+void run(benchmark::State& state, const RowOp& op) {
+  for (auto _ : state) {
+    if (op.setup) {
+      state.PauseTiming();
+      op.setup();
+      state.ResumeTiming();
+    }
+    op.run();
+  }
+}
+
+void BM_DmffdCrown(benchmark::State& s, const std::string& name) { run(s, crownlink::bench::op_dmffd_crown(tooth(name))); }
+void BM_DmffdCrownBaseline(benchmark::State& s, const std::string& name) {
+  run(s, crownlink::bench::op_dmffd_crown_baseline(tooth(name)));
+}
+void BM_DmffdCrownBrush(benchmark::State& s, const std::string& name) {
+  run(s, crownlink::bench::op_dmffd_crown_brush(tooth(name)));
+}
+void BM_DmffdAbutment(benchmark::State& s, const std::string& name) {
+  run(s, crownlink::bench::op_dmffd_abutment(tooth(name)));
+}
+void BM_ThicknessExact(benchmark::State& s, const std::string& name) {
+  BenchTooth& t = tooth(name);
+  run(s, crownlink::bench::op_thickness(t.crown, t.abutment, ThicknessMethod::PointToSurface));
+}
+void BM_ThicknessNearest(benchmark::State& s, const std::string& name) {
+  BenchTooth& t = tooth(name);
+  run(s, crownlink::bench::op_thickness(t.crown, t.abutment, ThicknessMethod::NearestVertex));
+}
+void BM_Smoothing(benchmark::State& s, const std::string& name) {
+  run(s, crownlink::bench::op_smoothing(tooth(name).abutment));
+}
+void BM_LffdUpdate(benchmark::State& s, const std::string& name) {
+  int iterations = 0;
+  run(s, crownlink::bench::op_lffd_update(tooth(name), &iterations));
+  s.counters["iterations"] = iterations;
+}
+
+#define CROWNLINK_TOOTH_BENCH(fn)                                                              \
+  BENCHMARK_CAPTURE(fn, incisor_11, std::string("incisor-11"))->Unit(benchmark::kMillisecond); \
+  BENCHMARK_CAPTURE(fn, molar_16, std::string("molar-16"))->Unit(benchmark::kMillisecond)
+
+CROWNLINK_TOOTH_BENCH(BM_DmffdCrown);
+CROWNLINK_TOOTH_BENCH(BM_DmffdCrownBaseline);
+CROWNLINK_TOOTH_BENCH(BM_DmffdCrownBrush);
+CROWNLINK_TOOTH_BENCH(BM_DmffdAbutment);
+CROWNLINK_TOOTH_BENCH(BM_ThicknessExact);
+CROWNLINK_TOOTH_BENCH(BM_ThicknessNearest);
+CROWNLINK_TOOTH_BENCH(BM_Smoothing);
+CROWNLINK_TOOTH_BENCH(BM_LffdUpdate);
+
+}  // namespace
+
+BENCHMARK_MAIN();
