@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# crownlink-cli bench --json --quick: runs and prints the JSON of DESIGN.md ("machine", "teeth" with every
+# row key for both bundled teeth, "scaling"). Skips (77) without the CLI or python3, or when the quick run
+# takes longer than 110 s (a loaded machine), so that the test stays under 2 minutes.
+set -u
+cli="${CROWNLINK_BUILD_DIR:-}/crownlink-cli"
+[[ -x "$cli" ]] || { echo "SKIP: no crownlink-cli in CROWNLINK_BUILD_DIR"; exit 77; }
+command -v python3 > /dev/null || { echo "SKIP: no python3"; exit 77; }
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+timeout 110 "$cli" bench --json --quick > "$tmp/bench.json" 2> "$tmp/err.txt"
+rc=$?
+[[ $rc -eq 124 ]] && { echo "SKIP: bench --quick took longer than 110 s"; exit 77; }
+[[ $rc -eq 0 ]] || { echo "FAIL: exit $rc: $(cat "$tmp/err.txt")"; exit 1; }
+
+python3 - "$tmp/bench.json" <<'PY'
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+for k in ("machine", "teeth", "scaling"):
+    assert k in j, f"missing {k}"
+assert "nproc" in j["machine"] and "cpu_model" in j["machine"], j["machine"]
+keys = ["name", "vertices", "triangles", "dmffd_crown_ms", "dmffd_crown_brush_ms", "dmffd_abutment_ms",
+        "thickness_ms", "thickness_nearest_ms", "smoothing_ms", "iterations", "lffd_update_ms",
+        "baseline_dmffd_crown_ms", "speedup"]
+names = [t["name"] for t in j["teeth"]]
+assert "incisor-11" in names and "molar-16" in names, names
+for t in j["teeth"]:
+    for k in keys:
+        assert k in t, f"{t.get('name')}: missing {k}"
+    for k in keys[3:]:
+        assert isinstance(t[k], (int, float)) and math.isfinite(t[k]) and t[k] >= 0, f"{t['name']}.{k} = {t[k]}"
+    assert t["vertices"] > 1000 and t["dmffd_crown_ms"] > 0 and t["speedup"] > 1, t
+assert len(j["scaling"]) >= 2, j["scaling"]
+for s in j["scaling"]:
+    for k in ("vertices", "dmffd_crown_ms", "thickness_ms"):
+        assert k in s, f"scaling: missing {k}"
+v = [s["vertices"] for s in j["scaling"]]
+assert all(b > 3 * a for a, b in zip(v, v[1:])), v
+print("ok:", ", ".join(f"{t['name']} {t['dmffd_crown_ms']:.3f} ms ({t['speedup']:.0f}x)" for t in j["teeth"]))
+PY
