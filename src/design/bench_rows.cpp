@@ -61,7 +61,7 @@ struct AlternatingDrag {
   }
 };
 
-// Thickness lattice of the crown: 10x10x10 over the points' box in the frame (padding 0.5 mm, as the session).
+// A lattice of `cells` over the points' box in the frame (padding 0.5 mm, as the session).
 BernsteinLattice crown_lattice(const std::vector<Vec3>& points, const LocalFrame& frame, std::array<int, 3> cells) {
   LatticeOptions lo;
   lo.cells = cells;

@@ -1,6 +1,6 @@
 // Google Benchmark suite of the paper's Table 1 rows (DESIGN.md "Performance"), on the bundled teeth; the
 // same operations as `crownlink-cli bench` (crownlink/design/bench_rows.h). Run:
-//   build/tests/crownlink-bench --benchmark_min_time=0.2s
+//   build/tests/crownlink-bench --benchmark_min_time=0.2
 // RowOp::setup is untimed (PauseTiming/ResumeTiming).
 #include <crownlink/design/bench_rows.h>
 
