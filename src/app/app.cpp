@@ -583,6 +583,7 @@ void App::handle_input() {
       state_.dragging = true;
       state_.drag_vertex = v;
       state_.drag_anchor = d.crown_positions[static_cast<std::size_t>(v)];
+      state_.drag_offset = glm::vec3(0.0f);
       state_.drag_press = m;
       state_.drag_wpp = camera_.world_per_pixel_at(state_.drag_anchor);
       const double radius = state_.brush_radius;
@@ -634,6 +635,7 @@ void App::handle_input() {
       if (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f) {
         const glm::vec2 dp = m - state_.drag_press;
         const glm::vec3 w = (dp.x * camera_.right() - dp.y * camera_.up()) * state_.drag_wpp;
+        state_.drag_offset = w;
         worker_.submit_drag_update(Vec3(w.x, w.y, w.z));
       }
     } else {
@@ -953,7 +955,9 @@ void App::write_status_file() {
     << " dragging=" << d.dragging << " in_range=" << (d.has_abutment && d.report.all_in_range ? 1 : 0)
     << " history=" << d.history_position << " modified=" << d.modified << " exports=" << state_.export_count
     << " view=" << state_.view_x << "," << state_.view_y << "," << state_.view_w << "," << state_.view_h
-    << " drag_at=" << state_.drag_anchor.x << "," << state_.drag_anchor.y << "," << state_.drag_anchor.z << "\n";
+    << " drag_at=" << state_.drag_anchor.x << "," << state_.drag_anchor.y << "," << state_.drag_anchor.z
+    << " drag_to=" << state_.drag_anchor.x + state_.drag_offset.x << "," << state_.drag_anchor.y + state_.drag_offset.y
+    << "," << state_.drag_anchor.z + state_.drag_offset.z << "\n";
   try {
     write_file_atomically(state_.options.status_file, s.str());
   } catch (const std::exception&) {

@@ -69,7 +69,7 @@ struct AppState {
 
   Tool tool = Tool::Navigate;
   int pick_index = 0;          ///< landmark being picked (0..3 = A..D)
-  float brush_radius = 1.0f;   ///< mm; 0 = the vertex alone
+  float brush_radius = 0.0f;   ///< mm; 0 = the vertex alone (the paper's drag), > 0 a smooth brush
   ViewSettings view;
   DesignParams param_edit;     ///< step 4's editable copy
   bool param_edit_valid = false;
@@ -79,6 +79,7 @@ struct AppState {
   bool dragging = false;       ///< a crown drag is in progress (UI side)
   int drag_vertex = -1;
   glm::vec3 drag_anchor{0.0f}; ///< dragged vertex's position at the press
+  glm::vec3 drag_offset{0.0f}; ///< the last displacement sent to the engine (world mm)
   glm::vec2 drag_press{0.0f};
   float drag_wpp = 0.0f;       ///< world units per pixel at the anchor
   glm::vec2 mouse{0.0f}, last_mouse{0.0f};

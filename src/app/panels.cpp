@@ -462,7 +462,6 @@ void App::draw_workflow_panel() {
     ImGui::EndDisabled();
     ImGui::SameLine();
     ImGui::TextColored(kDim, "%d of %zu applied", d.history_position, d.history.size());
-    if (ImGui::Selectable("  (start)", d.history_position == 0)) undo_to(0);
     for (std::size_t i = 0; i < d.history.size(); ++i) {
       ImGui::PushID(static_cast<int>(i));
       const bool applied = static_cast<int>(i) < d.history_position;

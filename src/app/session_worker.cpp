@@ -7,6 +7,12 @@
 #include <exception>
 #include <limits>
 
+#if defined(__linux__)
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
+
 namespace crownlink::app {
 
 namespace {
@@ -110,6 +116,11 @@ long long SessionWorker::drag_updates_coalesced() const {
 }
 
 void SessionWorker::run() {
+#if defined(__linux__)
+  // The engine (and the threads it starts, which inherit this) yields to the render thread, so the view
+  // stays fluid while a drag is computed on a machine with few cores.
+  setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), 5);
+#endif
   for (;;) {
     Item item;
     {

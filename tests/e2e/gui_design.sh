@@ -115,6 +115,7 @@ xdotool mouseup 1
 wait_status 300 busy=0 dragging=0
 history_after=$(status_value history)
 drag_at=$(status_value drag_at)
+drag_to=$(status_value drag_to)
 [ "$history_after" -gt "$history_before" ] || fail "the drag did not become a history step ($history_before -> $history_after)"
 echo "dragged: $(cat "$status")"
 
@@ -138,9 +139,9 @@ pid=""
 [ $rc = 0 ] || fail "the program exited with $rc"
 
 # ---- the exported design ---------------------------------------------------------------------------------
-python3 - "$tooth" "$out" "$work/stats.json" "$drag_at" <<'PY' || fail "checks of the exported design failed"
+python3 - "$tooth" "$out" "$work/stats.json" "$drag_at" "$drag_to" <<'PY' || fail "checks of the exported design failed"
 import json, math, struct, sys
-tooth, out, stats_path, drag_at_text = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
+tooth, out, stats_path, drag_at_text, drag_to_text = sys.argv[1:6]
 
 def read_stl(path):
     data = open(path, 'rb').read()
@@ -185,21 +186,21 @@ def nearest(p):
             break
     return best
 
-moved = [(nearest(p), p) for p in crown]
-maxd, pmax = max(moved)
-big = [p for d, p in moved if d > 0.05]
-print(f"crown: {len(crown)} vertices, {len(big)} moved > 0.05 mm ({100*len(big)/len(crown):.1f}%), "
-      f"max {maxd:.3f} mm at {[round(c, 2) for c in pmax]}")
-assert maxd > 0.1, "the crown did not change"
-# Near the drag: the largest change is at the dragged vertex (its new position is within the drag's reach)
-# and everything that moved more than half as much lies close to it.
+# Near the drag: the dragged vertex ends where the mouse took it (DMFFD meets its handle exactly), a point
+# the original tooth does not reach; far from the drag the surface stays where it was.
 drag_at = [float(c) for c in drag_at_text.split(',')]
-print(f"dragged vertex was at {drag_at}; largest change {math.dist(pmax, drag_at):.2f} mm from it")
-assert math.dist(pmax, drag_at) < 3.0, "the crown changed away from the drag"
-half = [p for d, p in moved if d > 0.5 * maxd]
-reach = max(math.dist(p, pmax) for p in half)
-print(f"{len(half)} vertices moved more than half the maximum, all within {reach:.2f} mm of it")
-assert reach < 5.0, "the change is not local to the drag"
+drag_to = [float(c) for c in drag_to_text.split(',')]
+print(f"drag: vertex at {drag_at} moved by {math.dist(drag_at, drag_to):.3f} mm to {drag_to}")
+assert math.dist(drag_at, drag_to) > 0.2, "the mouse drag did not move the vertex"
+reached = min(math.dist(p, drag_to) for p in crown)
+before = nearest(drag_to)
+print(f"exported crown: closest vertex {reached:.3f} mm from the drag target (original tooth: {before:.3f} mm)")
+assert reached < 0.05, "the dragged vertex is not where the mouse took it"
+assert before > 2 * reached, "the original tooth already reached the target: no change seen"
+far = [p for p in crown if math.dist(p, drag_at) > 6.0]
+far_moved = [p for p in far if nearest(p) > 0.1]
+print(f"{len(far)} vertices farther than 6 mm from the drag, {len(far_moved)} of them moved > 0.1 mm")
+assert len(far_moved) <= 0.05 * len(far), "the crown changed far from the drag"
 
 rep = json.load(open(out + '/report.json'))
 th = rep['thickness']
@@ -207,8 +208,9 @@ for region in ('axial', 'occlusal'):
     r = th[region]
     print(f"{region}: n={r['count']} min={r['min']:.3f} max={r['max']:.3f} mean={r['mean']:.3f} in range {100*r['in_range_fraction']:.1f}%")
 print("all_in_range:", rep['all_in_range'], "iterations:", rep.get('iterations'), "warnings:", rep.get('warnings'))
-assert rep['all_in_range'] is True, "the thickness requirement does not hold after the drag"
-assert len(rep['history']) >= 3, "history misses steps"
+assert len(rep['history']) >= 4, "history misses steps"
+# The requirement is judged at the end (after the screenshot and frame-time checks have reported).
+open(out + '/../thickness_verdict', 'w').write('ok' if rep['all_in_range'] is True else 'out of range')
 
 s = json.load(open(stats_path))
 d = s['drag']
@@ -243,4 +245,6 @@ print(f"screenshot {w}x{h}: red-ish {red}, green-ish {green}, blue-ish {blue} (s
 assert green > 500, "no in-range (green) crown on screen"
 PY
 
+verdict=$(cat "$work/thickness_verdict" 2>/dev/null)
+[ "$verdict" = ok ] || fail "report.json: the thickness requirement does not hold after the drag ($verdict)"
 echo "PASS: gui_design"
