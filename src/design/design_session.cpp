@@ -418,13 +418,13 @@ struct DesignSession::Impl {
     t.converged = report.all_in_range;
     timings = t;
     std::vector<std::string> w;
-    const double need = (doc.abutment_reference[q] - abutment.vertices[q]).dot(reference_normals[q]);
-    if (held > 0 || need >= doc.params.max_abutment_reduction - 1e-6) {
+    (void)held;
+    if (depth > doc.params.max_abutment_reduction) {
       const double t_here = thickness.inside[q] ? -thickness.value[q] : thickness.value[q];
       const ThicknessRange& range = doc.params.ranges.of(drag.region);
       std::ostringstream s;
       s << "drag " << description << " is beyond the linkage limit: the abutment would have to retreat "
-        << mm(std::max(depth, need)) << " mm inside the initial abutment (limit " << mm(doc.params.max_abutment_reduction)
+        << mm(depth) << " mm inside the initial abutment (limit " << mm(doc.params.max_abutment_reduction)
         << " mm, max_abutment_reduction); the thickness there is " << mm(t_here) << " mm";
       if (t_here < range.lo) s << ", below the " << mm(range.lo) << " mm minimum";
       s << ". Consider a smaller edit or another treatment";

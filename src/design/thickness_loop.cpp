@@ -6,6 +6,7 @@
 #include <cassert>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 namespace crownlink {
 namespace {
@@ -80,7 +81,7 @@ std::vector<SurfaceHit>& scratch_hits() {
 /// never makes spikes.
 int crownlink_iteration(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment, const LoopContext& c,
                         LoopResult& result, std::vector<double>& delta, std::vector<double>& weight,
-                        std::vector<char>& constrained) {
+                        std::vector<char>& constrained, double& excess) {
   const DesignParams& p = *c.params;
   const int nv = static_cast<int>(abutment.size());
   auto t0 = Clock::now();
@@ -96,6 +97,7 @@ int crownlink_iteration(const std::vector<Vec3>& crown, std::vector<Vec3>& abutm
   std::fill(weight.begin(), weight.end(), 0.0);
   std::fill(constrained.begin(), constrained.end(), 0);
   int violations = 0;
+  excess = 0;
   for (int v = 0; v < nv; ++v) {
     if (c.labels->in_margin_band[v]) continue;
     const ThicknessRange& range = p.ranges.of(c.labels->region[v]);
@@ -103,6 +105,7 @@ int crownlink_iteration(const std::vector<Vec3>& crown, std::vector<Vec3>& abutm
     const double t = signed_thickness(hit, true);  // the crown lies outside the abutment
     if (in_range(t, range)) continue;
     ++violations;
+    excess += t < range.lo ? range.lo - t : t - range.hi;
     // > 0: the abutment retreats (too thin); < 0: it comes up toward the crown (too thick).
     const double d = std::clamp(demand_thickness(range) - t, -kMaxStep, kMaxStep);
     const Triangle& tri = (*c.faces)[hit.face];
@@ -214,16 +217,32 @@ LoopResult run_thickness_loop(const std::vector<Vec3>& crown, std::vector<Vec3>&
   }
   std::vector<double> delta(nv), weight(nv);
   std::vector<char> constrained(nv);
+  // Relaxation can stall and then drift (competing thin and thick requests in fissures): keep the best
+  // abutment seen and stop after a few iterations without improvement, so the loop never leaves the
+  // abutment worse than it found it.
+  std::vector<Vec3> best = abutment, measured;
+  double best_excess = std::numeric_limits<double>::infinity();
+  int since_best = 0;
   for (int it = 0; it < max_iterations; ++it) {
-    const int found = crownlink_iteration(crown, abutment, c, result, delta, weight, constrained);
+    measured = abutment;  // the state this iteration measures before it moves
+    double excess = 0;  // mm, summed over the out-of-range crown vertices
+    const int found = crownlink_iteration(crown, abutment, c, result, delta, weight, constrained, excess);
     if (found == 0) {
       result.converged = true;
+      return result;
+    }
+    if (excess < best_excess) {
+      best_excess = excess;
+      best = measured;
+      since_best = 0;
+    } else if (++since_best >= 4) {
       break;
     }
     ++result.iterations;
     result.limited_vertices =
         limit_reduction(abutment, c.reference, c.reference_normals, c.params->max_abutment_reduction);
   }
+  abutment = best;  // the last move was not measured; the best measured state is what we keep
   return result;
 }
 
