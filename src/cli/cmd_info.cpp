@@ -21,7 +21,9 @@ std::string num(double x, const char* fmt = "%.4g") {
 }
 
 std::string vec(const Vec3& v) {
-  return "(" + num(v.x(), "%.3f") + ", " + num(v.y(), "%.3f") + ", " + num(v.z(), "%.3f") + ")";
+  char buf[128];  // one snprintf: GCC 12 warns (-Wrestrict, a false positive) on "(" + std::string
+  std::snprintf(buf, sizeof buf, "(%.3f, %.3f, %.3f)", v.x(), v.y(), v.z());
+  return buf;
 }
 
 void print_human(const std::string& file, const ReadResult& read, const MeshFacts& f, std::ostream& out) {
