@@ -76,11 +76,11 @@ double percentile(std::vector<float> v, double q) {
 
 }  // namespace
 
-void FrameStats::add(float ms, bool dragging) {
-  if (std::getenv("CROWNLINK_FRAME_LOG") != nullptr) std::fprintf(stderr, "frame %.1f ms%s\n", ms, dragging ? " drag" : "");
+void FrameStats::add(float ms, bool dragging, bool orbiting) {
   recent_ms.push_back(ms);
   while (recent_ms.size() > 240) recent_ms.pop_front();
   if (dragging) drag_frame_ms.push_back(ms);
+  if (orbiting && !dragging) orbit_frame_ms.push_back(ms);
   ++frames;
   total_ms += ms;
 }
@@ -293,7 +293,7 @@ void App::frame() {
   const auto now = std::chrono::steady_clock::now();
   const float ms = std::chrono::duration<float, std::milli>(now - state_.last_frame).count();
   state_.last_frame = now;
-  state_.stats.add(ms, state_.dragging);
+  state_.stats.add(ms, state_.dragging, state_.orbiting || state_.panning);
 
   sync_snapshot();
 
@@ -696,11 +696,19 @@ void App::render_scene() {
 
   viewer::MeshStyle ab_style;
   ab_style.wireframe = state_.view.wireframe;
-  if (state_.view.show_abutment && !abutment_gpu_->empty()) renderer_->draw_mesh(*abutment_gpu_, ab_style);
   viewer::MeshStyle crown_style;
-  crown_style.opacity = (state_.view.show_abutment && !abutment_gpu_->empty()) ? state_.view.crown_opacity : 1.0f;
+  const bool abutment = state_.view.show_abutment && !abutment_gpu_->empty();
+  crown_style.opacity = abutment ? state_.view.crown_opacity : 1.0f;
   crown_style.wireframe = state_.view.wireframe;
-  if (state_.view.show_crown) renderer_->draw_mesh(*crown_gpu_, crown_style);
+  if (crown_style.opacity >= 0.999f) {
+    // Opaque crown first: the abutment inside it then fails the depth test early (less fill work).
+    if (state_.view.show_crown) renderer_->draw_mesh(*crown_gpu_, crown_style);
+    if (abutment) renderer_->draw_mesh(*abutment_gpu_, ab_style);
+  } else {
+    // Translucent crown: blended over the abutment, which must be drawn first.
+    if (abutment) renderer_->draw_mesh(*abutment_gpu_, ab_style);
+    if (state_.view.show_crown) renderer_->draw_mesh(*crown_gpu_, crown_style);
+  }
 
   std::vector<viewer::LineVertex> lines;
   if (d.has_frame) {
@@ -985,6 +993,17 @@ void App::write_stats_file() {
   drag["engine_updates_coalesced"] = static_cast<double>(worker_.drag_updates_coalesced());
   drag["last_engine_update_ms"] = worker_.last_drag_update_ms();
   v["drag"] = drag;
+  json::Value orbit = json::Value::object();
+  orbit["frames"] = static_cast<double>(f.orbit_frame_ms.size());
+  if (!f.orbit_frame_ms.empty()) {
+    const double mean = std::accumulate(f.orbit_frame_ms.begin(), f.orbit_frame_ms.end(), 0.0) /
+                        static_cast<double>(f.orbit_frame_ms.size());
+    orbit["mean_frame_ms"] = mean;
+    orbit["median_frame_ms"] = percentile(f.orbit_frame_ms, 0.5);
+    orbit["p95_frame_ms"] = percentile(f.orbit_frame_ms, 0.95);
+    orbit["fps"] = mean > 0 ? 1000.0 / mean : 0.0;
+  }
+  v["orbit"] = orbit;
   int fw = 0, fh = 0;
   if (window_ != nullptr) glfwGetFramebufferSize(window_, &fw, &fh);
   v["framebuffer"] = json::Value(json::Value::Array{json::Value(fw), json::Value(fh)});

@@ -50,10 +50,10 @@ struct ViewSettings {
 struct FrameStats {
   std::deque<float> recent_ms;       ///< the last 240 frames
   std::vector<float> drag_frame_ms;  ///< every frame while a drag was active
-  std::vector<float> drag_engine_ms; ///< engine time of every drag update seen
+  std::vector<float> orbit_frame_ms; ///< every frame while orbiting or panning (render cost alone)
   long long frames = 0;
   double total_ms = 0.0;
-  void add(float ms, bool dragging);
+  void add(float ms, bool dragging, bool orbiting);
 };
 
 /// What a file dialog is open for.

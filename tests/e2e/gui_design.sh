@@ -119,6 +119,12 @@ drag_to=$(status_value drag_to)
 [ "$history_after" -gt "$history_before" ] || fail "the drag did not become a history step ($history_before -> $history_after)"
 echo "dragged: $(cat "$status")"
 
+# An orbit with the engine idle: the render cost alone, for comparison with the drag.
+xdotool mousemove --window "$wid" $((vx + 20)) $((vy + vh - 20)); sleep 0.3
+xdotool mousedown 1
+for i in $(seq 1 40); do xdotool mousemove --window "$wid" $((vx + 20 + 3 * i)) $((vy + vh - 20)); sleep 0.03; done
+xdotool mouseup 1; sleep 0.3
+
 key ctrl+e
 wait_status 120 busy=0 exports=1
 for f in crown.stl abutment.stl inner_crown.stl crown_solid.stl report.json; do
@@ -222,6 +228,14 @@ if d['frames'] > 0:
         print("NOTE: below the 30 fps target on this machine")
 else:
     raise AssertionError("no frames were recorded during the drag")
+o = s.get('orbit', {})
+if o.get('frames', 0) > 0:
+    print(f"frame time while orbiting (engine idle): mean {o['mean_frame_ms']:.1f} ms, p95 {o['p95_frame_ms']:.1f} ms "
+          f"= {o['fps']:.1f} fps over {o['frames']} frames")
+try:
+    print("load average:", open('/proc/loadavg').read().split()[:3], "cores:", __import__('os').cpu_count())
+except OSError:
+    pass
 PY
 
 # ---- the screenshot: heatmap colours present ---------------------------------------------------------------
