@@ -58,6 +58,18 @@ struct Document {
   }
 };
 
+/// A brush drags hundreds of nearly coincident handles: their Gram matrix is badly conditioned, and
+/// keeping eigenvalues down to 1e-12 of the largest (the library default) lets the minimum-norm solution
+/// move far control points by metres. Dropping those below 1e-6 (singular values below 1e-3) keeps the
+/// handles within a micrometre of their targets and the rest of the tooth in place.
+DmffdOptions drag_solve_options() {
+  DmffdOptions o;
+  o.regularization = 1e-6;
+  return o;
+}
+
+constexpr size_t kMaxBrushHandles = 24;
+
 constexpr size_t kHistoryBudgetBytes = size_t{512} << 20;
 constexpr size_t kHistoryMaxSteps = 200;
 
@@ -229,7 +241,7 @@ struct DesignSession::Impl {
     LatticeOptions lo;
     lo.cells = doc.params.crown_lattice;
     BernsteinLattice crown_lattice(tooth_frame.frame, tooth_frame.box, lo);
-    crown_dmffd = std::make_unique<Dmffd>(std::move(crown_lattice), tooth.vertices);
+    crown_dmffd = std::make_unique<Dmffd>(std::move(crown_lattice), tooth.vertices, drag_solve_options());
     if (!doc.crown_lattice.empty()) crown_dmffd->lattice().set_control_points(doc.crown_lattice);
     if (!doc.has_abutment) return;
 
@@ -239,11 +251,12 @@ struct DesignSession::Impl {
     reference_normals = vertex_normals(reference);
     const LocalBox abox = local_bounding_box(reference, tooth_frame.frame);
     BernsteinLattice abutment_lattice(tooth_frame.frame, abox, lo);
-    abutment_dmffd = std::make_unique<Dmffd>(std::move(abutment_lattice), doc.abutment_reference);
+    abutment_dmffd = std::make_unique<Dmffd>(std::move(abutment_lattice), doc.abutment_reference, drag_solve_options());
     if (!doc.abutment_lattice.empty()) abutment_dmffd->lattice().set_control_points(doc.abutment_lattice);
     LatticeOptions local;
     local.cells = doc.params.local_lattice;
-    local_dmffd = std::make_unique<Dmffd>(BernsteinLattice(tooth_frame.frame, abox, local), doc.abutment_reference);
+    local_dmffd = std::make_unique<Dmffd>(BernsteinLattice(tooth_frame.frame, abox, local), doc.abutment_reference,
+                                          drag_solve_options());
     thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
   }
 
@@ -338,11 +351,19 @@ struct DesignSession::Impl {
     drag.radius = radius;
     const Vec3 centre = crown.vertices[vertex];
     if (radius > 0) {
+      std::vector<std::pair<double, int>> inside;
       for (int i = 0; i < crown.num_vertices(); ++i) {
         const double r = (crown.vertices[i] - centre).norm();
-        if (r >= radius) continue;
-        const double x = 1.0 - (r / radius) * (r / radius);
-        drag.handles.push_back(i);
+        if (r < radius) inside.emplace_back(r, i);
+      }
+      std::sort(inside.begin(), inside.end());
+      // At most kMaxBrushHandles handles, evenly through the disc by distance (the centre first): many
+      // nearly coincident handles make the least-squares drag ill-conditioned (measured: hundreds of
+      // handles let a 0.3 mm brush drag move far parts of the crown by millimetres).
+      const size_t step = (inside.size() + kMaxBrushHandles - 1) / kMaxBrushHandles;
+      for (size_t k = 0; k < inside.size(); k += std::max<size_t>(step, 1)) {
+        const double x = 1.0 - (inside[k].first / radius) * (inside[k].first / radius);
+        drag.handles.push_back(inside[k].second);
         drag.weights.push_back(std::pow(x, doc.params.brush_falloff_exponent));  // smooth falloff
       }
     } else {
