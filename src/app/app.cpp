@@ -372,6 +372,7 @@ void App::sync_snapshot() {
     if (snap->has_abutment && !had_abutment) {
       state_.view.color = ColorMode::Thickness;
       state_.fold_early_steps = true;
+      state_.view.show_landmarks = false;  // the design view without the picking marks (View > Landmarks)
     }
     if (snap->has_frame && !had_frame && !snap->has_abutment) state_.view.color = ColorMode::Regions;
     if (!snap->has_frame && state_.view.color != ColorMode::Plain) state_.view.color = ColorMode::Plain;
@@ -380,7 +381,10 @@ void App::sync_snapshot() {
       set_standard_view(viewer::StandardView::Buccal);
       camera_.orbit(-50.0f, 45.0f);
     }
-    if (new_topology) state_.camera_fitted = false;
+    if (new_topology) {
+      state_.camera_fitted = false;
+      state_.view.show_landmarks = true;
+    }
   }
   const DesignSnapshot& d = *state_.design;
   if (d.serial == state_.uploaded_serial) return;
@@ -729,8 +733,8 @@ void App::render_scene() {
   if (!lines.empty()) renderer_->draw_lines(lines, 2.5f, false);
 
   // Landmarks: the click (seed), the SEF pick, the line between and the 2 mm search circle.
-  if (state_.view.show_landmarks) {
-    std::vector<viewer::LineVertex> pts, rings;
+  if (state_.view.show_landmarks || state_.tool == Tool::PickLandmark) {
+    std::vector<viewer::LineVertex> seeds, pts, rings;
     for (int i = 0; i < 4; ++i) {
       const auto& lm = d.landmarks[static_cast<std::size_t>(i)];
       if (!lm) continue;
@@ -738,7 +742,7 @@ void App::render_scene() {
       const glm::vec3 pick = viewer::to_glm(lm->point);
       const glm::vec4 c = kLandmarkColors[i];
       pts.push_back({pick, c});
-      pts.push_back({seed, glm::vec4(1.0f, 1.0f, 1.0f, 0.9f)});
+      seeds.push_back({seed, glm::vec4(1.0f, 1.0f, 1.0f, 0.9f)});
       viewer::append_segment(rings, seed, pick, glm::vec4(1.0f, 1.0f, 1.0f, 0.8f));
       // The SEF search circle around the seed, in the plane facing the camera.
       const glm::vec3 u = camera_.right(), v = camera_.up();
@@ -750,6 +754,8 @@ void App::render_scene() {
       }
     }
     if (!rings.empty()) renderer_->draw_lines(rings, 1.5f, false);
+    // The click (white, small) under the SEF pick (the landmark's colour), so a pick on the click shows.
+    if (!seeds.empty()) renderer_->draw_points(seeds, 8.0f * state_.ui_scale, false);
     if (!pts.empty()) renderer_->draw_points(pts, 12.0f * state_.ui_scale, false);
   }
 

@@ -545,11 +545,28 @@ void App::draw_thickness_panel() {
       bins[static_cast<int>(t * kBins)] += 1.0f;
       ++counted;
     }
-    char overlay[96];
-    std::snprintf(overlay, sizeof overlay, "%s: %d vertices, %.2f..%.2f mm", region == 1 ? "occlusal" : "axial", counted,
-                  v0, v1);
-    ImGui::PlotHistogram(region == 1 ? "##hocc" : "##hax", bins, kBins, 0, overlay, 0.0f, FLT_MAX,
-                         ImVec2(ImGui::GetContentRegionAvail().x, 58.0f * s));
+    // Bars in the heatmap's colours, the range bounds as white lines.
+    ImGui::Text("%s: %d vertices (margin band apart)", region == 1 ? "Occlusal" : "Axial", counted);
+    ImDrawList* dl = ImGui::GetWindowDrawList();
+    const ImVec2 p0 = ImGui::GetCursorScreenPos();
+    const float hw = ImGui::GetContentRegionAvail().x - 8.0f * s, hh = 52.0f * s;
+    dl->AddRectFilled(p0, ImVec2(p0.x + hw, p0.y + hh), IM_COL32(30, 32, 38, 255));
+    float peak = 1.0f;
+    for (float b : bins) peak = std::max(peak, b);
+    for (int b = 0; b < kBins; ++b) {
+      const float x0 = p0.x + hw * static_cast<float>(b) / kBins, x1 = p0.x + hw * static_cast<float>(b + 1) / kBins;
+      const float centre = v0 + (static_cast<float>(b) + 0.5f) * (v1 - v0) / kBins;
+      const float y = p0.y + hh - (hh - 2.0f) * bins[b] / peak;
+      dl->AddRectFilled(ImVec2(x0 + 0.5f, y), ImVec2(x1 - 0.5f, p0.y + hh), to_u32(viewer::range_color(centre, lo, hi)));
+    }
+    for (float tick : {lo, hi}) {
+      const float x = p0.x + hw * (tick - v0) / (v1 - v0);
+      dl->AddLine(ImVec2(x, p0.y), ImVec2(x, p0.y + hh), IM_COL32(255, 255, 255, 200), 1.5f);
+    }
+    ImGui::Dummy(ImVec2(hw, hh));
+    ImGui::TextColored(kDim, "%.2f", v0);
+    ImGui::SameLine(hw - ImGui::CalcTextSize("0.00 mm").x);
+    ImGui::TextColored(kDim, "%.2f mm", v1);
   }
 
   // Table per region.
@@ -631,8 +648,10 @@ void App::draw_thickness_panel() {
     ImGui::PlotLines("##frames", v.data(), static_cast<int>(v.size()), 0, overlay, 0.0f, 100.0f,
                      ImVec2(ImGui::GetContentRegionAvail().x, 44.0f * s));
   }
-  ImGui::TextColored(kDim, "engine per drag update: %.1f ms (%lld computed, %lld merged)", worker_.last_drag_update_ms(),
-                     worker_.drag_updates_done(), worker_.drag_updates_coalesced());
+  ImGui::PushStyleColor(ImGuiCol_Text, kDim);
+  ImGui::TextWrapped("engine per drag update: %.1f ms (%lld computed, %lld mouse moves merged)",
+                     worker_.last_drag_update_ms(), worker_.drag_updates_done(), worker_.drag_updates_coalesced());
+  ImGui::PopStyleColor();
   ImGui::End();
 }
 

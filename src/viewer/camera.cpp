@@ -144,7 +144,7 @@ void Camera::fit(const glm::vec3& center, float radius) {
   const float half = 0.5f * fov_y_;
   const float half_x = std::atan(std::tan(half) * aspect);
   const float limiting = std::min(half, half_x);
-  distance_ = 1.15f * radius / std::sin(limiting);
+  distance_ = 1.05f * radius / std::sin(limiting);
 }
 
 glm::quat Camera::standard_orientation(StandardView view, const ViewFrame& frame) {

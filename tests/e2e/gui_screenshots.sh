@@ -125,7 +125,10 @@ key t
 xdotool mousemove "$cx" "$cy"; sleep 0.5
 xdotool mousedown 1; sleep 0.3
 for i in $(seq 1 20); do xdotool mousemove $((cx + i)) $((cy - i)); sleep 0.08; done
-sleep 2
+# Hold still until the engine has shown the live deformation (the status serial moves on), then shoot.
+serial0=$(status_value serial)
+for _ in $(seq 1 150); do [ "$(status_value serial)" != "$serial0" ] && break; sleep 0.2; done
+sleep 1
 shot gui-drag.png
 xdotool mouseup 1
 wait_status 600 busy=0 dragging=0
