@@ -119,6 +119,17 @@ drag_to=$(status_value drag_to)
 [ "$history_after" -gt "$history_before" ] || fail "the drag did not become a history step ($history_before -> $history_after)"
 echo "dragged: $(cat "$status")"
 
+# Undo (Ctrl+Z) takes the drag back, redo (Ctrl+Shift+Z, then Ctrl+Z and Ctrl+Y) brings it again.
+key ctrl+z
+wait_status 120 busy=0 "history=$history_before"
+key ctrl+shift+z
+wait_status 120 busy=0 "history=$history_after"
+key ctrl+z
+wait_status 120 busy=0 "history=$history_before"
+key ctrl+y
+wait_status 120 busy=0 "history=$history_after"
+echo "undo/redo: $(cat "$status")"
+
 # An orbit with the engine idle: the render cost alone, for comparison with the drag.
 xdotool mousemove --window "$wid" $((vx + 20)) $((vy + vh - 20)); sleep 0.3
 xdotool mousedown 1
