@@ -158,6 +158,7 @@ bool App::init_window() {
   ImGuiStyle& style = ImGui::GetStyle();
   style.WindowRounding = 0.0f;
   style.FrameRounding = 3.0f;
+  style.Colors[ImGuiCol_PopupBg].w = 1.0f;  // dialogs opaque over the 3D view
   style.ScaleAllSizes(state_.ui_scale);
   const char* font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
   // Latin-1, Greek (Δ), punctuation (—, …), arrows and maths operators (×, ±, ≤, ⊙) used in messages.
@@ -383,7 +384,7 @@ void App::sync_snapshot() {
     }
     if (new_topology) {
       state_.camera_fitted = false;
-      state_.view.show_landmarks = true;
+      state_.view.show_landmarks = !snap->has_abutment;
     }
   }
   const DesignSnapshot& d = *state_.design;
