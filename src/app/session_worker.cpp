@@ -182,7 +182,8 @@ void SessionWorker::publish(bool topology) {
     snap->can_undo = s.can_undo();
     snap->can_redo = s.can_redo();
 
-    const TriMesh& crown = s.crown();
+    // Before any design step the crown is the tooth (some engine versions leave crown() empty then).
+    const TriMesh& crown = s.crown().vertices.empty() ? s.tooth() : s.crown();
     const bool topology_changed = topology || previous->indices == nullptr ||
                                   crown.faces.size() != last_face_count_ ||
                                   crown.vertices.size() != last_vertex_count_;
