@@ -191,6 +191,7 @@ struct DesignSession::Impl {
     all_warnings = load_warnings;
     warnings = load_warnings;
     commit(std::move(d));
+    rebuild_derived();  // crown() is the tooth until the first edit
     saved_revision = revision;
   }
 

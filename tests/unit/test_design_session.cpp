@@ -140,3 +140,12 @@ TEST(DesignSession, EditFarFromTheToothIsRejectedAndChangesNothing) {
   EXPECT_THROW(s.apply_edit(e), InputError);
   EXPECT_EQ(s.history_position(), steps);
 }
+
+TEST(DesignSession, CrownIsTheToothRightAfterLoading) {
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s;
+  s.load_tooth(molar());
+  EXPECT_EQ(s.crown().vertices, s.tooth().vertices);
+  EXPECT_EQ(s.crown().faces, s.tooth().faces);
+  EXPECT_FALSE(s.modified());
+}
