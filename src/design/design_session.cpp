@@ -261,6 +261,30 @@ struct DesignSession::Impl {
     thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
   }
 
+  /// Commits a document whose landmarks changed. A new frame invalidates the design built on the old
+  /// one; if the new landmarks give no valid frame, the session stays as it was.
+  void commit_landmarks(Document d, std::vector<std::string> notes) {
+    d.has_abutment = false;
+    d.crown = tooth.vertices;
+    d.crown_lattice.clear();
+    d.abutment.clear();
+    d.abutment_reference.clear();
+    d.abutment_lattice.clear();
+    Document previous = std::move(doc);
+    doc = d;
+    try {
+      rebuild_derived();
+    } catch (...) {
+      doc = std::move(previous);
+      rebuild_derived();
+      throw;
+    }
+    doc = std::move(previous);
+    commit(std::move(d));
+    rebuild_derived();
+    set_warnings(std::move(notes));
+  }
+
   void set_warnings(std::vector<std::string> w) {
     warnings = std::move(w);
     all_warnings.insert(all_warnings.end(), warnings.begin(), warnings.end());
@@ -540,26 +564,7 @@ void DesignSession::set_landmark(char id, const Vec3& seed) {
   Document d = m.doc;
   d.landmarks[i] = LandmarkPick{seed, r.vertex, r.point, r.gaussian_curvature, r.reason};
   d.description = std::string("pick ") + id;
-  // A new frame invalidates the design built on the old one.
-  d.has_abutment = false;
-  d.crown = m.tooth.vertices;
-  d.crown_lattice.clear();
-  d.abutment.clear();
-  d.abutment_reference.clear();
-  d.abutment_lattice.clear();
-  Document previous = std::move(m.doc);
-  m.doc = d;
-  try {
-    m.rebuild_derived();
-  } catch (...) {
-    m.doc = std::move(previous);
-    m.rebuild_derived();
-    throw;
-  }
-  m.doc = std::move(previous);
-  m.commit(std::move(d));
-  m.rebuild_derived();
-  m.set_warnings({});
+  m.commit_landmarks(std::move(d), {});
 }
 
 void DesignSession::auto_landmarks() {
@@ -589,25 +594,7 @@ void DesignSession::auto_landmarks() {
     notes = a.notes;
   }
   d.landmark_notes = notes;
-  d.has_abutment = false;
-  d.crown = m.tooth.vertices;
-  d.crown_lattice.clear();
-  d.abutment.clear();
-  d.abutment_reference.clear();
-  d.abutment_lattice.clear();
-  Document previous = std::move(m.doc);
-  m.doc = d;
-  try {
-    m.rebuild_derived();
-  } catch (...) {
-    m.doc = std::move(previous);
-    m.rebuild_derived();
-    throw;
-  }
-  m.doc = std::move(previous);
-  m.commit(std::move(d));
-  m.rebuild_derived();
-  m.set_warnings(notes);
+  m.commit_landmarks(std::move(d), notes);
 }
 
 std::optional<LandmarkPick> DesignSession::landmark(char id) const { return impl_->doc.landmarks[landmark_index(id)]; }
