@@ -4,25 +4,6 @@
 
 namespace crownlink::app {
 
-namespace {
-
-json::Value stats_json(const RegionStats& r) {
-  json::Value v = json::Value::object();
-  v["count"] = r.count;
-  v["min"] = r.min;
-  v["max"] = r.max;
-  v["mean"] = r.mean;
-  v["in_range_fraction"] = r.in_range_fraction;
-  v["below"] = r.below;
-  v["above"] = r.above;
-  json::Value worst = json::Value::array();
-  for (int w : r.worst) worst.push_back(w);
-  v["worst_vertices"] = worst;
-  return v;
-}
-
-}  // namespace
-
 json::Value build_report(const DesignSession& s, const ExportPaths& outputs) {
   json::Value r = json::Value::object();
   r["input"] = s.tooth_name();
@@ -70,9 +51,9 @@ json::Value build_report(const DesignSession& s, const ExportPaths& outputs) {
     th["method"] = to_string(t.method);
     th["measures"] = "crown outer surface to abutment surface; the ceramic is thinner by the cement gap";
     th["margin_excluded"] = t.margin_excluded;
-    th["axial"] = stats_json(t.axial);
-    th["occlusal"] = stats_json(t.occlusal);
-    th["margin"] = stats_json(t.margin);
+    th["axial"] = stats_to_json(t.axial);
+    th["occlusal"] = stats_to_json(t.occlusal);
+    th["margin"] = stats_to_json(t.margin);
     r["thickness"] = th;
     r["all_in_range"] = t.all_in_range;
     const StageTimings& tm = s.last_timings();

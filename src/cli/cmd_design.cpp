@@ -19,21 +19,6 @@
 namespace crownlink::cli {
 namespace {
 
-json::Value stats_json(const RegionStats& s) {
-  json::Value o = json::Value::object();
-  o["count"] = s.count;
-  o["min"] = s.min;
-  o["max"] = s.max;
-  o["mean"] = s.mean;
-  o["in_range_fraction"] = s.in_range_fraction;
-  o["below"] = s.below;
-  o["above"] = s.above;
-  json::Value worst = json::Value::array();
-  for (int v : s.worst) worst.push_back(v);
-  o["worst_vertices"] = std::move(worst);
-  return o;
-}
-
 json::Value timings_json(const StageTimings& t) {
   json::Value o = json::Value::object();
   o["dmffd_crown"] = t.dmffd_crown_ms;
@@ -142,9 +127,9 @@ int run_design(const std::vector<std::string>& args) {
   th["method"] = "point-to-surface";
   th["measured"] = "crown vertex to abutment surface; the ceramic is thinner by the cement gap";
   th["margin_excluded"] = rep.margin_excluded;
-  th["axial"] = stats_json(rep.axial);
-  th["occlusal"] = stats_json(rep.occlusal);
-  th["margin"] = stats_json(rep.margin);
+  th["axial"] = stats_to_json(rep.axial);
+  th["occlusal"] = stats_to_json(rep.occlusal);
+  th["margin"] = stats_to_json(rep.margin);
   r["thickness"] = std::move(th);
   r["all_in_range"] = rep.all_in_range;
   r["iterations"] = total.iterations;

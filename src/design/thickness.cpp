@@ -271,4 +271,19 @@ ThicknessReport summarize(const ThicknessField& field, const RegionLabels& label
   return report;
 }
 
+json::Value stats_to_json(const RegionStats& s) {
+  json::Value o = json::Value::object();
+  o["count"] = s.count;
+  o["min"] = s.min;
+  o["max"] = s.max;
+  o["mean"] = s.mean;
+  o["in_range_fraction"] = s.in_range_fraction;
+  o["below"] = s.below;
+  o["above"] = s.above;
+  json::Value worst = json::Value::array();
+  for (int v : s.worst) worst.push_back(v);
+  o["worst_vertices"] = std::move(worst);
+  return o;
+}
+
 }  // namespace crownlink

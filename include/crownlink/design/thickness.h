@@ -7,6 +7,7 @@
 /// surface. The ceramic itself is thinner by the cement gap (0.05 mm by default), because the inner crown
 /// surface is the abutment offset outward by that gap. The clinical ranges are checked against this
 /// crown–abutment distance, as in the paper.
+#include <crownlink/core/json.h>
 #include <crownlink/frame/regions.h>
 #include <crownlink/geometry/closest_point.h>
 #include <crownlink/mesh/tri_mesh.h>
@@ -106,5 +107,9 @@ struct ThicknessReport {
 /// throws InputError on a size mismatch, a bad range (ranges.validate()) or worst_count < 0.
 [[nodiscard]] ThicknessReport summarize(const ThicknessField& field, const RegionLabels& labels,
                                         const ThicknessRanges& ranges = {}, int worst_count = 10);
+
+/// {"count", "min", "max", "mean", "in_range_fraction", "below", "above", "worst_vertices"}: the per-region
+/// statistics as report.json (CLI and GUI) write them.
+[[nodiscard]] json::Value stats_to_json(const RegionStats& stats);
 
 }  // namespace crownlink
