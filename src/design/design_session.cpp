@@ -15,6 +15,7 @@
 #include <crownlink/geometry/offset.h>
 #include <crownlink/geometry/vertex_normals.h>
 #include <crownlink/mesh/mesh_io.h>
+#include <crownlink/mesh/plausibility.h>
 #include <crownlink/mesh/mesh_topology.h>
 
 #include <algorithm>
@@ -47,6 +48,7 @@ struct Document {
   std::string description;
   std::array<std::optional<LandmarkPick>, 4> landmarks;
   std::vector<std::string> landmark_notes;
+  bool flip_z = false;  // the user reversed the frame's Z (flip_frame_z)
   DesignParams params;
   bool has_abutment = false;
   std::vector<Vec3> crown, abutment, abutment_reference;  // #V each (abutment ones when has_abutment)
@@ -227,7 +229,9 @@ struct DesignSession::Impl {
       return;
     Landmarks pts;
     for (int i = 0; i < 4; ++i) pts[i] = doc.landmarks[i]->point;
-    tooth_frame = build_frame(tooth, topology, pts);
+    FrameOptions fo;
+    fo.flip_z = doc.flip_z;
+    tooth_frame = build_frame(tooth, topology, pts, fo);
     ClassifyOptions co;
     co.margin_band = doc.params.margin_band;
     labels = classify_regions(tooth, topology, tooth_frame.frame, tooth_frame.box, co);
@@ -539,6 +543,7 @@ DesignSession& DesignSession::operator=(DesignSession&&) noexcept = default;
 void DesignSession::load_tooth(const std::string& path) {
   ReadResult r = read_mesh(path);  // throws InputError before anything changes
   if (r.mesh.num_faces() < 4) throw InputError(path + ": too few faces for a tooth");
+  require_plausible_tooth(r.mesh, path);  // one tooth crown in mm with one margin loop, or a clear refusal
   impl_->start_tooth(std::move(r.mesh), std::filesystem::path(path).filename().string(), path,
                      std::move(r.warnings));
 }
@@ -596,6 +601,19 @@ void DesignSession::auto_landmarks() {
   d.landmark_notes = notes;
   m.commit_landmarks(std::move(d), notes);
 }
+
+void DesignSession::flip_frame_z() {
+  Impl& m = *impl_;
+  m.require_frame();
+  if (m.drag.active) throw InputError("finish the drag before flipping the frame");
+  Document d = m.doc;
+  d.flip_z = !d.flip_z;
+  d.description = d.flip_z ? "flip Z" : "flip Z back";
+  std::vector<std::string> notes = d.landmark_notes;
+  m.commit_landmarks(std::move(d), std::move(notes));
+}
+
+bool DesignSession::frame_z_flipped() const { return impl_->doc.flip_z; }
 
 std::optional<LandmarkPick> DesignSession::landmark(char id) const { return impl_->doc.landmarks[landmark_index(id)]; }
 bool DesignSession::has_landmarks() const {
@@ -740,7 +758,14 @@ long long DesignSession::revision() const { return impl_->revision; }
 
 // ---- session files ---------------------------------------------------------------------------------------
 void DesignSession::save(const std::string& path) {
-  Impl& m = *impl_;
+  save_copy(path);
+  impl_->saved_revision = impl_->revision;
+}
+
+void DesignSession::mark_unsaved() { impl_->saved_revision = -1; }
+
+void DesignSession::save_copy(const std::string& path) const {
+  const Impl& m = *impl_;
   m.require_tooth();
   if (m.drag.active) throw InputError("finish the drag before saving");
   json::Value s = json::Value::object();
@@ -772,6 +797,7 @@ void DesignSession::save(const std::string& path) {
   json::Value notes = json::Value::array();
   for (const auto& n : m.doc.landmark_notes) notes.push_back(n);
   s["landmark_notes"] = std::move(notes);
+  s["flip_z"] = m.doc.flip_z;
   s["params"] = params_to_json(m.doc.params);
   s["has_abutment"] = m.doc.has_abutment;
   s["crown"] = positions_to_json(m.doc.crown);
@@ -785,7 +811,6 @@ void DesignSession::save(const std::string& path) {
   for (const auto& h : history()) hist.push_back(h);
   s["history"] = std::move(hist);
   write_file_atomically(path, json::dump(s, -1));
-  m.saved_revision = m.revision;
 }
 
 void DesignSession::load(const std::string& path) {
@@ -830,6 +855,7 @@ void DesignSession::load(const std::string& path) {
   }
   if (const json::Value* notes = s.find("landmark_notes"))
     for (const auto& n : notes->as_array(path + ".landmark_notes")) d.landmark_notes.push_back(n.as_string());
+  if (const json::Value* flip = s.find("flip_z")) d.flip_z = flip->as_bool(path + ".flip_z");
   d.has_abutment = s.at("has_abutment", path).as_bool(path + ".has_abutment");
   d.crown = positions_from_json(s.at("crown", path), path + ".crown", nv);
   {

@@ -6,6 +6,7 @@
 #include <crownlink/mesh/mesh_io.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -148,4 +149,43 @@ TEST(DesignSession, CrownIsTheToothRightAfterLoading) {
   EXPECT_EQ(s.crown().vertices, s.tooth().vertices);
   EXPECT_EQ(s.crown().faces, s.tooth().faces);
   EXPECT_FALSE(s.modified());
+}
+
+TEST(DesignSession, FlipFrameZReversesZAndYIsUndoableAndSaved) {
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s;
+  s.load_tooth(molar());
+  EXPECT_THROW(s.flip_frame_z(), InputError);  // no frame yet
+  s.auto_landmarks();
+  const LocalFrame before = s.frame();
+  const long long occlusal_before = std::count(s.labels().region.begin(), s.labels().region.end(), Region::Occlusal);
+  const int steps = s.history_position();
+  s.flip_frame_z();
+  EXPECT_TRUE(s.frame_z_flipped());
+  EXPECT_EQ(s.history_position(), steps + 1);
+  const LocalFrame& f = s.frame();
+  EXPECT_LT((f.z + before.z).norm(), 1e-12);  // Z reversed
+  EXPECT_LT((f.y + before.y).norm(), 1e-12);  // Y follows
+  EXPECT_LT((f.x - before.x).norm(), 1e-12);  // X stays along AB
+  EXPECT_NEAR(f.x.cross(f.y).dot(f.z), 1.0, 1e-12);  // still right-handed
+  // The classes follow the new top face: the former gingival side is now "occlusal".
+  const long long occlusal_after = std::count(s.labels().region.begin(), s.labels().region.end(), Region::Occlusal);
+  EXPECT_NE(occlusal_after, occlusal_before);
+  // Saved and reopened with the flip.
+  const std::string path = test::temp_dir() + "/flipped.crownlink.json";
+  s.save(path);
+  DesignSession t;
+  t.load(path);
+  EXPECT_TRUE(t.frame_z_flipped());
+  EXPECT_LT((t.frame().z - f.z).norm(), 1e-12);
+  // Undo brings the original frame back; redo the flipped one.
+  s.undo();
+  EXPECT_FALSE(s.frame_z_flipped());
+  EXPECT_LT((s.frame().z - before.z).norm(), 1e-12);
+  s.redo();
+  EXPECT_LT((s.frame().z + before.z).norm(), 1e-12);
+  // Flipping twice is the original frame again.
+  s.flip_frame_z();
+  EXPECT_FALSE(s.frame_z_flipped());
+  EXPECT_LT((s.frame().z - before.z).norm(), 1e-12);
 }

@@ -81,6 +81,13 @@ class DesignSession {
   [[nodiscard]] const LocalBox& box() const;       ///< the tooth's box in local coordinates
   [[nodiscard]] const RegionLabels& labels() const;
   [[nodiscard]] const std::vector<std::string>& frame_notes() const;
+  /// Reverses the frame's Z (and Y, so it stays right-handed; X stays along AB): the user's override
+  /// when the automatic orientation (or, on a closed mesh, the pick order) points Z the wrong way. One
+  /// undoable step; like a new landmark it starts the design afresh on the new frame (the abutment and
+  /// the crown edits are dropped). @throws InputError (no frame, a drag in progress); nothing changes.
+  void flip_frame_z();
+  /// True while the user's flip is in effect (it stays when a landmark is re-picked; saved in session files).
+  [[nodiscard]] bool frame_z_flipped() const;
 
   // ---- 4. parameters and the initial abutment ----------------------------------------------------------
   /// @throws InputError (DesignParams::validate); nothing changes. Regenerates the abutment if there is one.
@@ -143,6 +150,13 @@ class DesignSession {
   // ---- files ---------------------------------------------------------------------------------------------
   /// Saves the whole session (JSON with the meshes embedded), atomically. @throws IoError.
   void save(const std::string& path);
+  /// Writes the session file exactly like save() but leaves modified() as it is: the GUI's autosave to
+  /// its recovery file, which must not pass for the user's save. @throws IoError, InputError (no tooth, a
+  /// drag in progress).
+  void save_copy(const std::string& path) const;
+  /// Makes modified() true until the next save or load: a design restored from a recovery file was never
+  /// saved by the user, so quitting must still ask.
+  void mark_unsaved();
   /// Loads a session file; the reopened design is identical. @throws InputError; nothing changes.
   void load(const std::string& path);
   /// Writes crown.stl, abutment.stl, inner_crown.stl, crown_solid.stl into `dir` (created), each
