@@ -241,18 +241,63 @@ void App::start_initial_jobs() {
     auto_landmarks();
   }
   if (screenshot) {
+    const bool abutment = o.until == "abutment";
     worker_.submit(
         "design for the screenshot",
-        [](DesignSession& s) {
+        [abutment](DesignSession& s) {
           if (!s.has_tooth()) return;
           if (!s.has_landmarks()) s.auto_landmarks();
-          if (!s.has_abutment()) s.generate_abutment();
+          if (abutment && !s.has_abutment()) s.generate_abutment();
         },
         false, true);
-    state_.tool = Tool::Design;
-    state_.view.color = ColorMode::Thickness;
+    state_.tool = abutment ? Tool::Design : Tool::Navigate;
+    state_.view.color = abutment ? ColorMode::Thickness : ColorMode::Regions;
     screenshot_frames_left_ = 4;
   }
+  apply_show_options();
+}
+
+void App::apply_show_options() {
+  const auto& show = state_.options.show;
+  if (show.empty()) return;
+  auto has = [&show](const char* k) { return std::find(show.begin(), show.end(), k) != show.end(); };
+  ViewSettings& v = state_.view;
+  v.color = has("heatmap") ? ColorMode::Thickness : has("classes") ? ColorMode::Regions : ColorMode::Plain;
+  v.show_frame = has("axes");
+  v.show_box = has("box");
+  v.show_landmarks = has("landmarks");
+  v.show_labels = has("labels");
+  v.show_lattice = has("lattice");
+  v.show_abutment = has("abutment");
+  v.wireframe = has("wireframe");
+  v.crown_opacity = has("translucent") ? 0.45f : 1.0f;
+  state_.colors_dirty = true;
+}
+
+void App::set_initial_view() {
+  const std::string& v = state_.options.start_view;
+  if (v == "occlusal") set_standard_view(viewer::StandardView::Occlusal);
+  else if (v == "buccal") set_standard_view(viewer::StandardView::Buccal);
+  else if (v == "lingual") set_standard_view(viewer::StandardView::Lingual);
+  else if (v == "mesial") set_standard_view(viewer::StandardView::Mesial);
+  else if (v == "distal") set_standard_view(viewer::StandardView::Distal);
+  else {
+    set_standard_view(viewer::StandardView::Buccal);  // oblique: 3/4 from the buccal side, from above
+    camera_.orbit(-50.0f, 45.0f);
+  }
+  if (state_.options.view_only && !state_.design->crown_positions.empty()) {
+    // A figure: centred on the frame's box, with room for the axes beyond the tooth.
+    const viewer::Bounds b = viewer::bounds_of(state_.design->crown_positions);
+    camera_.fit(view_frame().center, 1.2f * b.radius());
+  }
+}
+
+void App::flip_frame_z() {
+  worker_.submit("flip Z", [](DesignSession& s) { s.flip_frame_z(); }, false, true);
+}
+
+void App::cancel_job() {
+  if (worker_.cancel()) state_.toasts.push_back("cancelling: the engine finishes its current step, then it is undone");
 }
 
 // ---- main loop -------------------------------------------------------------------------------------------
@@ -370,21 +415,22 @@ void App::sync_snapshot() {
       state_.param_edit = snap->params;
       state_.param_edit_valid = true;
     }
+    const bool fixed_view = !state_.options.show.empty();  // --show: the command line decides what shows
     if (snap->has_abutment && !had_abutment) {
-      state_.view.color = ColorMode::Thickness;
       state_.fold_early_steps = true;
-      state_.view.show_landmarks = false;  // the design view without the picking marks (View > Landmarks)
+      if (!fixed_view) {
+        state_.view.color = ColorMode::Thickness;
+        state_.view.show_landmarks = false;  // the design view without the picking marks (View > Landmarks)
+      }
     }
-    if (snap->has_frame && !had_frame && !snap->has_abutment) state_.view.color = ColorMode::Regions;
+    if (!fixed_view && snap->has_frame && !had_frame && !snap->has_abutment) state_.view.color = ColorMode::Regions;
     if (!snap->has_frame && state_.view.color != ColorMode::Plain) state_.view.color = ColorMode::Plain;
-    if (snap->has_frame && !had_frame && state_.camera_fitted) {
-      // First frame of this tooth: turn to a 3/4 view from the buccal side.
-      set_standard_view(viewer::StandardView::Buccal);
-      camera_.orbit(-50.0f, 45.0f);
-    }
+    if (fixed_view && snap->has_frame && !had_frame) apply_show_options();
+    // First frame of this tooth: turn to the initial view (a 3/4 view from the buccal side).
+    if (snap->has_frame && !had_frame && state_.camera_fitted) set_initial_view();
     if (new_topology) {
       state_.camera_fitted = false;
-      state_.view.show_landmarks = !snap->has_abutment;
+      if (!fixed_view) state_.view.show_landmarks = !snap->has_abutment;
     }
   }
   const DesignSnapshot& d = *state_.design;
@@ -424,10 +470,7 @@ void App::sync_snapshot() {
   if (!state_.camera_fitted) {
     fit_view();
     state_.camera_fitted = true;
-    if (d.has_frame) {
-      set_standard_view(viewer::StandardView::Buccal);
-      camera_.orbit(-50.0f, 45.0f);
-    }
+    if (d.has_frame) set_initial_view();
   }
 }
 
@@ -515,7 +558,9 @@ void App::handle_key(int key, bool ctrl, bool shift) {
     request_screenshot(dir + "/crownlink-screenshot-" + std::to_string(++state_.screenshot_count) + ".png");
   }
   if (ctrl) return;
-  if (pressed(GLFW_KEY_ESCAPE)) {
+  if (pressed(GLFW_KEY_ESCAPE) && !state_.dragging && worker_.can_cancel()) {
+    cancel_job();
+  } else if (pressed(GLFW_KEY_ESCAPE)) {
     if (state_.dragging) {
       worker_.submit("cancel drag", [](DesignSession& s) { s.cancel_drag(); }, false, false);
       state_.dragging = false;
@@ -644,7 +689,7 @@ void App::handle_input() {
         worker_.submit_drag_update(Vec3(w.x, w.y, w.z));
       }
     } else {
-      worker_.submit("drag", [](DesignSession& s) { s.end_drag(); }, false, false);
+      worker_.submit("drag", [](DesignSession& s) { s.end_drag(); }, false, false, true);  // the loop: cancellable
       state_.dragging = false;
     }
   }
@@ -674,10 +719,11 @@ void App::handle_input() {
 void App::layout() {
   ImGuiIO& io = ImGui::GetIO();
   const float s = state_.ui_scale;
-  const float menu_h = ImGui::GetFrameHeight();
-  const float status_h = ImGui::GetFrameHeight() + 6.0f * s;
-  const float left_w = 340.0f * s;
-  const float right_w = 380.0f * s;
+  const bool panels = !state_.options.view_only;
+  const float menu_h = panels ? ImGui::GetFrameHeight() : 0.0f;
+  const float status_h = panels ? ImGui::GetFrameHeight() + 6.0f * s : 0.0f;
+  const float left_w = panels ? 340.0f * s : 0.0f;
+  const float right_w = panels ? 380.0f * s : 0.0f;
   const float sx = io.DisplayFramebufferScale.x > 0 ? io.DisplayFramebufferScale.x : 1.0f;
   const float sy = io.DisplayFramebufferScale.y > 0 ? io.DisplayFramebufferScale.y : 1.0f;
   const float x0 = left_w, y0 = menu_h, x1 = std::max(x0 + 100.0f, io.DisplaySize.x - right_w);
@@ -754,9 +800,10 @@ void App::render_scene() {
                                seed + 2.0f * (std::cos(a1) * u + std::sin(a1) * v), glm::vec4(c.r, c.g, c.b, 0.6f));
       }
     }
-    if (!rings.empty()) renderer_->draw_lines(rings, 1.5f, false);
+    // A figure (--view-only) shows the picks alone, without the picking aids.
+    if (!rings.empty() && !state_.options.view_only) renderer_->draw_lines(rings, 1.5f, false);
     // The click (white, small) under the SEF pick (the landmark's colour), so a pick on the click shows.
-    if (!seeds.empty()) renderer_->draw_points(seeds, 8.0f * state_.ui_scale, false);
+    if (!seeds.empty() && !state_.options.view_only) renderer_->draw_points(seeds, 8.0f * state_.ui_scale, false);
     if (!pts.empty()) renderer_->draw_points(pts, 12.0f * state_.ui_scale, false);
   }
 
@@ -899,7 +946,7 @@ void App::generate_abutment() {
         if (!(a == b)) s.set_params(p);  // regenerates an existing abutment
         if (!s.has_abutment() || a == b) s.generate_abutment();
       },
-      false, true);
+      false, true, true);
 }
 
 void App::undo() {

@@ -41,6 +41,7 @@ struct ViewSettings {
   bool show_box = false;
   bool show_lattice = false;
   bool show_landmarks = true;
+  bool show_labels = true;   ///< letters A–D at the landmarks, X/Y/Z at the axis tips
   float crown_opacity = 1.0f;
   ColorMode color = ColorMode::Plain;
   viewer::Projection projection = viewer::Projection::Perspective;
@@ -174,8 +175,18 @@ class App {
   void add_recent(const std::string& path);
   void load_recent();
   void save_recent() const;
+  void flip_frame_z();
+  void cancel_job();
   void fit_view();
   void set_standard_view(viewer::StandardView v);
+  /// The camera once the frame exists: --view (default a 3/4 view from the buccal side).
+  void set_initial_view();
+  /// --show: the view settings the command line asks for (replacing the workflow's defaults).
+  void apply_show_options();
+  /// Letters at the landmarks (A–D) and at the axis tips (X, Y, Z), in the 3D view.
+  void draw_labels();
+  /// --view-only: what the colours and marks mean, in the view's corner.
+  void draw_figure_legend();
   void frame_vertex(int vertex);
   [[nodiscard]] viewer::ViewFrame view_frame() const;
   [[nodiscard]] bool busy() const;

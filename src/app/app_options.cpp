@@ -1,6 +1,8 @@
 #include "app_options.h"
 
+#include <algorithm>
 #include <cstdlib>
+#include <iterator>
 #include <string_view>
 
 namespace crownlink::app {
@@ -8,6 +10,7 @@ namespace crownlink::app {
 const char* usage() {
   return "usage: crownlink [FILE] [--landmarks L.json | --auto] [--session S] [--screenshot PNG]\n"
          "                 [--export-dir DIR] [--status-file F] [--stats F.json] [--size WxH]\n"
+         "                 [--view V] [--show LIST] [--until frame|abutment] [--view-only]\n"
          "\n"
          "  FILE               tooth mesh (STL/PLY/OBJ, mm); default: the bundled molar assets/teeth/molar-16.stl\n"
          "  --landmarks L.json click points for A (buccal bump), B (lingual bump), C (mesial), D (distal)\n"
@@ -18,7 +21,13 @@ const char* usage() {
          "  --export-dir DIR   Ctrl+E exports into DIR without asking\n"
          "  --status-file F    keep one line describing the design state in F (for scripts and tests)\n"
          "  --stats F.json     write frame-time statistics (also during drags) to F.json on exit\n"
-         "  --size WxH         window size (default 1280x800)\n";
+         "  --size WxH         window size (default 1280x800)\n"
+         "  --view V           camera once the frame exists: occlusal, buccal, lingual, mesial, distal or\n"
+         "                     oblique (default: a 3/4 view from the buccal side)\n"
+         "  --show LIST        what the view shows, comma-separated: plain|classes|heatmap (colouring), axes,\n"
+         "                     box, landmarks, labels (A-D and X, Y, Z), lattice, abutment, wireframe, translucent\n"
+         "  --until STEP       how far --screenshot designs: frame (landmarks, frame, classes) or abutment (default)\n"
+         "  --view-only        the 3D view fills the window, with a small legend (for figures)\n";
 }
 
 std::optional<AppOptions> parse_options(int argc, char** argv, std::string& error) {
@@ -49,6 +58,38 @@ std::optional<AppOptions> parse_options(int argc, char** argv, std::string& erro
       if (!value(o.status_file)) return std::nullopt;
     } else if (a == "--stats") {
       if (!value(o.stats_file)) return std::nullopt;
+    } else if (a == "--view") {
+      if (!value(o.start_view)) return std::nullopt;
+      static const char* kViews[] = {"occlusal", "buccal", "lingual", "mesial", "distal", "oblique"};
+      if (std::none_of(std::begin(kViews), std::end(kViews), [&](const char* v) { return o.start_view == v; })) {
+        error = "--view must be occlusal, buccal, lingual, mesial, distal or oblique, not \"" + o.start_view + "\"";
+        return std::nullopt;
+      }
+    } else if (a == "--show") {
+      std::string list;
+      if (!value(list)) return std::nullopt;
+      o.show.clear();
+      std::size_t start = 0;
+      while (start <= list.size()) {
+        const std::size_t comma = std::min(list.find(',', start), list.size());
+        const std::string item = list.substr(start, comma - start);
+        if (std::none_of(std::begin(kShowItems), std::end(kShowItems), [&](const char* k) { return item == k; })) {
+          error = "--show: unknown item \"" + item +
+                  "\" (use plain, classes, heatmap, axes, box, landmarks, labels, lattice, abutment, wireframe, "
+                  "translucent)";
+          return std::nullopt;
+        }
+        o.show.push_back(item);
+        start = comma + 1;
+      }
+    } else if (a == "--until") {
+      if (!value(o.until)) return std::nullopt;
+      if (o.until != "frame" && o.until != "abutment") {
+        error = "--until must be frame or abutment, not \"" + o.until + "\"";
+        return std::nullopt;
+      }
+    } else if (a == "--view-only") {
+      o.view_only = true;
     } else if (a == "--size") {
       std::string s;
       if (!value(s)) return std::nullopt;

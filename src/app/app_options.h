@@ -3,6 +3,7 @@
 /// The command line of the `crownlink` program.
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace crownlink::app {
 
@@ -16,10 +17,22 @@ struct AppOptions {
   std::string export_dir;      ///< --export-dir DIR: Ctrl+E exports here without asking
   std::string status_file;     ///< --status-file F: the app keeps one line of state here (for scripts)
   std::string stats_file;      ///< --stats F: frame-time statistics written on exit (JSON)
+  /// --view occlusal|buccal|lingual|mesial|distal|oblique: the camera once the frame exists (default
+  /// oblique: a 3/4 view from the buccal side).
+  std::string start_view = "oblique";
+  /// --show LIST: what the view shows instead of the workflow's defaults, comma-separated from
+  /// kShowItems (e.g. "classes,axes,box,landmarks"). Empty: the defaults (which change with the step).
+  std::vector<std::string> show;
+  std::string until = "abutment"; ///< --until frame|abutment: how far --screenshot designs the tooth
+  bool view_only = false;      ///< --view-only: the 3D view fills the window (no panels), with a legend
   int width = 1280;            ///< --size WxH (window size, screen coordinates)
   int height = 800;
   bool help = false;
 };
+
+/// The words --show accepts: colourings (plain, classes, heatmap) and overlays.
+inline constexpr const char* kShowItems[] = {"plain", "classes", "heatmap", "axes",      "box",  "landmarks",
+                                             "labels", "lattice", "abutment", "wireframe", "translucent"};
 
 /// Parses argv. Returns nothing and fills `error` for a bad command line.
 std::optional<AppOptions> parse_options(int argc, char** argv, std::string& error);

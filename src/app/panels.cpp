@@ -79,11 +79,18 @@ void legend_bar(const char* name, const ThicknessRange& r, float width) {
 }  // namespace
 
 void App::draw_ui() {
+  if (state_.options.view_only) {
+    draw_labels();
+    draw_figure_legend();
+    draw_modals();
+    return;
+  }
   draw_menu();
   draw_workflow_panel();
   draw_thickness_panel();
   draw_status_bar();
   draw_overlays();
+  draw_labels();
   draw_modals();
 
   if (auto chosen = state_.browser.draw()) {
@@ -346,6 +353,12 @@ void App::draw_workflow_panel() {
         if (i > 0) ImGui::SameLine();
         if (ImGui::Button(names[i])) set_standard_view(views[i]);
       }
+      if (ImGui::Button("Flip Z")) flip_frame_z();
+      if (ImGui::IsItemHovered()) {
+        ImGui::SetTooltip("Reverse the occlusal direction Z (and Y); the abutment is built afresh on the new frame");
+      }
+      ImGui::SameLine();
+      ImGui::TextColored(kDim, "%s", d.frame_z_flipped ? "Z flipped by you" : "Z as found");
       ImGui::Checkbox("axes", &state_.view.show_frame);
       ImGui::SameLine();
       ImGui::Checkbox("box", &state_.view.show_box);
@@ -723,11 +736,19 @@ void App::draw_overlays() {
     ImGui::SetNextWindowPos(ImVec2(view_pos.x + view_w * 0.5f, view_pos.y + view_h - 10.0f), ImGuiCond_Always,
                             ImVec2(0.5f, 1.0f));
     ImGui::SetNextWindowBgAlpha(0.65f);
+    const bool cancellable = worker_.can_cancel();
     ImGui::Begin("##hint", nullptr,
                  ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoMove |
-                     ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoInputs);
-    if (!running.empty()) {
+                     ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav |
+                     (cancellable ? 0 : ImGuiWindowFlags_NoInputs));
+    if (worker_.cancelling()) {
+      ImGui::TextColored(kWarn, "cancelling %s: the engine ends its current step, then it is undone", running.c_str());
+    } else if (!running.empty()) {
       ImGui::TextColored(kWarn, "working: %s ...", running.c_str());
+      if (cancellable) {
+        ImGui::SameLine();
+        if (ImGui::SmallButton("Cancel (Esc)")) cancel_job();
+      }
     } else {
       ImGui::TextUnformatted(hint);
     }
@@ -744,6 +765,102 @@ void App::draw_overlays() {
     ImGui::Text("%.2f mm", state_.hover_thickness);
     ImGui::End();
   }
+}
+
+void App::draw_labels() {
+  const DesignSnapshot& d = *state_.design;
+  if (!state_.view.show_labels || !d.has_tooth) return;
+  ImGuiIO& io = ImGui::GetIO();
+  const float sx = io.DisplayFramebufferScale.x > 0 ? io.DisplayFramebufferScale.x : 1.0f;
+  const float sy = io.DisplayFramebufferScale.y > 0 ? io.DisplayFramebufferScale.y : 1.0f;
+  ImDrawList* dl = ImGui::GetBackgroundDrawList();  // over the 3D view, under the panels
+  ImFont* font = ImGui::GetFont();
+  const float size = ImGui::GetFontSize() * 1.35f;
+  // A letter beside a world point (offset right and up), on a dark halo so it reads on any colour.
+  auto label = [&](const glm::vec3& world, const char* text, const glm::vec3& colour) {
+    const glm::vec3 p = camera_.project(world);  // view pixels (framebuffer), depth in z
+    if (p.z < 0.0f || p.z > 1.0f) return;
+    const ImVec2 at((static_cast<float>(state_.view_x) + p.x) / sx + 7.0f * state_.ui_scale,
+                    (static_cast<float>(state_.view_y) + p.y) / sy - size - 2.0f * state_.ui_scale);
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        dl->AddText(font, size, ImVec2(at.x + 1.5f * dx, at.y + 1.5f * dy), IM_COL32(0, 0, 0, 220), text);
+    dl->AddText(font, size, at, to_u32(colour), text);
+  };
+  if (state_.view.show_landmarks || state_.tool == Tool::PickLandmark) {
+    const glm::vec3 colours[4] = {{1.0f, 0.45f, 0.40f}, {0.45f, 0.65f, 1.0f}, {0.40f, 0.90f, 0.50f}, {1.0f, 0.88f, 0.30f}};
+    const char* names[4] = {"A", "B", "C", "D"};
+    for (int i = 0; i < 4; ++i) {
+      const auto& lm = d.landmarks[static_cast<std::size_t>(i)];
+      if (lm) label(viewer::to_glm(lm->point), names[i], colours[i]);
+    }
+  }
+  if (state_.view.show_frame && d.has_frame) {
+    const Vec3 e = d.box.extent();
+    const float len = 0.6f * static_cast<float>(std::max({e.x(), e.y(), e.z()}));
+    const glm::vec3 o = viewer::to_glm(d.frame.origin);
+    label(o + len * viewer::to_glm(d.frame.x), "X", {1.0f, 0.35f, 0.30f});
+    label(o + len * viewer::to_glm(d.frame.y), "Y", {0.35f, 0.95f, 0.40f});
+    label(o + len * viewer::to_glm(d.frame.z), "Z", {0.40f, 0.60f, 1.0f});
+    label(o, "O", {1.0f, 1.0f, 1.0f});
+  }
+}
+
+void App::draw_figure_legend() {
+  const DesignSnapshot& d = *state_.design;
+  const float s = state_.ui_scale;
+  // Bottom left: the tooth sits in the middle of the view, the legend below its box's corner.
+  ImGui::SetNextWindowPos(ImVec2(10.0f * s, ImGui::GetIO().DisplaySize.y - 10.0f * s), ImGuiCond_Always,
+                          ImVec2(0.0f, 1.0f));
+  ImGui::SetNextWindowBgAlpha(0.78f);
+  ImGui::Begin("##legend", nullptr,
+               ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoMove |
+                   ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoInputs);
+  ImGui::Text("%s, %s view", d.has_tooth ? d.tooth_name.c_str() : "no tooth", state_.options.start_view.c_str());
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  auto swatch = [&](const glm::vec3& c, const char* text) {
+    const ImVec2 p = ImGui::GetCursorScreenPos();
+    const float h = ImGui::GetTextLineHeight();
+    dl->AddRectFilled(ImVec2(p.x, p.y + 0.15f * h), ImVec2(p.x + 1.4f * h, p.y + 0.85f * h), to_u32(c));
+    ImGui::Dummy(ImVec2(1.6f * h, h));
+    ImGui::SameLine();
+    ImGui::TextUnformatted(text);
+  };
+  if (state_.view.color == ColorMode::Regions && d.has_frame) {
+    int occ = 0, margin = 0;
+    for (auto v : d.occlusal) occ += v;
+    for (auto v : d.margin) margin += v;
+    char b[96];
+    std::snprintf(b, sizeof b, "occlusal (ray leaves the top face): %d", occ);
+    swatch({0.97f, 0.78f, 0.45f}, b);
+    std::snprintf(b, sizeof b, "axial (ray leaves a side face): %d", static_cast<int>(d.occlusal.size()) - occ);
+    swatch({0.58f, 0.76f, 0.96f}, b);
+    std::snprintf(b, sizeof b, "margin band (within %.1f mm of the margin): %d", d.params.margin_band, margin);
+    swatch({0.62f, 0.62f, 0.62f}, b);
+  }
+  if (state_.view.show_frame && d.has_frame) {
+    ImGui::TextColored(ImVec4(1.0f, 0.35f, 0.30f, 1), "X = AB");
+    ImGui::SameLine();
+    ImGui::TextColored(ImVec4(0.35f, 0.95f, 0.40f, 1), "Y = Z x X");
+    ImGui::SameLine();
+    ImGui::TextColored(ImVec4(0.40f, 0.60f, 1.0f, 1), "Z = AB x CD (occlusal)");
+    ImGui::SameLine();
+    ImGui::TextUnformatted(" O origin");
+  }
+  if (state_.view.show_box && d.has_frame) {
+    const Vec3 e = d.box.extent();
+    ImGui::TextColored(ImVec4(1.0f, 1.0f, 0.6f, 1), "local bounding box %.1f x %.1f x %.1f mm", e.x(), e.y(), e.z());
+  }
+  if (state_.view.show_landmarks && d.has_landmarks) {
+    ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.40f, 1), "A buccal");
+    ImGui::SameLine();
+    ImGui::TextColored(ImVec4(0.45f, 0.65f, 1.0f, 1), "B lingual");
+    ImGui::SameLine();
+    ImGui::TextColored(ImVec4(0.40f, 0.90f, 0.50f, 1), "C mesial");
+    ImGui::SameLine();
+    ImGui::TextColored(ImVec4(1.0f, 0.88f, 0.30f, 1), "D distal");
+  }
+  ImGui::End();
 }
 
 void App::draw_modals() {

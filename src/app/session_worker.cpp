@@ -40,7 +40,7 @@ SessionWorker::~SessionWorker() {
   if (thread_.joinable()) thread_.join();
 }
 
-void SessionWorker::submit(std::string label, Job job, bool topology, bool modal) {
+void SessionWorker::submit(std::string label, Job job, bool topology, bool modal, bool cancellable) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     Item item;
@@ -48,6 +48,7 @@ void SessionWorker::submit(std::string label, Job job, bool topology, bool modal
     item.job = std::move(job);
     item.topology = topology;
     item.modal = modal;
+    item.cancellable = cancellable;
     queue_.push_back(std::move(item));
   }
   cv_.notify_one();
@@ -69,6 +70,24 @@ void SessionWorker::submit_drag_update(const Vec3& displacement) {
     }
   }
   cv_.notify_one();
+}
+
+bool SessionWorker::cancel() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!running_job_ || !running_cancellable_ || cancel_requested_) return false;
+  cancel_requested_ = true;
+  queue_.clear();
+  return true;
+}
+
+bool SessionWorker::can_cancel() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return running_job_ && running_cancellable_ && !cancel_requested_;
+}
+
+bool SessionWorker::cancelling() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return running_job_ && cancel_requested_;
 }
 
 bool SessionWorker::busy() const {
@@ -130,9 +149,13 @@ void SessionWorker::run() {
       item = std::move(queue_.front());
       queue_.pop_front();
       running_job_ = true;
+      running_cancellable_ = item.cancellable;
+      cancel_requested_ = false;
       running_label_ = item.label;
     }
     std::string error;
+    const int position_before = session_.has_tooth() ? session_.history_position() : 0;
+    const long long revision_before = session_.revision();
     const auto t0 = std::chrono::steady_clock::now();
     try {
       if (item.is_drag_update) {
@@ -146,8 +169,25 @@ void SessionWorker::run() {
       error = "unknown error";
     }
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    bool cancelled = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      cancelled = cancel_requested_;
+    }
+    if (cancelled) {
+      // Back to where the job started: its steps undone (they stay as redo until the next change). A
+      // cancelled job's own failure is of no interest.
+      error.clear();
+      try {
+        if (session_.dragging()) session_.cancel_drag();
+        while (session_.history_position() > position_before && session_.can_undo()) session_.undo();
+      } catch (const std::exception& e) {
+        error = std::string("undoing the cancelled job failed: ") + e.what();
+      }
+    }
     try {
-      publish(item.topology);
+      // A cancelled job that left nothing changed publishes nothing new.
+      if (!cancelled || session_.revision() != revision_before) publish(item.topology);
     } catch (const std::exception& e) {
       if (error.empty()) error = std::string("reading the design failed: ") + e.what();
     }
@@ -158,7 +198,10 @@ void SessionWorker::run() {
         ++drag_done_;
       }
       if (!error.empty()) errors_.push_back({item.label, error, item.modal});
+      if (cancelled) errors_.push_back({item.label, "cancelled; the design is as it was", false});
       running_job_ = false;
+      running_cancellable_ = false;
+      cancel_requested_ = false;
       running_label_.clear();
     }
     idle_cv_.notify_all();
@@ -181,6 +224,7 @@ void SessionWorker::publish(bool topology) {
     snap->modified = s.modified();
     snap->can_undo = s.can_undo();
     snap->can_redo = s.can_redo();
+    snap->frame_z_flipped = s.frame_z_flipped();
 
     // Before any design step the crown is the tooth (some engine versions leave crown() empty then).
     const TriMesh& crown = s.crown().vertices.empty() ? s.tooth() : s.crown();

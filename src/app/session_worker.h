@@ -30,6 +30,7 @@ struct DesignSnapshot {
   long long topology_serial = 0;///< increases when the triangles change (new tooth, loaded session)
   bool has_tooth = false, has_landmarks = false, has_frame = false, has_abutment = false;
   bool dragging = false, modified = false, can_undo = false, can_redo = false;
+  bool frame_z_flipped = false;  ///< the user's Flip Z is in effect
   std::string tooth_name;
 
   std::shared_ptr<const std::vector<std::uint32_t>> indices;  ///< crown = abutment connectivity
@@ -72,8 +73,18 @@ class SessionWorker {
   SessionWorker& operator=(const SessionWorker&) = delete;
 
   /// Queues a job. `topology` marks jobs that may replace the triangles (loading); `modal` says how a
-  /// failure is shown.
-  void submit(std::string label, Job job, bool topology = false, bool modal = true);
+  /// failure is shown; `cancellable` jobs (engine work on the current design: landmarks, abutment,
+  /// the loop after a drag) can be cancelled with cancel().
+  void submit(std::string label, Job job, bool topology = false, bool modal = true, bool cancellable = false);
+  /// Cancels the running job when it is cancellable, and drops every queued job. The engine cannot be
+  /// interrupted inside a step, so the running job finishes on the worker and is then undone (back to
+  /// the history position it started at, a drag in progress abandoned); its result is never published.
+  /// Returns false (and does nothing) when no cancellable job is running.
+  bool cancel();
+  /// True while a cancellable job runs and has not been cancelled yet.
+  [[nodiscard]] bool can_cancel() const;
+  /// True between cancel() and the end of the cancelled job.
+  [[nodiscard]] bool cancelling() const;
   /// Queues a drag update; replaces a queued but not yet started update (coalescing).
   void submit_drag_update(const Vec3& displacement);
   /// True while jobs are queued or running.
@@ -98,6 +109,7 @@ class SessionWorker {
     Job job;
     bool topology = false;
     bool modal = true;
+    bool cancellable = false;
     bool is_drag_update = false;
     Vec3 displacement = Vec3::Zero();
   };
@@ -110,6 +122,8 @@ class SessionWorker {
   std::condition_variable idle_cv_;
   std::deque<Item> queue_;
   bool running_job_ = false;
+  bool running_cancellable_ = false;
+  bool cancel_requested_ = false;
   std::string running_label_;
   bool stop_ = false;
   std::shared_ptr<const DesignSnapshot> snapshot_;

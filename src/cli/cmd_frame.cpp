@@ -1,4 +1,4 @@
-// crownlink-cli frame FILE (--landmarks L.json | --auto [--no-refine]) [--json OUT.json] [--flip-z]
+// crownlink-cli frame FILE (--landmarks L.json | --auto [--refine]) [--json OUT.json] [--flip-z]
 // [--criterion C] [--radius MM]: SEF picks, the tooth frame, its box and the occlusal/axial/margin counts; a summary on
 // stdout, the frame JSON of DESIGN.md written atomically with --json.
 #include "command_registry.h"
@@ -19,7 +19,7 @@
 namespace crownlink::cli {
 namespace {
 
-const char* kUsage = "frame FILE (--landmarks L.json | --auto [--no-refine]) [--json OUT.json] [--flip-z] "
+const char* kUsage = "frame FILE (--landmarks L.json | --auto [--refine]) [--json OUT.json] [--flip-z] "
                      "[--criterion normal-peak|smoothed-gaussian|raw-gaussian] [--radius MM]";
 
 std::string num(double x, const char* fmt = "%.3f") {
@@ -55,8 +55,10 @@ int run_frame(const std::vector<std::string>& args) {
       use_auto = true;
     } else if (a == "--json") {
       json_out = value("an output file");
+    } else if (a == "--refine") {
+      auto_options.refine = true;  // SEF on the automatic seeds (off by default: it tilts the frame)
     } else if (a == "--no-refine") {
-      auto_options.refine = false;
+      auto_options.refine = false;  // the default; accepted for scripts written before it was
     } else if (a == "--flip-z") {
       options.frame.flip_z = true;
     } else if (a == "--criterion") {

@@ -15,7 +15,8 @@
 ///     occlusal; vertices within `margin_clearance` of the margin are not candidates; each pair is then
 ///     levelled: both ends are the extremes among vertices within `level_band` of the pair's mean
 ///     height, so that AB and CD lie across n and Z = AB × CD stays close to n;
-///  5. SEF refines each seed (options.sef).
+///  5. Optionally SEF refines each seed (options.refine, off by default: measured to tilt the frame,
+///     docs/algorithms/frame.md Sec. 5).
 /// Shape alone cannot tell buccal from lingual or mesial from distal: A may be lingual and C distal. The
 /// frame is still valid (X and Y may point the other way); the notes say so.
 #include <crownlink/frame/landmarks.h>
@@ -35,7 +36,9 @@ enum class ToothKind { Anterior, Posterior };
 /// Options of auto_landmarks.
 struct AutoOptions {
   SefOptions sef;                 ///< refinement of each seed
-  bool refine = true;             ///< run SEF on the seeds (false: points = seeds, snapped to vertices)
+  bool refine = false;            ///< run SEF on the seeds (false, the default: points = the seeds, which
+                                  ///< are vertices). SEF moved the picks in height and tilted Z on 5 of
+                                  ///< 6 teeth (frame.md Sec. 5), so it is opt-in.
   double margin_clearance = 1.0;  ///< mm; seeds keep at least this far from the margin loop
   double ambiguity_mm = 0.2;      ///< below this the buccolingual cue defers to the tooth kind
   double anterior_ratio = 0.95;   ///< height / outline width at or above which the tooth is anterior

@@ -1,0 +1,65 @@
+# Sourced by the GUI end-to-end scripts and scripts/frame-figures: an X server of our own under Xvfb (so
+# no other window steals the pointer), software OpenGL, and helpers to drive the program.
+#
+#   xvfb_start WORK [SCREEN]   starts Xvfb on a free display (SCREEN default 1400x900x24), exports DISPLAY,
+#                              LIBGL_ALWAYS_SOFTWARE=1 and XDG_CONFIG_HOME=WORK/config; returns 77 when no
+#                              server could be started (the caller exits 77: skip)
+#   xvfb_stop                  stops it (call from the caller's EXIT trap)
+#   find_window NAME           prints the id of the visible window named NAME (waits up to 20 s)
+#   wait_status T K=V...       waits up to T s until the --status-file line "$status" has every K=V; needs
+#                              $status and $pid (the program), calls the caller's fail() on timeout
+#   status_value K             the value of K in "$status"
+xvfb_pid=""
+
+xvfb_start() {
+  local work=$1 screen=${2:-1400x900x24} n
+  for n in $(seq 91 140); do
+    [ -e "/tmp/.X$n-lock" ] && continue
+    Xvfb ":$n" -screen 0 "$screen" -nolisten tcp >"$work/xvfb.log" 2>&1 &
+    xvfb_pid=$!
+    for _ in $(seq 1 50); do
+      if xdpyinfo -display ":$n" >/dev/null 2>&1 || [ -e "/tmp/.X11-unix/X$n" ]; then break; fi
+      sleep 0.1
+    done
+    if kill -0 "$xvfb_pid" 2>/dev/null; then export DISPLAY=":$n"; break; fi
+    xvfb_pid=""
+  done
+  [ -n "$xvfb_pid" ] || return 77
+  sleep 0.5
+  export LIBGL_ALWAYS_SOFTWARE=1
+  export XDG_CONFIG_HOME="$work/config"
+  return 0
+}
+
+xvfb_stop() {
+  [ -n "$xvfb_pid" ] && kill "$xvfb_pid" 2>/dev/null
+  xvfb_pid=""
+}
+
+find_window() {
+  local wid=""
+  for _ in $(seq 1 100); do
+    wid=$(xdotool search --onlyvisible --name "$1" 2>/dev/null | head -1)
+    [ -n "$wid" ] && break
+    sleep 0.2
+  done
+  echo "$wid"
+}
+
+wait_status() {
+  local timeout=$1; shift
+  local deadline=$((SECONDS + timeout))
+  while [ $SECONDS -lt $deadline ]; do
+    kill -0 "$pid" 2>/dev/null || fail "the program exited early"
+    if [ -f "$status" ]; then
+      local line ok=1
+      line=$(cat "$status")
+      for kv in "$@"; do case " $line " in *" $kv "*) ;; *) ok=0 ;; esac; done
+      [ $ok = 1 ] && return 0
+    fi
+    sleep 0.2
+  done
+  fail "timed out waiting for [$*]; status: $(cat "$status" 2>/dev/null)"
+}
+
+status_value() { tr ' ' '\n' <"$status" | sed -n "s/^$1=//p"; }
