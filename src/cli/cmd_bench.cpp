@@ -30,8 +30,9 @@ void print_human(const bench::BenchReport& r, std::ostream& out) {
         << " handles)\n"
         << "  abutment DMFFD, 5x5x5:          " << fmt(t.dmffd_abutment_ms) << "  (" << t.abutment_handles
         << " handles)\n"
-        << "  thickness, point-to-surface:    " << fmt(t.thickness_ms) << "  (index build " << fmt(t.thickness_index_ms)
-        << ")\n"
+        << "  thickness, point-to-surface:    " << fmt(t.thickness_ms) << "  (abutment moved: refit "
+        << fmt(t.thickness_refit_ms) << " + all crown queries; one-shot crown_thickness " << fmt(t.thickness_queries_ms)
+        << ", index build " << fmt(t.thickness_index_ms) << ")\n"
         << "  thickness, nearest vertex:      " << fmt(t.thickness_nearest_ms) << "\n"
         << "  smoothing, one pass:            " << fmt(t.smoothing_ms) << "\n"
         << "  L-FFD update after one drag:    " << fmt(t.lffd_update_ms, "%.1f") << "  (" << t.iterations

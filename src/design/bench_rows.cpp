@@ -201,7 +201,45 @@ RowOp op_dmffd_abutment(const BenchTooth& t, int* handles_out) {
           }};
 }
 
+namespace {
+
+/// The abutment after one loop iteration: every vertex retreated along its normal by a smooth 0-0.1 mm
+/// bump (the loop moves at most 0.2 mm per iteration).
+std::vector<Vec3> moved_abutment(const TriMesh& abutment) {
+  const std::vector<Vec3> normals = vertex_normals(abutment);
+  std::vector<Vec3> moved = abutment.vertices;
+  for (size_t i = 0; i < moved.size(); ++i) {
+    const Vec3& x = abutment.vertices[i];
+    moved[i] -= 0.05 * (1.0 + std::sin(1.3 * x.x() + 0.7 * x.y() + 0.4 * x.z())) * normals[i];
+  }
+  return moved;
+}
+
+}  // namespace
+
 RowOp op_thickness(const TriMesh& crown, const TriMesh& abutment, ThicknessMethod method) {
+  if (method == ThicknessMethod::PointToSurface) {
+    // The loop's case: the abutment moved (alternately to the bumped shape and back), then every crown
+    // vertex is measured: the meter's refit + the batch of hinted, warm-started queries.
+    struct State {
+      std::vector<Vec3> crown;
+      std::vector<Vec3> shapes[2];
+      std::unique_ptr<CrownThicknessMeter> meter;
+      int next = 1;
+      double sink = 0;
+    };
+    auto s = std::make_shared<State>();
+    s->crown = crown.vertices;
+    s->shapes[0] = abutment.vertices;
+    s->shapes[1] = moved_abutment(abutment);
+    s->meter = std::make_unique<CrownThicknessMeter>(abutment.vertices, abutment.faces, MeshTopology(abutment));
+    s->meter->measure(s->crown);  // as after the loop's first iteration: warm starts exist
+    return {{}, [s] {
+              const ThicknessField& f = s->meter->measure(s->crown, s->shapes[s->next]);
+              s->next ^= 1;
+              s->sink += f.value.empty() ? 0.0 : f.value[0];
+            }};
+  }
   struct State {
     std::vector<Vec3> crown;
     std::unique_ptr<SurfaceDistance> abutment;
@@ -210,9 +248,41 @@ RowOp op_thickness(const TriMesh& crown, const TriMesh& abutment, ThicknessMetho
   auto s = std::make_shared<State>();
   s->crown = crown.vertices;
   s->abutment = std::make_unique<SurfaceDistance>(abutment);
+  (void)s->abutment->vertex_index();  // the kd-tree is built lazily: not part of the measured detection
   return {{}, [s, method] {
             const ThicknessField f = crown_thickness(s->crown, *s->abutment, method);
             s->sink += f.value.empty() ? 0.0 : f.value[0];
+          }};
+}
+
+RowOp op_thickness_queries(const TriMesh& crown, const TriMesh& abutment) {
+  struct State {
+    std::vector<Vec3> crown;
+    std::unique_ptr<SurfaceDistance> abutment;
+    double sink = 0;
+  };
+  auto s = std::make_shared<State>();
+  s->crown = crown.vertices;
+  s->abutment = std::make_unique<SurfaceDistance>(abutment);
+  return {{}, [s] {
+            const ThicknessField f = crown_thickness(s->crown, *s->abutment, ThicknessMethod::PointToSurface);
+            s->sink += f.value.empty() ? 0.0 : f.value[0];
+          }};
+}
+
+RowOp op_thickness_refit(const TriMesh& abutment) {
+  struct State {
+    std::vector<Vec3> shapes[2];
+    std::unique_ptr<SurfaceDistance> surface;
+    int next = 1;
+  };
+  auto s = std::make_shared<State>();
+  s->shapes[0] = abutment.vertices;
+  s->shapes[1] = moved_abutment(abutment);
+  s->surface = std::make_unique<SurfaceDistance>(abutment);
+  return {{}, [s] {
+            s->surface->refit(s->shapes[s->next]);
+            s->next ^= 1;
           }};
 }
 
@@ -341,7 +411,7 @@ BenchReport run_bench(const BenchOptions& options) {
       s.vertices = crown.num_vertices();
       const int r = level == 0 ? repeats : std::max(3, repeats / (2 * level));
       s.dmffd_crown_ms = median_ms(op_dmffd_crown(crown, m.session.frame(), at), r, budget);
-      const double predicted = previous_thickness * 16.0;  // the search ball holds 4x the vertices, 4x queries
+      const double predicted = previous_thickness * 8.0;  // 4x the queries, a deeper tree; generous
       if (level > 0 && predicted > options.max_scaling_thickness_ms) {
         s.thickness_ms = -1;
         report.notes.push_back("scaling: exact thickness at " + std::to_string(s.vertices) +
@@ -385,6 +455,8 @@ BenchReport run_bench(const BenchOptions& options) {
     say("  " + name + ": thickness and smoothing");
     row.thickness_ms = median_ms(op_thickness(t->crown, t->abutment, ThicknessMethod::PointToSurface), repeats, budget);
     row.thickness_nearest_ms = median_ms(op_thickness(t->crown, t->abutment, ThicknessMethod::NearestVertex), repeats, budget);
+    row.thickness_queries_ms = median_ms(op_thickness_queries(t->crown, t->abutment), repeats, budget);
+    row.thickness_refit_ms = median_ms(op_thickness_refit(t->abutment), repeats * 3, budget);
     row.thickness_index_ms = median_ms(op_thickness_index(t->abutment), repeats);
     row.smoothing_ms = median_ms(op_smoothing(t->abutment), repeats);
     say("  " + name + ": L-FFD update");
@@ -417,6 +489,8 @@ json::Value to_json(const BenchReport& report) {
     t["thickness_ms"] = r.thickness_ms;
     t["thickness_nearest_ms"] = r.thickness_nearest_ms;
     t["thickness_index_ms"] = r.thickness_index_ms;
+    t["thickness_queries_ms"] = r.thickness_queries_ms;
+    t["thickness_refit_ms"] = r.thickness_refit_ms;
     t["smoothing_ms"] = r.smoothing_ms;
     t["iterations"] = r.iterations;
     t["lffd_update_ms"] = r.lffd_update_ms;

@@ -30,28 +30,22 @@ ThicknessField empty_field(size_t n, ThicknessMethod method) {
   return f;
 }
 
-void measure_one(ThicknessField& f, const std::vector<Vec3>& points, int i, const SurfaceDistance& other,
-                 WrongSide wrong) {
-  const Vec3& p = points[i];
-  double distance = 0.0;
-  bool outside = true;
-  if (f.method == ThicknessMethod::NearestVertex) {
-    const Neighbor n = other.nearest_vertex(p);
-    distance = n.distance;
-    f.closest[i] = other.positions()[n.index];
-    f.closest_vertex[i] = n.index;
-    outside = other.outside_of_vertex(p, n.index);
-  } else {
-    const bool shared = static_cast<int>(points.size()) == other.num_vertices();
-    const SurfaceHit hit = shared ? other.closest_from_hint(p, i) : other.closest(p);
-    distance = hit.distance;
-    f.closest[i] = hit.point;
-    f.closest_vertex[i] = hit.nearest_vertex;
-    outside = hit.outside;
-  }
+/// Writes one vertex's entries from its distance, closest point, closest vertex and side.
+void store(ThicknessField& f, int i, double distance, const Vec3& point, int vertex, bool outside, WrongSide wrong) {
   const bool bad = distance > 0.0 && (wrong == WrongSide::Inside ? !outside : outside);
+  f.closest[i] = point;
+  f.closest_vertex[i] = vertex;
   f.inside[i] = bad ? 1 : 0;
   f.value[i] = bad ? -distance : distance;
+}
+
+/// NearestVertex: the kd-tree's nearest vertex and its pseudonormal.
+void measure_nearest(ThicknessField& f, const std::vector<Vec3>& points, int i, const SurfaceDistance& other,
+                     WrongSide wrong) {
+  const Vec3& p = points[i];
+  const Neighbor n = other.vertex_index().nearest(p);
+  const Vec3& x = other.positions()[n.index];
+  store(f, i, n.distance, x, n.index, (p - x).dot(other.vertex_normals()[n.index]) >= 0.0, wrong);
 }
 
 /// Runs body(i) for i in [0, n) on up to 8 hardware threads when n is large (each vertex is independent
@@ -82,19 +76,38 @@ void parallel_for(int n, const Body& body) {
     if (e) std::rethrow_exception(e);
 }
 
-/// Measures the listed vertices (in parallel when they are many and distinct).
+/// Measures the listed vertices (all when `subset` is empty): PointToSurface as one batch query (in
+/// parallel, crown vertex i starting at vertex i of the other surface when the vertex counts match),
+/// NearestVertex vertex by vertex. A subset may repeat vertices.
 void measure_subset(ThicknessField& f, const std::vector<Vec3>& points, std::span<const int> subset,
                     const SurfaceDistance& other, WrongSide wrong) {
-  std::vector<char> seen(points.size(), 0);
-  bool distinct = true;
-  for (int i : subset) {
-    if (seen[i]) distinct = false;
-    seen[i] = 1;
+  const bool all = subset.empty();
+  const int n = all ? static_cast<int>(points.size()) : static_cast<int>(subset.size());
+  auto index = [&](int k) { return all ? k : subset[k]; };
+  if (f.method == ThicknessMethod::NearestVertex) {
+    (void)other.vertex_index();  // build the lazy caches once, before the threads
+    (void)other.vertex_normals();
+    if (all) {
+      parallel_for(n, [&](int k) { measure_nearest(f, points, k, other, wrong); });
+    } else {
+      for (int k = 0; k < n; ++k) measure_nearest(f, points, index(k), other, wrong);
+    }
+    return;
   }
-  if (distinct) {
-    parallel_for(static_cast<int>(subset.size()), [&](int k) { measure_one(f, points, subset[k], other, wrong); });
-  } else {
-    for (int i : subset) measure_one(f, points, i, other, wrong);
+  const bool shared = static_cast<int>(points.size()) == other.num_vertices();
+  std::vector<Vec3> batch;
+  std::vector<int> hints;
+  if (!all) batch.reserve(static_cast<size_t>(n));
+  if (shared) hints.reserve(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    if (!all) batch.push_back(points[index(k)]);
+    if (shared) hints.push_back(index(k));
+  }
+  std::vector<SurfaceHit> hits;
+  other.closest_all(all ? std::span<const Vec3>(points) : std::span<const Vec3>(batch), hints, hits);
+  for (int k = 0; k < n; ++k) {
+    const SurfaceHit& h = hits[static_cast<size_t>(k)];
+    store(f, index(k), h.distance, h.point, h.nearest_vertex, h.outside, wrong);
   }
 }
 
@@ -117,12 +130,7 @@ ThicknessField measure(const std::vector<Vec3>& points, const SurfaceDistance& o
   check_points(points, what);
   check_subset(subset, points.size(), what);
   ThicknessField f = empty_field(points.size(), method);
-  // Each vertex writes only its own entries (a subset with repeats is measured on one thread).
-  if (subset.empty()) {
-    parallel_for(static_cast<int>(points.size()), [&](int i) { measure_one(f, points, i, other, wrong); });
-  } else {
-    measure_subset(f, points, subset, other, wrong);
-  }
+  measure_subset(f, points, subset, other, wrong);
   return f;
 }
 
@@ -168,6 +176,52 @@ void update_abutment_thickness(ThicknessField& field, const std::vector<Vec3>& a
     if (!abutment_vertices[i].allFinite())
       throw InputError("update_abutment_thickness: vertex " + std::to_string(i) + " has a non-finite coordinate");
   measure_subset(field, abutment_vertices, vertices, crown, WrongSide::Outside);
+}
+
+// ---- CrownThicknessMeter --------------------------------------------------------------------------------
+
+CrownThicknessMeter::CrownThicknessMeter(std::span<const Vec3> abutment_vertices, std::vector<Triangle> faces,
+                                         const MeshTopology& topology, const CrownThicknessMeterOptions& options)
+    : surface_(std::vector<Vec3>(abutment_vertices.begin(), abutment_vertices.end()), std::move(faces), topology),
+      options_(options) {
+  identity_.resize(abutment_vertices.size());
+  for (size_t i = 0; i < identity_.size(); ++i) identity_[i] = static_cast<int>(i);
+}
+
+const ThicknessField& CrownThicknessMeter::measure(std::span<const Vec3> crown_vertices,
+                                                   std::span<const Vec3> abutment_vertices) {
+  surface_.refit(abutment_vertices);  // throws InputError on a size mismatch or a non-finite coordinate
+  return measure(crown_vertices);
+}
+
+const ThicknessField& CrownThicknessMeter::measure(std::span<const Vec3> crown_vertices) {
+  const size_t n = identity_.size();
+  if (crown_vertices.size() != n)
+    throw InputError("CrownThicknessMeter: " + std::to_string(crown_vertices.size()) + " crown vertices for " +
+                     std::to_string(n) + " abutment vertices");
+  ClosestQuery q;
+  q.hint_vertices = identity_;
+  const bool warm = options_.warm_start && previous_faces_.size() == n;
+  if (warm) q.hint_faces = previous_faces_;
+  q.nearest_vertex = options_.nearest_vertex;
+  q.max_threads = options_.max_threads;
+  surface_.closest_all(crown_vertices, hits_, q);
+
+  if (field_.value.size() != n) field_ = empty_field(n, ThicknessMethod::PointToSurface);
+  previous_faces_.resize(n);
+  const std::vector<Triangle>& faces = surface_.faces();
+  for (size_t i = 0; i < n; ++i) {
+    const SurfaceHit& h = hits_[i];
+    int vertex = h.nearest_vertex;
+    if (!options_.nearest_vertex) {
+      int k = 0;
+      h.barycentric.maxCoeff(&k);
+      vertex = faces[static_cast<size_t>(h.face)][k];
+    }
+    store(field_, static_cast<int>(i), h.distance, h.point, vertex, h.outside, WrongSide::Inside);
+    previous_faces_[i] = h.face;
+  }
+  return field_;
 }
 
 // ---- ranges and summary ---------------------------------------------------------------------------------

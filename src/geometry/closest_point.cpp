@@ -1,14 +1,18 @@
-// Exact closest point on a triangle (Ericson) and on a triangle mesh (kd-tree candidates with a proven
-// radius, optional walk from a hint vertex). See docs/algorithms/thickness.md for the exactness argument.
+// Exact closest point on a triangle (Ericson) and on a triangle mesh (a bounding-volume hierarchy over the
+// triangles, refitted when the vertices move, with hint seeds). See docs/algorithms/thickness.md for the
+// exactness argument.
 #include <crownlink/core/exceptions.h>
 #include <crownlink/geometry/closest_point.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <atomic>
 #include <cassert>
 #include <cmath>
-#include <cstdint>
+#include <mutex>
+#include <numeric>
 #include <string>
+#include <thread>
 #include <utility>
 
 namespace crownlink {
@@ -41,32 +45,6 @@ TrianglePoint closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b, in
 
 TrianglePoint make(const Vec3& p, const Vec3& q, double u, double v, double w) {
   return {q, Vec3(u, v, w), (p - q).squaredNorm()};
-}
-
-/// Per-thread scratch of SurfaceDistance queries (const queries must be thread safe).
-struct Scratch {
-  std::vector<Neighbor> neighbors;
-  std::vector<std::uint32_t> stamp;  // face -> generation of the query that tested it
-  std::uint32_t generation = 0;
-
-  void begin(size_t num_faces) {
-    if (stamp.size() < num_faces) stamp.resize(num_faces, 0);
-    if (++generation == 0) {  // wrapped: forget every old stamp
-      std::fill(stamp.begin(), stamp.end(), 0);
-      generation = 1;
-    }
-  }
-  /// True the first time face f is seen in this query.
-  bool first_visit(int f) {
-    if (stamp[f] == generation) return false;
-    stamp[f] = generation;
-    return true;
-  }
-};
-
-Scratch& scratch() {
-  thread_local Scratch s;
-  return s;
 }
 
 }  // namespace
@@ -142,6 +120,26 @@ TrianglePoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3
 
 namespace {
 
+constexpr int kLeafSize = 8;        // triangles per leaf
+constexpr int kMaxDepth = 120;      // the traversal stack; a median split is log2(#F) deep
+constexpr double kSlack = 1e-12;    // relative slack of every prune test (rounding)
+
+/// A node of the triangle hierarchy (preorder: the left child follows its parent). Leaves hold the
+/// triangle slots [first, first + count); internal nodes have count 0.
+struct Node {
+  double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};  // the box of the subtree's triangles
+  // A cylinder holding them too (as TriBound): much tighter than the box on a tilted, nearly flat patch,
+  // which is what a query 1-2 mm off the surface sees all around its closest point.
+  double c[3] = {0, 0, 0}, n[3] = {1, 0, 0}, tau = 0, rho = 0;
+  int right = -1, first = 0, count = 0;
+};
+
+/// A cylinder around a triangle's plane: every point x of the triangle has |(x - c) . n| <= tau and a
+/// lateral distance from the axis <= rho. Its distance from p is a lower bound of the triangle's.
+struct TriBound {
+  double c[3], n[3], tau, rho;
+};
+
 /// Face indices in range (MeshTopology assumes it), else InputError.
 void check_faces(const std::vector<Triangle>& faces, int nv) {
   for (size_t f = 0; f < faces.size(); ++f)
@@ -156,14 +154,167 @@ const TriMesh& checked_faces(const TriMesh& mesh) {
   return mesh;
 }
 
+void check_finite(std::span<const Vec3> positions, const char* what) {
+  for (size_t i = 0; i < positions.size(); ++i)
+    if (!positions[i].allFinite())
+      throw InputError(std::string(what) + ": vertex " + std::to_string(i) + " has a non-finite coordinate");
+}
+
+/// Squared distance from p to the box of n (0 inside).
+inline double box_only_distance2(const Node& n, const Vec3& p) {
+  double d2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double below = n.lo[k] - p[k], above = p[k] - n.hi[k];
+    if (below > 0.0) d2 += below * below;
+    else if (above > 0.0) d2 += above * above;
+  }
+  return d2;
+}
+
+/// Squared distance from p to the cylinder of b (a TriBound or a Node), a lower bound of the squared
+/// distance to what it holds.
+template <class Bound>
+inline double cylinder_distance2(const Bound& b, const Vec3& p) {
+  const double ex = p.x() - b.c[0], ey = p.y() - b.c[1], ez = p.z() - b.c[2];
+  const double z = ex * b.n[0] + ey * b.n[1] + ez * b.n[2];
+  const double dz = std::abs(z) - b.tau;
+  double d2 = dz > 0.0 ? dz * dz : 0.0;
+  const double lateral2 = ex * ex + ey * ey + ez * ez - z * z;
+  if (lateral2 > b.rho * b.rho) {
+    const double dr = std::sqrt(lateral2) - b.rho;
+    d2 += dr * dr;
+  }
+  return d2;
+}
+
+/// Lower bound of the squared distance from p to the triangles under node n: box, then (when the box
+/// does not already exceed `bound2`) cylinder.
+inline double node_distance2(const Node& n, const Vec3& p, double bound2) {
+  const double box = box_only_distance2(n, p);
+  return box > bound2 ? box : std::max(box, cylinder_distance2(n, p));
+}
+
+/// Runs body(begin, end) over [0, n) in chunks on up to `max_threads` threads (0 = hardware, at most 8).
+template <class Body>
+void parallel_chunks(int n, int max_threads, const Body& body) {
+  constexpr int kMinPerThread = 1024, kChunk = 256;
+  const int hw = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  int threads = max_threads > 0 ? max_threads : std::min(hw, 8);
+  threads = std::clamp(std::min(threads, n / kMinPerThread), 1, 64);
+  if (threads == 1) {
+    if (n > 0) body(0, n);
+    return;
+  }
+  std::atomic<int> next{0};
+  auto work = [&] {
+    for (;;) {
+      const int b = next.fetch_add(kChunk, std::memory_order_relaxed);
+      if (b >= n) break;
+      body(b, std::min(n, b + kChunk));
+    }
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<size_t>(threads - 1));
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();  // the calling thread takes a share too
+  for (std::thread& th : pool) th.join();
+}
+
 }  // namespace
+
+/// The triangle hierarchy (built once per connectivity, refitted by update()) and the lazily built
+/// caches (vertex normals, kd-tree, edge statistics), each guarded by its flag and one mutex.
+struct SurfaceDistance::Accel {
+  std::vector<Node> nodes;
+  std::vector<int> slot_face, face_slot;  // leaf order <-> face index
+  std::vector<TriBound> bounds;           // per slot
+  std::vector<double> corners;            // per slot: the 3 corners, 9 doubles (mm), face order
+  std::vector<int> unreferenced;          // vertices in no face (nearest-vertex candidates only)
+  std::vector<Vec3> node_area;            // per node: twice its area-weighted normal (refit scratch)
+
+  std::mutex mutex;
+  std::atomic<bool> normals_ready{false}, index_ready{false}, stats_ready{false};
+  std::vector<Vec3> vertex_normals;
+  PointIndex index;
+  double longest_edge = 0.0, allowance = 0.0;
+  std::vector<int> long_faces;
+
+  Accel() = default;
+  /// Copies the hierarchy; the caches are rebuilt on demand.
+  Accel(const Accel& o)
+      : nodes(o.nodes), slot_face(o.slot_face), face_slot(o.face_slot), bounds(o.bounds), corners(o.corners),
+        unreferenced(o.unreferenced), node_area(o.node_area) {}
+  Accel& operator=(const Accel&) = delete;
+
+  void invalidate() {
+    normals_ready.store(false, std::memory_order_release);
+    index_ready.store(false, std::memory_order_release);
+    stats_ready.store(false, std::memory_order_release);
+  }
+};
+
+void SurfaceDistance::AccelDeleter::operator()(Accel* a) const { delete a; }
+
+namespace {
+
+/// Top-down median split of the faces by centroid along the widest axis; preorder nodes.
+void build_tree(std::vector<Node>& nodes, std::vector<int>& items, const std::vector<Vec3>& centroids) {
+  struct Builder {
+    std::vector<Node>& nodes;
+    std::vector<int>& items;
+    const std::vector<Vec3>& centroids;
+    void build(int begin, int end, int depth) {
+      const int id = static_cast<int>(nodes.size());
+      nodes.emplace_back();
+      if (end - begin <= kLeafSize || depth + 2 >= kMaxDepth) {
+        nodes[id].first = begin;
+        nodes[id].count = end - begin;
+        return;
+      }
+      Vec3 lo = Vec3::Constant(kInf), hi = Vec3::Constant(-kInf);
+      for (int i = begin; i < end; ++i) {
+        lo = lo.cwiseMin(centroids[items[i]]);
+        hi = hi.cwiseMax(centroids[items[i]]);
+      }
+      int axis = 0;
+      (hi - lo).maxCoeff(&axis);
+      const int mid = begin + (end - begin) / 2;
+      std::nth_element(items.begin() + begin, items.begin() + mid, items.begin() + end,
+                       [&](int a, int b) { return centroids[a][axis] < centroids[b][axis]; });
+      build(begin, mid, depth + 1);
+      nodes[id].right = static_cast<int>(nodes.size());
+      build(mid, end, depth + 1);
+    }
+  };
+  nodes.clear();
+  nodes.reserve(2 * (items.size() / kLeafSize + 1));
+  Builder{nodes, items, centroids}.build(0, static_cast<int>(items.size()), 0);
+}
+
+}  // namespace
+
+SurfaceDistance::SurfaceDistance() : accel_(new Accel) {}
+SurfaceDistance::~SurfaceDistance() = default;
+SurfaceDistance::SurfaceDistance(const SurfaceDistance& o)
+    : positions_(o.positions_), faces_(o.faces_), topology_(o.topology_), options_(o.options_),
+      face_normals_(o.face_normals_), accel_(new Accel(o.accel_ ? *o.accel_ : Accel{})) {}
+SurfaceDistance& SurfaceDistance::operator=(const SurfaceDistance& o) {
+  if (this != &o) {
+    SurfaceDistance copy(o);
+    *this = std::move(copy);
+  }
+  return *this;
+}
+SurfaceDistance::SurfaceDistance(SurfaceDistance&& o) noexcept = default;
+SurfaceDistance& SurfaceDistance::operator=(SurfaceDistance&& o) noexcept = default;
 
 SurfaceDistance::SurfaceDistance(const TriMesh& mesh, const SurfaceDistanceOptions& options)
     : SurfaceDistance(mesh.vertices, mesh.faces, MeshTopology(checked_faces(mesh)), options) {}
 
 SurfaceDistance::SurfaceDistance(std::vector<Vec3> positions, std::vector<Triangle> faces,
                                  const MeshTopology& topology, const SurfaceDistanceOptions& options)
-    : positions_(std::move(positions)), faces_(std::move(faces)), topology_(topology), options_(options) {
+    : positions_(std::move(positions)), faces_(std::move(faces)), topology_(topology), options_(options),
+      accel_(new Accel) {
   if (faces_.empty()) throw InputError("SurfaceDistance: the mesh has no triangles");
   if (!(options_.long_face_factor > 0.0)) throw InputError("SurfaceDistance: long_face_factor must be > 0");
   const int nv = static_cast<int>(positions_.size());
@@ -171,106 +322,274 @@ SurfaceDistance::SurfaceDistance(std::vector<Vec3> positions, std::vector<Triang
     throw InputError("SurfaceDistance: the topology has " + std::to_string(topology_.num_vertices()) +
                      " vertices, the mesh " + std::to_string(nv));
   check_faces(faces_, nv);
-  index_ = PointIndex({}, options_.index);
-  rebuild_geometry();
+  check_finite(positions_, "SurfaceDistance");
+
+  Accel& a = *accel_;
+  a.index = PointIndex({}, options_.index);
+  const size_t nf = faces_.size();
+  std::vector<Vec3> centroids(nf);
+  for (size_t f = 0; f < nf; ++f)
+    centroids[f] = (positions_[faces_[f][0]] + positions_[faces_[f][1]] + positions_[faces_[f][2]]) / 3.0;
+  a.slot_face.resize(nf);
+  std::iota(a.slot_face.begin(), a.slot_face.end(), 0);
+  build_tree(a.nodes, a.slot_face, centroids);
+  a.face_slot.resize(nf);
+  for (size_t s = 0; s < nf; ++s) a.face_slot[static_cast<size_t>(a.slot_face[s])] = static_cast<int>(s);
+  for (int v = 0; v < nv; ++v)
+    if (topology_.vertex_faces(v).empty()) a.unreferenced.push_back(v);
+  a.bounds.resize(nf);
+  a.corners.resize(9 * nf);
+  face_normals_.resize(nf);
+  refit_geometry();
 }
 
 void SurfaceDistance::update(std::vector<Vec3> positions) {
   if (positions.size() != positions_.size())
     throw InputError("SurfaceDistance::update: " + std::to_string(positions.size()) + " positions for a mesh of " +
                      std::to_string(positions_.size()) + " vertices");
+  check_finite(positions, "SurfaceDistance::update");
   positions_ = std::move(positions);
-  rebuild_geometry();
+  refit_geometry();
 }
 
-void SurfaceDistance::rebuild_geometry() {
-  index_.rebuild(positions_);  // throws InputError on a non-finite coordinate
-  const size_t nf = faces_.size(), nv = positions_.size();
+void SurfaceDistance::refit(std::span<const Vec3> positions) {
+  if (positions.size() != positions_.size())
+    throw InputError("SurfaceDistance::refit: " + std::to_string(positions.size()) + " positions for a mesh of " +
+                     std::to_string(positions_.size()) + " vertices");
+  check_finite(positions, "SurfaceDistance::refit");
+  std::copy(positions.begin(), positions.end(), positions_.begin());
+  refit_geometry();
+}
 
-  face_normals_.assign(nf, Vec3::Zero());
-  face_longest_edge_.assign(nf, 0.0);
-  vertex_normals_.assign(nv, Vec3::Zero());
-  longest_edge_ = 0.0;
-  for (size_t f = 0; f < nf; ++f) {
-    const Triangle& t = faces_[f];
-    const Vec3 x[3] = {positions_[t[0]], positions_[t[1]], positions_[t[2]]};
-    const Vec3 n = (x[1] - x[0]).cross(x[2] - x[0]);
-    const double len = n.norm();
-    if (len > 0.0) face_normals_[f] = n / len;
-    double longest = 0.0;
+void SurfaceDistance::refit_geometry() {
+  Accel& a = *accel_;
+  a.invalidate();
+  const int nf = static_cast<int>(faces_.size());
+  // Per triangle (leaf order): corners, unit normal and the cylinder around its plane.
+  for (int s = 0; s < nf; ++s) {
+    const int f = a.slot_face[static_cast<size_t>(s)];
+    const Triangle& t = faces_[static_cast<size_t>(f)];
+    const Vec3& x0 = positions_[t[0]];
+    const Vec3& x1 = positions_[t[1]];
+    const Vec3& x2 = positions_[t[2]];
+    double* c = &a.corners[9 * static_cast<size_t>(s)];
     for (int k = 0; k < 3; ++k) {
-      const Vec3 e1 = x[(k + 1) % 3] - x[k], e2 = x[(k + 2) % 3] - x[k];
-      longest = std::max(longest, e1.norm());
-      const double angle = std::atan2(e1.cross(e2).norm(), e1.dot(e2));
-      vertex_normals_[t[k]] += angle * face_normals_[f];
+      c[k] = x0[k];
+      c[3 + k] = x1[k];
+      c[6 + k] = x2[k];
     }
-    face_longest_edge_[f] = longest;
-    longest_edge_ = std::max(longest_edge_, longest);
-  }
-  for (Vec3& n : vertex_normals_) {
+    const Vec3 n = (x1 - x0).cross(x2 - x0);
     const double len = n.norm();
-    if (len > 0.0) n /= len;
+    const Vec3 unit = len > 0.0 ? Vec3(n / len) : Vec3::Zero();
+    face_normals_[static_cast<size_t>(f)] = unit;
+    const Vec3 axis = len > 0.0 ? unit : Vec3::UnitX();  // any unit axis gives a valid cylinder
+    const Vec3 centre = (x0 + x1 + x2) / 3.0;
+    double tau = 0.0, rho2 = 0.0;
+    for (const Vec3* x : {&x0, &x1, &x2}) {
+      const Vec3 e = *x - centre;
+      const double z = e.dot(axis);
+      tau = std::max(tau, std::abs(z));
+      rho2 = std::max(rho2, e.squaredNorm() - z * z);
+    }
+    // A hair of slack against rounding, relative to the size and to the coordinates' magnitude.
+    const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
+    TriBound& b = a.bounds[static_cast<size_t>(s)];
+    for (int k = 0; k < 3; ++k) {
+      b.c[k] = centre[k];
+      b.n[k] = axis[k];
+    }
+    b.tau = tau * (1.0 + 1e-9) + pad;
+    b.rho = std::sqrt(std::max(rho2, 0.0)) * (1.0 + 1e-9) + pad;
   }
+  // Boxes and cylinders bottom-up (children follow their parent in preorder). A leaf's cylinder is fitted
+  // to its corners (axis = its area-weighted normal); an internal node's holds its children's cylinders:
+  // a point c_i + a n_i + b u (|a| <= tau_i, b <= rho_i, u a unit vector normal to n_i) of child i has
+  // |(x - c) . n| <= |(c_i - c) . n| + tau_i |cos t| + rho_i sin t and a lateral distance
+  // <= |lateral(c_i - c)| + tau_i sin t + rho_i, t the angle between n_i and n.
+  a.node_area.resize(a.nodes.size());
+  for (int i = static_cast<int>(a.nodes.size()) - 1; i >= 0; --i) {
+    Node& n = a.nodes[static_cast<size_t>(i)];
+    Vec3 area = Vec3::Zero(), centre = Vec3::Zero();
+    if (n.count > 0) {
+      for (int k = 0; k < 3; ++k) {
+        n.lo[k] = kInf;
+        n.hi[k] = -kInf;
+      }
+      for (int s = n.first; s < n.first + n.count; ++s) {
+        const double* c = &a.corners[9 * static_cast<size_t>(s)];
+        for (int j = 0; j < 3; ++j)
+          for (int k = 0; k < 3; ++k) {
+            n.lo[k] = std::min(n.lo[k], c[3 * j + k]);
+            n.hi[k] = std::max(n.hi[k], c[3 * j + k]);
+          }
+        const Vec3 x0(c[0], c[1], c[2]), x1(c[3], c[4], c[5]), x2(c[6], c[7], c[8]);
+        area += (x1 - x0).cross(x2 - x0);
+      }
+      for (int k = 0; k < 3; ++k) centre[k] = 0.5 * (n.lo[k] + n.hi[k]);
+      const double len = area.norm();
+      const Vec3 axis = len > 0.0 ? Vec3(area / len) : Vec3::UnitX();
+      double tau = 0.0, rho2 = 0.0;
+      for (int s = n.first; s < n.first + n.count; ++s) {
+        const double* c = &a.corners[9 * static_cast<size_t>(s)];
+        for (int j = 0; j < 3; ++j) {
+          const Vec3 e = Vec3(c[3 * j], c[3 * j + 1], c[3 * j + 2]) - centre;
+          const double z = e.dot(axis);
+          tau = std::max(tau, std::abs(z));
+          rho2 = std::max(rho2, e.squaredNorm() - z * z);
+        }
+      }
+      const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
+      for (int k = 0; k < 3; ++k) {
+        n.c[k] = centre[k];
+        n.n[k] = axis[k];
+      }
+      n.tau = tau * (1.0 + 1e-9) + pad;
+      n.rho = std::sqrt(std::max(rho2, 0.0)) * (1.0 + 1e-9) + pad;
+    } else {
+      const size_t li = static_cast<size_t>(i) + 1, ri = static_cast<size_t>(n.right);
+      const Node& l = a.nodes[li];
+      const Node& r = a.nodes[ri];
+      for (int k = 0; k < 3; ++k) {
+        n.lo[k] = std::min(l.lo[k], r.lo[k]);
+        n.hi[k] = std::max(l.hi[k], r.hi[k]);
+        centre[k] = 0.5 * (n.lo[k] + n.hi[k]);
+      }
+      area = a.node_area[li] + a.node_area[ri];
+      const double len = area.norm();
+      const Vec3 axis = len > 0.0 ? Vec3(area / len) : Vec3::UnitX();
+      double tau = 0.0, rho = 0.0;
+      for (const Node* ch : {&l, &r}) {
+        const Vec3 d = Vec3(ch->c[0], ch->c[1], ch->c[2]) - centre;
+        const double cos_t = std::min(1.0, std::abs(axis.dot(Vec3(ch->n[0], ch->n[1], ch->n[2]))));
+        const double sin_t = std::sqrt(std::max(0.0, 1.0 - cos_t * cos_t)) + 1e-12;
+        const double z = d.dot(axis);
+        tau = std::max(tau, std::abs(z) + ch->tau * cos_t + ch->rho * sin_t);
+        rho = std::max(rho, std::sqrt(std::max(0.0, d.squaredNorm() - z * z)) + ch->tau * sin_t + ch->rho);
+      }
+      const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
+      for (int k = 0; k < 3; ++k) {
+        n.c[k] = centre[k];
+        n.n[k] = axis[k];
+      }
+      n.tau = tau * (1.0 + 1e-9) + pad;
+      n.rho = rho * (1.0 + 1e-9) + pad;
+    }
+    a.node_area[static_cast<size_t>(i)] = area;
+  }
+}
 
-  // Long faces: tested on every query so that the search radius only needs the short faces' size.
-  std::vector<double> sorted = face_longest_edge_;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(nf / 2), sorted.end());
-  const double cut = options_.long_face_factor * sorted[nf / 2];
-  is_long_face_.assign(nf, 0);
-  long_faces_.clear();
-  allowance_ = 0.0;
+Vec3 SurfaceDistance::vertex_pseudonormal(int v) const {
+  Vec3 sum = Vec3::Zero();
+  for (int f : topology_.vertex_faces(v)) {
+    const Triangle& t = faces_[static_cast<size_t>(f)];
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] != v) continue;
+      const Vec3 e1 = positions_[t[(k + 1) % 3]] - positions_[t[k]], e2 = positions_[t[(k + 2) % 3]] - positions_[t[k]];
+      sum += std::atan2(e1.cross(e2).norm(), e1.dot(e2)) * face_normals_[static_cast<size_t>(f)];
+    }
+  }
+  const double len = sum.norm();
+  return len > 0.0 ? Vec3(sum / len) : Vec3::Zero();
+}
+
+const std::vector<Vec3>& SurfaceDistance::vertex_normals() const {
+  static const std::vector<Vec3> kNone;
+  if (!accel_) return kNone;
+  Accel& a = *accel_;
+  if (!a.normals_ready.load(std::memory_order_acquire)) {
+    const std::lock_guard<std::mutex> lock(a.mutex);
+    if (!a.normals_ready.load(std::memory_order_relaxed)) {
+      a.vertex_normals.resize(positions_.size());
+      for (size_t v = 0; v < positions_.size(); ++v) a.vertex_normals[v] = vertex_pseudonormal(static_cast<int>(v));
+      a.normals_ready.store(true, std::memory_order_release);
+    }
+  }
+  return a.vertex_normals;
+}
+
+const PointIndex& SurfaceDistance::vertex_index() const {
+  static const PointIndex kNone;
+  if (!accel_) return kNone;
+  Accel& a = *accel_;
+  if (!a.index_ready.load(std::memory_order_acquire)) {
+    const std::lock_guard<std::mutex> lock(a.mutex);
+    if (!a.index_ready.load(std::memory_order_relaxed)) {
+      a.index = PointIndex(positions_, options_.index);
+      a.index_ready.store(true, std::memory_order_release);
+    }
+  }
+  return a.index;
+}
+
+namespace {
+
+struct EdgeStats {
+  double longest_edge = 0.0, allowance = 0.0;
+  std::vector<int> long_faces;
+};
+
+EdgeStats edge_stats(const std::vector<Vec3>& x, const std::vector<Triangle>& faces, double long_face_factor) {
+  EdgeStats st;
+  const size_t nf = faces.size();
+  std::vector<double> longest(nf, 0.0);
   for (size_t f = 0; f < nf; ++f) {
-    if (face_longest_edge_[f] > cut) {
-      is_long_face_[f] = 1;
-      long_faces_.push_back(static_cast<int>(f));
+    const Triangle& t = faces[f];
+    for (int k = 0; k < 3; ++k) longest[f] = std::max(longest[f], (x[t[(k + 1) % 3]] - x[t[k]]).norm());
+    st.longest_edge = std::max(st.longest_edge, longest[f]);
+  }
+  std::vector<double> sorted = longest;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(nf / 2), sorted.end());
+  const double cut = long_face_factor * sorted[nf / 2];
+  for (size_t f = 0; f < nf; ++f) {
+    if (longest[f] > cut) {
+      st.long_faces.push_back(static_cast<int>(f));
       continue;
     }
-    const Triangle& t = faces_[f];
-    allowance_ = std::max(allowance_, triangle_covering_radius(positions_[t[0]], positions_[t[1]], positions_[t[2]]));
+    const Triangle& t = faces[f];
+    st.allowance = std::max(st.allowance, triangle_covering_radius(x[t[0]], x[t[1]], x[t[2]]));
   }
-
-  // Star cylinders: the 1-ring (non-long faces) of v, a union of triangles on v and its neighbours, lies
-  // within max |(u - v) . n| of the tangent plane and max lateral |u - v| of the axis (both convex).
-  stars_.assign(nv, Star{});
-  for (size_t v = 0; v < nv; ++v) {
-    const Vec3& n = vertex_normals_[v];
-    stars_[v].axis = n.squaredNorm() > 0.5 ? n : Vec3::UnitX();
-  }
-  for (size_t f = 0; f < nf; ++f) {
-    if (is_long_face_[f]) continue;
-    for (int v : faces_[f]) {
-      Star& star = stars_[v];
-      for (int u : faces_[f]) {
-        const Vec3 e = positions_[u] - positions_[v];
-        const double z = e.dot(star.axis);
-        star.height = std::max(star.height, std::abs(z));
-        star.radius = std::max(star.radius, (e - z * star.axis).norm());
-      }
-    }
-  }
-  for (Star& star : stars_) {  // a hair of slack against rounding
-    star.height = star.height * (1.0 + 1e-9) + 1e-12;
-    star.radius = star.radius * (1.0 + 1e-9) + 1e-12;
-  }
+  return st;
 }
 
-bool SurfaceDistance::star_farther_than(const Vec3& p, int v, double limit) const {
-  const Star& star = stars_[v];
-  const Vec3 e = p - positions_[v];
-  const double z = e.dot(star.axis);
-  const double dz = std::max(0.0, std::abs(z) - star.height);
-  const double r2 = std::max(0.0, e.squaredNorm() - z * z);
-  double lb2 = dz * dz;
-  if (r2 > star.radius * star.radius) {
-    const double dr = std::sqrt(r2) - star.radius;
-    lb2 += dr * dr;
+}  // namespace
+
+#define CROWNLINK_LAZY_STATS()                                                                       \
+  Accel& a = *accel_;                                                                                \
+  if (!a.stats_ready.load(std::memory_order_acquire)) {                                              \
+    const std::lock_guard<std::mutex> lock(a.mutex);                                                 \
+    if (!a.stats_ready.load(std::memory_order_relaxed)) {                                            \
+      EdgeStats st = faces_.empty() ? EdgeStats{} : edge_stats(positions_, faces_, options_.long_face_factor); \
+      a.longest_edge = st.longest_edge;                                                              \
+      a.allowance = st.allowance;                                                                    \
+      a.long_faces = std::move(st.long_faces);                                                       \
+      a.stats_ready.store(true, std::memory_order_release);                                          \
+    }                                                                                                \
   }
-  return lb2 > limit * limit;
+
+double SurfaceDistance::longest_edge() const {
+  if (!accel_) return 0.0;
+  CROWNLINK_LAZY_STATS();
+  return a.longest_edge;
 }
+
+double SurfaceDistance::search_allowance() const {
+  if (!accel_) return 0.0;
+  CROWNLINK_LAZY_STATS();
+  return a.allowance;
+}
+
+const std::vector<int>& SurfaceDistance::long_faces() const {
+  static const std::vector<int> kNone;
+  if (!accel_) return kNone;
+  CROWNLINK_LAZY_STATS();
+  return a.long_faces;
+}
+
+#undef CROWNLINK_LAZY_STATS
 
 bool SurfaceDistance::outside_of_vertex(const Vec3& p, int v) const {
   if (v < 0 || v >= num_vertices()) throw InputError("SurfaceDistance: vertex " + std::to_string(v) + " out of range");
-  return (p - positions_[v]).dot(vertex_normals_[v]) >= 0.0;
+  return (p - positions_[v]).dot(vertex_pseudonormal(v)) >= 0.0;
 }
 
 Vec3 SurfaceDistance::pseudonormal(int face, const Vec3& bary) const {
@@ -286,7 +605,7 @@ Vec3 SurfaceDistance::pseudonormal(int face, const Vec3& bary) const {
   }
   Vec3 n = face_normals_[face];
   if (zeros == 2) {  // a corner
-    n = vertex_normals_[t[live_slot]];
+    n = vertex_pseudonormal(t[live_slot]);
   } else if (zeros == 1) {  // an edge: the faces holding both of its vertices
     const int a = t[(zero_slot + 1) % 3], b = t[(zero_slot + 2) % 3];
     Vec3 sum = Vec3::Zero();
@@ -302,9 +621,9 @@ Vec3 SurfaceDistance::pseudonormal(int face, const Vec3& bary) const {
 
 SurfaceDistance::Hit SurfaceDistance::closest(const Vec3& p) const {
   if (empty()) throw InputError("SurfaceDistance::closest on an empty surface");
-  const Neighbor start = index_.nearest(p);
-  assert(start.index >= 0);
-  return solve(p, start.index, true);
+  Hit hit;
+  solve(p, -1, -1, true, hit);
+  return hit;
 }
 
 SurfaceDistance::Hit SurfaceDistance::closest_from_hint(const Vec3& p, int hint_vertex) const {
@@ -312,101 +631,147 @@ SurfaceDistance::Hit SurfaceDistance::closest_from_hint(const Vec3& p, int hint_
   if (hint_vertex < 0 || hint_vertex >= num_vertices())
     throw InputError("SurfaceDistance: hint vertex " + std::to_string(hint_vertex) + " out of range [0, " +
                      std::to_string(num_vertices()) + ")");
-  return solve(p, hint_vertex, false);
+  Hit hit;
+  solve(p, hint_vertex, -1, true, hit);
+  return hit;
 }
 
-SurfaceDistance::Hit SurfaceDistance::solve(const Vec3& p, int start, bool start_is_nearest) const {
-  Scratch& s = scratch();
-  s.begin(faces_.size());
-
+Neighbor SurfaceDistance::nearest_vertex(const Vec3& p) const {
+  if (empty()) return vertex_index().nearest(p);  // vertices without faces: the kd-tree
   Hit hit;
-  double best_sq = kInf;
-  auto test = [&](int f) {
-    const Triangle& t = faces_[f];
-    const TrianglePoint r = closest_point_on_triangle(p, positions_[t[0]], positions_[t[1]], positions_[t[2]]);
-    if (r.squared_distance < best_sq) {
-      best_sq = r.squared_distance;
-      hit.point = r.point;
-      hit.barycentric = r.barycentric;
-      hit.face = f;
+  solve(p, -1, -1, true, hit);
+  return {hit.nearest_vertex, hit.nearest_vertex_distance};
+}
+
+void SurfaceDistance::closest_all(std::span<const Vec3> points, std::span<const int> hints,
+                                  std::vector<SurfaceHit>& out) const {
+  ClosestQuery q;
+  q.hint_vertices = hints;
+  closest_all(points, out, q);
+}
+
+void SurfaceDistance::closest_all(std::span<const Vec3> points, std::vector<SurfaceHit>& out,
+                                  const ClosestQuery& query) const {
+  if (empty()) throw InputError("SurfaceDistance::closest_all on an empty surface");
+  const size_t n = points.size();
+  auto check_hints = [&](std::span<const int> hints, int limit, const char* what) {
+    if (hints.empty()) return;
+    if (hints.size() != n)
+      throw InputError(std::string("SurfaceDistance::closest_all: ") + std::to_string(hints.size()) + " " + what +
+                       " for " + std::to_string(n) + " points");
+    for (int h : hints)
+      if (h < -1 || h >= limit)
+        throw InputError(std::string("SurfaceDistance::closest_all: ") + what + " " + std::to_string(h) +
+                         " out of range [-1, " + std::to_string(limit) + ")");
+  };
+  check_hints(query.hint_vertices, num_vertices(), "hint vertices");
+  check_hints(query.hint_faces, static_cast<int>(faces_.size()), "hint faces");
+  check_finite(points, "SurfaceDistance::closest_all");
+  out.resize(n);
+  parallel_chunks(static_cast<int>(n), query.max_threads, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      const int hv = query.hint_vertices.empty() ? -1 : query.hint_vertices[static_cast<size_t>(i)];
+      const int hf = query.hint_faces.empty() ? -1 : query.hint_faces[static_cast<size_t>(i)];
+      solve(points[static_cast<size_t>(i)], hv, hf, query.nearest_vertex, out[static_cast<size_t>(i)]);
+    }
+  });
+}
+
+void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool want_nearest, Hit& hit) const {
+  const Accel& a = *accel_;
+  double best2 = kInf;
+  int best_face = -1;
+  TrianglePoint best_point;
+  double vertex2 = kInf;  // nearest vertex so far (want_nearest)
+  int vertex = -1;
+
+  auto offer_vertex = [&](int v, const Vec3& x) {
+    const double d2 = (p - x).squaredNorm();
+    if (d2 < vertex2 || (d2 == vertex2 && v < vertex)) {
+      vertex2 = d2;
+      vertex = v;
     }
   };
-  auto test_around = [&](int v) {
-    for (int f : topology_.vertex_faces(v))
-      if (s.first_visit(f)) test(f);
+  // Exact test of the triangle in slot s (ties go to the lower face index: the answer does not depend on
+  // the hints or the visiting order).
+  auto test_slot = [&](int s) {
+    const double* c = &a.corners[9 * static_cast<size_t>(s)];
+    const Vec3 x0(c[0], c[1], c[2]), x1(c[3], c[4], c[5]), x2(c[6], c[7], c[8]);
+    const int f = a.slot_face[static_cast<size_t>(s)];
+    if (want_nearest) {
+      const Triangle& t = faces_[static_cast<size_t>(f)];
+      offer_vertex(t[0], x0);
+      offer_vertex(t[1], x1);
+      offer_vertex(t[2], x2);
+    }
+    const TrianglePoint r = closest_point_on_triangle(p, x0, x1, x2);
+    if (r.squared_distance < best2 || (r.squared_distance == best2 && f < best_face)) {
+      best2 = r.squared_distance;
+      best_face = f;
+      best_point = r;
+    }
   };
 
-  // 1. Local phase: a vertex with faces near p, then its faces.
-  int m = start;
-  double dm = (p - positions_[m]).norm();
-  if (!start_is_nearest) {  // greedy descent over vertex distances (strictly decreasing: terminates)
-    for (bool moved = true; moved;) {
-      moved = false;
-      for (int n : topology_.neighbors(m)) {
-        const double dn = (p - positions_[n]).norm();
-        if (dn < dm) {
-          m = n;
-          dm = dn;
-          moved = true;
+  // 1. Seeds: an achieved distance from the hints, so that the traversal prunes from the start.
+  if (hint_face >= 0) test_slot(a.face_slot[static_cast<size_t>(hint_face)]);
+  if (hint_vertex >= 0) {
+    if (want_nearest) offer_vertex(hint_vertex, positions_[static_cast<size_t>(hint_vertex)]);
+    for (int f : topology_.vertex_faces(hint_vertex)) test_slot(a.face_slot[static_cast<size_t>(f)]);
+  }
+
+  // 2. The hierarchy, nearest child first. A box is skipped when it lies farther than the best face (and,
+  // for the nearest vertex, the best vertex: every vertex of a subtree is inside its box); a triangle when
+  // its cylinder does. Every skip is by a lower bound > an achieved distance >= the true one, so the
+  // closest triangle (and vertex) is never skipped.
+  struct Entry {
+    int node;
+    double d2;
+  };
+  Entry stack[kMaxDepth + 2];
+  int top = 0;
+  stack[top++] = {0, node_distance2(a.nodes[0], p, kInf)};
+  while (top > 0) {
+    const Entry e = stack[--top];
+    const double bound2 = (want_nearest ? std::max(best2, vertex2) : best2) * (1.0 + kSlack);
+    if (e.d2 > bound2) continue;
+    const Node& node = a.nodes[static_cast<size_t>(e.node)];
+    if (node.count > 0) {
+      for (int s = node.first; s < node.first + node.count; ++s) {
+        if (want_nearest) {
+          const double* c = &a.corners[9 * static_cast<size_t>(s)];
+          const Triangle& t = faces_[static_cast<size_t>(a.slot_face[static_cast<size_t>(s)])];
+          offer_vertex(t[0], Vec3(c[0], c[1], c[2]));
+          offer_vertex(t[1], Vec3(c[3], c[4], c[5]));
+          offer_vertex(t[2], Vec3(c[6], c[7], c[8]));
         }
+        if (cylinder_distance2(a.bounds[static_cast<size_t>(s)], p) > best2 * (1.0 + kSlack)) continue;
+        test_slot(s);
       }
+      continue;
+    }
+    const int l = e.node + 1, r = node.right;
+    const double dl = node_distance2(a.nodes[static_cast<size_t>(l)], p, bound2);
+    const double dr = node_distance2(a.nodes[static_cast<size_t>(r)], p, bound2);
+    // Push the farther child first so that the nearer one is visited next.
+    if (dl <= dr) {
+      if (dr <= bound2) stack[top++] = {r, dr};
+      if (dl <= bound2) stack[top++] = {l, dl};
+    } else {
+      if (dl <= bound2) stack[top++] = {l, dl};
+      if (dr <= bound2) stack[top++] = {r, dr};
     }
   }
-  int nearest = m;  // the nearest vertex seen so far (exact already when start_is_nearest)
-  double nearest_d = dm;
-  if (topology_.vertex_faces(m).empty()) {  // an unreferenced vertex: the nearest vertex that has faces
-    for (int k = 8;; k *= 2) {
-      const std::vector<Neighbor> near = index_.k_nearest(p, k);
-      const auto it = std::find_if(near.begin(), near.end(),
-                                   [&](const Neighbor& n) { return !topology_.vertex_faces(n.index).empty(); });
-      if (it != near.end()) {
-        m = it->index;
-        dm = it->distance;
-        break;
-      }
-      assert(static_cast<int>(near.size()) < num_vertices());  // some vertex has faces
-    }
-  }
-  test_around(m);
-  // Face walk: the faces around the current best face's corners, while that improves.
-  for (int round = 0; round < 256 && hit.face >= 0; ++round) {
-    const int before = hit.face;
-    for (int c : faces_[before]) test_around(c);
-    if (hit.face == before) break;
-  }
-  // Long faces are tested every time (they are not covered by the radius allowance).
-  for (int f : long_faces_)
-    if (s.first_visit(f)) test(f);
+  if (want_nearest)
+    for (int v : a.unreferenced) offer_vertex(v, positions_[static_cast<size_t>(v)]);
 
-  // 2. Certification. The closest face T* (if short) has a corner within d* + h_T* <= best + allowance,
-  // and that corner's star contains T*, so its star bound is <= d* <= best: it is not skipped.
-  double best = std::sqrt(best_sq);
-  const double radius = (best + allowance_) * (1.0 + 1e-12) + 1e-12;
-  index_.radius_neighbors(p, radius, s.neighbors, false);
-  for (const Neighbor& nb : s.neighbors) {
-    if (nb.distance < nearest_d || (nb.distance == nearest_d && nb.index < nearest)) {
-      nearest = nb.index;
-      nearest_d = nb.distance;
-    }
-    if (star_farther_than(p, nb.index, best * (1.0 + 1e-12) + 1e-12)) continue;
-    const double before = best_sq;
-    test_around(nb.index);
-    if (best_sq < before) best = std::sqrt(best_sq);
-  }
-  // The nearest vertex is certain when it is inside the searched ball; otherwise (only possible when the
-  // closest face is a long face, or the start was an unreferenced vertex) ask the kd-tree.
-  if (!start_is_nearest && nearest_d > radius) {
-    const Neighbor n = index_.nearest(p);
-    nearest = n.index;
-    nearest_d = n.distance;
-  }
-
-  assert(hit.face >= 0);
-  hit.distance = best;
-  hit.nearest_vertex = nearest;
-  hit.nearest_vertex_distance = nearest_d;
-  hit.outside = (p - hit.point).dot(pseudonormal(hit.face, hit.barycentric)) >= 0.0;
-  return hit;
+  assert(best_face >= 0);
+  hit.distance = std::sqrt(best2);
+  hit.point = best_point.point;
+  hit.barycentric = best_point.barycentric;
+  hit.face = best_face;
+  hit.nearest_vertex = want_nearest ? vertex : -1;
+  hit.nearest_vertex_distance = want_nearest ? std::sqrt(vertex2) : kInf;
+  hit.outside = (p - hit.point).dot(pseudonormal(best_face, hit.barycentric)) >= 0.0;
 }
 
 }  // namespace crownlink

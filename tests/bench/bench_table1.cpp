@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 
 namespace {
 
@@ -51,6 +52,32 @@ void BM_ThicknessExact(benchmark::State& s, const std::string& name) {
   BenchTooth& t = tooth(name);
   run(s, crownlink::bench::op_thickness(t.crown, t.abutment, ThicknessMethod::PointToSurface));
 }
+void BM_ThicknessQueries(benchmark::State& s, const std::string& name) {
+  BenchTooth& t = tooth(name);
+  run(s, crownlink::bench::op_thickness_queries(t.crown, t.abutment));
+}
+void BM_ThicknessRefit(benchmark::State& s, const std::string& name) {
+  run(s, crownlink::bench::op_thickness_refit(tooth(name).abutment));
+}
+void BM_ThicknessIndexBuild(benchmark::State& s, const std::string& name) {
+  run(s, crownlink::bench::op_thickness_index(tooth(name).abutment));
+}
+/// Exact thickness (abutment moved + all crown queries) on the molar subdivided `levels` times (1-to-4).
+void BM_ThicknessExactSubdivided(benchmark::State& s, int levels) {
+  static std::map<int, std::pair<crownlink::TriMesh, crownlink::TriMesh>> cache;
+  auto it = cache.find(levels);
+  if (it == cache.end()) {
+    BenchTooth& t = tooth("molar-16");
+    crownlink::TriMesh crown = t.crown, abutment = t.abutment;
+    for (int l = 0; l < levels; ++l) {
+      crown = crownlink::bench::subdivide_midpoint(crown);
+      abutment = crownlink::bench::subdivide_midpoint(abutment);
+    }
+    it = cache.emplace(levels, std::make_pair(std::move(crown), std::move(abutment))).first;
+  }
+  s.counters["vertices"] = it->second.first.num_vertices();
+  run(s, crownlink::bench::op_thickness(it->second.first, it->second.second, ThicknessMethod::PointToSurface));
+}
 void BM_ThicknessNearest(benchmark::State& s, const std::string& name) {
   BenchTooth& t = tooth(name);
   run(s, crownlink::bench::op_thickness(t.crown, t.abutment, ThicknessMethod::NearestVertex));
@@ -73,6 +100,11 @@ CROWNLINK_TOOTH_BENCH(BM_DmffdCrownBaseline);
 CROWNLINK_TOOTH_BENCH(BM_DmffdCrownBrush);
 CROWNLINK_TOOTH_BENCH(BM_DmffdAbutment);
 CROWNLINK_TOOTH_BENCH(BM_ThicknessExact);
+CROWNLINK_TOOTH_BENCH(BM_ThicknessQueries);
+CROWNLINK_TOOTH_BENCH(BM_ThicknessRefit);
+CROWNLINK_TOOTH_BENCH(BM_ThicknessIndexBuild);
+BENCHMARK_CAPTURE(BM_ThicknessExactSubdivided, molar_16_x4, 1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_ThicknessExactSubdivided, molar_16_x16, 2)->Unit(benchmark::kMillisecond)->UseRealTime();
 CROWNLINK_TOOTH_BENCH(BM_ThicknessNearest);
 CROWNLINK_TOOTH_BENCH(BM_Smoothing);
 CROWNLINK_TOOTH_BENCH(BM_LffdUpdate);

@@ -254,3 +254,126 @@ TEST(SurfaceDistance, BadInputIsInputError) {
   EXPECT_THROW((void)sd.closest_from_hint(Vec3::Zero(), 1000), InputError);
   EXPECT_THROW((void)SurfaceDistance().closest(Vec3::Zero()), InputError);
 }
+
+// ---- the batch query and refit (the thickness loop's fast path) -----------------------------------------
+
+namespace {
+
+/// Batch answers equal the brute force over all triangles: distance, point on the face, nearest vertex.
+void expect_batch_exact(const TriMesh& m, const SurfaceDistance& sd, const std::vector<Vec3>& queries,
+                        const std::vector<SurfaceHit>& hits, bool with_nearest) {
+  ASSERT_EQ(hits.size(), queries.size());
+  for (size_t i = 0; i < queries.size(); ++i) {
+    const SurfaceHit& h = hits[i];
+    ASSERT_GE(h.face, 0);
+    EXPECT_NEAR(h.distance, brute_force(m, queries[i]), 1e-12) << "query " << i << " " << queries[i].transpose();
+    const Triangle& f = m.faces[h.face];
+    EXPECT_NEAR((closest_point_on_triangle(queries[i], m.vertices[f[0]], m.vertices[f[1]], m.vertices[f[2]]).point -
+                 h.point).norm(), 0.0, 1e-12);
+    if (with_nearest) {
+      EXPECT_NEAR(h.nearest_vertex_distance, brute_nearest_vertex(m, queries[i]), 1e-12);
+    } else {
+      EXPECT_EQ(h.nearest_vertex, -1);
+    }
+    const SurfaceHit single = sd.closest(queries[i]);
+    EXPECT_EQ(h.outside, single.outside) << "query " << i;
+  }
+}
+
+}  // namespace
+
+TEST(SurfaceDistanceBatch, EqualsBruteForceWithAnyHintsAndThreads) {
+  const TriMesh m = bumpy_sphere(9);
+  const SurfaceDistance sd(m);
+  const std::vector<Vec3> queries = random_points(3000, 51, 8.0);  // > 1024: really threaded
+  std::mt19937 rng(52);
+  std::uniform_int_distribution<int> vertex(0, m.num_vertices() - 1), face(0, m.num_faces() - 1);
+  std::vector<int> hint_vertices(queries.size()), hint_faces(queries.size());
+  for (size_t i = 0; i < queries.size(); ++i) {
+    hint_vertices[i] = i % 5 == 0 ? -1 : vertex(rng);  // mostly far from the answer
+    hint_faces[i] = i % 3 == 0 ? -1 : face(rng);
+  }
+  for (int threads : {1, 2}) {
+    for (bool nearest : {true, false}) {
+      ClosestQuery q;
+      q.hint_vertices = hint_vertices;
+      q.hint_faces = hint_faces;
+      q.nearest_vertex = nearest;
+      q.max_threads = threads;
+      std::vector<SurfaceHit> hits;
+      sd.closest_all(queries, hits, q);
+      expect_batch_exact(m, sd, std::vector<Vec3>(queries.begin(), queries.begin() + 400),
+                         std::vector<SurfaceHit>(hits.begin(), hits.begin() + 400), nearest);
+      for (size_t i = 400; i < queries.size(); i += 7)
+        EXPECT_NEAR(hits[i].distance, brute_force(m, queries[i]), 1e-12);
+    }
+  }
+  std::vector<SurfaceHit> plain;
+  sd.closest_all(queries, {}, plain);  // no hints at all
+  for (size_t i = 0; i < queries.size(); i += 11) EXPECT_NEAR(plain[i].distance, brute_force(m, queries[i]), 1e-12);
+
+  std::vector<SurfaceHit> out;
+  EXPECT_THROW(sd.closest_all(queries, std::vector<int>{0, 1}, out), InputError);  // wrong size
+  ClosestQuery bad;
+  std::vector<int> too_big(queries.size(), m.num_faces());
+  bad.hint_faces = too_big;
+  EXPECT_THROW(sd.closest_all(queries, out, bad), InputError);
+  EXPECT_THROW(sd.closest_all(std::vector<Vec3>{Vec3(0, 0, std::nan(""))}, {}, out), InputError);
+}
+
+TEST(SurfaceDistanceBatch, LongSliversAndFarQueries) {
+  // Needle triangles spanning the whole mesh (a fan from far-apart points) beside a fine sphere, and
+  // queries from very close to 1000 mm away.
+  TriMesh m = test::concatenate(test::icosphere(1.0, 3), test::box({3, -2, -2}, {7, 2, 2}, 1));
+  const int base = m.num_vertices();
+  for (int k = 0; k < 20; ++k) {
+    const double t = 0.3 * k;
+    m.vertices.push_back(Vec3(-20.0, std::cos(t), std::sin(t)));
+    m.vertices.push_back(Vec3(20.0, std::cos(t) + 1e-3, std::sin(t)));
+    m.vertices.push_back(Vec3(0.0, 1.5 * std::cos(t), 1.5 * std::sin(t) + 0.01));
+    m.faces.push_back({base + 3 * k, base + 3 * k + 1, base + 3 * k + 2});
+  }
+  m.vertices.push_back(Vec3(0, 0, -5));  // unreferenced
+  const SurfaceDistance sd(m);
+  std::vector<Vec3> queries = random_points(600, 53, 9.0);
+  for (const Vec3& q : random_points(200, 54, 1.0)) queries.push_back(1000.0 * q.normalized());
+  for (const Vec3& q : random_points(200, 55, 1.0)) queries.push_back(q.normalized() * (1.0 + 1e-9));
+  std::vector<int> hints(queries.size());
+  for (size_t i = 0; i < hints.size(); ++i) hints[i] = static_cast<int>(i % m.num_vertices());
+  std::vector<SurfaceHit> hits;
+  sd.closest_all(queries, hints, hits);
+  expect_batch_exact(m, sd, queries, hits, true);
+  EXPECT_EQ(sd.nearest_vertex(Vec3(0, 0, -5.1)).index, m.num_vertices() - 1);
+}
+
+TEST(SurfaceDistanceBatch, RefitFollowsLargeMovesExactly) {
+  // The hierarchy is built once; after refits (even to a very different shape) answers stay exact.
+  TriMesh m = bumpy_sphere(11);
+  SurfaceDistance sd(m);
+  const std::vector<Vec3> queries = random_points(300, 56, 8.0);
+  std::mt19937 rng(57);
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  for (int round = 0; round < 3; ++round) {
+    for (Vec3& v : m.vertices) v = Vec3(v.x() * (1.0 + 0.4 * round), v.y() + u(rng), v.z() * (1.0 - 0.2 * round));
+    sd.refit(m.vertices);
+    std::vector<SurfaceHit> hits;
+    sd.closest_all(queries, {}, hits);
+    expect_batch_exact(m, sd, queries, hits, true);
+    for (size_t i = 0; i < m.faces.size(); ++i) {
+      const Triangle& f = m.faces[i];
+      const Vec3 n = (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]).normalized();
+      EXPECT_NEAR((sd.face_normals()[i] - n).norm(), 0.0, 1e-12);
+    }
+  }
+  // A non-finite coordinate is refused and the surface keeps its positions.
+  std::vector<Vec3> bad = m.vertices;
+  bad[3].y() = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(sd.refit(bad), InputError);
+  EXPECT_EQ(sd.positions()[3], m.vertices[3]);
+  EXPECT_THROW(sd.refit(std::vector<Vec3>(2, Vec3::Zero())), InputError);
+  // Copies answer the same.
+  const SurfaceDistance copy = sd;
+  const Vec3 q(0.3, 7.0, -1.0);
+  EXPECT_EQ(copy.closest(q).distance, sd.closest(q).distance);
+  EXPECT_EQ(copy.vertex_normals().size(), m.vertices.size());
+}

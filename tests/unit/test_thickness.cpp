@@ -2,9 +2,16 @@
 #include <crownlink/design/thickness.h>
 #include <gtest/gtest.h>
 
+#include <crownlink/mesh/mesh_io.h>
+#include <crownlink/mesh/mesh_topology.h>
+
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
+#include <random>
+#include <string>
 
 #include "test_helpers.h"
 
@@ -274,4 +281,99 @@ TEST(Thickness, RangesAndBadInput) {
   EXPECT_THROW((void)summarize(f, labels, {}, -1), InputError);
   EXPECT_STREQ(to_string(ThicknessMethod::PointToSurface), "point-to-surface");
   EXPECT_STREQ(to_string(ThicknessMethod::NearestVertex), "nearest-vertex");
+}
+
+namespace {
+
+/// Brute-force closest distance over all triangles.
+double brute_distance(const std::vector<Vec3>& x, const std::vector<Triangle>& faces, const Vec3& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Triangle& f : faces)
+    best = std::min(best, closest_point_on_triangle(p, x[f[0]], x[f[1]], x[f[2]]).squared_distance);
+  return std::sqrt(best);
+}
+
+/// A crown and an abutment of the same connectivity: the abutment is the crown pulled inward by 1-2 mm
+/// along its normals (as the initial abutment), with noise.
+std::vector<Vec3> inner_shell(const TriMesh& crown, unsigned seed) {
+  const std::vector<Vec3> n = SurfaceDistance(crown).vertex_normals();
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> gap(1.0, 2.0), noise(-0.05, 0.05);
+  std::vector<Vec3> a = crown.vertices;
+  for (size_t i = 0; i < a.size(); ++i) a[i] -= gap(rng) * n[i] + Vec3(noise(rng), noise(rng), noise(rng));
+  return a;
+}
+
+/// Meter results (repeated while the abutment moves) equal crown_thickness() and the brute force.
+void expect_meter_exact(const TriMesh& crown, int stride) {
+  std::vector<Vec3> abutment = inner_shell(crown, 61);
+  const MeshTopology topology(crown);
+  for (bool nearest : {false, true}) {
+    CrownThicknessMeterOptions o;
+    o.nearest_vertex = nearest;
+    CrownThicknessMeter meter(abutment, crown.faces, topology, o);
+    std::vector<Vec3> moving = abutment;
+    for (int round = 0; round < 3; ++round) {
+      const ThicknessField& f = meter.measure(crown.vertices, moving);
+      const SurfaceDistance fresh(moving, crown.faces, topology);
+      const ThicknessField ref = crown_thickness(crown.vertices, fresh);
+      ASSERT_EQ(f.value.size(), crown.vertices.size());
+      for (size_t i = 0; i < crown.vertices.size(); ++i) {
+        EXPECT_NEAR(f.value[i], ref.value[i], 1e-12) << i;
+        EXPECT_EQ(f.inside[i], ref.inside[i]) << i;
+        const SurfaceHit& h = meter.hits()[i];
+        EXPECT_NEAR((f.closest[i] - h.point).norm(), 0.0, 0.0);
+        const Triangle& t = crown.faces[h.face];
+        EXPECT_NEAR((h.barycentric[0] * moving[t[0]] + h.barycentric[1] * moving[t[1]] +
+                     h.barycentric[2] * moving[t[2]] - h.point).norm(), 0.0, 1e-9);
+        if (nearest) {
+          EXPECT_EQ(f.closest_vertex[i], ref.closest_vertex[i]);
+        }
+      }
+      // The brute force once per motion (the nearest-vertex pass equals crown_thickness() above).
+      for (size_t i = 0; !nearest && i < crown.vertices.size(); i += static_cast<size_t>(stride))
+        EXPECT_NEAR(std::abs(f.value[i]), brute_distance(moving, crown.faces, crown.vertices[i]), 1e-12) << i;
+      // The loop's next step: a smooth bump of up to 0.2 mm.
+      for (size_t i = 0; i < moving.size(); ++i)
+        moving[i] += 0.1 * (1.0 + std::sin(0.9 * moving[i].x() + 0.5 * moving[i].y())) * Vec3(0.3, -0.2, 0.9);
+    }
+  }
+}
+
+}  // namespace
+
+TEST(CrownThicknessMeter, EqualsTheBruteForceWhileTheAbutmentMoves) {
+  expect_meter_exact(test::hemisphere(6.0, 24, 72), 7);
+}
+
+TEST(CrownThicknessMeter, EqualsTheBruteForceOnTheBundledTeeth) {
+  for (const char* name : {"molar-16.stl", "incisor-11.stl"}) {
+    const TriMesh crown = read_mesh(test::asset_dir() + "/teeth/" + name).mesh;
+    SCOPED_TRACE(name);
+    expect_meter_exact(crown, 41);
+  }
+}
+
+TEST(CrownThicknessMeter, EqualsTheBruteForceOnRealCrowns) {
+  const std::string dir = test::shared_teeth_dir();
+  if (dir.empty()) GTEST_SKIP() << "no real crowns: " << CROWNLINK_SHARED_DIR << "/teeth is absent";
+  for (const char* name : {"library-molar-16.stl", "scan-molar-26.ply", "technician-crown-1723719.ply"}) {
+    const std::string path = dir + "/" + name;
+    if (!std::filesystem::exists(path)) continue;
+    SCOPED_TRACE(name);
+    expect_meter_exact(read_mesh(path).mesh, 151);
+  }
+}
+
+TEST(CrownThicknessMeter, BadInput) {
+  const TriMesh crown = test::hemisphere(6.0, 8, 24);
+  CrownThicknessMeter meter(crown.vertices, crown.faces, MeshTopology(crown));
+  EXPECT_TRUE(meter.field().value.empty());
+  EXPECT_THROW((void)meter.measure(std::vector<Vec3>(3, Vec3::Zero())), InputError);
+  std::vector<Vec3> bad = crown.vertices;
+  bad[0].x() = std::nan("");
+  EXPECT_THROW((void)meter.measure(crown.vertices, bad), InputError);
+  EXPECT_THROW((void)meter.measure(bad), InputError);
+  EXPECT_EQ(meter.measure(crown.vertices).value.size(), crown.vertices.size());  // on the surface: 0
+  EXPECT_NEAR(meter.field().value[5], 0.0, 1e-12);
 }

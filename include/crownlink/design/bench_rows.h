@@ -47,9 +47,17 @@ RowOp op_dmffd_crown_baseline(const BenchTooth& t);
 RowOp op_dmffd_crown_brush(const BenchTooth& t, int* handles_out = nullptr);
 /// abutment DMFFD: 5x5x5 lattice over the abutment, the ~200 abutment vertices nearest landmark A as handles
 RowOp op_dmffd_abutment(const BenchTooth& t, int* handles_out = nullptr);
-/// thickness at all crown vertices to the abutment (prebuilt SurfaceDistance of the abutment)
+/// thickness at all crown vertices to the abutment. PointToSurface: the thickness loop's case, the abutment
+/// having just moved (alternately by a smooth 0-0.1 mm bump along its normals and back): a
+/// CrownThicknessMeter's refit + all crown queries (hinted by the shared connectivity, warm-started at the
+/// previous faces). NearestVertex: crown_thickness() against a prebuilt SurfaceDistance.
 RowOp op_thickness(const TriMesh& crown, const TriMesh& abutment, ThicknessMethod method);
-/// building the abutment's SurfaceDistance (what a thickness detection costs on top after the abutment moved)
+/// exact thickness through the one-shot API: crown_thickness() against a prebuilt SurfaceDistance (with the
+/// exact nearest vertex, no warm start)
+RowOp op_thickness_queries(const TriMesh& crown, const TriMesh& abutment);
+/// SurfaceDistance::refit of the abutment after it moved (the part of op_thickness that is not queries)
+RowOp op_thickness_refit(const TriMesh& abutment);
+/// building the abutment's SurfaceDistance from scratch (its triangle hierarchy; once per connectivity)
 RowOp op_thickness_index(const TriMesh& abutment);
 /// one uniform (Eq. 3.3) smoothing pass over the abutment (topology prebuilt)
 RowOp op_smoothing(const TriMesh& abutment);
@@ -67,6 +75,7 @@ struct ToothRow {
   int vertices = 0, triangles = 0;
   double dmffd_crown_ms = 0, dmffd_crown_brush_ms = 0, dmffd_abutment_ms = 0;
   double thickness_ms = 0, thickness_nearest_ms = 0, thickness_index_ms = 0, smoothing_ms = 0;
+  double thickness_queries_ms = 0, thickness_refit_ms = 0;
   int iterations = 0;
   double lffd_update_ms = 0, baseline_dmffd_crown_ms = 0, speedup = 0;
   int brush_handles = 0, abutment_handles = 0;

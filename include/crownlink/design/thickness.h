@@ -10,6 +10,7 @@
 #include <crownlink/core/json.h>
 #include <crownlink/frame/regions.h>
 #include <crownlink/geometry/closest_point.h>
+#include <crownlink/mesh/mesh_topology.h>
 #include <crownlink/mesh/tri_mesh.h>
 
 #include <span>
@@ -66,6 +67,56 @@ struct ThicknessField {
 /// field.method. The field must have #V = abutment_vertices.size() entries (InputError otherwise).
 void update_abutment_thickness(ThicknessField& field, const std::vector<Vec3>& abutment_vertices,
                                const SurfaceDistance& crown, std::span<const int> vertices);
+
+/// Options of a CrownThicknessMeter.
+struct CrownThicknessMeterOptions {
+  /// Fill ThicknessField::closest_vertex (and SurfaceHit::nearest_vertex) with the exact nearest abutment
+  /// vertex, as crown_thickness() does; costs about 1.3-2x. When false, closest_vertex is the corner of
+  /// the closest face with the largest barycentric weight and SurfaceHit::nearest_vertex is -1.
+  bool nearest_vertex = false;
+  /// Also start each crown vertex's search at its previous closest face (after the first measure()).
+  bool warm_start = true;
+  /// Threads (0 = all hardware threads, at most 8; 1 = the calling thread only).
+  int max_threads = 0;
+};
+
+/// Exact crown-side thickness for a fixed connectivity shared by crown and abutment (crown vertex i lies
+/// near abutment vertex i), measured again and again while the abutment moves: what the thickness loop
+/// calls every iteration. Owns the abutment's SurfaceDistance (its triangle hierarchy is built once here
+/// and refitted in O(#V + #F) by measure()) and the output buffers (no allocation after the first call).
+/// Every value equals crown_thickness() of the same meshes (the exact point-to-surface distance).
+/// Not thread safe (one meter per thread); measure() itself runs on several threads.
+class CrownThicknessMeter {
+ public:
+  /// `abutment_vertices` (#V, mm) with the shared `faces` and their `topology` (#V vertices). Throws
+  /// InputError as SurfaceDistance does (no faces, an index out of range, a non-finite coordinate).
+  CrownThicknessMeter(std::span<const Vec3> abutment_vertices, std::vector<Triangle> faces,
+                      const MeshTopology& topology, const CrownThicknessMeterOptions& options = {});
+
+  /// Refits the abutment to `abutment_vertices` (#V, the same connectivity, mm) and measures every crown
+  /// vertex (#V crown_vertices, mm): value = distance to the abutment surface, negated when the crown
+  /// vertex is inside it (inside = 1), closest = the closest abutment point. Returns field(). Throws
+  /// InputError on a size mismatch or a non-finite coordinate.
+  const ThicknessField& measure(std::span<const Vec3> crown_vertices, std::span<const Vec3> abutment_vertices);
+  /// measure() against the abutment as it is (constructed or last measured).
+  const ThicknessField& measure(std::span<const Vec3> crown_vertices);
+
+  /// The last measured field (#V; empty before the first measure()).
+  [[nodiscard]] const ThicknessField& field() const { return field_; }
+  /// The last measure()'s closest points (#V): distance, point, face, barycentric (in faces()[face]),
+  /// outside (true = crown vertex outside the abutment, the right side).
+  [[nodiscard]] const std::vector<SurfaceHit>& hits() const { return hits_; }
+  /// The abutment surface as last refitted.
+  [[nodiscard]] const SurfaceDistance& abutment() const { return surface_; }
+  [[nodiscard]] const std::vector<Triangle>& faces() const { return surface_.faces(); }
+
+ private:
+  SurfaceDistance surface_;
+  CrownThicknessMeterOptions options_;
+  std::vector<int> identity_, previous_faces_;
+  std::vector<SurfaceHit> hits_;
+  ThicknessField field_;
+};
 
 /// A closed thickness interval, mm.
 struct ThicknessRange {

@@ -3,17 +3,16 @@
 /// Exact closest points: on one triangle (Ericson, "Real-Time Collision Detection", Sec. 5.1.5) and on
 /// a whole triangle mesh (SurfaceDistance), with the side of the surface the query lies on.
 ///
-/// SurfaceDistance is exact, not approximate: the candidate triangles come from a radius search in the
-/// vertex kd-tree whose radius is provably large enough (see docs/algorithms/thickness.md):
-/// if x is the closest surface point, in triangle T, some vertex a of T has |a - x| <= h_T (the covering
-/// radius of T by its corners: its circumradius when acute, always <= L_T/sqrt(3) for the longest edge
-/// L_T), so |p - a| <= |p - x| + h_T <= d_best + h_T for any distance d_best already achieved. Vertices
-/// whose 1-ring provably lies farther than d_best are skipped without testing their faces.
+/// SurfaceDistance is exact, not approximate: a bounding-volume hierarchy over the triangles, refitted
+/// when the vertices move, skips only what provably lies farther than a distance already achieved (see
+/// docs/algorithms/thickness.md).
 #include <crownlink/geometry/spatial_index.h>
 #include <crownlink/mesh/mesh_topology.h>
 #include <crownlink/mesh/tri_mesh.h>
 
 #include <limits>
+#include <memory>
+#include <span>
 #include <vector>
 
 namespace crownlink {
@@ -57,42 +56,81 @@ struct SurfaceHit {
 
 /// Options of a SurfaceDistance.
 struct SurfaceDistanceOptions {
-  /// Faces whose longest edge exceeds this multiple of the median face's longest edge are "long faces":
-  /// they are tested on every query instead of widening every query's search radius (a few slivers
-  /// from a scan would otherwise make all queries slow). Exactness does not depend on it; > 0.
+  /// Faces whose longest edge exceeds this multiple of the median face's longest edge are reported by
+  /// long_faces() (a statistic of the mesh, e.g. slivers from a scan). The queries do not depend on it; > 0.
   double long_face_factor = 4.0;
-  PointIndexOptions index{};
+  PointIndexOptions index{};  ///< of vertex_index() (built lazily)
+};
+
+/// What a batch query (SurfaceDistance::closest_all) starts from and computes.
+struct ClosestQuery {
+  /// Empty, or one per point: the search first tests the faces around this vertex (-1 = none). With a
+  /// shared connectivity (crown vertex i lies near abutment vertex i) pass 0, 1, 2, ...
+  std::span<const int> hint_vertices;
+  /// Empty, or one per point: the search first tests this face (-1 = none), e.g. the previous answer's
+  /// face after the surface moved a little (a warm start).
+  std::span<const int> hint_faces;
+  /// Also find SurfaceHit::nearest_vertex / nearest_vertex_distance exactly (about 1.3-2x the cost);
+  /// when false they are -1 / +inf.
+  bool nearest_vertex = true;
+  /// Threads to use: 0 = std::thread::hardware_concurrency() (at most 8), 1 = the calling thread only.
+  /// Small batches run on the calling thread. The result does not depend on it.
+  int max_threads = 0;
 };
 
 /// Exact closest point on a fixed-connectivity triangle mesh whose vertices may move (update()).
 /// Holds copies of positions, faces and topology; const queries are thread safe.
+///
+/// The search is a bounding-volume hierarchy over the triangles, built once per connectivity and refitted
+/// in O(#V + #F) by update(): axis-aligned boxes per node and, per triangle, a cylinder around its plane
+/// (axis = face normal, half-height and radius from its corners) as a tight lower bound. A query starts
+/// with an achieved distance from its hints, then visits the tree nearest child first and skips every
+/// box or triangle whose lower bound exceeds the best distance achieved so far. Nothing that could hold the
+/// closest point is skipped, so the result is the brute force over all triangles (ties aside). See
+/// docs/algorithms/thickness.md.
 class SurfaceDistance {
  public:
   using Hit = SurfaceHit;
 
-  SurfaceDistance() = default;
-  /// Builds topology, normals and the vertex kd-tree of `mesh`. Throws InputError when the mesh has no
-  /// face, a face index out of range, or a non-finite coordinate.
+  SurfaceDistance();
+  /// Builds topology, normals and the triangle hierarchy of `mesh`. Throws InputError when the mesh has
+  /// no face, a face index out of range, or a non-finite coordinate.
   explicit SurfaceDistance(const TriMesh& mesh, const SurfaceDistanceOptions& options = {});
   /// Same with a prebuilt topology of (positions, faces) (crown and abutment share one).
   SurfaceDistance(std::vector<Vec3> positions, std::vector<Triangle> faces, const MeshTopology& topology,
                   const SurfaceDistanceOptions& options = {});
+  ~SurfaceDistance();
+  SurfaceDistance(const SurfaceDistance& other);
+  SurfaceDistance& operator=(const SurfaceDistance& other);
+  SurfaceDistance(SurfaceDistance&& other) noexcept;
+  SurfaceDistance& operator=(SurfaceDistance&& other) noexcept;
 
-  /// New positions (#V, same connectivity) after the mesh deformed: rebuilds the kd-tree, normals and edge
-  /// lengths. Throws InputError on a size mismatch or a non-finite coordinate.
+  /// New positions (#V, same connectivity) after the mesh deformed: refits the hierarchy and the face
+  /// normals in O(#V + #F) (no rebuild; vertex normals, the kd-tree and the edge statistics are rebuilt
+  /// lazily on first use). Throws InputError on a size mismatch or a non-finite coordinate (the surface
+  /// then keeps its previous positions).
   void update(std::vector<Vec3> positions);
+  /// update() from a view, reusing this object's storage (no allocation): what a loop calls every
+  /// iteration. #V positions, mm.
+  void refit(std::span<const Vec3> positions);
 
-  /// Exact closest point of p on the surface. Throws InputError on an empty SurfaceDistance.
+  /// Exact closest point of p on the surface, with the exact nearest vertex. Throws InputError on an
+  /// empty SurfaceDistance.
   [[nodiscard]] Hit closest(const Vec3& p) const;
-  /// Same result (same distance; the point may differ only on exact ties), found by walking the mesh from
-  /// `hint_vertex` first: greedy descent over vertices, then over faces, which gives a tight upper bound
-  /// d; a kd-tree radius query of d + search_allowance() then certifies it, testing only the faces of
-  /// vertices whose 1-ring could beat d (and replacing the walk's answer when it was a local minimum
-  /// only). Skips the nearest-vertex query; the certification costs the same as in closest(), so the
-  /// saving is small (~5-10% on real teeth). Throws InputError on a hint out of range.
+  /// Same result (same distance; the point may differ only on exact ties), with the search started at the
+  /// faces around `hint_vertex`: a good hint gives a tight bound at once, so the hierarchy prunes almost
+  /// everything; a bad one only costs time. Throws InputError on a hint out of range.
   [[nodiscard]] Hit closest_from_hint(const Vec3& p, int hint_vertex) const;
-  /// The mesh vertex nearest to p (exact, kd-tree).
-  [[nodiscard]] Neighbor nearest_vertex(const Vec3& p) const { return index_.nearest(p); }
+  /// closest() for many points at once, on up to query.max_threads threads: out[i] = the exact closest
+  /// point of points[i] (out is resized to #points; no allocation when it already has that size).
+  /// Throws InputError on an empty surface, a hint span of the wrong size, a hint out of range or a
+  /// non-finite point.
+  void closest_all(std::span<const Vec3> points, std::vector<SurfaceHit>& out, const ClosestQuery& query) const;
+  /// closest_all() with hint_vertices = `hints` (empty = none) and the nearest vertex.
+  void closest_all(std::span<const Vec3> points, std::span<const int> hints, std::vector<SurfaceHit>& out) const;
+
+  /// The mesh vertex nearest to p (exact; through the triangle hierarchy, plus any unreferenced vertex).
+  [[nodiscard]] Neighbor nearest_vertex(const Vec3& p) const;
   /// True when p is on the outer side of the surface at vertex v (angle-weighted vertex pseudonormal).
   [[nodiscard]] bool outside_of_vertex(const Vec3& p, int v) const;
 
@@ -103,42 +141,36 @@ class SurfaceDistance {
   [[nodiscard]] const MeshTopology& topology() const { return topology_; }
   /// Unit face normals (#F; zero for degenerate faces).
   [[nodiscard]] const std::vector<Vec3>& face_normals() const { return face_normals_; }
-  /// Angle-weighted unit vertex pseudonormals (#V; zero for unreferenced vertices).
-  [[nodiscard]] const std::vector<Vec3>& vertex_normals() const { return vertex_normals_; }
-  /// Longest edge of the mesh, mm.
-  [[nodiscard]] double longest_edge() const { return longest_edge_; }
-  /// The search-radius allowance: the largest covering radius h_T among the faces that are not long
-  /// faces, mm (<= 0.58 of their longest edge).
-  [[nodiscard]] double search_allowance() const { return allowance_; }
-  /// Faces tested on every query (see SurfaceDistanceOptions::long_face_factor).
-  [[nodiscard]] const std::vector<int>& long_faces() const { return long_faces_; }
-  [[nodiscard]] const PointIndex& vertex_index() const { return index_; }
+  /// Angle-weighted unit vertex pseudonormals (#V; zero for unreferenced vertices). Computed on first use
+  /// after construction or update() (thread safe).
+  [[nodiscard]] const std::vector<Vec3>& vertex_normals() const;
+  /// Longest edge of the mesh, mm (lazy, as vertex_normals()).
+  [[nodiscard]] double longest_edge() const;
+  /// The largest covering radius h_T among the faces that are not long faces, mm (<= 0.58 of their longest
+  /// edge; lazy). A statistic: the queries do not use it.
+  [[nodiscard]] double search_allowance() const;
+  /// Faces whose longest edge exceeds long_face_factor x the median (lazy; see SurfaceDistanceOptions).
+  [[nodiscard]] const std::vector<int>& long_faces() const;
+  /// A kd-tree over the vertices (built lazily on first use after construction or update()).
+  [[nodiscard]] const PointIndex& vertex_index() const;
 
  private:
-  void rebuild_geometry();
-  [[nodiscard]] Hit solve(const Vec3& p, int start_vertex, bool start_is_nearest) const;
+  struct Accel;  // the triangle hierarchy and the lazy caches (closest_point.cpp)
+  struct AccelDeleter {
+    void operator()(Accel* a) const;
+  };
+
+  void refit_geometry();
+  void solve(const Vec3& p, int hint_vertex, int hint_face, bool want_nearest, Hit& hit) const;
   [[nodiscard]] Vec3 pseudonormal(int face, const Vec3& barycentric) const;
-  /// True when the star (non-long faces) of v provably lies farther than `limit` from p: the distance
-  /// from p to the star's cylinder exceeds it.
-  [[nodiscard]] bool star_farther_than(const Vec3& p, int v, double limit) const;
+  [[nodiscard]] Vec3 vertex_pseudonormal(int v) const;
 
   std::vector<Vec3> positions_;
   std::vector<Triangle> faces_;
   MeshTopology topology_;
   SurfaceDistanceOptions options_;
-  PointIndex index_;
-  std::vector<Vec3> face_normals_, vertex_normals_;
-  std::vector<double> face_longest_edge_;    ///< #F
-  /// A cylinder around a vertex containing its 1-ring (its non-long faces): axis = its pseudonormal (x when
-  /// that is zero), half-height along the axis and radius across it, mm.
-  struct Star {
-    Vec3 axis = Vec3::UnitX();
-    double height = 0.0, radius = 0.0;
-  };
-  std::vector<Star> stars_;  ///< #V
-  std::vector<char> is_long_face_;           ///< #F
-  std::vector<int> long_faces_;
-  double longest_edge_ = 0.0, allowance_ = 0.0;
+  std::vector<Vec3> face_normals_;
+  std::unique_ptr<Accel, AccelDeleter> accel_;
 };
 
 }  // namespace crownlink
