@@ -89,6 +89,9 @@ App::App(AppOptions options) {
   state_.options = std::move(options);
   state_.export_dir = state_.options.export_dir;
   load_recent();
+  RecoveryOptions ro;
+  ro.enabled = state_.options.screenshot.empty();  // scripted screenshots neither autosave nor ask
+  recovery_.start(worker_, ro);
 }
 
 App::~App() { shutdown(); }
@@ -313,6 +316,7 @@ int App::run() {
     if (glfwWindowShouldClose(window_)) break;
   }
   // Queued jobs are dropped when the worker is destroyed; a running one is finished first.
+  recovery_.clean_exit();  // a clean quit leaves no recovery file behind
   write_status_file();
   write_stats_file();
   shutdown();
@@ -342,6 +346,7 @@ void App::frame() {
   state_.stats.add(ms, state_.dragging, state_.orbiting || state_.panning);
 
   sync_snapshot();
+  for (auto& m : recovery_.take_messages()) state_.toasts.push_back(std::move(m));
 
   ImGui_ImplOpenGL3_NewFrame();
   ImGui_ImplGlfw_NewFrame();
@@ -510,6 +515,11 @@ void App::handle_key(int key, bool ctrl, bool shift) {
   auto pressed = [key](int k) { return key == k; };
   const DesignSnapshot& d = *state_.design;
   if (pressed(GLFW_KEY_F1)) state_.show_help = true;
+  if (recovery_.offer_open()) {  // the restore dialog: Enter restores, Esc discards
+    if (pressed(GLFW_KEY_ENTER) || pressed(GLFW_KEY_KP_ENTER)) apply_recovery(RecoveryChoice::Restore);
+    if (pressed(GLFW_KEY_ESCAPE)) apply_recovery(RecoveryChoice::Discard);
+    return;
+  }
   if (!state_.modal_errors.empty()) {  // Enter or Esc dismisses the error on screen
     if (pressed(GLFW_KEY_ENTER) || pressed(GLFW_KEY_KP_ENTER) || pressed(GLFW_KEY_ESCAPE)) state_.modal_errors.pop_front();
     return;
@@ -931,6 +941,17 @@ void App::export_design(const std::string& dir) {
 
 void App::request_screenshot(const std::string& path) { pending_screenshot_ = path; }
 
+void App::apply_recovery(RecoveryChoice choice) {
+  if (choice == RecoveryChoice::Restore) {
+    recovery_.restore();
+    state_.session_path.clear();  // never saved by the user: Ctrl+S asks where
+    state_.tool = Tool::Navigate;
+    state_.last_exports.clear();
+  } else if (choice == RecoveryChoice::Discard) {
+    recovery_.discard();
+  }
+}
+
 void App::auto_landmarks() {
   worker_.submit("auto landmarks", [](DesignSession& s) { s.auto_landmarks(); }, false, true);
   if (state_.tool == Tool::PickLandmark) state_.tool = Tool::Navigate;
@@ -1008,9 +1029,12 @@ void App::write_status_file() {
   if (state_.options.status_file.empty()) return;
   const bool b = busy();
   const DesignSnapshot& d = *state_.design;
-  if (d.serial == state_.last_status_serial && b == state_.last_status_busy) return;
+  const bool offer = recovery_.offer_open();
+  if (d.serial == state_.last_status_serial && b == state_.last_status_busy && offer == last_status_offer_) return;
   state_.last_status_serial = d.serial;
   state_.last_status_busy = b;
+  last_status_offer_ = offer;
+  const auto rb = recovery_.restore_button();
   std::ostringstream s;
   s << "busy=" << (b ? 1 : 0) << " serial=" << d.serial << " revision=" << d.revision << " tooth=" << d.has_tooth
     << " landmarks=" << d.has_landmarks << " frame=" << d.has_frame << " abutment=" << d.has_abutment
@@ -1019,7 +1043,9 @@ void App::write_status_file() {
     << " view=" << state_.view_x << "," << state_.view_y << "," << state_.view_w << "," << state_.view_h
     << " drag_at=" << state_.drag_anchor.x << "," << state_.drag_anchor.y << "," << state_.drag_anchor.z
     << " drag_to=" << state_.drag_anchor.x + state_.drag_offset.x << "," << state_.drag_anchor.y + state_.drag_offset.y
-    << "," << state_.drag_anchor.z + state_.drag_offset.z << "\n";
+    << "," << state_.drag_anchor.z + state_.drag_offset.z << " recovery=" << offer
+    << " autosaved=" << recovery_.autosaved_revision() << " restore_button=" << rb[0] << "," << rb[1] << ","
+    << rb[2] << "," << rb[3] << "\n";
   try {
     write_file_atomically(state_.options.status_file, s.str());
   } catch (const std::exception&) {

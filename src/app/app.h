@@ -4,6 +4,7 @@
 /// All UI state lives in AppState, owned by App (no globals); the design lives in the SessionWorker's
 /// DesignSession and reaches the UI as snapshots.
 #include "app_options.h"
+#include "recovery.h"
 #include "session_worker.h"
 
 #include <crownlink/viewer/camera.h>
@@ -160,6 +161,7 @@ class App {
   void layout();
   void write_status_file();
   void write_stats_file();
+  void apply_recovery(RecoveryChoice choice);  ///< the restore dialog's answer (recovery.h)
 
   // Actions (submitted to the worker).
   void open_tooth(const std::string& path);
@@ -192,6 +194,7 @@ class App {
   [[nodiscard]] bool busy() const;
 
   AppState state_;
+  Recovery recovery_;  // before worker_: the worker's autosave hook uses it until the worker joins
   SessionWorker worker_;
   viewer::Camera camera_;
   std::unique_ptr<viewer::Renderer> renderer_;
@@ -202,6 +205,7 @@ class App {
   std::string pending_screenshot_;   ///< written at the end of this frame
   int screenshot_frames_left_ = -1;  ///< --screenshot: frames to render after the design is done
   int exit_code_ = 0;
+  bool last_status_offer_ = false;
 };
 
 }  // namespace crownlink::app

@@ -864,6 +864,9 @@ void App::draw_figure_legend() {
 }
 
 void App::draw_modals() {
+  // After a crash or kill: restore the autosaved design? (recovery.h)
+  apply_recovery(recovery_.draw_dialog());
+
   // Errors, one at a time.
   if (!state_.modal_errors.empty() && !ImGui::IsPopupOpen("Problem")) ImGui::OpenPopup("Problem");
   ImGui::SetNextWindowSizeConstraints(ImVec2(360, 0), ImVec2(720, 600));

@@ -124,6 +124,11 @@ double SessionWorker::last_drag_update_ms() const {
   return last_drag_ms_;
 }
 
+void SessionWorker::set_after_job(AfterJob hook) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  after_job_ = std::move(hook);
+}
+
 long long SessionWorker::drag_updates_done() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return drag_done_;
@@ -183,6 +188,20 @@ void SessionWorker::run() {
         while (session_.history_position() > position_before && session_.can_undo()) session_.undo();
       } catch (const std::exception& e) {
         error = std::string("undoing the cancelled job failed: ") + e.what();
+      }
+    }
+    AfterJob after;
+    bool more_queued = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      after = after_job_;
+      more_queued = !queue_.empty();
+    }
+    if (after) {
+      try {
+        after(session_, more_queued);
+      } catch (const std::exception& e) {
+        if (error.empty()) error = e.what();
       }
     }
     try {

@@ -99,6 +99,10 @@ class SessionWorker {
   std::vector<JobError> take_errors();
   /// Milliseconds of the last completed drag update (engine time, worker thread).
   [[nodiscard]] double last_drag_update_ms() const;
+  /// Called on the worker thread after every job, before its snapshot is published, with the session
+  /// and whether more jobs are queued (the GUI's autosave, src/app/recovery.h). Set it before submitting.
+  using AfterJob = std::function<void(const DesignSession&, bool more_queued)>;
+  void set_after_job(AfterJob hook);
   /// Number of drag updates computed and skipped (coalesced) since start.
   [[nodiscard]] long long drag_updates_done() const;
   [[nodiscard]] long long drag_updates_coalesced() const;
@@ -128,6 +132,7 @@ class SessionWorker {
   bool stop_ = false;
   std::shared_ptr<const DesignSnapshot> snapshot_;
   std::vector<JobError> errors_;
+  AfterJob after_job_;
   double last_drag_ms_ = 0.0;
   long long drag_done_ = 0, drag_coalesced_ = 0;
   long long serial_ = 0, topology_serial_ = 0;
