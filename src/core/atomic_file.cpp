@@ -47,7 +47,7 @@ void write_file_atomically(const std::string& path, std::string_view contents) {
   const std::string tmp = (dir / tmp_name).string();
 
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) throw IoError("cannot write " + path + ": " + os_reason());
+  if (fd < 0) throw IoError("cannot write " + path + ": " + os_reason() + " (the previous file, if any, is unchanged)");
   if (!write_all(fd, contents) || ::fsync(fd) != 0) {
     const std::string reason = os_reason();
     ::close(fd);

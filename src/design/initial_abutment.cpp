@@ -14,7 +14,8 @@ AbutmentScale abutment_scale(const LocalBox& box, double d_axial, double d_occlu
     if (!(l[a] > d[a])) {
       std::ostringstream msg;
       msg << "the tooth's box is " << l[a] << " mm along " << "XYZ"[a] << ", not more than "
-          << (a == 2 ? "d_occlusion" : "d_axial") << " = " << d[a] << " mm: the abutment would vanish";
+          << (a == 2 ? "d_occlusion" : "d_axial") << " = " << d[a] << " mm: the abutment would vanish; choose "
+          << (a == 2 ? "d_occlusion" : "d_axial") << " below " << l[a] << " mm (or check the landmarks)";
       throw InputError(msg.str());
     }
     s.paper[a] = (l[a] - d[a]) / l[a];  // Eq. 3.1
