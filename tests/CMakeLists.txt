@@ -32,6 +32,25 @@ foreach(script ${CROWNLINK_E2E_TESTS})
     TIMEOUT 600 SKIP_RETURN_CODE 77)
 endforeach()
 
+# Fuzz inputs replayed in every run (docs/reliability.md): the seeds (tests/fuzz/corpus/<name>/) and every
+# input that once failed (tests/fuzz/regressions/<name>/) go once through the fuzz target's
+# LLVMFuzzerTestOneInput. Normally a plain main() (fuzz/replay_main.cpp) drives the same source file, so
+# gcc builds replay them too; in the libFuzzer tree the fuzzers themselves replay (-runs=0).
+set(CROWNLINK_FUZZ_NAMES stl ply obj json design_inputs session)
+foreach(name ${CROWNLINK_FUZZ_NAMES})
+  set(inputs ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${name})
+  if(CROWNLINK_BUILD_FUZZ)
+    add_test(NAME fuzz_replay.${name} COMMAND fuzz_${name} -runs=0 ${inputs})
+  else()
+    add_executable(crownlink-replay-${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_${name}.cpp
+                   ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/replay_main.cpp)
+    target_link_libraries(crownlink-replay-${name} PRIVATE crownlink_core)
+    target_compile_options(crownlink-replay-${name} PRIVATE ${CROWNLINK_WARNINGS})
+    add_test(NAME fuzz_replay.${name} COMMAND crownlink-replay-${name} ${inputs})
+  endif()
+  set_tests_properties(fuzz_replay.${name} PROPERTIES TIMEOUT 300)
+endforeach()
+
 if(CROWNLINK_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench)
   file(GLOB CROWNLINK_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
   if(CROWNLINK_BENCH_SOURCES)
