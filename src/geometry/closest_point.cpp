@@ -365,42 +365,45 @@ void SurfaceDistance::refit_geometry() {
   Accel& a = *accel_;
   a.invalidate();
   const int nf = static_cast<int>(faces_.size());
-  // Per triangle (leaf order): corners, unit normal and the cylinder around its plane.
-  for (int s = 0; s < nf; ++s) {
-    const int f = a.slot_face[static_cast<size_t>(s)];
-    const Triangle& t = faces_[static_cast<size_t>(f)];
-    const Vec3& x0 = positions_[t[0]];
-    const Vec3& x1 = positions_[t[1]];
-    const Vec3& x2 = positions_[t[2]];
-    double* c = &a.corners[9 * static_cast<size_t>(s)];
-    for (int k = 0; k < 3; ++k) {
-      c[k] = x0[k];
-      c[3 + k] = x1[k];
-      c[6 + k] = x2[k];
+  // Per triangle (leaf order): corners, unit normal and the cylinder around its plane (independent: on
+  // both cores for a large mesh).
+  parallel_chunks(nf, 0, [&](int begin, int end) {
+    for (int s = begin; s < end; ++s) {
+      const int f = a.slot_face[static_cast<size_t>(s)];
+      const Triangle& t = faces_[static_cast<size_t>(f)];
+      const Vec3& x0 = positions_[t[0]];
+      const Vec3& x1 = positions_[t[1]];
+      const Vec3& x2 = positions_[t[2]];
+      double* c = &a.corners[9 * static_cast<size_t>(s)];
+      for (int k = 0; k < 3; ++k) {
+        c[k] = x0[k];
+        c[3 + k] = x1[k];
+        c[6 + k] = x2[k];
+      }
+      const Vec3 n = (x1 - x0).cross(x2 - x0);
+      const double len = n.norm();
+      const Vec3 unit = len > 0.0 ? Vec3(n / len) : Vec3::Zero();
+      face_normals_[static_cast<size_t>(f)] = unit;
+      const Vec3 axis = len > 0.0 ? unit : Vec3::UnitX();  // any unit axis gives a valid cylinder
+      const Vec3 centre = (x0 + x1 + x2) / 3.0;
+      double tau = 0.0, rho2 = 0.0;
+      for (const Vec3* x : {&x0, &x1, &x2}) {
+        const Vec3 e = *x - centre;
+        const double z = e.dot(axis);
+        tau = std::max(tau, std::abs(z));
+        rho2 = std::max(rho2, e.squaredNorm() - z * z);
+      }
+      // A hair of slack against rounding, relative to the size and to the coordinates' magnitude.
+      const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
+      TriBound& b = a.bounds[static_cast<size_t>(s)];
+      for (int k = 0; k < 3; ++k) {
+        b.c[k] = centre[k];
+        b.n[k] = axis[k];
+      }
+      b.tau = tau * (1.0 + 1e-9) + pad;
+      b.rho = std::sqrt(std::max(rho2, 0.0)) * (1.0 + 1e-9) + pad;
     }
-    const Vec3 n = (x1 - x0).cross(x2 - x0);
-    const double len = n.norm();
-    const Vec3 unit = len > 0.0 ? Vec3(n / len) : Vec3::Zero();
-    face_normals_[static_cast<size_t>(f)] = unit;
-    const Vec3 axis = len > 0.0 ? unit : Vec3::UnitX();  // any unit axis gives a valid cylinder
-    const Vec3 centre = (x0 + x1 + x2) / 3.0;
-    double tau = 0.0, rho2 = 0.0;
-    for (const Vec3* x : {&x0, &x1, &x2}) {
-      const Vec3 e = *x - centre;
-      const double z = e.dot(axis);
-      tau = std::max(tau, std::abs(z));
-      rho2 = std::max(rho2, e.squaredNorm() - z * z);
-    }
-    // A hair of slack against rounding, relative to the size and to the coordinates' magnitude.
-    const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
-    TriBound& b = a.bounds[static_cast<size_t>(s)];
-    for (int k = 0; k < 3; ++k) {
-      b.c[k] = centre[k];
-      b.n[k] = axis[k];
-    }
-    b.tau = tau * (1.0 + 1e-9) + pad;
-    b.rho = std::sqrt(std::max(rho2, 0.0)) * (1.0 + 1e-9) + pad;
-  }
+  });
   // Boxes and cylinders bottom-up (children follow their parent in preorder). A leaf's cylinder is fitted
   // to its corners (axis = its area-weighted normal); an internal node's holds its children's cylinders:
   // a point c_i + a n_i + b u (|a| <= tau_i, b <= rho_i, u a unit vector normal to n_i) of child i has
@@ -712,10 +715,11 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
     }
   };
 
-  // 1. Seeds: an achieved distance from the hints, so that the traversal prunes from the start.
+  // 1. Seeds: an achieved distance from the hints, so that the traversal prunes from the start. The hint
+  // face (a warm start: usually the answer or next to it) alone when given, else the hint vertex's faces.
   if (hint_face >= 0) test_slot(a.face_slot[static_cast<size_t>(hint_face)]);
-  if (hint_vertex >= 0) {
-    if (want_nearest) offer_vertex(hint_vertex, positions_[static_cast<size_t>(hint_vertex)]);
+  if (want_nearest && hint_vertex >= 0) offer_vertex(hint_vertex, positions_[static_cast<size_t>(hint_vertex)]);
+  if (hint_vertex >= 0 && hint_face < 0) {
     for (int f : topology_.vertex_faces(hint_vertex)) test_slot(a.face_slot[static_cast<size_t>(f)]);
   }
 
