@@ -358,6 +358,7 @@ void App::frame() {
   ImGui::Render();
 
   render_scene();
+  clear_panel_backgrounds();
   ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
 
   // --screenshot: once the design is done and on screen, render a few more frames, then save.
@@ -392,6 +393,32 @@ void App::frame() {
   }
   glfwSwapBuffers(window_);
   write_status_file();
+}
+
+void App::clear_panel_backgrounds() {
+  // The docked panels (workflow, thickness, status bar) are drawn without a window background; their
+  // area, everything around the 3D view below the menu bar, is cleared here instead. A scissored clear
+  // is a memset even on a software rasterizer, where ImGui's textured, blended background quads over a
+  // third of the window cost several milliseconds per frame.
+  if (state_.options.view_only) return;
+  int fw = 0, fh = 0;
+  glfwGetFramebufferSize(window_, &fw, &fh);
+  const ImVec4 bg = ImGui::GetStyle().Colors[ImGuiCol_WindowBg];
+  const int view_top = fh - state_.view_y;                 // GL coordinates (origin bottom-left)
+  const int view_bottom = fh - (state_.view_y + state_.view_h);
+  const int rects[3][4] = {
+      {0, 0, state_.view_x, view_top},                                               // left panel
+      {state_.view_x + state_.view_w, 0, fw - state_.view_x - state_.view_w, view_top}, // right panel
+      {state_.view_x, 0, state_.view_w, view_bottom},                                // status bar
+  };
+  glEnable(GL_SCISSOR_TEST);
+  glClearColor(bg.x, bg.y, bg.z, 1.0f);
+  for (const auto& r : rects) {
+    if (r[2] <= 0 || r[3] <= 0) continue;
+    glScissor(r[0], r[1], r[2], r[3]);
+    glClear(GL_COLOR_BUFFER_BIT);
+  }
+  glDisable(GL_SCISSOR_TEST);
 }
 
 void App::sync_snapshot() {
@@ -953,7 +980,7 @@ void App::apply_recovery(RecoveryChoice choice) {
 }
 
 void App::auto_landmarks() {
-  worker_.submit("auto landmarks", [](DesignSession& s) { s.auto_landmarks(); }, false, true);
+  worker_.submit("auto landmarks", [](DesignSession& s) { s.auto_landmarks(); }, false, true, true);
   if (state_.tool == Tool::PickLandmark) state_.tool = Tool::Navigate;
 }
 

@@ -151,6 +151,8 @@ class App {
   void handle_shortcuts();
   void handle_key(int key, bool ctrl, bool shift);
   void render_scene();
+  /// Clears the docked panels' area (they are drawn without a window background: cheaper; see .cpp).
+  void clear_panel_backgrounds();
   void draw_ui();
   void draw_menu();
   void draw_workflow_panel();

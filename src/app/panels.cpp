@@ -259,9 +259,11 @@ void App::draw_workflow_panel() {
   const float status_h = ImGui::GetFrameHeight() + 6.0f * s;
   ImGui::SetNextWindowPos(ImVec2(0, top), ImGuiCond_Always);
   ImGui::SetNextWindowSize(ImVec2(340.0f * s, io.DisplaySize.y - top - status_h), ImGuiCond_Always);
+  ImGui::PushStyleColor(ImGuiCol_WindowBg, IM_COL32(0, 0, 0, 0));  // background cleared by the app (frame())
   ImGui::Begin("Workflow", nullptr,
                ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
                    ImGuiWindowFlags_NoBringToFrontOnFocus);
+  ImGui::PopStyleColor();
 
   // Once the abutment exists the first steps fold away (the technician can reopen them).
   const bool fold = state_.fold_early_steps;
@@ -499,9 +501,11 @@ void App::draw_thickness_panel() {
   const float w = 380.0f * s;
   ImGui::SetNextWindowPos(ImVec2(io.DisplaySize.x - w, top), ImGuiCond_Always);
   ImGui::SetNextWindowSize(ImVec2(w, io.DisplaySize.y - top - status_h), ImGuiCond_Always);
+  ImGui::PushStyleColor(ImGuiCol_WindowBg, IM_COL32(0, 0, 0, 0));  // background cleared by the app (frame())
   ImGui::Begin("Thickness", nullptr,
                ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
                    ImGuiWindowFlags_NoBringToFrontOnFocus);
+  ImGui::PopStyleColor();
   int mode = static_cast<int>(state_.view.color);
   ImGui::Text("Colour:");
   ImGui::SameLine();
@@ -674,9 +678,11 @@ void App::draw_status_bar() {
   ImGui::SetNextWindowPos(ImVec2(0, io.DisplaySize.y - h), ImGuiCond_Always);
   ImGui::SetNextWindowSize(ImVec2(io.DisplaySize.x, h), ImGuiCond_Always);
   ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(8.0f, 3.0f));
+  ImGui::PushStyleColor(ImGuiCol_WindowBg, IM_COL32(0, 0, 0, 0));  // background cleared by the app (frame())
   ImGui::Begin("##status", nullptr,
                ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoSavedSettings |
                    ImGuiWindowFlags_NoBringToFrontOnFocus);
+  ImGui::PopStyleColor();
   const char* tool = state_.tool == Tool::Design ? "Drag tool" : state_.tool == Tool::PickLandmark ? "Picking" : "Navigate";
   ImGui::Text("%s", tool);
   ImGui::SameLine();
