@@ -671,11 +671,29 @@ void SurfaceDistance::closest_all(std::span<const Vec3> points, std::vector<Surf
   check_hints(query.hint_faces, static_cast<int>(faces_.size()), "hint faces");
   check_finite(points, "SurfaceDistance::closest_all");
   out.resize(n);
+  auto hint_vertex = [&](size_t i) { return query.hint_vertices.empty() ? -1 : query.hint_vertices[i]; };
+  auto hint_face = [&](size_t i) { return query.hint_faces.empty() ? -1 : query.hint_faces[i]; };
+
+  // Visit the queries in the tree's leaf order of their seeds (a counting sort): consecutive queries then
+  // walk the same nodes and triangles, which stay in cache (about half the cost of a query is cache misses
+  // otherwise).
+  const Accel& a = *accel_;
+  const size_t nf = faces_.size();
+  std::vector<int> order(n), start(nf + 1, 0), key(n);
+  for (size_t i = 0; i < n; ++i) {
+    int f = hint_face(i);
+    const int v = hint_vertex(i);
+    if (f < 0 && v >= 0 && !topology_.vertex_faces(v).empty()) f = topology_.vertex_faces(v)[0];
+    key[i] = f >= 0 ? a.face_slot[static_cast<size_t>(f)] : 0;
+    ++start[static_cast<size_t>(key[i]) + 1];
+  }
+  for (size_t s = 0; s < nf; ++s) start[s + 1] += start[s];
+  for (size_t i = 0; i < n; ++i) order[static_cast<size_t>(start[static_cast<size_t>(key[i])]++)] = static_cast<int>(i);
+
   parallel_chunks(static_cast<int>(n), query.max_threads, [&](int begin, int end) {
-    for (int i = begin; i < end; ++i) {
-      const int hv = query.hint_vertices.empty() ? -1 : query.hint_vertices[static_cast<size_t>(i)];
-      const int hf = query.hint_faces.empty() ? -1 : query.hint_faces[static_cast<size_t>(i)];
-      solve(points[static_cast<size_t>(i)], hv, hf, query.nearest_vertex, out[static_cast<size_t>(i)]);
+    for (int k = begin; k < end; ++k) {
+      const size_t i = static_cast<size_t>(order[static_cast<size_t>(k)]);
+      solve(points[i], hint_vertex(i), hint_face(i), query.nearest_vertex, out[i]);
     }
   });
 }
