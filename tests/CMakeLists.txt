@@ -28,7 +28,9 @@ foreach(script ${CROWNLINK_E2E_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME e2e.${name} COMMAND bash ${script})
   set_tests_properties(e2e.${name} PROPERTIES
-    ENVIRONMENT "CROWNLINK_BUILD_DIR=${CMAKE_BINARY_DIR};CROWNLINK_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+    # XDG_STATE_HOME: a GUI test that sets no CROWNLINK_STATE_DIR of its own still keeps its recovery
+    # files (src/app/recovery.h) out of the user's home.
+    ENVIRONMENT "CROWNLINK_BUILD_DIR=${CMAKE_BINARY_DIR};CROWNLINK_SOURCE_DIR=${CMAKE_SOURCE_DIR};XDG_STATE_HOME=${CMAKE_BINARY_DIR}/e2e-state/${name}"
     TIMEOUT 600 SKIP_RETURN_CODE 77)
 endforeach()
 

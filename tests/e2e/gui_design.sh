@@ -49,6 +49,7 @@ done
 sleep 0.5
 export LIBGL_ALWAYS_SOFTWARE=1
 export XDG_CONFIG_HOME="$work/config"
+export CROWNLINK_STATE_DIR="$work/state"   # autosave/recovery files of this run only (src/app/recovery.h)
 
 status="$work/status.txt"
 out="$work/export"
