@@ -558,7 +558,12 @@ void App::handle_key(int key, bool ctrl, bool shift) {
   }
   if (ctrl && pressed(GLFW_KEY_Z) && !shift) undo();
   if ((ctrl && shift && pressed(GLFW_KEY_Z)) || (ctrl && pressed(GLFW_KEY_Y))) redo();
-  if (ctrl && pressed(GLFW_KEY_O)) {
+  if (ctrl && shift && pressed(GLFW_KEY_O)) {
+    state_.browser.purpose = static_cast<int>(DialogPurpose::OpenSession);
+    state_.browser.set_pinned("", {});
+    state_.browser.open("Open session", viewer::FileBrowser::Mode::OpenFile, {".json"},
+                        state_.session_path.empty() ? fs::current_path() : fs::path(state_.session_path).parent_path());
+  } else if (ctrl && pressed(GLFW_KEY_O)) {
     state_.browser.purpose = static_cast<int>(DialogPurpose::OpenTooth);
     std::vector<fs::path> pinned;
     std::error_code ec;
@@ -1057,10 +1062,6 @@ void App::write_status_file() {
   const bool b = busy();
   const DesignSnapshot& d = *state_.design;
   const bool offer = recovery_.offer_open();
-  if (d.serial == state_.last_status_serial && b == state_.last_status_busy && offer == last_status_offer_) return;
-  state_.last_status_serial = d.serial;
-  state_.last_status_busy = b;
-  last_status_offer_ = offer;
   const auto rb = recovery_.restore_button();
   std::ostringstream s;
   s << "busy=" << (b ? 1 : 0) << " serial=" << d.serial << " revision=" << d.revision << " tooth=" << d.has_tooth
@@ -1072,7 +1073,12 @@ void App::write_status_file() {
     << " drag_to=" << state_.drag_anchor.x + state_.drag_offset.x << "," << state_.drag_anchor.y + state_.drag_offset.y
     << "," << state_.drag_anchor.z + state_.drag_offset.z << " recovery=" << offer
     << " autosaved=" << recovery_.autosaved_revision() << " restore_button=" << rb[0] << "," << rb[1] << ","
-    << rb[2] << "," << rb[3] << "\n";
+    << rb[2] << "," << rb[3] << " scale=" << state_.ui_scale << " vertices=" << d.crown_positions.size()
+    << " quit_confirm=" << (state_.quit_confirm_open ? 1 : 0) << " dialog=" << (state_.browser.is_open() ? state_.browser.purpose : 0)
+    << " cancelling=" << (worker_.cancelling() ? 1 : 0) << " flipped=" << d.frame_z_flipped << "\n";
+  // Rewritten only when something in it changed (the line is cheap to build, the atomic write is not).
+  if (s.str() == state_.last_status_line) return;
+  state_.last_status_line = s.str();
   try {
     write_file_atomically(state_.options.status_file, s.str());
   } catch (const std::exception&) {

@@ -120,8 +120,7 @@ struct AppState {
   std::chrono::steady_clock::time_point last_frame;
   bool camera_fitted = false;
   bool fold_early_steps = false;  ///< fold steps 1-3 in the next frame (the abutment just appeared)
-  long long last_status_serial = -1;
-  bool last_status_busy = true;
+  std::string last_status_line;  ///< what --status-file holds now
   int export_count = 0;       ///< exports submitted
   int screenshot_count = 0;
 };

@@ -163,7 +163,7 @@ void App::draw_menu() {
       ImGui::EndMenu();
     }
     ImGui::Separator();
-    if (ImGui::MenuItem("Open session...")) {
+    if (ImGui::MenuItem("Open session...", "Ctrl+Shift+O")) {
       state_.browser.set_pinned("", {});
       state_.browser.purpose = static_cast<int>(DialogPurpose::OpenSession);
       state_.browser.open("Open session", viewer::FileBrowser::Mode::OpenFile, {".json"}, fs::current_path());
@@ -948,6 +948,7 @@ void App::draw_modals() {
         {"Ctrl+Z", "undo"},
         {"Ctrl+Shift+Z, Ctrl+Y", "redo"},
         {"Ctrl+O / Ctrl+S", "open tooth / save session"},
+        {"Ctrl+Shift+O", "open session"},
         {"Ctrl+E", "export (to --export-dir or a chosen folder)"},
         {"F12", "screenshot"},
         {"Ctrl+Q", "quit (asks when there are unsaved changes)"},

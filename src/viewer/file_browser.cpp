@@ -145,6 +145,8 @@ std::optional<fs::path> FileBrowser::draw() {
     if (!enter.empty()) change_dir(enter);
 
     ImGui::SetNextItemWidth(-160);
+    // The name field has the keyboard when the dialog appears: type a name or a path, Enter.
+    if (ImGui::IsWindowAppearing()) ImGui::SetKeyboardFocusHere();
     const char* name_label = mode_ == Mode::SelectFolder ? "folder" : "file";
     const bool entered = ImGui::InputText(name_label, &name_, ImGuiInputTextFlags_EnterReturnsTrue);
     ImGui::SameLine();

@@ -15,7 +15,8 @@ xvfb_start() {
   local work=$1 screen=${2:-1400x900x24} n
   for n in $(seq 91 140); do
     [ -e "/tmp/.X$n-lock" ] && continue
-    Xvfb ":$n" -screen 0 "$screen" -nolisten tcp >"$work/xvfb.log" 2>&1 &
+    # -noreset: root window properties (e.g. RESOURCE_MANAGER for HiDPI) survive the clients that set them
+    Xvfb ":$n" -screen 0 "$screen" -nolisten tcp -noreset >"$work/xvfb.log" 2>&1 &
     xvfb_pid=$!
     for _ in $(seq 1 50); do
       if xdpyinfo -display ":$n" >/dev/null 2>&1 || [ -e "/tmp/.X11-unix/X$n" ]; then break; fi

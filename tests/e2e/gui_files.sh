@@ -1,0 +1,147 @@
+#!/usr/bin/env bash
+# End-to-end test of the application's file handling and window behaviour, under Xvfb with real input:
+#   1. quitting with unsaved changes asks (Ctrl+Q keeps the program running with the question on screen;
+#      Esc answers Cancel);
+#   2. the session dialogs (the ImGui file browser): Ctrl+S, a path typed into its name field, Enter ->
+#      the session file is written; Ctrl+Z changes the design; Ctrl+Shift+O, the path, Enter -> the saved
+#      design is back (landmarks, unmodified);
+#   3. cancelling an engine job: G (generate the abutment), Esc while it runs -> no abutment, the history
+#      as before;
+#   4. drag and drop: a real XDND drop of the bundled incisor onto the window (tests/e2e/xdnd_drop.c,
+#      compiled here; the drop part is skipped with a message when no C compiler or Xlib is there) -> the
+#      incisor is open;
+#   5. HiDPI: a second X server whose Xft.dpi is 192 (RESOURCE_MANAGER on the root window, as xrdb sets
+#      it) -> GLFW reports a content scale of 2, the panels are twice as wide, a screenshot is kept.
+# Checked through --status-file and the files written; screenshots of the quit question and of the HiDPI
+# window are left in the work folder (GUI_TEST_KEEP=1) for a look.
+#
+# Env: CROWNLINK_BUILD_DIR, CROWNLINK_SOURCE_DIR (set by ctest); GUI_TEST_KEEP=1 keeps the work folder.
+# Exit 77 (skip) only when no X server can be started or a tool is missing.
+set -u
+
+build=$(cd "${CROWNLINK_BUILD_DIR:-build}" 2>/dev/null && pwd) || { echo "FAIL: no build folder"; exit 1; }
+src=$(cd "${CROWNLINK_SOURCE_DIR:-.}" && pwd)
+app="$build/crownlink"
+molar="$src/assets/teeth/molar-16.stl"
+incisor="$src/assets/teeth/incisor-11.stl"
+work=$(mktemp -d "${TMPDIR:-/tmp}/crownlink-gui-files.XXXXXX")
+pid=""
+# shellcheck source=lib/xvfb.sh
+. "$src/tests/e2e/lib/xvfb.sh"
+
+cleanup() {
+  [ -n "$pid" ] && kill "$pid" 2>/dev/null
+  xvfb_stop
+  if [ "${GUI_TEST_KEEP:-0}" = 1 ]; then echo "work folder kept: $work"; else rm -rf "$work"; fi
+}
+trap cleanup EXIT
+
+fail() { echo "FAIL: $*" >&2; [ -f "$work/app.log" ] && sed 's/^/  app: /' "$work/app.log" >&2; exit 1; }
+
+[ -x "$app" ] || fail "no program at $app"
+[ -f "$molar" ] && [ -f "$incisor" ] || fail "the bundled teeth are missing"
+for tool in Xvfb xdotool xprop import; do
+  command -v "$tool" >/dev/null || { echo "SKIP: $tool is not installed"; exit 77; }
+done
+xvfb_start "$work" || { echo "SKIP: no X server could be started"; exit 77; }
+
+key() { xdotool key --clearmodifiers "$@"; sleep 0.5; }
+alive() { kill -0 "$pid" 2>/dev/null; }
+status="$work/status.txt"
+cd "$work" || fail "no work folder"
+
+"$app" "$molar" --status-file "$status" --size 1280x800 >"$work/app.log" 2>&1 &
+pid=$!
+wait_status 120 busy=0 tooth=1
+wid=$(find_window '^CrownLink$')
+[ -n "$wid" ] || fail "no CrownLink window appeared"
+xdotool windowfocus "$wid" 2>/dev/null
+IFS=, read -r vx vy vw vh <<<"$(status_value view)"
+xdotool mousemove "$((vx + vw - 30))" "$((vy + 30))"; sleep 0.3
+
+# ---- 1. quitting with unsaved changes asks -------------------------------------------------------------
+key a
+wait_status 120 busy=0 landmarks=1 modified=1
+key ctrl+q
+wait_status 10 quit_confirm=1
+sleep 1
+alive || fail "Ctrl+Q with unsaved changes quit without asking"
+import -window root "$work/quit-question.png" 2>/dev/null
+key Escape
+wait_status 10 quit_confirm=0
+sleep 0.5
+alive || fail "Cancel in the quit question quit"
+echo "ok: quitting with unsaved changes asks; Cancel keeps the program"
+
+# ---- 2. save and open a session through the file browser -----------------------------------------------
+session="$work/saved.session.json"
+key ctrl+s
+wait_status 10 dialog=3   # DialogPurpose::SaveSession
+key ctrl+a
+xdotool type --delay 40 "$session"; sleep 0.3
+key Return
+for _ in $(seq 1 100); do [ -s "$session" ] && break; sleep 0.2; done
+[ -s "$session" ] || fail "the save dialog wrote no $session"
+wait_status 30 busy=0 dialog=0 modified=0
+grep -q '"format": *"crownlink-session"' "$session" || fail "$session is not a session file"
+grep -q '"landmarks": *{ *"A"' "$session" || grep -q '"A": *{' "$session" || fail "the saved session has no landmarks"
+echo "ok: Ctrl+S, typed path, Enter wrote the session ($(wc -c <"$session") bytes)"
+
+key ctrl+z
+wait_status 30 busy=0 landmarks=0 modified=1
+key ctrl+shift+o
+wait_status 10 dialog=2   # DialogPurpose::OpenSession
+key ctrl+a
+xdotool type --delay 40 "$session"; sleep 0.3
+key Return
+wait_status 60 busy=0 dialog=0 landmarks=1 frame=1 modified=0 history=1
+echo "ok: Ctrl+Shift+O, typed path, Enter reopened the saved design (landmarks back, unmodified)"
+
+# ---- 3. cancelling an engine job -----------------------------------------------------------------------
+history=$(status_value history)
+key g
+wait_status 30 busy=1
+sleep 0.5
+key Escape
+wait_status 10 cancelling=1
+wait_status 600 busy=0 cancelling=0
+[ "$(status_value abutment)" = 0 ] || fail "the abutment exists after Cancel"
+[ "$(status_value history)" = "$history" ] || fail "the history moved from $history to $(status_value history) after Cancel"
+[ "$(status_value landmarks)" = 1 ] || fail "Cancel lost the landmarks"
+grep -q "cancelled" "$work/app.log" || fail "the program did not say the job was cancelled"
+echo "ok: G then Esc: the abutment job was cancelled and the design is as it was"
+
+# ---- 4. drag and drop (XDND) ---------------------------------------------------------------------------
+if cc -O1 -o "$work/xdnd_drop" "$src/tests/e2e/xdnd_drop.c" -lX11 2>"$work/cc.log"; then
+  eval "$(xdotool getwindowgeometry --shell "$wid")"
+  "$work/xdnd_drop" "$wid" "$((X + vx + vw / 2))" "$((Y + vy + vh / 2))" "$incisor" \
+    || fail "the XDND drop was not completed"
+  incisor_vertices=9026
+  wait_status 60 busy=0 tooth=1 vertices=$incisor_vertices landmarks=0
+  echo "ok: a real XDND drop of incisor-11.stl opened it ($incisor_vertices vertices)"
+else
+  echo "SKIPPED PART: drag and drop (cannot compile xdnd_drop.c with Xlib: $(head -1 "$work/cc.log"))"
+fi
+
+key ctrl+q   # nothing unsaved since the drop: quits at once
+for _ in $(seq 1 50); do alive || break; sleep 0.2; done
+alive && fail "Ctrl+Q with nothing unsaved did not quit"
+pid=""
+xvfb_stop
+
+# ---- 5. HiDPI ------------------------------------------------------------------------------------------
+xvfb_start "$work" 2600x1700x24 || { echo "SKIP: no second X server"; exit 77; }
+xprop -root -f RESOURCE_MANAGER 8s -set RESOURCE_MANAGER "Xft.dpi:	192" || fail "cannot set Xft.dpi"
+"$app" "$molar" --status-file "$status" --size 1280x800 >"$work/app.log" 2>&1 &
+pid=$!
+rm -f "$status"
+wait_status 120 busy=0 tooth=1
+[ "$(status_value scale)" = 2 ] || fail "content scale $(status_value scale) under Xft.dpi 192, expected 2"
+IFS=, read -r vx vy vw vh <<<"$(status_value view)"
+# The workflow panel is 340 px wide at scale 1: the 3D view starts at 680 px at scale 2.
+[ "$vx" = 680 ] || fail "the 3D view starts at x=$vx, expected 680 (the panels did not scale)"
+sleep 1
+import -window root "$work/hidpi.png" 2>/dev/null
+echo "ok: Xft.dpi 192 gives content scale 2, the panels twice as wide (view at x=$vx, ${vw}x$vh)"
+kill "$pid"; pid=""
+echo "PASS: gui_files"
