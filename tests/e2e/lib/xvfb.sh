@@ -2,7 +2,8 @@
 # no other window steals the pointer), software OpenGL, and helpers to drive the program.
 #
 #   xvfb_start WORK [SCREEN]   starts Xvfb on a free display (SCREEN default 1400x900x24), exports DISPLAY,
-#                              LIBGL_ALWAYS_SOFTWARE=1 and XDG_CONFIG_HOME=WORK/config; returns 77 when no
+#                              LIBGL_ALWAYS_SOFTWARE=1, XDG_CONFIG_HOME=WORK/config and
+#                              CROWNLINK_STATE_DIR=WORK/state (no recovery offer from elsewhere); returns 77 when no
 #                              server could be started (the caller exits 77: skip)
 #   xvfb_stop                  stops it (call from the caller's EXIT trap)
 #   find_window NAME           prints the id of the visible window named NAME (waits up to 20 s)
@@ -29,6 +30,7 @@ xvfb_start() {
   sleep 0.5
   export LIBGL_ALWAYS_SOFTWARE=1
   export XDG_CONFIG_HOME="$work/config"
+  export CROWNLINK_STATE_DIR="$work/state"  # autosave/recovery files of this run only (src/app/recovery.h)
   return 0
 }
 
