@@ -105,13 +105,14 @@ void Recovery::after_job(const DesignSession& s, bool more_queued) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (stopped_ || !enabled_) return;
   if (!s.has_tooth() || s.dragging() || more_queued) return;
-  if (s.revision() == last_seen_revision_) return;
-  last_seen_revision_ = s.revision();
   std::error_code ec;
-  if (!s.modified()) {  // the design is the one last saved or opened: nothing to recover
+  if (!s.modified()) {  // just saved or opened (a save keeps the revision): nothing to recover
     fs::remove(autosave_path_, ec);
+    last_seen_revision_ = s.revision();
     return;
   }
+  if (s.revision() == last_seen_revision_) return;
+  last_seen_revision_ = s.revision();
   const auto t0 = std::chrono::steady_clock::now();
   try {
     fs::create_directories(dir_, ec);
