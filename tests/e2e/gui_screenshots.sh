@@ -14,11 +14,12 @@ app="$build/crownlink"
 tooth=${GUI_TEST_TOOTH:-"$src/assets/teeth/molar-16.stl"}
 work=$(mktemp -d "${TMPDIR:-/tmp}/crownlink-gui-shots.XXXXXX")
 pid=""
-xvfb_pid=""
+# shellcheck source=lib/xvfb.sh
+. "$src/tests/e2e/lib/xvfb.sh"
 
 cleanup() {
   [ -n "$pid" ] && kill "$pid" 2>/dev/null
-  [ -n "$xvfb_pid" ] && kill "$xvfb_pid" 2>/dev/null
+  xvfb_stop
   if [ "${GUI_TEST_KEEP:-0}" = 1 ]; then echo "work folder kept: $work"; else rm -rf "$work"; fi
 }
 trap cleanup EXIT
@@ -31,22 +32,8 @@ for tool in Xvfb xdotool convert python3; do
   command -v "$tool" >/dev/null || { echo "SKIP: $tool is not installed"; exit 77; }
 done
 
-# ---- an X server of our own (so no other window steals the pointer) ------------------------------------
-for n in $(seq 91 140); do
-  [ -e "/tmp/.X$n-lock" ] && continue
-  Xvfb ":$n" -screen 0 1400x900x24 -nolisten tcp >"$work/xvfb.log" 2>&1 &
-  xvfb_pid=$!
-  for _ in $(seq 1 50); do
-    if xdpyinfo -display ":$n" >/dev/null 2>&1 || [ -e "/tmp/.X11-unix/X$n" ]; then break; fi
-    sleep 0.1
-  done
-  if kill -0 "$xvfb_pid" 2>/dev/null; then export DISPLAY=":$n"; break; fi
-  xvfb_pid=""
-done
-[ -n "$xvfb_pid" ] || { echo "SKIP: no X server could be started"; exit 77; }
-sleep 0.5
-export LIBGL_ALWAYS_SOFTWARE=1
-export XDG_CONFIG_HOME="$work/config"
+# ---- an X server of our own (so no other window steals the pointer): tests/e2e/lib/xvfb.sh ---------------
+xvfb_start "$work" || { echo "SKIP: no X server could be started"; exit 77; }
 export CROWNLINK_STATE_DIR="$work/state"   # autosave/recovery files of this run only (src/app/recovery.h)
 
 status="$work/status.txt"
@@ -54,32 +41,9 @@ out="$work/export"
 "$app" "$tooth" --export-dir "$out" --status-file "$status" --size 1280x800 >"$work/app.log" 2>&1 &
 pid=$!
 
-# Waits until the status line matches all the given key=value words (or fails after $1 seconds).
-wait_status() {
-  local timeout=$1; shift
-  local deadline=$((SECONDS + timeout))
-  while [ $SECONDS -lt $deadline ]; do
-    kill -0 "$pid" 2>/dev/null || fail "the program exited early"
-    if [ -f "$status" ]; then
-      local line ok=1
-      line=$(cat "$status")
-      for kv in "$@"; do case " $line " in *" $kv "*) ;; *) ok=0 ;; esac; done
-      [ $ok = 1 ] && return 0
-    fi
-    sleep 0.2
-  done
-  fail "timed out waiting for [$*]; status: $(cat "$status" 2>/dev/null)"
-}
-status_value() { tr ' ' '\n' <"$status" | sed -n "s/^$1=//p"; }
-
 wait_status 120 busy=0 tooth=1
 echo "loaded: $(cat "$status")"
-wid=""
-for _ in $(seq 1 100); do
-  wid=$(xdotool search --onlyvisible --name '^CrownLink$' 2>/dev/null | head -1)
-  [ -n "$wid" ] && break
-  sleep 0.2
-done
+wid=$(find_window '^CrownLink$')
 [ -n "$wid" ] || fail "no CrownLink window appeared"
 xdotool windowfocus "$wid" 2>/dev/null
 
