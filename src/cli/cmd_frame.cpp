@@ -8,6 +8,7 @@
 #include <crownlink/core/json.h>
 #include <crownlink/frame/frame_report.h>
 #include <crownlink/mesh/mesh_io.h>
+#include <crownlink/mesh/plausibility.h>
 #include <crownlink/mesh/mesh_topology.h>
 
 #include <cmath>
@@ -100,6 +101,10 @@ int run_frame(const std::vector<std::string>& args) {
     seed_source = sidecar_path(file) + " (sidecar seeds)";
   }
   const ReadResult read = read_mesh(file);
+  PlausibilityOptions size_only;  // a frame needs no margin (closed meshes have one too); the size must be a tooth's
+  size_only.require_margin = false;
+  size_only.require_one_loop = false;
+  require_plausible_tooth(read.mesh, file, size_only);
   const MeshTopology topology(read.mesh);
   FrameReport report = seeds ? run_frame_step(read.mesh, topology, *seeds, options)
                              : run_frame_step_auto(read.mesh, topology, auto_options, options);

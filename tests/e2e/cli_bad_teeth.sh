@@ -76,6 +76,13 @@ hole_message=$(grep -o 'the surface has 2 boundary loops: the margin (the longes
 [[ -n "$hole_message" ]] || fail "the hole in hole.stl was not reported"
 expect_refused "$WORK/hole.stl" "$WORK/hole.stl: $hole_message; CrownLink needs one boundary loop, the margin: fill the holes in the scan software and load it again"
 
+# The frame verb checks the size too (a frame needs no margin, so the closed cube passes there).
+"$CLI" frame "$WORK/inches.stl" --auto >"$WORK/stdout" 2>"$WORK/stderr"
+rc=$?
+[[ $rc -eq 2 ]] || fail "frame inches.stl exited $rc (expected 2)"
+[[ "$(cat "$WORK/stderr")" == "crownlink-cli frame: $WORK/inches.stl: the model is 0.653 units across (bounding box 0.431 x 0.393 x 0.294), but one tooth in millimetres is 4 to 40 mm across: it looks like inches; scale it by 25.4 (to 16.6 mm) and load it again" ]] ||
+  fail "frame inches.stl said: $(cat "$WORK/stderr")"
+
 # Flipped orientation: repaired on reading and said so; the plausibility check then passes.
 "$CLI" info "$WORK/flipped.stl" >"$WORK/info" 2>&1 || fail "info flipped.stl failed: $(cat "$WORK/info")"
 grep -qF -- "- $WORK/flipped.stl: the open mesh faced inward" "$WORK/info" ||
