@@ -188,17 +188,26 @@ CrownThicknessMeter::CrownThicknessMeter(std::span<const Vec3> abutment_vertices
   for (size_t i = 0; i < identity_.size(); ++i) identity_[i] = static_cast<int>(i);
 }
 
+namespace {
+
+void check_crown_size(std::span<const Vec3> crown_vertices, size_t n) {
+  if (crown_vertices.size() != n)
+    throw InputError("CrownThicknessMeter: " + std::to_string(crown_vertices.size()) + " crown vertices for " +
+                     std::to_string(n) + " abutment vertices");
+}
+
+}  // namespace
+
 const ThicknessField& CrownThicknessMeter::measure(std::span<const Vec3> crown_vertices,
                                                    std::span<const Vec3> abutment_vertices) {
+  check_crown_size(crown_vertices, identity_.size());  // before the refit: a bad call changes nothing
   surface_.refit(abutment_vertices);  // throws InputError on a size mismatch or a non-finite coordinate
   return measure(crown_vertices);
 }
 
 const ThicknessField& CrownThicknessMeter::measure(std::span<const Vec3> crown_vertices) {
   const size_t n = identity_.size();
-  if (crown_vertices.size() != n)
-    throw InputError("CrownThicknessMeter: " + std::to_string(crown_vertices.size()) + " crown vertices for " +
-                     std::to_string(n) + " abutment vertices");
+  check_crown_size(crown_vertices, n);
   ClosestQuery q;
   q.hint_vertices = identity_;
   const bool warm = options_.warm_start && previous_faces_.size() == n;

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <numeric>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <utility>
 
@@ -215,7 +216,11 @@ void parallel_chunks(int n, int max_threads, const Body& body) {
   };
   std::vector<std::thread> pool;
   pool.reserve(static_cast<size_t>(threads - 1));
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  try {
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  } catch (const std::system_error&) {
+    // No more threads available: the ones started and the calling thread share the work.
+  }
   work();  // the calling thread takes a share too
   for (std::thread& th : pool) th.join();
 }

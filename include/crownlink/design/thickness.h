@@ -71,7 +71,7 @@ void update_abutment_thickness(ThicknessField& field, const std::vector<Vec3>& a
 /// Options of a CrownThicknessMeter.
 struct CrownThicknessMeterOptions {
   /// Fill ThicknessField::closest_vertex (and SurfaceHit::nearest_vertex) with the exact nearest abutment
-  /// vertex, as crown_thickness() does; costs about 1.3-2x. When false, closest_vertex is the corner of
+  /// vertex, as crown_thickness() does; costs about 1.2x. When false, closest_vertex is the corner of
   /// the closest face with the largest barycentric weight and SurfaceHit::nearest_vertex is -1.
   bool nearest_vertex = false;
   /// Also start each crown vertex's search at its previous closest face (after the first measure()).

@@ -70,7 +70,7 @@ struct ClosestQuery {
   /// Empty, or one per point: the search first tests this face (-1 = none), e.g. the previous answer's
   /// face after the surface moved a little (a warm start).
   std::span<const int> hint_faces;
-  /// Also find SurfaceHit::nearest_vertex / nearest_vertex_distance exactly (about 1.3-2x the cost);
+  /// Also find SurfaceHit::nearest_vertex / nearest_vertex_distance exactly (about 1.2x the cost on the teeth);
   /// when false they are -1 / +inf.
   bool nearest_vertex = true;
   /// Threads to use: 0 = std::thread::hardware_concurrency() (at most 8), 1 = the calling thread only.
