@@ -56,7 +56,14 @@ const char* to_string(LinkageMode m) {
   return "?";
 }
 const char* to_string(LoopVariant v) { return v == LoopVariant::Paper ? "paper" : "crownlink"; }
-const char* to_string(InitialScaling s) { return s == InitialScaling::Paper ? "paper" : "per-side"; }
+const char* to_string(InitialScaling s) {
+  switch (s) {
+    case InitialScaling::Paper: return "paper";
+    case InitialScaling::PerSide: return "per-side";
+    case InitialScaling::Offset: return "offset";
+  }
+  return "offset";
+}
 
 void DesignParams::validate() const {
   check_range(ranges.axial, "axial_range");
@@ -133,7 +140,8 @@ DesignParams params_from_json(const json::Value& v, const DesignParams& base, co
       const std::string& s = value.as_string(what);
       if (s == "paper") p.initial_scaling = InitialScaling::Paper;
       else if (s == "per-side") p.initial_scaling = InitialScaling::PerSide;
-      else throw InputError(what + " must be \"paper\" or \"per-side\", not \"" + s + "\"");
+      else if (s == "offset") p.initial_scaling = InitialScaling::Offset;
+      else throw InputError(what + " must be \"paper\", \"per-side\" or \"offset\", not \"" + s + "\"");
     } else {
       throw InputError(source + ": unknown parameter \"" + key +
                        "\" (known: axial_range, occlusal_range, margin_band, cement_gap, d_axial, d_occlusion, "

@@ -2,6 +2,7 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/deform/dmffd.h>
 #include <crownlink/design/design_session.h>
+#include <crownlink/geometry/direction_field.h>
 #include <crownlink/design/initial_abutment.h>
 #include <crownlink/design/linkage.h>
 #include <crownlink/design/solids.h>
@@ -106,6 +107,7 @@ struct DesignSession::Impl {
   MeshTopology topology;
   std::vector<int> margin;   // the margin loop (longest boundary loop), may be empty
   std::vector<char> fixed;   // abutment vertices that never move: the margin loop
+  std::vector<Vec3> directions;  // #V: the smoothed normal field of the tooth, along which the loop moves the abutment
   std::optional<GaussianCurvature> curvature;
 
   // ---- the document and its history ----
@@ -171,6 +173,7 @@ struct DesignSession::Impl {
     c.reference = doc.abutment_reference;
     c.reference_normals = reference_normals;
     c.origin = tooth_frame.frame.origin;
+    c.directions = directions;
     return c;
   }
 
@@ -184,6 +187,7 @@ struct DesignSession::Impl {
     margin = topology.boundary_loops().empty() ? std::vector<int>{} : topology.boundary_loops().front();
     fixed.assign(tooth.vertices.size(), 0);
     for (int v : margin) fixed[v] = 1;
+    directions = smoothed_normal_field(tooth, topology);
     curvature.reset();
     Document d;
     d.description = "load " + name;

@@ -1,6 +1,12 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/initial_abutment.h>
+#include <crownlink/design/thickness_solve.h>
+#include <crownlink/frame/classification.h>
+#include <crownlink/geometry/direction_field.h>
 #include <crownlink/geometry/smoothing.h>
+#include <crownlink/geometry/vertex_normals.h>
+
+#include <algorithm>
 
 #include <sstream>
 
@@ -20,7 +26,7 @@ AbutmentScale abutment_scale(const LocalBox& box, double d_axial, double d_occlu
     }
     s.paper[a] = (l[a] - d[a]) / l[a];  // Eq. 3.1
   }
-  if (scaling == InitialScaling::Paper) {
+  if (scaling != InitialScaling::PerSide) {  // Offset keeps the paper's factors for the linkage (Eq. 4.6)
     s.positive = s.negative = s.paper;
     return s;
   }
@@ -50,8 +56,45 @@ std::vector<Vec3> scale_about_origin(const std::vector<Vec3>& crown, const Local
   return out;
 }
 
+std::vector<Vec3> offset_abutment(const TriMesh& crown, const MeshTopology& topology, const LocalFrame& frame,
+                                  const LocalBox& box, const DesignParams& params) {
+  ClassifyOptions co;
+  co.margin_band = params.margin_band;
+  const RegionLabels labels = classify_regions(crown, topology, frame, box, co);
+  // Depth D_axial / D_occlusion, meeting at the bound the two ranges share where the regions meet.
+  const double edge = 0.5 * (params.ranges.axial.hi + params.ranges.occlusal.lo);
+  std::vector<double> depth = ramped_region_field(crown, topology, labels, params.d_axial, params.d_occlusion,
+                                                  std::min(edge, params.d_occlusion),
+                                                  std::max(edge, params.d_axial), ThicknessSolveOptions{}.boundary_ramp);
+  const std::vector<Vec3> directions = smoothed_normal_field(crown, topology);
+  const std::vector<Vec3> normals = vertex_normals(crown);
+  // Along a direction at angle θ to the surface normal, depth D/cos θ leaves D of material (capped at 60°).
+  for (size_t i = 0; i < depth.size(); ++i) depth[i] /= std::clamp(directions[i].dot(normals[i]), 0.5, 1.0);
+  // Eq. 3.3 on the depth field, not on positions: smoothing positions fills the fissures (thin floors),
+  // smoothing the depth keeps the anatomy and evens out the noise of the normals.
+  const int nv = static_cast<int>(depth.size());
+  std::vector<double> next(depth);
+  for (int pass = 0; pass < params.abutment_smoothing_iterations; ++pass) {
+    for (int v = 0; v < nv; ++v) {
+      const auto nb = topology.neighbors(v);
+      if (nb.empty()) continue;
+      double sum = 0;
+      for (int w : nb) sum += depth[w];
+      next[v] = sum / static_cast<double>(nb.size());
+    }
+    std::swap(depth, next);
+  }
+  std::vector<Vec3> out(crown.vertices.size());
+  for (int v = 0; v < nv; ++v) out[v] = crown.vertices[v] - depth[v] * directions[v];
+  return out;
+}
+
 TriMesh initial_abutment(const TriMesh& crown, const MeshTopology& topology, const LocalFrame& frame,
                          const LocalBox& box, const DesignParams& params) {
+  if (params.initial_scaling == InitialScaling::Offset) {
+    (void)abutment_scale(box, params.d_axial, params.d_occlusion, InitialScaling::Paper);  // the box must hold D
+    return TriMesh{offset_abutment(crown, topology, frame, box, params), crown.faces};
+  }
   const AbutmentScale scale = abutment_scale(box, params.d_axial, params.d_occlusion, params.initial_scaling);
   TriMesh abutment;
   abutment.faces = crown.faces;  // C' = C

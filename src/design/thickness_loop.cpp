@@ -1,4 +1,5 @@
 #include <crownlink/design/thickness_loop.h>
+#include <crownlink/design/thickness_solve.h>
 #include <crownlink/geometry/closest_point.h>
 #include <crownlink/geometry/smoothing.h>
 
@@ -66,95 +67,6 @@ int paper_iteration(const std::vector<Vec3>& crown, const SurfaceDistance& crown
   return static_cast<int>(handles.size());
 }
 
-constexpr double kMaxStep = 0.2;  // mm per iteration and vertex
-
-std::vector<SurfaceHit>& scratch_hits() {
-  thread_local std::vector<SurfaceHit> hits;
-  return hits;
-}
-
-/// One iteration of our loop. Returns the number of out-of-range crown vertices found (0 = converged).
-/// Each out-of-range crown vertex asks the abutment triangle under it (its exact closest point) to move
-/// by the deficit; the requests form a scalar field on the abutment that is spread over a few rings with
-/// decay, and each abutment vertex moves along its own normal by it. Moving along the abutment's normal,
-/// by a smooth scalar, never pushes a vertex sideways through a thin crown wall (an incisal edge) and
-/// never makes spikes.
-int crownlink_iteration(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment, const LoopContext& c,
-                        LoopResult& result, std::vector<double>& delta, std::vector<double>& weight,
-                        std::vector<char>& constrained, double& excess) {
-  const DesignParams& p = *c.params;
-  const int nv = static_cast<int>(abutment.size());
-  auto t0 = Clock::now();
-  const SurfaceDistance surface(abutment, *c.faces, *c.topology);
-  std::vector<SurfaceHit>& hits = scratch_hits();
-  hits.resize(nv);
-  for (int v = 0; v < nv; ++v)
-    if (!c.labels->in_margin_band[v]) hits[v] = surface.closest_from_hint(crown[v], v);
-  result.thickness_ms += ms_since(t0);
-
-  t0 = Clock::now();
-  std::fill(delta.begin(), delta.end(), 0.0);
-  std::fill(weight.begin(), weight.end(), 0.0);
-  std::fill(constrained.begin(), constrained.end(), 0);
-  int violations = 0;
-  excess = 0;
-  for (int v = 0; v < nv; ++v) {
-    if (c.labels->in_margin_band[v]) continue;
-    const ThicknessRange& range = p.ranges.of(c.labels->region[v]);
-    const SurfaceHit& hit = hits[v];
-    const double t = signed_thickness(hit, true);  // the crown lies outside the abutment
-    if (in_range(t, range)) continue;
-    ++violations;
-    excess += t < range.lo ? range.lo - t : t - range.hi;
-    // > 0: the abutment retreats (too thin); < 0: it comes up toward the crown (too thick).
-    const double d = std::clamp(demand_thickness(range) - t, -kMaxStep, kMaxStep);
-    const Triangle& tri = (*c.faces)[hit.face];
-    for (int k = 0; k < 3; ++k) {
-      const int j = tri[k];
-      const double w = std::max(hit.barycentric[k], 0.05);
-      // Keep the strongest retreat request: a thin spot must win over a thick neighbour.
-      if (!constrained[j] || d > delta[j]) delta[j] = d;
-      weight[j] += w;
-      constrained[j] = 1;
-    }
-  }
-  if (violations == 0) {
-    result.dmffd_ms += ms_since(t0);
-    return 0;
-  }
-  // Spread the requests over a few rings with decay, so the abutment moves as a smooth bump.
-  std::vector<double> next(delta);
-  for (int pass = 0; pass < 3; ++pass) {
-    for (int j = 0; j < nv; ++j) {
-      if (constrained[j]) continue;
-      double sum = 0;
-      const auto nb = c.topology->neighbors(j);
-      for (int k : nb) sum += delta[k];
-      next[j] = nb.empty() ? 0.0 : 0.6 * sum / static_cast<double>(nb.size());
-    }
-    std::swap(delta, next);
-    for (int j = 0; j < nv; ++j)
-      if (constrained[j]) next[j] = delta[j];
-  }
-  // Along the ray from O (the abutment is star-shaped about O by construction, Eq. 3.2): a smooth scalar
-  // along fixed rays cannot fold the surface, where the current normals of a noisy abutment could.
-  for (int j = 0; j < nv; ++j) {
-    if (!c.fixed.empty() && c.fixed[j]) continue;
-    const Vec3 ray = c.reference[j] - c.origin;
-    const double len = ray.norm();
-    if (len > 1e-9) abutment[j] -= delta[j] * (ray / len);
-  }
-  result.dmffd_ms += ms_since(t0);
-
-  t0 = Clock::now();
-  SmoothOptions so;
-  so.method = SmoothOptions::Method::Taubin;
-  so.iterations = 1;
-  smooth(abutment, *c.topology, so, c.fixed);
-  result.smoothing_ms += ms_since(t0);
-  return violations;
-}
-
 }  // namespace
 
 double demand_thickness(const ThicknessRange& range) { return 0.5 * (range.lo + range.hi); }
@@ -215,34 +127,37 @@ LoopResult run_thickness_loop(const std::vector<Vec3>& crown, std::vector<Vec3>&
     }
     return result;
   }
-  std::vector<double> delta(nv), weight(nv);
-  std::vector<char> constrained(nv);
-  // Relaxation can stall and then drift (competing thin and thick requests in fissures): keep the best
-  // abutment seen and stop after a few iterations without improvement, so the loop never leaves the
-  // abutment worse than it found it.
-  std::vector<Vec3> best = abutment, measured;
-  double best_excess = std::numeric_limits<double>::infinity();
-  int since_best = 0;
-  for (int it = 0; it < max_iterations; ++it) {
-    measured = abutment;  // the state this iteration measures before it moves
-    double excess = 0;  // mm, summed over the out-of-range crown vertices
-    const int found = crownlink_iteration(crown, abutment, c, result, delta, weight, constrained, excess);
-    if (found == 0) {
-      result.converged = true;
-      return result;
-    }
-    if (excess < best_excess) {
-      best_excess = excess;
-      best = measured;
-      since_best = 0;
-    } else if (++since_best >= 4) {
-      break;
-    }
-    ++result.iterations;
-    result.limited_vertices =
-        limit_reduction(abutment, c.reference, c.reference_normals, c.params->max_abutment_reduction);
+  // CrownLink: Gauss–Newton on the exact crown-side thickness along rays from O (thickness_solve.h).
+  const TriMesh crown_mesh{crown, *c.faces};
+  const std::vector<double> targets =
+      thickness_targets(crown_mesh, *c.topology, *c.labels, c.params->ranges, c.solve_options);
+  std::vector<Vec3> rays(nv);
+  std::vector<char> fixed(nv, 0);
+  for (int i = 0; i < nv; ++i) {
+    const Vec3 ray = c.directions.empty() ? Vec3(c.reference[i] - c.origin) : c.directions[i];
+    rays[i] = ray.norm() > 1e-9 ? Vec3(ray.normalized()) : Vec3::UnitZ();
+    // Only the margin line is held: the shoulder it defines is where the crown sits.
+    fixed[i] = c.topology->is_boundary_vertex(i) || (!c.fixed.empty() && c.fixed[i] && !c.labels->in_margin_band[i]);
   }
-  abutment = best;  // the last move was not measured; the best measured state is what we keep
+  ThicknessSolveInput input;
+  input.topology = c.topology;
+  input.faces = c.faces;
+  input.labels = c.labels;
+  input.ranges = &c.params->ranges;
+  input.fixed = fixed;
+  input.rays = rays;
+  input.targets = targets;
+  const double max_reduction = c.params->max_abutment_reduction;
+  int held = 0;
+  const ThicknessSolveResult r = solve_thickness(
+      crown, abutment, input, max_iterations, c.solve_options, [&](std::vector<Vec3>& a) {
+        held = limit_reduction(a, c.reference, c.reference_normals, max_reduction);
+      });
+  result.iterations = r.iterations;
+  result.converged = r.all_in_range;
+  result.limited_vertices = held;
+  result.thickness_ms = r.thickness_ms;
+  result.dmffd_ms = r.solve_ms;
   return result;
 }
 

@@ -25,8 +25,9 @@ enum class LoopVariant {
 
 /// How the initial abutment is scaled (Sec. 3).
 enum class InitialScaling {
-  Paper,   ///< Eq. 3.1 as printed: each box extent shrinks by D in total (≈ D/2 per side)
-  PerSide  ///< each side moves in by ≈ D (s = 1 − D / distance of the side from O) (default)
+  Paper,    ///< Eq. 3.1 as printed: each box extent shrinks by D in total (≈ D/2 per side)
+  PerSide,  ///< each side moves in by ≈ D (s = 1 − D / distance of the side from O)
+  Offset    ///< every vertex moves in by D along the smoothed normal field (default; docs/algorithms/lffd.md)
 };
 
 /// All design parameters (lengths in mm).
@@ -41,7 +42,7 @@ struct DesignParams {
   std::array<int, 3> local_lattice{5, 5, 5};     ///< DMFFD cells for the abutment's local adjustment
   LinkageMode linkage = LinkageMode::Limited;
   LoopVariant loop = LoopVariant::CrownLink;
-  InitialScaling initial_scaling = InitialScaling::PerSide;
+  InitialScaling initial_scaling = InitialScaling::Offset;
   int max_iterations = 30;                ///< thickness loop iterations at most
   double max_abutment_reduction = 1.0;    ///< the linkage limit: how far the abutment may retreat inside the initial one (mm)
   double brush_falloff_exponent = 2.0;    ///< weight = (1 − (r/R)²)^exponent inside a brush radius R

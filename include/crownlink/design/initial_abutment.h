@@ -28,7 +28,14 @@ AbutmentScale abutment_scale(const LocalBox& box, double d_axial, double d_occlu
 std::vector<Vec3> scale_about_origin(const std::vector<Vec3>& crown, const LocalFrame& frame,
                                      const AbutmentScale& scale);
 
-/// The whole Sec. 3 step: scale, then `params.abutment_smoothing_iterations` passes of uniform Laplacian
+/// InitialScaling::Offset: every crown vertex moved in along the smoothed normal field
+/// (smoothed_normal_field) by D_axial or D_occlusion (ramping to the shared bound of the two ranges where
+/// the regions meet) divided by the cosine between the field and the vertex normal, the depths smoothed
+/// by `params.abutment_smoothing_iterations` passes of Eq. 3.3. #V positions, mm.
+std::vector<Vec3> offset_abutment(const TriMesh& crown, const MeshTopology& topology, const LocalFrame& frame,
+                                  const LocalBox& box, const DesignParams& params);
+
+/// The whole Sec. 3 step (Paper, PerSide): scale, then `params.abutment_smoothing_iterations` passes of uniform Laplacian
 /// smoothing (Eq. 3.3) with the margin loop (the longest boundary loop) fixed, so the abutment's margin
 /// stays a clean shoulder line under the crown's margin. Result has the crown's faces.
 TriMesh initial_abutment(const TriMesh& crown, const MeshTopology& topology, const LocalFrame& frame,

@@ -15,6 +15,7 @@
 #include <crownlink/deform/dmffd.h>
 #include <crownlink/design/design_params.h>
 #include <crownlink/design/thickness.h>
+#include <crownlink/design/thickness_solve.h>
 #include <crownlink/frame/regions.h>
 #include <crownlink/mesh/mesh_topology.h>
 
@@ -33,6 +34,10 @@ struct LoopContext {
   std::span<const Vec3> reference;              ///< #V, the initial abutment (for the reduction limit)
   std::span<const Vec3> reference_normals;      ///< #V, its unit outward normals
   Vec3 origin = Vec3::Zero();                   ///< the frame origin O: corrections move along rays from O
+  /// #V unit directions the CrownLink variant moves abutment vertices along (the smoothed normal field
+  /// of the tooth); empty = rays from `origin` through the reference abutment.
+  std::span<const Vec3> directions;
+  ThicknessSolveOptions solve_options{};        ///< the CrownLink variant's solver settings
 };
 
 /// What one run of the loop did.

@@ -1,0 +1,169 @@
+// The CrownLink thickness solve: target field and Gauss–Newton on cases with a known answer.
+#include <crownlink/core/exceptions.h>
+#include <crownlink/design/thickness_solve.h>
+#include <crownlink/geometry/closest_point.h>
+#include <crownlink/geometry/direction_field.h>
+#include <crownlink/mesh/mesh_topology.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "test_helpers.h"
+
+using namespace crownlink;
+
+namespace {
+
+/// Crown hemisphere of radius R (open at z = 0), abutment the same mesh scaled to radius r, about O = 0.
+struct Shells {
+  TriMesh crown, abutment;
+  MeshTopology topology;
+  RegionLabels labels;
+  std::vector<char> fixed;
+  std::vector<Vec3> rays;
+  ThicknessRanges ranges;
+};
+
+Shells shells(double crown_r, double abutment_r, double occlusal_above_z = 1e9) {
+  Shells s;
+  s.crown = test::hemisphere(crown_r, 24, 96);
+  s.abutment = s.crown;
+  for (auto& v : s.abutment.vertices) v *= abutment_r / crown_r;
+  s.topology = MeshTopology(s.crown);
+  const int nv = s.crown.num_vertices();
+  s.labels.region.assign(nv, Region::Axial);
+  s.labels.in_margin_band.assign(nv, 0);
+  s.fixed.assign(nv, 0);
+  for (int i = 0; i < nv; ++i) {
+    if (s.crown.vertices[i].z() < 1.0) s.labels.in_margin_band[i] = 1;
+    if (s.crown.vertices[i].z() > occlusal_above_z) s.labels.region[i] = Region::Occlusal;
+  }
+  for (int v : s.topology.boundary_loops().front()) s.fixed[v] = 1;
+  for (int i = 0; i < nv; ++i) s.rays.push_back(s.abutment.vertices[i].normalized());
+  return s;
+}
+
+ThicknessSolveInput input(const Shells& s, const std::vector<double>& targets) {
+  ThicknessSolveInput in;
+  in.topology = &s.topology;
+  in.faces = &s.crown.faces;
+  in.labels = &s.labels;
+  in.ranges = &s.ranges;
+  in.fixed = s.fixed;
+  in.rays = s.rays;
+  in.targets = targets;
+  return in;
+}
+
+/// Crown-side exact thickness at every judged vertex: (min, max, largest |t - target|).
+struct Measured {
+  double min = 1e9, max = -1e9, worst_error = 0;
+};
+Measured measure(const Shells& s, const std::vector<Vec3>& abutment, const std::vector<double>& targets) {
+  const SurfaceDistance surface(TriMesh{abutment, s.crown.faces});
+  Measured m;
+  for (size_t i = 0; i < abutment.size(); ++i) {
+    if (!std::isfinite(targets[i])) continue;
+    const double t = surface.closest(s.crown.vertices[i]).signed_distance();
+    m.min = std::min(m.min, t);
+    m.max = std::max(m.max, t);
+    m.worst_error = std::max(m.worst_error, std::abs(t - targets[i]));
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST(ThicknessTargets, MiddleOfTheRangeAwayFromTheBoundaryAndTheSharedBoundAtIt) {
+  const Shells s = shells(5.0, 3.0, 3.5);
+  const std::vector<double> t = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
+  ThicknessSolveOptions o;
+  int far_occlusal = 0, far_axial = 0;
+  for (size_t i = 0; i < t.size(); ++i) {
+    if (s.labels.in_margin_band[i]) {
+      EXPECT_TRUE(std::isnan(t[i]));
+      continue;
+    }
+    const double z = s.crown.vertices[i].z();
+    const ThicknessRange& r = s.ranges.of(s.labels.region[i]);
+    EXPECT_GE(t[i], r.lo);  // always inside the vertex's own range
+    EXPECT_LE(t[i], r.hi);
+    // Far from the boundary (its arc distance on the sphere exceeds the ramp): the middle of the range.
+    const double arc = 5.0 * std::abs(std::asin(std::clamp(z / 5.0, -1.0, 1.0)) - std::asin(3.5 / 5.0));
+    if (arc > o.boundary_ramp * 1.2) {
+      EXPECT_NEAR(t[i], 0.5 * (r.lo + r.hi), 1e-12);
+      (s.labels.region[i] == Region::Occlusal ? far_occlusal : far_axial)++;
+    }
+  }
+  EXPECT_GT(far_occlusal, 100);
+  EXPECT_GT(far_axial, 100);
+  // Next to the boundary: the shared 1.5 mm bound (kept boundary_margin inside each range), growing by
+  // at most the ramp's slope times the distance to the other region.
+  for (size_t i = 0; i < t.size(); ++i) {
+    if (s.labels.in_margin_band[i]) continue;
+    const bool occlusal = s.labels.region[i] == Region::Occlusal;
+    const double edge_value = occlusal ? 1.5 + o.boundary_margin : 1.5 - 0.5 * o.boundary_margin;
+    for (int j : s.topology.neighbors(static_cast<int>(i))) {
+      if (s.labels.region[j] == s.labels.region[i]) continue;
+      const double slope = 0.25 - (occlusal ? o.boundary_margin : 0.5 * o.boundary_margin);
+      const double d = (s.crown.vertices[i] - s.crown.vertices[j]).norm();
+      EXPECT_LE(std::abs(t[i] - edge_value), slope * d / o.boundary_ramp + 1e-12);
+      EXPECT_GE(occlusal ? t[i] - edge_value : edge_value - t[i], -1e-12);  // never past the shared bound
+    }
+  }
+}
+
+TEST(ThicknessSolve, ConcentricShellsReachTheTargetEverywhere) {
+  Shells s = shells(5.0, 3.0);  // 2 mm thick: too thick for the axial range [1.0, 1.5]
+  const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
+  const ThicknessSolveResult r = solve_thickness(s.crown.vertices, s.abutment.vertices, input(s, targets), 20);
+  EXPECT_TRUE(r.all_in_range);
+  const Measured m = measure(s, s.abutment.vertices, targets);
+  EXPECT_GE(m.min, 1.0);
+  EXPECT_LE(m.max, 1.5);
+  EXPECT_LT(m.worst_error, 0.05);
+  EXPECT_LT(r.rms_error, 0.02);
+}
+
+TEST(ThicknessSolve, TooThinShellsRetreat) {
+  Shells s = shells(5.0, 4.6, 3.5);  // 0.4 mm: far too thin everywhere, occlusal cap above z = 3.5
+  const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
+  const ThicknessSolveResult r = solve_thickness(s.crown.vertices, s.abutment.vertices, input(s, targets), 30);
+  EXPECT_TRUE(r.all_in_range) << r.below << " below, " << r.above << " above";
+  EXPECT_EQ(r.below, 0);
+  const Measured m = measure(s, s.abutment.vertices, targets);
+  EXPECT_GE(m.min, 1.0);
+  EXPECT_LT(m.worst_error, 0.15);
+}
+
+TEST(ThicknessSolve, TheMarginLoopStays) {
+  Shells s = shells(5.0, 3.0);
+  const std::vector<Vec3> before = s.abutment.vertices;
+  const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
+  solve_thickness(s.crown.vertices, s.abutment.vertices, input(s, targets), 10);
+  for (int v : s.topology.boundary_loops().front()) EXPECT_EQ(s.abutment.vertices[v], before[v]);
+}
+
+TEST(ThicknessSolve, WrongSizesAreAnInputError) {
+  Shells s = shells(5.0, 3.0);
+  std::vector<double> targets(3, 1.0);
+  EXPECT_THROW(solve_thickness(s.crown.vertices, s.abutment.vertices, input(s, targets), 5), InputError);
+}
+
+TEST(ThicknessSolve, AnEllipsoidalCrownAlongItsSmoothedNormalsHasNoThinVertex) {
+  Shells s = shells(5.0, 3.0, 3.0);
+  for (Vec3& v : s.crown.vertices) v = Vec3(1.3 * v.x(), v.y(), 0.9 * v.z());
+  for (Vec3& v : s.abutment.vertices) v = Vec3(1.3 * v.x(), v.y(), 0.9 * v.z());
+  s.rays = smoothed_normal_field(s.crown, s.topology);
+  const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
+  const ThicknessSolveResult r = solve_thickness(s.crown.vertices, s.abutment.vertices, input(s, targets), 30);
+  // No vertex too thin; a few next to the occlusal/axial boundary may stay a little too thick (the
+  // ellipsoid bends there faster than the offset can follow both targets).
+  EXPECT_EQ(r.below, 0);
+  int judged = 0;
+  for (double t : targets) judged += std::isfinite(t) ? 1 : 0;
+  EXPECT_LE(r.above, judged / 100) << r.above << " of " << judged << " too thick";
+  const Measured m = measure(s, s.abutment.vertices, targets);
+  EXPECT_GE(m.min, 1.0);
+  EXPECT_LT(m.worst_error, 0.2);
+}
