@@ -68,10 +68,11 @@ struct ClosestQuery {
   /// shared connectivity (crown vertex i lies near abutment vertex i) pass 0, 1, 2, ...
   std::span<const int> hint_vertices;
   /// Empty, or one per point: the search first tests this face (-1 = none), e.g. the previous answer's
-  /// face after the surface moved a little (a warm start).
+  /// face after the surface moved a little (a warm start). When given, the hint vertex's faces are not
+  /// tested first (the hint vertex still seeds the nearest vertex).
   std::span<const int> hint_faces;
-  /// Also find SurfaceHit::nearest_vertex / nearest_vertex_distance exactly (about 1.2x the cost on the teeth);
-  /// when false they are -1 / +inf.
+  /// Also find SurfaceHit::nearest_vertex / nearest_vertex_distance exactly (about 1.2x the cost on the
+  /// teeth); when false they are -1 / +inf.
   bool nearest_vertex = true;
   /// Threads to use: 0 = std::thread::hardware_concurrency() (at most 8), 1 = the calling thread only.
   /// Small batches run on the calling thread. The result does not depend on it.
@@ -82,8 +83,9 @@ struct ClosestQuery {
 /// Holds copies of positions, faces and topology; const queries are thread safe.
 ///
 /// The search is a bounding-volume hierarchy over the triangles, built once per connectivity and refitted
-/// in O(#V + #F) by update(): axis-aligned boxes per node and, per triangle, a cylinder around its plane
-/// (axis = face normal, half-height and radius from its corners) as a tight lower bound. A query starts
+/// in O(#V + #F) by update() / refit(): per node an axis-aligned box and a cylinder around its patch, per
+/// triangle a cylinder around its plane (axis = face normal, half-height and radius from its corners), as
+/// tight lower bounds of the distance (mm). At most 8 triangles per leaf. A query starts
 /// with an achieved distance from its hints, then visits the tree nearest child first and skips every
 /// box or triangle whose lower bound exceeds the best distance achieved so far. Nothing that could hold the
 /// closest point is skipped, so the result is the brute force over all triangles (ties aside). See
