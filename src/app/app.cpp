@@ -327,7 +327,11 @@ void App::frame() {
   // Frame pacing: draw at up to ~60 fps while the user interacts, ~20 fps while the engine works (so
   // that the render thread does not take the cores the engine needs), and only on events when idle.
   const bool interacting = state_.dragging || state_.orbiting || state_.panning || !pending_screenshot_.empty();
-  const bool working = busy() || screenshot_frames_left_ >= 0;
+  // A dialog or text field open: frames at least every 50 ms, because ImGui 1.86 loses a key that is
+  // pressed and released between two frames (a typed Enter or Ctrl+A while the idle loop sleeps).
+  const bool dialog = ImGui::GetIO().WantTextInput || state_.browser.is_open() || state_.quit_confirm_open ||
+                      !state_.modal_errors.empty();
+  const bool working = busy() || screenshot_frames_left_ >= 0 || dialog;
   const double since_last =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - state_.last_frame).count();
   if (interacting) {
@@ -554,6 +558,9 @@ void App::handle_key(int key, bool ctrl, bool shift) {
 
   if (state_.quit_confirm_open) {
     if (ctrl && pressed(GLFW_KEY_Q)) state_.quit_now = true;  // second Ctrl+Q: quit without saving
+    // Esc answers Cancel. Read from the key callback: ImGui's key state can lose a press and release
+    // that arrive within one frame (the idle loop sleeps up to 0.25 s between frames).
+    if (pressed(GLFW_KEY_ESCAPE)) state_.quit_cancel = true;
     return;
   }
   if (ctrl && pressed(GLFW_KEY_Z) && !shift) undo();
@@ -1075,7 +1082,9 @@ void App::write_status_file() {
     << " autosaved=" << recovery_.autosaved_revision() << " restore_button=" << rb[0] << "," << rb[1] << ","
     << rb[2] << "," << rb[3] << " scale=" << state_.ui_scale << " vertices=" << d.crown_positions.size()
     << " quit_confirm=" << (state_.quit_confirm_open ? 1 : 0) << " dialog=" << (state_.browser.is_open() ? state_.browser.purpose : 0)
-    << " cancelling=" << (worker_.cancelling() ? 1 : 0) << " flipped=" << d.frame_z_flipped << "\n";
+    << " cancelling=" << (worker_.cancelling() ? 1 : 0) << " flipped=" << d.frame_z_flipped
+    << " flip_button=" << state_.flip_button[0] << "," << state_.flip_button[1] << "," << state_.flip_button[2] << ","
+    << state_.flip_button[3] << "\n";
   // Rewritten only when something in it changed (the line is cheap to build, the atomic write is not).
   if (s.str() == state_.last_status_line) return;
   state_.last_status_line = s.str();

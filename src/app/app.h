@@ -12,6 +12,7 @@
 #include <crownlink/viewer/picking.h>
 #include <crownlink/viewer/renderer.h>
 
+#include <array>
 #include <chrono>
 #include <deque>
 #include <memory>
@@ -108,6 +109,7 @@ struct AppState {
   std::string status_line;
   bool quit_requested = false;         ///< close asked; confirm when modified
   bool quit_confirm_open = false;
+  bool quit_cancel = false;            ///< Esc pressed in the quit question (from the key callback)
   bool quit_now = false;
   bool show_help = false;
   bool show_metrics = false;
@@ -121,6 +123,8 @@ struct AppState {
   bool camera_fitted = false;
   bool fold_early_steps = false;  ///< fold steps 1-3 in the next frame (the abutment just appeared)
   std::string last_status_line;  ///< what --status-file holds now
+  /// Where the Flip Z button was last drawn (screen pixels x, y, w, h; zero when hidden), for scripts.
+  std::array<float, 4> flip_button{0, 0, 0, 0};
   int export_count = 0;       ///< exports submitted
   int screenshot_count = 0;
 };

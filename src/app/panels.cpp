@@ -259,6 +259,7 @@ void App::draw_workflow_panel() {
   const float status_h = ImGui::GetFrameHeight() + 6.0f * s;
   ImGui::SetNextWindowPos(ImVec2(0, top), ImGuiCond_Always);
   ImGui::SetNextWindowSize(ImVec2(340.0f * s, io.DisplaySize.y - top - status_h), ImGuiCond_Always);
+  state_.flip_button = {0, 0, 0, 0};  // set again where the button is drawn (and visible)
   ImGui::PushStyleColor(ImGuiCol_WindowBg, IM_COL32(0, 0, 0, 0));  // background cleared by the app (frame())
   ImGui::Begin("Workflow", nullptr,
                ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
@@ -356,6 +357,10 @@ void App::draw_workflow_panel() {
         if (ImGui::Button(names[i])) set_standard_view(views[i]);
       }
       if (ImGui::Button("Flip Z")) flip_frame_z();
+      {
+        const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
+        if (ImGui::IsItemVisible()) state_.flip_button = {lo.x, lo.y, hi.x - lo.x, hi.y - lo.y};
+      }
       if (ImGui::IsItemHovered()) {
         ImGui::SetTooltip("Reverse the occlusal direction Z (and Y); the abutment is built afresh on the new frame");
       }
@@ -917,7 +922,8 @@ void App::draw_modals() {
       ImGui::CloseCurrentPopup();
     }
     ImGui::SameLine();
-    if (ImGui::Button("Cancel") || ImGui::IsKeyPressed(GLFW_KEY_ESCAPE, false)) {
+    if (ImGui::Button("Cancel") || ImGui::IsKeyPressed(GLFW_KEY_ESCAPE, false) || state_.quit_cancel) {
+      state_.quit_cancel = false;
       state_.quit_confirm_open = false;
       ImGui::CloseCurrentPopup();
     }

@@ -148,7 +148,9 @@ std::optional<fs::path> FileBrowser::draw() {
     // The name field has the keyboard when the dialog appears: type a name or a path, Enter.
     if (ImGui::IsWindowAppearing()) ImGui::SetKeyboardFocusHere();
     const char* name_label = mode_ == Mode::SelectFolder ? "folder" : "file";
-    const bool entered = ImGui::InputText(name_label, &name_, ImGuiInputTextFlags_EnterReturnsTrue);
+    // Selected as a whole when it gets the keyboard: typing replaces the suggested name.
+    const bool entered =
+        ImGui::InputText(name_label, &name_, ImGuiInputTextFlags_EnterReturnsTrue | ImGuiInputTextFlags_AutoSelectAll);
     ImGui::SameLine();
     const char* ok_label = mode_ == Mode::OpenFile ? "Open" : mode_ == Mode::SaveFile ? "Save" : "Choose";
     if ((ImGui::Button(ok_label) || entered) && !result) {

@@ -5,6 +5,7 @@
 #   2. the session dialogs (the ImGui file browser): Ctrl+S, a path typed into its name field, Enter ->
 #      the session file is written; Ctrl+Z changes the design; Ctrl+Shift+O, the path, Enter -> the saved
 #      design is back (landmarks, unmodified);
+#   2b. Flip Z: a click on the workflow panel's button flips the frame, Ctrl+Z takes it back;
 #   3. cancelling an engine job: G (generate the abutment), Esc while it runs -> no abutment, the history
 #      as before;
 #   4. drag and drop: a real XDND drop of the bundled incisor onto the window (tests/e2e/xdnd_drop.c,
@@ -46,6 +47,15 @@ done
 xvfb_start "$work" || { echo "SKIP: no X server could be started"; exit 77; }
 
 key() { xdotool key --clearmodifiers "$@"; sleep 0.5; }
+# A key that ImGui itself must see (in a dialog's text field): held for a while, because ImGui 1.86 loses a
+# press and release that arrive within one frame (xdotool key sends them microseconds apart).
+hold() {
+  local k
+  for k in "$@"; do xdotool keydown "$k"; done
+  sleep 0.25
+  for k in "$@"; do xdotool keyup "$k"; done
+  sleep 0.4
+}
 alive() { kill -0 "$pid" 2>/dev/null; }
 status="$work/status.txt"
 cd "$work" || fail "no work folder"
@@ -77,9 +87,8 @@ echo "ok: quitting with unsaved changes asks; Cancel keeps the program"
 session="$work/saved.session.json"
 key ctrl+s
 wait_status 10 dialog=3   # DialogPurpose::SaveSession
-key ctrl+a
 xdotool type --delay 40 "$session"; sleep 0.3
-key Return
+hold Return
 for _ in $(seq 1 100); do [ -s "$session" ] && break; sleep 0.2; done
 [ -s "$session" ] || fail "the save dialog wrote no $session"
 wait_status 30 busy=0 dialog=0 modified=0
@@ -91,11 +100,26 @@ key ctrl+z
 wait_status 30 busy=0 landmarks=0 modified=1
 key ctrl+shift+o
 wait_status 10 dialog=2   # DialogPurpose::OpenSession
-key ctrl+a
 xdotool type --delay 40 "$session"; sleep 0.3
-key Return
+hold Return
 wait_status 60 busy=0 dialog=0 landmarks=1 frame=1 modified=0 history=1
 echo "ok: Ctrl+Shift+O, typed path, Enter reopened the saved design (landmarks back, unmodified)"
+
+# ---- Flip Z: the workflow panel's button, clicked; Ctrl+Z takes it back -------------------------------
+for _ in $(seq 1 15); do   # scroll the workflow panel down until the button is wholly in it
+  IFS=, read -r bx by bw bh <<<"$(status_value flip_button)"
+  [ "${bw%.*}" -gt 0 ] && [ $(( ${by%.*} + ${bh%.*} )) -lt $((vy + vh - 4)) ] && break
+  xdotool mousemove 150 400 click 5; sleep 0.4
+done
+IFS=, read -r bx by bw bh <<<"$(status_value flip_button)"
+[ "${bw%.*}" -gt 0 ] 2>/dev/null || fail "the Flip Z button is not on screen (flip_button=$(status_value flip_button))"
+xdotool mousemove "$(( ${bx%.*} + ${bw%.*} / 2 ))" "$(( ${by%.*} + ${bh%.*} / 2 ))"; sleep 0.3
+xdotool click 1
+wait_status 60 busy=0 flipped=1 frame=1
+key ctrl+z
+wait_status 60 busy=0 flipped=0 frame=1
+xdotool mousemove "$((vx + vw - 30))" "$((vy + 30))"; sleep 0.3
+echo "ok: the Flip Z button flipped the frame, Ctrl+Z took it back"
 
 # ---- 3. cancelling an engine job -----------------------------------------------------------------------
 history=$(status_value history)
