@@ -42,27 +42,6 @@ std::vector<double> distance_to_other_region(const TriMesh& crown, const MeshTop
   return d;
 }
 
-/// Exact closest abutment point of every judged crown vertex (on both cores).
-void measure(const std::vector<Vec3>& crown, const SurfaceDistance& surface, const std::vector<int>& judged,
-             std::vector<SurfaceHit>& hits) {
-  const int n = static_cast<int>(judged.size());
-  const int threads = n >= 4096 ? std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, 8) : 1;
-  auto body = [&](int t) {
-    for (int k = n * t / threads; k < n * (t + 1) / threads; ++k) {
-      const int j = judged[k];
-      hits[k] = surface.closest_from_hint(crown[j], j);
-    }
-  };
-  if (threads == 1) {
-    body(0);
-    return;
-  }
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(body, t);
-  body(0);
-  for (std::thread& th : pool) th.join();
-}
-
 /// The state of one measurement: signed thickness per judged vertex and how it scores.
 struct Score {
   int below = 0, above = 0;
@@ -205,10 +184,21 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     if (std::isfinite(in.targets[j])) judged.push_back(j);
   std::vector<SurfaceHit> hits(judged.size());
   std::vector<double> t(judged.size());
+  // The abutment surface is built once and refitted after every move; each query starts at the previous
+  // answer's face (a warm start: the abutment moves little between rounds).
+  std::vector<Vec3> judged_points;
+  for (int j : judged) judged_points.push_back(crown[j]);
+  SurfaceDistance surface(abutment, *in.faces, *in.topology);
+  std::vector<int> warm_faces(judged.size(), -1);
   auto evaluate = [&]() {
     const auto t1 = Clock::now();
-    const SurfaceDistance surface(abutment, *in.faces, *in.topology);
-    measure(crown, surface, judged, hits);
+    surface.refit(abutment);
+    ClosestQuery query;
+    query.hint_vertices = judged;
+    if (!warm_faces.empty() && warm_faces.front() >= 0) query.hint_faces = warm_faces;
+    query.nearest_vertex = false;
+    if (!judged.empty()) surface.closest_all(judged_points, hits, query);
+    for (size_t k = 0; k < hits.size(); ++k) warm_faces[k] = hits[k].face;
     Score sc;
     double sq = 0;
     for (size_t k = 0; k < judged.size(); ++k) {
