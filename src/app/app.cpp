@@ -8,6 +8,7 @@
 #include <crownlink/viewer/colormap.h>
 #include <crownlink/viewer/line_geometry.h>
 #include <crownlink/viewer/mesh_arrays.h>
+#include <crownlink/viewer/offscreen.h>
 #include <crownlink/viewer/screenshot.h>
 
 #define GLFW_INCLUDE_NONE
@@ -123,6 +124,7 @@ bool App::init_window() {
     const auto* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
     const std::string name = renderer != nullptr ? renderer : "";
     const bool software = name.find("llvmpipe") != std::string::npos || name.find("softpipe") != std::string::npos;
+    software_gl_ = software;
     if (software && samples > 0 && std::getenv("CROWNLINK_MSAA") == nullptr) {
       glfwDestroyWindow(window_);
       window_ = nullptr;
@@ -184,6 +186,7 @@ bool App::init_window() {
   }
   crown_gpu_ = std::make_unique<viewer::GpuMesh>();
   abutment_gpu_ = std::make_unique<viewer::GpuMesh>();
+  offscreen_ = std::make_unique<viewer::OffscreenTarget>();
   state_.last_frame = std::chrono::steady_clock::now();
   return true;
 }
@@ -193,6 +196,7 @@ void App::shutdown() {
   glfwMakeContextCurrent(window_);
   crown_gpu_.reset();
   abutment_gpu_.reset();
+  offscreen_.reset();
   renderer_.reset();
   if (imgui_ready_) {
     ImGui_ImplOpenGL3_Shutdown();
@@ -789,7 +793,27 @@ void App::render_scene() {
   int fw = 0, fh = 0;
   glfwGetFramebufferSize(window_, &fw, &fh);
   const int gl_y = fh - (state_.view_y + state_.view_h);
-  renderer_->begin_frame(camera_, glm::vec4(0.16f, 0.17f, 0.20f, 1.0f), state_.view_x, gl_y);
+  // On a software rasterizer, while the camera or a drag moves, the 3D view is drawn at half resolution
+  // and scaled up (a quarter of the fragments); a still view, and every screenshot, at full resolution.
+  const bool moving = state_.orbiting || state_.panning || state_.dragging;
+  const bool reduced = software_gl_ && moving && pending_screenshot_.empty() && screenshot_frames_left_ < 0 &&
+                       std::getenv("CROWNLINK_FULL_RES") == nullptr;
+  const int w = state_.view_w, h = state_.view_h;
+  if (reduced && offscreen_ && offscreen_->bind(std::max(1, w / 2), std::max(1, h / 2))) {
+    camera_.set_viewport(offscreen_->width(), offscreen_->height());
+    draw_scene(0, 0, 0.5f);
+    camera_.set_viewport(w, h);
+    glClearColor(0.16f, 0.17f, 0.20f, 1.0f);
+    offscreen_->blit_to_window(state_.view_x, gl_y, w, h);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    glViewport(state_.view_x, gl_y, w, h);
+    return;
+  }
+  draw_scene(state_.view_x, gl_y, 1.0f);
+}
+
+void App::draw_scene(int x, int y, float px) {
+  renderer_->begin_frame(camera_, glm::vec4(0.16f, 0.17f, 0.20f, 1.0f), x, y);
   const DesignSnapshot& d = *state_.design;
   if (!d.has_tooth || crown_gpu_->empty()) return;
   if (state_.colors_dirty) update_colors();
@@ -826,7 +850,7 @@ void App::render_scene() {
       renderer_->draw_lines(lat, 1.0f, false);
     }
   }
-  if (!lines.empty()) renderer_->draw_lines(lines, 2.5f, false);
+  if (!lines.empty()) renderer_->draw_lines(lines, std::max(1.0f, 2.5f * px), false);
 
   // Landmarks: the click (seed), the SEF pick, the line between and the 2 mm search circle.
   if (state_.view.show_landmarks || state_.tool == Tool::PickLandmark) {
@@ -852,8 +876,8 @@ void App::render_scene() {
     // A figure (--view-only) shows the picks alone, without the picking aids.
     if (!rings.empty() && !state_.options.view_only) renderer_->draw_lines(rings, 1.5f, false);
     // The click (white, small) under the SEF pick (the landmark's colour), so a pick on the click shows.
-    if (!seeds.empty() && !state_.options.view_only) renderer_->draw_points(seeds, 8.0f * state_.ui_scale, false);
-    if (!pts.empty()) renderer_->draw_points(pts, 12.0f * state_.ui_scale, false);
+    if (!seeds.empty() && !state_.options.view_only) renderer_->draw_points(seeds, 8.0f * state_.ui_scale * px, false);
+    if (!pts.empty()) renderer_->draw_points(pts, 12.0f * state_.ui_scale * px, false);
   }
 
   // The brush circle under the cursor / around the drag.
@@ -865,22 +889,22 @@ void App::render_scene() {
       at = d.crown_positions[static_cast<std::size_t>(state_.drag_vertex)];
       show = true;
       std::vector<viewer::LineVertex> p{{at, {1.0f, 1.0f, 1.0f, 1.0f}}};
-      renderer_->draw_points(p, 9.0f * state_.ui_scale, false);
+      renderer_->draw_points(p, 9.0f * state_.ui_scale * px, false);
     } else if (state_.hover) {
       at = state_.hover->point;
       show = true;
     }
     if (show) {
-      const glm::vec3 px = camera_.project(at);
+      const glm::vec3 at_px = camera_.project(at);  // in the pixels being drawn (px of the view's)
       const float wpp = camera_.world_per_pixel_at(at);
-      const float r = state_.brush_radius > 0.0f ? state_.brush_radius / wpp : 6.0f * state_.ui_scale;
-      const glm::vec2 c = state_.dragging ? glm::vec2(state_.mouse) : glm::vec2(px.x, px.y);
+      const float r = state_.brush_radius > 0.0f ? state_.brush_radius / wpp : 6.0f * state_.ui_scale * px;
+      const glm::vec2 c = state_.dragging ? glm::vec2(state_.mouse) * px : glm::vec2(at_px.x, at_px.y);
       renderer_->draw_screen_circle(c, r, {1.0f, 1.0f, 1.0f, 0.85f}, 1.5f);
     }
   } else if (state_.tool == Tool::PickLandmark && state_.hover) {
     const float wpp = camera_.world_per_pixel_at(state_.hover->point);
     const glm::vec4 c = kLandmarkColors[state_.pick_index];
-    renderer_->draw_screen_circle(state_.mouse, 2.0f / wpp, c, 1.5f);
+    renderer_->draw_screen_circle(state_.mouse * px, 2.0f / wpp, c, 1.5f);
   }
 }
 

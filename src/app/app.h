@@ -22,6 +22,10 @@
 
 struct GLFWwindow;
 
+namespace crownlink::viewer {
+class OffscreenTarget;
+}
+
 namespace crownlink::app {
 
 /// What a left click in the view does.
@@ -154,6 +158,9 @@ class App {
   void handle_shortcuts();
   void handle_key(int key, bool ctrl, bool shift);
   void render_scene();
+  /// Draws the 3D view into the bound framebuffer at viewport origin (x, y); `px` scales pixel sizes
+  /// (markers, lines, the brush circle) when the view is drawn at a reduced resolution.
+  void draw_scene(int x, int y, float px);
   /// Clears the docked panels' area (they are drawn without a window background: cheaper; see .cpp).
   void clear_panel_backgrounds();
   void draw_ui();
@@ -204,6 +211,8 @@ class App {
   viewer::Camera camera_;
   std::unique_ptr<viewer::Renderer> renderer_;
   std::unique_ptr<viewer::GpuMesh> crown_gpu_, abutment_gpu_;
+  std::unique_ptr<viewer::OffscreenTarget> offscreen_;  ///< the half-resolution view while moving
+  bool software_gl_ = false;                             ///< llvmpipe/softpipe: reduce while moving
   std::vector<glm::vec4> crown_colors_;
   GLFWwindow* window_ = nullptr;
   bool imgui_ready_ = false;
