@@ -122,6 +122,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   // inside the crown (exact distance). Depth is 1-Lipschitz along the ray, so marching in steps of
   // `march` cannot jump over the first crossing; bisection then pins it. Where the ray never gets that
   // deep (a wall thinner than 2τ), the deepest point found is taken.
+  std::vector<char> unreached(nv, 0);
   auto project = [&](int i) {
     const Vec3& u = in.rays[i];
     const Vec3& c = crown[i];
@@ -156,9 +157,11 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       lo = h;
     }
     if (hi < 0) {
-      abutment[i] = c - deepest_h * u;
+      if (!unreached[i]) abutment[i] = c - deepest_h * u;  // a start for the fill
+      unreached[i] = 1;
       return;
     }
+    unreached[i] = 0;
     while (hi - lo > options.tolerance) {
       const double mid = 0.5 * (lo + hi);
       (depth_at(mid) >= tau[i] ? hi : lo) = mid;
@@ -179,6 +182,29 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     parallel(static_cast<int>(list.size()), [&](int k) { project(list[k]); });
     result.projected += static_cast<int>(list.size());
   };
+  // Where a ray never gets τ deep (a wall thinner than 2τ, e.g. an incisal edge) its vertex would sit on
+  // the wall's medial surface, inside the ceramic; instead such vertices span a membrane between the
+  // reached ones (harmonic fill by 1-ring averaging), which passes under the thin part.
+  auto fill_unreached = [&]() {
+    std::vector<int> holes;
+    for (int i : free_vertices)
+      if (unreached[i]) holes.push_back(i);
+    if (holes.empty()) return;
+    for (int pass = 0; pass < options.fill_passes; ++pass) {
+      double moved = 0;
+      for (int i : holes) {
+        const auto nb = in.topology->neighbors(i);
+        if (nb.empty()) continue;
+        Vec3 avg = Vec3::Zero();
+        for (int w : nb) avg += abutment[w];
+        avg /= static_cast<double>(nb.size());
+        moved = std::max(moved, (avg - abutment[i]).norm());
+        abutment[i] = avg;
+      }
+      if (moved < 1e-4) break;
+    }
+  };
+
   std::vector<int> judged;
   for (int j = 0; j < nv; ++j)
     if (std::isfinite(in.targets[j])) judged.push_back(j);
@@ -216,12 +242,14 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   };
 
   project_all(free_vertices);
+  fill_unreached();
   if (clamp) clamp(abutment);
   result.solve_ms += ms_since(t0);
   Score current = evaluate();
   std::vector<Vec3> best = abutment;
   Score best_score = current;
   int since_best = 0;
+  std::vector<double> tau_floor(nv, 0.0);
   std::vector<double> request(nv);
   std::vector<char> requested(nv);
   std::vector<int> changed;
@@ -253,13 +281,18 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       const ThicknessRange& r = in.ranges->of(in.labels->region[v]);
       const double lo = r.lo + options.tau_margin, hi = r.hi - options.tau_margin;
       const double step = std::clamp(request[v], -0.15, 0.15);
-      const double next = std::clamp(tau[v] + step, std::min(lo, tau[v]), std::max(hi, tau[v]));
+      // A vertex once asked to go deeper (a thin spot above it) never comes back up past that depth:
+      // otherwise thin and thick requests take turns and the loop oscillates.
+      double next = std::clamp(tau[v] + step, std::min(lo, tau[v]), std::max(hi, tau[v]));
+      if (step > 0) tau_floor[v] = std::max(tau_floor[v], next);
+      next = std::max(next, tau_floor[v]);
       if (std::abs(next - tau[v]) < 1e-6) continue;
       tau[v] = next;
       changed.push_back(v);
     }
     if (changed.empty()) break;  // every request is at its bound: nothing left to try
     project_all(changed);
+    fill_unreached();
     if (clamp) clamp(abutment);
     result.solve_ms += ms_since(t0);
     ++result.iterations;

@@ -36,6 +36,7 @@ struct ThicknessSolveOptions {
   double tolerance = 0.002;     ///< mm: bisection tolerance of a projection along its ray
   /// How far τ may go toward a range's bounds when correcting, mm inside the range.
   double tau_margin = 0.05;
+  int fill_passes = 500;        ///< 1-ring averaging passes filling vertices whose ray never got τ deep
   int patience = 8;             ///< correction rounds without a better state before stopping
   int final_taubin = 3;         ///< Taubin λ|μ passes on the result (kept unless more vertices end too thin)
 };
