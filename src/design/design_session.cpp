@@ -20,6 +20,8 @@
 #include <crownlink/mesh/mesh_topology.h>
 
 #include <algorithm>
+#include <limits>
+#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -390,13 +392,22 @@ struct DesignSession::Impl {
         if (r < radius) inside.emplace_back(r, i);
       }
       std::sort(inside.begin(), inside.end());
-      // At most kMaxBrushHandles handles, evenly through the disc by distance (the centre first): many
-      // nearly coincident handles make the least-squares drag ill-conditioned (measured: hundreds of
-      // handles let a 0.3 mm brush drag move far parts of the crown by millimetres).
-      const size_t step = (inside.size() + kMaxBrushHandles - 1) / kMaxBrushHandles;
-      for (size_t k = 0; k < inside.size(); k += std::max<size_t>(step, 1)) {
-        const double x = 1.0 - (inside[k].first / radius) * (inside[k].first / radius);
-        drag.handles.push_back(inside[k].second);
+      // Handles no closer to each other than the lattice can tell apart (two cells): the narrowest
+      // deformation a Bernstein lattice makes is one handle's kernel, several mm wide, so nearly
+      // coincident handles with different targets make the least-squares drag oscillate (measured: a
+      // 0.3 mm push with a 1.5 mm brush moved the far side of the molar by 2 mm). A brush narrower than
+      // that is the centre handle alone.
+      const BernsteinLattice& lattice = crown_dmffd->lattice();
+      double cell = std::numeric_limits<double>::infinity();
+      for (int a = 0; a < 3; ++a) cell = std::min(cell, lattice.padded_box().extent()[a] / lattice.cells()[a]);
+      const double spacing = 2.0 * cell;
+      for (const auto& [r, i] : inside) {
+        if (drag.handles.size() >= kMaxBrushHandles) break;
+        bool apart = true;
+        for (int h : drag.handles) apart = apart && (crown.vertices[h] - crown.vertices[i]).norm() >= spacing;
+        if (!apart) continue;
+        const double x = 1.0 - (r / radius) * (r / radius);
+        drag.handles.push_back(i);
         drag.weights.push_back(std::pow(x, doc.params.brush_falloff_exponent));  // smooth falloff
       }
     } else {

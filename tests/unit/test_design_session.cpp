@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -188,4 +189,31 @@ TEST(DesignSession, FlipFrameZReversesZAndYIsUndoableAndSaved) {
   s.flip_frame_z();
   EXPECT_FALSE(s.frame_z_flipped());
   EXPECT_LT((s.frame().z - before.z).norm(), 1e-12);
+}
+
+TEST(DesignSession, BrushPushMovesNoVertexFartherThanThePush) {
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  for (const double radius : {1.5, 6.0}) {
+    const std::vector<Vec3> before = s.crown().vertices;
+    const int v = s.landmark('D')->vertex;
+    const Vec3 centre = before[v];
+    const Vec3 push = 0.3 * (centre - s.frame().origin).normalized();
+    s.begin_drag(v, radius);
+    s.update_drag(push);
+    s.end_drag();
+    double largest = 0, far_largest = 0;
+    for (size_t i = 0; i < before.size(); ++i) {
+      const double moved = (s.crown().vertices[i] - before[i]).norm();
+      largest = std::max(largest, moved);
+      if ((before[i] - centre).norm() > radius + 2.5) far_largest = std::max(far_largest, moved);
+    }
+    const double centre_moved = (s.crown().vertices[v] - centre).norm();
+    EXPECT_GT(centre_moved, 0.9 * push.norm()) << "radius " << radius;  // the brush centre follows the push
+    EXPECT_LE(largest, 1.05 * push.norm()) << "radius " << radius;      // nothing overshoots it
+    if (radius < 2) {
+      EXPECT_LT(far_largest, 0.25 * push.norm());  // the far side hardly moves
+    }
+    s.undo();
+  }
 }
