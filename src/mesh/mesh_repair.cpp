@@ -178,7 +178,10 @@ WeldResult weld_vertices(TriMesh& mesh, double tolerance) {
     using Cell = std::array<std::int64_t, 3>;
     struct Hash {
       size_t operator()(const Cell& c) const {
-        return static_cast<size_t>(c[0] * 73856093ll ^ c[1] * 19349663ll ^ c[2] * 83492791ll);
+        // Unsigned arithmetic: cells reach +-4e18 (a tiny tolerance), where signed products would overflow.
+        return static_cast<size_t>(static_cast<std::uint64_t>(c[0]) * 73856093ull ^
+                                   static_cast<std::uint64_t>(c[1]) * 19349663ull ^
+                                   static_cast<std::uint64_t>(c[2]) * 83492791ull);
       }
     };
     auto cell_of = [&](const Vec3& p) {
