@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <sstream>
@@ -19,8 +20,10 @@ bool point_in_triangle(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const
   return d1 >= 0 && d2 >= 0 && d3 >= 0;
 }
 
-/// Ear clipping of a simple polygon given counter-clockwise; returns index triples into `poly`.
-std::vector<std::array<int, 3>> ear_clip(const std::vector<Eigen::Vector2d>& poly) {
+/// Ear clipping of a simple polygon given counter-clockwise; returns index triples into `poly`. Ears
+/// whose new diagonal `taken(i, j)` says exists already are skipped (it would become a non-manifold edge).
+template <class Taken>
+std::vector<std::array<int, 3>> ear_clip(const std::vector<Eigen::Vector2d>& poly, const Taken& taken) {
   const int n = static_cast<int>(poly.size());
   std::vector<int> idx(n);
   for (int i = 0; i < n; ++i) idx[i] = i;
@@ -34,6 +37,7 @@ std::vector<std::array<int, 3>> ear_clip(const std::vector<Eigen::Vector2d>& pol
     for (int k = 0; k < m; ++k) {
       const int a = idx[(k + m - 1) % m], b = idx[k], c = idx[(k + 1) % m];
       if (cross2(poly[b] - poly[a], poly[c] - poly[b]) <= 1e-14) continue;  // reflex or flat
+      if (m > 3 && taken(a, c)) continue;  // the diagonal is an edge of the surface already
       bool empty = true;
       for (int q = 0; q < m && empty; ++q) {
         const int j = idx[q];
@@ -74,9 +78,21 @@ TriMesh close_loop(const TriMesh& open, const std::vector<int>& loop, const Vec3
   std::vector<Eigen::Vector2d> ordered(poly);
   if (!ccw) std::reverse(ordered.begin(), ordered.end());
   const int n = static_cast<int>(loop.size());
+  auto vertex_of = [&](int k) { return ccw ? loop[k] : loop[n - 1 - k]; };
+  // Edges of the open surface between two loop vertices (a cap triangle must not add a third face).
+  std::unordered_map<int, int> loop_slot;
+  for (int k = 0; k < n; ++k) loop_slot[loop[k]] = k;
+  std::unordered_map<std::uint64_t, char> surface_edges;
+  auto key = [](int a, int b) {
+    return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint32_t>(std::max(a, b));
+  };
+  for (const Triangle& f : open.faces)
+    for (int e = 0; e < 3; ++e)
+      if (loop_slot.count(f[e]) && loop_slot.count(f[(e + 1) % 3])) surface_edges[key(f[e], f[(e + 1) % 3])] = 1;
+  auto taken = [&](int i, int j) { return surface_edges.count(key(vertex_of(i), vertex_of(j))) > 0; };
   std::vector<std::array<int, 3>> tris;
   try {
-    tris = ear_clip(ordered);
+    tris = ear_clip(ordered, taken);
   } catch (const InputError&) {
     // A jagged scan margin can fold over itself seen along the axis: close it with a fan around a new
     // vertex at the loop's centroid instead (still watertight and consistently oriented).
@@ -88,7 +104,6 @@ TriMesh close_loop(const TriMesh& open, const std::vector<int>& loop, const Vec3
     for (int k = 0; k < n; ++k) closed.faces.push_back({loop[(k + 1) % n], loop[k], c});
     return closed;
   }
-  auto vertex_of = [&](int k) { return ccw ? loop[k] : loop[n - 1 - k]; };
   TriMesh closed = open;
   // A boundary loop runs along its faces' edges (a→b in some face); the cap must use b→a. Ears are
   // counter-clockwise in `ordered`: in loop order when ccw (so flip them), against it otherwise.

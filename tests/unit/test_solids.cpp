@@ -58,3 +58,17 @@ TEST(Solids, CrownSolidOfConcentricHemispheresIsWatertightShell) {
   const double analytic = 2.0 / 3.0 * M_PI * (125.0 - 64.0);
   EXPECT_NEAR(r.volume, analytic, 0.03 * analytic);
 }
+
+TEST(Solids, CapNeverReusesAnEdgeTheSurfaceHasBetweenTwoLoopVertices) {
+  // A roof over a rhombus, ridge 0–2 along its short diagonal: the surface's edge 0–2 joins two loop
+  // vertices, and the best-shaped cap (the short diagonal again) would give 0–2 a third and fourth face.
+  TriMesh m;
+  m.vertices = {{0.4, 0.0, 0.5}, {0.0, 1.0, 0.0}, {-0.4, 0.0, 0.5}, {0.0, -1.0, 0.0}};
+  m.faces = {{0, 1, 2}, {0, 2, 3}};
+  const MeshTopology t(m);
+  ASSERT_EQ(t.boundary_loops().size(), 1u);
+  const TriMesh closed = close_loop(m, t.boundary_loops().front(), Vec3::UnitZ());
+  const WatertightReport r = check_watertight(closed);
+  EXPECT_EQ(r.non_manifold_edges, 0) << r.describe();
+  EXPECT_TRUE(r.watertight) << r.describe();
+}
