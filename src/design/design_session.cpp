@@ -21,7 +21,6 @@
 
 #include <algorithm>
 #include <limits>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -144,6 +143,7 @@ struct DesignSession::Impl {
     Vec3 n_Q = Vec3::UnitZ();
     Region region = Region::Axial;
     LinkageResult last;
+    double needed_depth = 0;  // mm: how far the linkage wanted q inside the reference abutment (before the limit)
     std::vector<Vec3> scratch;
   } drag;
 
@@ -461,6 +461,8 @@ struct DesignSession::Impl {
     const auto t0 = Clock::now();
     StageTimings t;
     move_to(D, t);
+    const int q = drag.vertex;  // the linkage limit is judged on what the linkage asked, before it is held
+    drag.needed_depth = (doc.abutment_reference[q] - abutment.vertices[q]).dot(reference_normals[q]);
     limit_reduction(abutment.vertices, doc.abutment_reference, reference_normals, doc.params.max_abutment_reduction);
     loop(live_iterations, t);
     t.total_ms = ms_since(t0);
@@ -474,7 +476,8 @@ struct DesignSession::Impl {
     StageTimings t = timings;
     // The linkage limit: how far the abutment under the drag had to retreat inside the initial abutment.
     const int q = drag.vertex;
-    const double depth = (doc.abutment_reference[q] - abutment.vertices[q]).dot(reference_normals[q]);
+    const double depth =
+        std::max(drag.needed_depth, (doc.abutment_reference[q] - abutment.vertices[q]).dot(reference_normals[q]));
     const int held = limit_reduction(abutment.vertices, doc.abutment_reference, reference_normals,
                                      doc.params.max_abutment_reduction);
     loop(doc.params.max_iterations, t);

@@ -7,7 +7,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -216,4 +215,32 @@ TEST(DesignSession, BrushPushMovesNoVertexFartherThanThePush) {
     }
     s.undo();
   }
+}
+
+TEST(DesignSession, LargePressWarnsAndKeepsTheMinimumAwayFromIt) {
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  const ThicknessReport before = s.thickness_report();
+  Edit press;  // assets/edits/large-press.json: {"at":"B","normal":-1.5}
+  press.anchor = Edit::Anchor::Landmark;
+  press.landmark = 'B';
+  press.normal = -1.5;
+  s.apply_edit(press);
+  bool warned = false;
+  for (const std::string& w : s.warnings()) warned = warned || w.find("beyond the linkage limit") != std::string::npos;
+  EXPECT_TRUE(warned) << "no linkage-limit warning for a 1.5 mm press";
+  EXPECT_TRUE(check_watertight(s.closed_abutment()).ok()) << check_watertight(s.closed_abutment()).describe();
+  // Away from the press the abutment followed: no more vertices too thin there than before the edit. The
+  // press moves the crown over one handle's lattice kernel (measured: 4-6 mm from B the crown moved far
+  // enough for the reduction limit to hold the abutment), so "away" is beyond 6 mm.
+  const Vec3 b = s.crown().vertices[s.landmark('B')->vertex];
+  const ThicknessField& t = s.thickness();
+  const RegionLabels& labels = s.labels();
+  int thin_far = 0;
+  for (size_t i = 0; i < t.value.size(); ++i) {
+    if (labels.in_margin_band[i] || (s.crown().vertices[i] - b).norm() < 6.0) continue;
+    const double lo = labels.region[i] == Region::Occlusal ? 1.5 : 1.0;
+    if ((t.inside[i] ? -t.value[i] : t.value[i]) < lo) ++thin_far;
+  }
+  EXPECT_LE(thin_far, before.axial.below + before.occlusal.below);
 }
