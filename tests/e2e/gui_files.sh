@@ -132,6 +132,8 @@ wait_status 600 busy=0 cancelling=0
 [ "$(status_value abutment)" = 0 ] || fail "the abutment exists after Cancel"
 [ "$(status_value history)" = "$history" ] || fail "the history moved from $history to $(status_value history) after Cancel"
 [ "$(status_value landmarks)" = 1 ] || fail "Cancel lost the landmarks"
+# The message is logged when the UI thread takes the worker's result, a frame after busy=0.
+for _ in $(seq 50); do grep -q "cancelled" "$work/app.log" && break; sleep 0.1; done
 grep -q "cancelled" "$work/app.log" || fail "the program did not say the job was cancelled"
 echo "ok: G then Esc: the abutment job was cancelled and the design is as it was"
 
