@@ -131,4 +131,22 @@ std::string temp_dir() {
   return p.string();
 }
 
+ConcentricShells concentric_shells(double crown_r, double abutment_r, double occlusal_above_z) {
+  ConcentricShells s;
+  s.crown = hemisphere(crown_r, 24, 96);
+  s.abutment = s.crown;
+  for (auto& v : s.abutment.vertices) v *= abutment_r / crown_r;
+  s.topology = MeshTopology(s.crown);
+  const int nv = s.crown.num_vertices();
+  s.labels.region.assign(nv, Region::Axial);
+  s.labels.in_margin_band.assign(nv, 0);
+  s.fixed.assign(nv, 0);
+  for (int i = 0; i < nv; ++i) {
+    if (s.crown.vertices[i].z() < 1.0) s.labels.in_margin_band[i] = 1;
+    if (s.crown.vertices[i].z() > occlusal_above_z) s.labels.region[i] = Region::Occlusal;
+  }
+  for (int v : s.topology.boundary_loops().front()) s.fixed[v] = 1;
+  return s;
+}
+
 }  // namespace crownlink::test

@@ -1,8 +1,11 @@
 #pragma once
 // Shared mesh builders and paths for the unit tests. Analytic shapes with known answers.
+#include <crownlink/frame/regions.h>
+#include <crownlink/mesh/mesh_topology.h>
 #include <crownlink/mesh/tri_mesh.h>
 
 #include <string>
+#include <vector>
 
 namespace crownlink::test {
 
@@ -18,6 +21,18 @@ TriMesh box(const Vec3& min, const Vec3& max, int n = 1);
 TriMesh grid(double size, int n);
 /// Concatenates two meshes (no welding).
 TriMesh concatenate(const TriMesh& a, const TriMesh& b);
+
+/// Concentric shells for the thickness loops: a crown hemisphere of radius crown_r (24 rings, 96
+/// segments, open at z = 0) and the same mesh scaled about the origin to abutment_r (vertex i under
+/// vertex i), so the thickness is crown_r − abutment_r. Labels: margin band below z = 1 mm, occlusal above
+/// z = occlusal_above_z (none by default), axial otherwise; `fixed` marks the margin loop.
+struct ConcentricShells {
+  TriMesh crown, abutment;
+  MeshTopology topology;
+  RegionLabels labels;
+  std::vector<char> fixed;
+};
+ConcentricShells concentric_shells(double crown_r, double abutment_r, double occlusal_above_z = 1e9);
 
 /// assets/ in the source tree (compile-time path).
 std::string asset_dir();

@@ -11,28 +11,13 @@ using namespace crownlink;
 
 namespace {
 
-struct Shells {
-  TriMesh crown, abutment;
-  MeshTopology topology;
-  RegionLabels labels;
-  std::vector<char> fixed;
+struct Shells : test::ConcentricShells {
   std::vector<Vec3> reference, normals;
   DesignParams params;
 };
 
 Shells shells(double crown_r, double abutment_r) {
-  Shells s;
-  s.crown = test::hemisphere(crown_r, 24, 96);
-  s.abutment = s.crown;
-  for (auto& v : s.abutment.vertices) v *= abutment_r / crown_r;
-  s.topology = MeshTopology(s.crown);
-  const int nv = s.crown.num_vertices();
-  s.labels.region.assign(nv, Region::Axial);
-  s.labels.in_margin_band.assign(nv, 0);
-  s.fixed.assign(nv, 0);
-  for (int i = 0; i < nv; ++i)
-    if (s.crown.vertices[i].z() < 1.0) s.labels.in_margin_band[i] = 1;
-  for (int v : s.topology.boundary_loops().front()) s.fixed[v] = 1;
+  Shells s{test::concentric_shells(crown_r, abutment_r), {}, {}, {}};
   s.reference = s.abutment.vertices;
   s.normals = vertex_normals(s.abutment);
   return s;

@@ -14,32 +14,14 @@ using namespace crownlink;
 
 namespace {
 
-/// Crown hemisphere of radius R (open at z = 0), abutment the same mesh scaled to radius r, about O = 0.
-struct Shells {
-  TriMesh crown, abutment;
-  MeshTopology topology;
-  RegionLabels labels;
-  std::vector<char> fixed;
-  std::vector<Vec3> rays;
+struct Shells : test::ConcentricShells {
+  std::vector<Vec3> rays;  ///< radial: the normals of the concentric spheres
   ThicknessRanges ranges;
 };
 
 Shells shells(double crown_r, double abutment_r, double occlusal_above_z = 1e9) {
-  Shells s;
-  s.crown = test::hemisphere(crown_r, 24, 96);
-  s.abutment = s.crown;
-  for (auto& v : s.abutment.vertices) v *= abutment_r / crown_r;
-  s.topology = MeshTopology(s.crown);
-  const int nv = s.crown.num_vertices();
-  s.labels.region.assign(nv, Region::Axial);
-  s.labels.in_margin_band.assign(nv, 0);
-  s.fixed.assign(nv, 0);
-  for (int i = 0; i < nv; ++i) {
-    if (s.crown.vertices[i].z() < 1.0) s.labels.in_margin_band[i] = 1;
-    if (s.crown.vertices[i].z() > occlusal_above_z) s.labels.region[i] = Region::Occlusal;
-  }
-  for (int v : s.topology.boundary_loops().front()) s.fixed[v] = 1;
-  for (int i = 0; i < nv; ++i) s.rays.push_back(s.abutment.vertices[i].normalized());
+  Shells s{test::concentric_shells(crown_r, abutment_r, occlusal_above_z), {}, {}};
+  for (const Vec3& v : s.abutment.vertices) s.rays.push_back(v.normalized());
   return s;
 }
 
