@@ -19,11 +19,12 @@ app="$build/crownlink"
 tooth="$src/assets/teeth/molar-16.stl"
 work=$(mktemp -d "${TMPDIR:-/tmp}/crownlink-gui-recovery.XXXXXX")
 pid=""
-xvfb_pid=""
+# shellcheck source=lib/xvfb.sh
+. "$src/tests/e2e/lib/xvfb.sh"
 
 cleanup() {
   [ -n "$pid" ] && kill -9 "$pid" 2>/dev/null
-  [ -n "$xvfb_pid" ] && kill "$xvfb_pid" 2>/dev/null
+  xvfb_stop
   if [ "${GUI_TEST_KEEP:-0}" = 1 ]; then echo "work folder kept: $work"; else rm -rf "$work"; fi
 }
 trap cleanup EXIT
@@ -40,23 +41,9 @@ for tool in Xvfb xdotool import convert python3; do
   command -v "$tool" >/dev/null || { echo "SKIP: $tool is not installed"; exit 77; }
 done
 
-# ---- an X server of our own ---------------------------------------------------------------------------
-for n in $(seq 141 190); do
-  [ -e "/tmp/.X$n-lock" ] && continue
-  Xvfb ":$n" -screen 0 1400x900x24 -nolisten tcp >"$work/xvfb.log" 2>&1 &
-  xvfb_pid=$!
-  for _ in $(seq 1 50); do
-    if xdpyinfo -display ":$n" >/dev/null 2>&1 || [ -e "/tmp/.X11-unix/X$n" ]; then break; fi
-    sleep 0.1
-  done
-  if kill -0 "$xvfb_pid" 2>/dev/null; then export DISPLAY=":$n"; break; fi
-  xvfb_pid=""
-done
-[ -n "$xvfb_pid" ] || { echo "SKIP: no X server could be started"; exit 77; }
-sleep 0.5
-export LIBGL_ALWAYS_SOFTWARE=1
-export XDG_CONFIG_HOME="$work/config"
-export CROWNLINK_STATE_DIR="$work/state"   # the recovery folder of this test alone
+# ---- an X server of our own: tests/e2e/lib/xvfb.sh (it also points CROWNLINK_STATE_DIR at $work/state,
+# the recovery folder of this test alone) ---------------------------------------------------------------
+xvfb_start "$work" || { echo "SKIP: no X server could be started"; exit 77; }
 
 status="$work/status.txt"
 # start N EXPORT_DIR [FILE...]: starts the program (log app-N.log)
@@ -65,12 +52,7 @@ start() {
   rm -f "$status"
   "$app" "$@" --export-dir "$out" --status-file "$status" --size 1280x800 >"$work/app-$n.log" 2>&1 &
   pid=$!
-  wid=""
-  for _ in $(seq 1 150); do
-    wid=$(xdotool search --onlyvisible --name '^CrownLink$' 2>/dev/null | head -1)
-    [ -n "$wid" ] && break
-    sleep 0.2
-  done
+  wid=$(find_window '^CrownLink$')
   [ -n "$wid" ] || fail "no CrownLink window appeared (start $n)"
   xdotool windowfocus "$wid" 2>/dev/null
 }
@@ -80,22 +62,6 @@ kill9() {
   pid=""
   sleep 0.5
 }
-wait_status() {
-  local timeout=$1; shift
-  local deadline=$((SECONDS + timeout))
-  while [ $SECONDS -lt $deadline ]; do
-    kill -0 "$pid" 2>/dev/null || fail "the program exited early"
-    if [ -f "$status" ]; then
-      local line ok=1
-      line=$(cat "$status")
-      for kv in "$@"; do case " $line " in *" $kv "*) ;; *) ok=0 ;; esac; done
-      [ $ok = 1 ] && return 0
-    fi
-    sleep 0.2
-  done
-  fail "timed out waiting for [$*]; status: $(cat "$status" 2>/dev/null)"
-}
-status_value() { tr ' ' '\n' <"$status" | sed -n "s/^$1=//p"; }
 key() { xdotool key --clearmodifiers "$@"; sleep 0.3; }
 wait_files() {
   for f in "$@"; do
