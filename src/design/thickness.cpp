@@ -1,14 +1,13 @@
 // Crown–abutment thickness fields and their per-region summary. See docs/algorithms/thickness.md.
 #include <crownlink/core/exceptions.h>
+#include <crownlink/core/parallel.h>
 #include <crownlink/design/thickness.h>
 
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-#include <exception>
 #include <limits>
 #include <string>
-#include <thread>
 #include <utility>
 
 namespace crownlink {
@@ -48,33 +47,6 @@ void measure_nearest(ThicknessField& f, const std::vector<Vec3>& points, int i, 
   store(f, i, n.distance, x, n.index, (p - x).dot(other.vertex_normals()[n.index]) >= 0.0, wrong);
 }
 
-/// Runs body(i) for i in [0, n) on up to 8 hardware threads when n is large (each vertex is independent
-/// and SurfaceDistance queries are thread safe, so the result does not depend on the thread count).
-template <class Body>
-void parallel_for(int n, const Body& body) {
-  constexpr int kMinPerThread = 2048;
-  const int hw = static_cast<int>(std::thread::hardware_concurrency());
-  const int threads = std::clamp(std::min(hw, n / kMinPerThread), 1, 8);
-  if (threads == 1) {
-    for (int i = 0; i < n; ++i) body(i);
-    return;
-  }
-  std::vector<std::thread> pool;
-  std::vector<std::exception_ptr> errors(threads);
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      try {
-        for (int i = static_cast<int>(static_cast<long>(n) * t / threads);
-             i < static_cast<int>(static_cast<long>(n) * (t + 1) / threads); ++i)
-          body(i);
-      } catch (...) {
-        errors[t] = std::current_exception();
-      }
-    });
-  for (std::thread& th : pool) th.join();
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
-}
 
 /// Measures the listed vertices (all when `subset` is empty): PointToSurface as one batch query (in
 /// parallel, crown vertex i starting at vertex i of the other surface when the vertex counts match),

@@ -1,6 +1,7 @@
 // CrownLink's thickness loop: Gauss–Newton on the exact crown-side thickness. See thickness_solve.h and
 // docs/algorithms/lffd.md.
 #include <crownlink/core/exceptions.h>
+#include <crownlink/core/parallel.h>
 #include <crownlink/design/thickness_solve.h>
 #include <crownlink/geometry/closest_point.h>
 #include <crownlink/geometry/edge_geodesic.h>
@@ -10,7 +11,6 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <thread>
 
 namespace crownlink {
 namespace {
@@ -121,7 +121,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   // Puts abutment vertex i where the ray from crown vertex i inward along −u_i first reaches depth τ_i
   // inside the crown (exact distance). Depth is 1-Lipschitz along the ray, so marching in steps of
   // `march` cannot jump over the first crossing; bisection then pins it. Where the ray never gets that
-  // deep (a wall thinner than 2τ), the deepest point found is taken.
+  // deep (a wall thinner than 2τ) the vertex is marked unreached and fill_unreached() places it.
   std::vector<char> unreached(nv, 0);
   auto project = [&](int i) {
     const Vec3& u = in.rays[i];
@@ -168,18 +168,8 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     }
     abutment[i] = c - hi * u;
   };
-  auto parallel = [&](int n, const auto& body) {
-    const int threads = n >= 2048 ? std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, 8) : 1;
-    auto run = [&](int t) {
-      for (int k = n * t / threads; k < n * (t + 1) / threads; ++k) body(k);
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(run, t);
-    run(0);
-    for (std::thread& th : pool) th.join();
-  };
   auto project_all = [&](const std::vector<int>& list) {
-    parallel(static_cast<int>(list.size()), [&](int k) { project(list[k]); });
+    parallel_for(static_cast<int>(list.size()), [&](int k) { project(list[k]); });
     result.projected += static_cast<int>(list.size());
   };
   // Where a ray never gets τ deep (a wall thinner than 2τ, e.g. an incisal edge) its vertex would sit on
