@@ -127,7 +127,7 @@ LoopResult run_thickness_loop(const std::vector<Vec3>& crown, std::vector<Vec3>&
     }
     return result;
   }
-  // CrownLink: Gauss–Newton on the exact crown-side thickness along rays from O (thickness_solve.h).
+  // CrownLink: the abutment as the crown's weighted erosion (thickness_solve.h).
   const TriMesh crown_mesh{crown, *c.faces};
   const std::vector<double> targets =
       thickness_targets(crown_mesh, *c.topology, *c.labels, c.params->ranges, c.solve_options);
@@ -147,6 +147,7 @@ LoopResult run_thickness_loop(const std::vector<Vec3>& crown, std::vector<Vec3>&
   input.fixed = fixed;
   input.rays = rays;
   input.targets = targets;
+  input.center = c.origin;
   const double max_reduction = c.params->max_abutment_reduction;
   int held = 0;
   const ThicknessSolveResult r = solve_thickness(

@@ -1,11 +1,11 @@
-// CrownLink's thickness loop: Gauss–Newton on the exact crown-side thickness. See thickness_solve.h and
-// docs/algorithms/lffd.md.
+// CrownLink's thickness loop: the abutment as the weighted erosion of the crown. See thickness_solve.h
+// and docs/algorithms/lffd.md.
 #include <crownlink/core/exceptions.h>
 #include <crownlink/core/parallel.h>
 #include <crownlink/design/thickness_solve.h>
 #include <crownlink/geometry/closest_point.h>
 #include <crownlink/geometry/edge_geodesic.h>
-#include <crownlink/geometry/smoothing.h>
+#include <crownlink/geometry/spatial_index.h>
 
 #include <algorithm>
 #include <chrono>
@@ -82,15 +82,87 @@ std::vector<double> thickness_targets(const TriMesh& crown, const MeshTopology& 
   ranges.validate();
   const ThicknessRange& ax = ranges.axial;
   const ThicknessRange& oc = ranges.occlusal;
-  // At the boundary each side aims at the bound it shares with the other side (when the ranges touch),
-  // kept a little inside its own range; the lower bound of the occlusal side gets the larger safety.
-  const double m = std::min(options.boundary_margin, 0.25 * std::min(ax.hi - ax.lo, oc.hi - oc.lo));
-  std::vector<double> t = ramped_region_field(crown, topology, labels, 0.5 * (ax.lo + ax.hi), 0.5 * (oc.lo + oc.hi),
-                                              ax.hi - 0.5 * m, oc.lo + m, options.boundary_ramp);
+  auto capped = [&](double c, const ThicknessRange& r) { return std::clamp(c, 0.0, 0.25 * (r.hi - r.lo)); };
+  std::vector<double> t = ramped_region_field(
+      crown, topology, labels, ax.lo + capped(options.clearance, ax), oc.lo + capped(options.clearance, oc),
+      ax.lo + capped(options.boundary_clearance, ax), oc.lo + capped(options.boundary_clearance, oc),
+      options.boundary_ramp);
   for (size_t v = 0; v < t.size(); ++v)
     if (labels.in_margin_band[v]) t[v] = kNaN;
   return t;
 }
+
+namespace {
+
+/// φ(x) = min_j |x − c_j| − r_j over the judged crown vertices (the balls the abutment must avoid):
+/// exact where negative (inside a ball), a non-negative lower bound elsewhere. 1-Lipschitz.
+class BallField {
+ public:
+  BallField(const std::vector<Vec3>& crown, const std::vector<int>& judged, std::vector<double> radii)
+      : radii_(std::move(radii)) {
+    std::vector<Vec3> centres;
+    centres.reserve(judged.size());
+    for (int j : judged) centres.push_back(crown[j]);
+    index_ = PointIndex(std::move(centres));
+    update_max();
+  }
+  /// Radius of ball k (in judged order), mm.
+  double& radius(size_t k) { return radii_[k]; }
+  void update_max() {
+    r_max_ = 0.0;
+    for (double r : radii_) r_max_ = std::max(r_max_, r);
+  }
+  [[nodiscard]] double operator()(const Vec3& x) const { return nearest(x, 0.0).phi; }
+  /// φ(x) and the centre of the ball that attains it, exact when φ(x) < `slack`; otherwise φ is only
+  /// a lower bound (>= 0) and `centre` is meaningless (`found` false).
+  struct Nearest {
+    double phi = 0.0;
+    Vec3 centre = Vec3::Zero();
+    bool found = false;
+  };
+  [[nodiscard]] Nearest nearest(const Vec3& x, double slack) const {
+    thread_local std::vector<Neighbor> near;
+    index_.radius_neighbors(x, r_max_ + slack, near, false);
+    Nearest best;
+    best.phi = slack;
+    for (const Neighbor& n : near) {
+      const double f = n.distance - radii_[n.index];
+      if (f < best.phi) {
+        best.phi = f;
+        best.centre = index_.points()[n.index];
+        best.found = true;
+      }
+    }
+    if (!best.found) best.phi = std::max(0.0, std::min(best.phi, slack));
+    return best;
+  }
+  /// The point of ∂E nearest to x (x within `slack` of it): onto the sphere of the nearest ball from
+  /// inside E, out of the balls one at a time from inside them. False when x is farther than `slack`
+  /// into E or the walk out of the balls does not settle.
+  bool project(Vec3& x, double slack, double tol) const {
+    for (int step = 0; step < 32; ++step) {
+      const Nearest n = nearest(x, slack);
+      if (!n.found) return false;
+      const Vec3 away = x - n.centre;
+      const double len = away.norm();
+      if (len < 1e-12) return false;
+      if (n.phi >= 0) {
+        x -= n.phi * away / len;  // onto that sphere: every other ball is at least as far
+        return true;
+      }
+      if (n.phi > -tol) return true;
+      x += (-n.phi + 0.25 * tol) * away / len;  // out of that ball; another may still hold x
+    }
+    return false;
+  }
+
+ private:
+  std::vector<double> radii_;
+  PointIndex index_;
+  double r_max_ = 0.0;
+};
+
+}  // namespace
 
 ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment,
                                      const ThicknessSolveInput& in, int max_iterations,
@@ -106,80 +178,115 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   auto t0 = Clock::now();
   const SurfaceDistance crown_surface(crown, *in.faces, *in.topology);  // the crown does not move here
 
-  // τ: the offset distance of every free abutment vertex.
-  std::vector<double> tau(nv, kNaN);
-  std::vector<char> is_free(nv, 0);
-  std::vector<int> free_vertices;
-  for (int i = 0; i < nv; ++i) {
-    if (!in.fixed.empty() && in.fixed[i]) continue;
-    const ThicknessRange& r = in.ranges->of(in.labels->region[i]);
-    tau[i] = std::isfinite(in.targets[i]) ? in.targets[i] : 0.5 * (r.lo + r.hi);
-    is_free[i] = 1;
-    free_vertices.push_back(i);
+  std::vector<int> free_vertices, judged;
+  for (int i = 0; i < nv; ++i)
+    if (in.fixed.empty() || !in.fixed[i]) free_vertices.push_back(i);
+  std::vector<double> radii;
+  for (int j = 0; j < nv; ++j)
+    if (std::isfinite(in.targets[j])) {
+      judged.push_back(j);
+      radii.push_back(in.targets[j]);
+    }
+  BallField phi(crown, judged, radii);
+  Vec3 centre = Vec3::Zero();
+  if (in.center) centre = *in.center;
+  else {
+    for (const Vec3& c : crown) centre += c;
+    if (nv > 0) centre /= static_cast<double>(nv);
   }
 
-  // Puts abutment vertex i where the ray from crown vertex i inward along −u_i first reaches depth τ_i
-  // inside the crown (exact distance). Depth is 1-Lipschitz along the ray, so marching in steps of
-  // `march` cannot jump over the first crossing; bisection then pins it. Where the ray never gets that
-  // deep (a wall thinner than 2τ) the vertex is marked unreached and fill_unreached() places it.
-  std::vector<char> unreached(nv, 0);
-  auto project = [&](int i) {
-    const Vec3& u = in.rays[i];
-    const Vec3& c = crown[i];
-    auto depth_at = [&](double h) { return -crown_surface.closest_from_hint(c - h * u, i).signed_distance(); };
-    // Warm start: a vertex already at its depth (the previous solve's answer, away from a drag) stays.
-    const double h0 = (c - abutment[i]).dot(u);
-    if (h0 > 0) {
-      const double d0 = -crown_surface.closest_from_hint(abutment[i], i).signed_distance();
-      if (std::abs(d0 - tau[i]) <= options.tolerance) return;
-    }
-    const double march = 0.1, h_max = 4.0 * tau[i] + 1.0;
-    double lo = 0.0, hi = -1.0, deepest = 0.0, deepest_h = 0.0;
-    // March from the crown (or back toward it from a deeper warm start) to bracket the first crossing.
-    double start = 0.0;
-    if (h0 > march && depth_at(h0) < tau[i]) start = h0;  // still too shallow there: go on from h0
-    else if (h0 > march) {
-      double h = h0;
-      while (h > march && depth_at(h - march) >= tau[i]) h -= march;  // walk up while deep enough
-      start = std::max(0.0, h - march);
-    }
-    lo = start;
-    for (double h = start + march; h <= h_max; h += march) {
-      const double d = depth_at(h);
-      if (d > deepest) {
-        deepest = d;
-        deepest_h = h;
+  const double tol = std::max(options.tolerance, 1e-6);
+  // Along the line x + h·g, the crossing of ∂E nearest to x: when φ(x) < 0 the first h in (0, ahead]
+  // where φ turns non-negative (sphere tracing: φ is 1-Lipschitz, so a step of −φ cannot cross ∂E);
+  // when x is already in E the first h in [−behind, 0) where a ball is entered, walking back toward the
+  // crown. Then bisection. False (out untouched) when there is none.
+  auto to_boundary = [&](const Vec3& x, const Vec3& g, double ahead, double behind, Vec3& out,
+                         bool stop_at_medial = true) {
+    double f = phi(x);
+    double lo = 0.0, hi = 0.0;  // φ < 0 at lo, φ >= 0 at hi
+    if (f >= 0) {
+      if (behind <= 0) {
+        out = x;
+        return true;
       }
-      if (d >= tau[i]) {
-        hi = h;
-        break;
-      }
+      const double step = std::min(0.025, behind);
+      double h = 0.0;
+      do {
+        h -= step;
+        if (-h > behind + 1e-12) return false;  // deep inside E: no boundary near
+      } while (phi(x + h * g) >= 0);
       lo = h;
+      hi = h + step;
+    } else {
+      // The ray must not pass the medial surface: once the ball that holds it deepest lies ahead of it
+      // (the far side of a cusp or a thin wall), its own offset is behind it and it would land on the
+      // far side's, folding the abutment.
+      double h = 0.0;
+      while (f < 0) {
+        lo = h;
+        h += std::max(-f, 4.0 * tol);
+        if (h > ahead) return false;
+        const BallField::Nearest n = phi.nearest(x + h * g, 0.0);
+        const Vec3 from_centre = x + h * g - n.centre;
+        if (stop_at_medial && n.found && from_centre.dot(g) < -0.5 * from_centre.norm()) return false;
+        f = n.phi;
+      }
+      hi = h;
     }
-    if (hi < 0) {
-      if (!unreached[i]) abutment[i] = c - deepest_h * u;  // a start for the fill
-      unreached[i] = 1;
+    while (hi - lo > tol) {
+      const double mid = 0.5 * (lo + hi);
+      (phi(x + mid * g) >= 0 ? hi : lo) = mid;
+    }
+    out = x + hi * g;
+    return true;
+  };
+  // Inside the crown: a ray through a wall thinner than 2 r reaches φ ≥ 0 only beyond the far side.
+  auto inside_crown = [&](const Vec3& x, int hint) {
+    return crown_surface.closest_from_hint(x, hint).signed_distance() < 0.0;
+  };
+  const double reach = 4.0 * 2.0 + 2.0;  // mm: well past any wall a ball of a clinical radius fits in
+
+  // Every free abutment vertex on ∂E: along its own ray from the crown, else toward the centre.
+  std::vector<Vec3> inward(nv, Vec3::Zero());  // the direction each vertex was placed along
+  std::vector<char> placed(nv, 0);
+  auto place = [&](int i) {
+    const Vec3 own = -in.rays[i];
+    Vec3 x;
+    if (phi(crown[i]) >= 0) {  // next to the margin, outside every ball: the abutment meets the crown
+      abutment[i] = crown[i];
+      inward[i] = own;
+      placed[i] = 1;
       return;
     }
-    unreached[i] = 0;
-    while (hi - lo > options.tolerance) {
-      const double mid = 0.5 * (lo + hi);
-      (depth_at(mid) >= tau[i] ? hi : lo) = mid;
+    if (to_boundary(crown[i], own, reach, 0.0, x) && inside_crown(x, i)) {
+      abutment[i] = x;
+      inward[i] = own;
+      placed[i] = 1;
+      return;
     }
-    abutment[i] = c - hi * u;
+    const Vec3 to_centre = centre - crown[i];
+    if (to_centre.norm() > 1e-9) {
+      const Vec3 g = to_centre.normalized();
+      if (to_boundary(crown[i], g, reach, 0.0, x) && inside_crown(x, i)) {
+        abutment[i] = x;
+        inward[i] = g;
+        placed[i] = 1;
+        return;
+      }
+    }
+    placed[i] = 0;
+    inward[i] = own;
   };
-  auto project_all = [&](const std::vector<int>& list) {
-    parallel_for(static_cast<int>(list.size()), [&](int k) { project(list[k]); });
-    result.projected += static_cast<int>(list.size());
-  };
-  // Where a ray never gets τ deep (a wall thinner than 2τ, e.g. an incisal edge) its vertex would sit on
-  // the wall's medial surface, inside the ceramic; instead such vertices span a membrane between the
-  // reached ones (harmonic fill by 1-ring averaging), which passes under the thin part.
-  auto fill_unreached = [&]() {
-    std::vector<int> holes;
-    for (int i : free_vertices)
-      if (unreached[i]) holes.push_back(i);
-    if (holes.empty()) return;
+  parallel_for(static_cast<int>(free_vertices.size()), [&](int k) { place(free_vertices[k]); });
+  result.projected += static_cast<int>(free_vertices.size());
+
+  // Vertices no ray placed (under a cusp tip sharper than the balls, along a thin incisal edge) span a
+  // membrane between their placed neighbours (1-ring averaging), then go down to ∂E.
+  std::vector<int> holes;
+  for (int i : free_vertices)
+    if (!placed[i]) holes.push_back(i);
+  result.unplaced = static_cast<int>(holes.size());
+  if (!holes.empty()) {
     for (int pass = 0; pass < options.fill_passes; ++pass) {
       double moved = 0;
       for (int i : holes) {
@@ -193,11 +300,77 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       }
       if (moved < 1e-4) break;
     }
-  };
+    parallel_for(static_cast<int>(holes.size()), [&](int k) {
+      const int i = holes[k];
+      if (phi(abutment[i]) >= 0) return;  // the membrane passes under the balls here already
+      // Inside a thin wall the balls of both sides overlap: go down the wall toward the centre, where
+      // it thickens, to the first point clear of every ball.
+      const Vec3 to_centre = centre - abutment[i];
+      Vec3 x;
+      if (to_centre.norm() > 1e-9 &&
+          to_boundary(abutment[i], to_centre.normalized(), reach, 0.0, x, /*stop_at_medial=*/false) &&
+          inside_crown(x, i)) {
+        abutment[i] = x;
+        inward[i] = to_centre.normalized();
+      } else if (phi.project(x = abutment[i], 0.5, tol)) {
+        abutment[i] = x;
+      }
+    });
+  }
 
-  std::vector<int> judged;
-  for (int j = 0; j < nv; ++j)
-    if (std::isfinite(in.targets[j])) judged.push_back(j);
+  // Relaxation along ∂E: each free vertex moves toward its 1-ring centroid and back onto ∂E along its
+  // direction. Rays that converge under a ridge bunch their vertices and fold the mesh; this spreads
+  // them again without leaving ∂E (smoothing the abutment itself would cut into the balls).
+  std::vector<Vec3> next(nv);
+  auto relax_list = [&](const std::vector<int>& list, int passes, bool keep_in_e) {
+    for (int pass = 0; pass < passes; ++pass) {
+      parallel_for(static_cast<int>(list.size()), [&](int k) {
+        const int i = list[k];
+        next[i] = abutment[i];
+        const auto nb = in.topology->neighbors(i);
+        if (nb.empty()) return;
+        Vec3 avg = Vec3::Zero();
+        for (int w : nb) avg += abutment[w];
+        avg /= static_cast<double>(nb.size());
+        Vec3 x = abutment[i] + options.relax_weight * (avg - abutment[i]);
+        // Untangling keeps a centroid that lies in E (no ball entered; deeper, so thicker, never
+        // thinner); the plain relaxation puts every vertex back on ∂E.
+        if (keep_in_e && phi(x) >= 0) next[i] = x;
+        else if (phi.project(x, 0.5, tol) && inside_crown(x, i)) next[i] = x;
+      });
+      for (int i : list) abutment[i] = next[i];
+      result.projected += static_cast<int>(list.size());
+    }
+  };
+  auto relax = [&](int passes) { relax_list(free_vertices, passes, false); };
+  // Faces turned over against their crown face (rays that reach ∂E out of order): relax their
+  // vertices and 1-rings again until none is left or `untangle_passes` run out.
+  std::vector<char> mark(nv, 0);
+  std::vector<int> tangled;
+  auto untangle = [&](int passes) {
+    for (int pass = 0; pass < passes; ++pass) {
+      std::fill(mark.begin(), mark.end(), 0);
+      tangled.clear();
+      for (const Triangle& f : *in.faces) {
+        const Vec3 n = (abutment[f[1]] - abutment[f[0]]).cross(abutment[f[2]] - abutment[f[0]]);
+        const Vec3 nc = (crown[f[1]] - crown[f[0]]).cross(crown[f[2]] - crown[f[0]]);
+        if (n.dot(nc) > 0) continue;
+        for (int c = 0; c < 3; ++c) {
+          mark[f[c]] = 1;
+          for (int w : in.topology->neighbors(f[c])) mark[w] = 1;
+        }
+      }
+      for (int i : free_vertices)
+        if (mark[i]) tangled.push_back(i);
+      if (tangled.empty()) return;
+      relax_list(tangled, 1, true);
+    }
+  };
+  relax(options.relax_passes);
+  untangle(options.untangle_passes);
+  if (clamp) clamp(abutment);
+  result.solve_ms += ms_since(t0);
+
   std::vector<SurfaceHit> hits(judged.size());
   std::vector<double> t(judged.size());
   // The abutment surface is built once and refitted after every move; each query starts at the previous
@@ -231,58 +404,31 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     return sc;
   };
 
-  project_all(free_vertices);
-  fill_unreached();
-  if (clamp) clamp(abutment);
-  result.solve_ms += ms_since(t0);
   Score current = evaluate();
   std::vector<Vec3> best = abutment;
   Score best_score = current;
   int since_best = 0;
-  std::vector<double> tau_floor(nv, 0.0);
-  std::vector<double> request(nv);
-  std::vector<char> requested(nv);
-  std::vector<int> changed;
-  for (int it = 0; it < max_iterations && current.below + current.above > 0; ++it) {
+  for (int it = 0; it < max_iterations && current.below > 0; ++it) {
     t0 = Clock::now();
-    // Each out-of-range crown vertex asks the abutment vertices of the face under it (and their 1-rings)
-    // to change τ by its error; a thin request beats a thick one where they meet.
-    std::fill(request.begin(), request.end(), 0.0);
-    std::fill(requested.begin(), requested.end(), 0);
+    // A crown vertex still thinner than its target (the abutment's triangles cut a chord into its
+    // ball, or a fixed vertex holds them there) gets a larger ball by the shortfall.
+    bool grown = false;
     for (size_t k = 0; k < judged.size(); ++k) {
-      const int j = judged[k];
-      const ThicknessRange& range = in.ranges->of(in.labels->region[j]);
-      if (t[k] >= range.lo && t[k] <= range.hi) continue;
-      const double delta = in.targets[j] - t[k];  // > 0: too thin, τ up
-      const Triangle& f = (*in.faces)[hits[k].face];
-      for (int c = 0; c < 3; ++c) {
-        auto ask = [&](int v) {
-          if (!is_free[v]) return;
-          if (!requested[v] || delta > request[v]) request[v] = delta;
-          requested[v] = 1;
-        };
-        ask(f[c]);
-        for (int w : in.topology->neighbors(f[c])) ask(w);
-      }
+      const ThicknessRange& range = in.ranges->of(in.labels->region[judged[k]]);
+      if (t[k] >= range.lo) continue;
+      phi.radius(k) += std::max(in.targets[judged[k]] - hits[k].distance, 0.0) + tol;  // unsigned: a fold flips the sign
+      grown = true;
     }
-    changed.clear();
-    for (int v = 0; v < nv; ++v) {
-      if (!requested[v]) continue;
-      const ThicknessRange& r = in.ranges->of(in.labels->region[v]);
-      const double lo = r.lo + options.tau_margin, hi = r.hi - options.tau_margin;
-      const double step = std::clamp(request[v], -0.15, 0.15);
-      // A vertex once asked to go deeper (a thin spot above it) never comes back up past that depth:
-      // otherwise thin and thick requests take turns and the loop oscillates.
-      double next = std::clamp(tau[v] + step, std::min(lo, tau[v]), std::max(hi, tau[v]));
-      if (step > 0) tau_floor[v] = std::max(tau_floor[v], next);
-      next = std::max(next, tau_floor[v]);
-      if (std::abs(next - tau[v]) < 1e-6) continue;
-      tau[v] = next;
-      changed.push_back(v);
-    }
-    if (changed.empty()) break;  // every request is at its bound: nothing left to try
-    project_all(changed);
-    fill_unreached();
+    if (!grown) break;
+    phi.update_max();
+    parallel_for(static_cast<int>(free_vertices.size()), [&](int k) {
+      const int i = free_vertices[k];
+      Vec3 x;
+      if (phi.project(x = abutment[i], 0.5, tol)) abutment[i] = x;
+    });
+    result.projected += static_cast<int>(free_vertices.size());
+    relax(1);
+    untangle(options.untangle_passes / 3);
     if (clamp) clamp(abutment);
     result.solve_ms += ms_since(t0);
     ++result.iterations;
@@ -292,30 +438,12 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       best = abutment;
       since_best = 0;
     } else if (++since_best >= options.patience) {
-      break;  // the corrections compete (a thin spot next to a thick one): keep the best state
+      break;
     }
   }
   if (best_score.better_than(current)) {
     abutment = best;
     current = best_score;
-  }
-  if (options.final_taubin > 0) {
-    // Irons out the wrinkles of the offset (where neighbouring rays reach it in the wrong order); kept
-    // only when it does not make the thickness worse.
-    std::vector<Vec3> before = abutment;
-    SmoothOptions so;
-    so.method = SmoothOptions::Method::Taubin;
-    so.iterations = options.final_taubin;
-    std::vector<char> fixed_mask(nv, 0);
-    for (int i = 0; i < nv; ++i) fixed_mask[i] = is_free[i] ? 0 : 1;
-    smooth(abutment, *in.topology, so, fixed_mask);
-    if (clamp) clamp(abutment);
-    const Score smoothed = evaluate();
-    if (current.better_than(smoothed) && (smoothed.below > current.below)) {
-      abutment = std::move(before);
-    } else {
-      current = smoothed;
-    }
   }
   result.below = current.below;
   result.above = current.above;

@@ -1,4 +1,5 @@
-// The CrownLink thickness solve: target field and Gauss–Newton on cases with a known answer.
+// The CrownLink thickness solve (the abutment as the crown's weighted erosion): the target field and
+// cases with a known answer.
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/thickness_solve.h>
 #include <crownlink/geometry/closest_point.h>
@@ -56,7 +57,7 @@ Measured measure(const Shells& s, const std::vector<Vec3>& abutment, const std::
 
 }  // namespace
 
-TEST(ThicknessTargets, MiddleOfTheRangeAwayFromTheBoundaryAndTheSharedBoundAtIt) {
+TEST(ThicknessTargets, TheMinimumPlusTheClearanceRampingToTheBoundaryClearance) {
   const Shells s = shells(5.0, 3.0, 3.5);
   const std::vector<double> t = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
   ThicknessSolveOptions o;
@@ -68,30 +69,37 @@ TEST(ThicknessTargets, MiddleOfTheRangeAwayFromTheBoundaryAndTheSharedBoundAtIt)
     }
     const double z = s.crown.vertices[i].z();
     const ThicknessRange& r = s.ranges.of(s.labels.region[i]);
-    EXPECT_GE(t[i], r.lo);  // always inside the vertex's own range
-    EXPECT_LE(t[i], r.hi);
-    // Far from the boundary (its arc distance on the sphere exceeds the ramp): the middle of the range.
+    EXPECT_GE(t[i], r.lo + o.boundary_clearance - 1e-12);  // never at or under the minimum
+    EXPECT_LE(t[i], r.lo + o.clearance + 1e-12);
+    // Far from the boundary (its arc distance on the sphere exceeds the ramp): minimum + clearance.
     const double arc = 5.0 * std::abs(std::asin(std::clamp(z / 5.0, -1.0, 1.0)) - std::asin(3.5 / 5.0));
     if (arc > o.boundary_ramp * 1.2) {
-      EXPECT_NEAR(t[i], 0.5 * (r.lo + r.hi), 1e-12);
+      EXPECT_NEAR(t[i], r.lo + o.clearance, 1e-12);
       (s.labels.region[i] == Region::Occlusal ? far_occlusal : far_axial)++;
     }
   }
   EXPECT_GT(far_occlusal, 100);
   EXPECT_GT(far_axial, 100);
-  // Next to the boundary: the shared 1.5 mm bound (kept boundary_margin inside each range), growing by
-  // at most the ramp's slope times the distance to the other region.
+  // Next to the boundary: minimum + boundary_clearance, growing by at most the ramp's slope times the
+  // distance to the other region.
   for (size_t i = 0; i < t.size(); ++i) {
     if (s.labels.in_margin_band[i]) continue;
-    const bool occlusal = s.labels.region[i] == Region::Occlusal;
-    const double edge_value = occlusal ? 1.5 + o.boundary_margin : 1.5 - 0.5 * o.boundary_margin;
+    const ThicknessRange& r = s.ranges.of(s.labels.region[i]);
     for (int j : s.topology.neighbors(static_cast<int>(i))) {
       if (s.labels.region[j] == s.labels.region[i]) continue;
-      const double slope = 0.25 - (occlusal ? o.boundary_margin : 0.5 * o.boundary_margin);
       const double d = (s.crown.vertices[i] - s.crown.vertices[j]).norm();
-      EXPECT_LE(std::abs(t[i] - edge_value), slope * d / o.boundary_ramp + 1e-12);
-      EXPECT_GE(occlusal ? t[i] - edge_value : edge_value - t[i], -1e-12);  // never past the shared bound
+      EXPECT_LE(t[i] - (r.lo + o.boundary_clearance),
+                (o.clearance - o.boundary_clearance) * d / o.boundary_ramp + 1e-12);
     }
+  }
+}
+
+TEST(ThicknessTargets, TheClearanceStaysInTheLowerQuarterOfANarrowRange) {
+  Shells s = shells(5.0, 3.0);
+  s.ranges.axial = {1.0, 1.08};
+  const std::vector<double> t = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
+  for (size_t i = 0; i < t.size(); ++i) {
+    if (std::isfinite(t[i])) EXPECT_LE(t[i], 1.0 + 0.25 * 0.08 + 1e-12);
   }
 }
 
@@ -100,11 +108,14 @@ TEST(ThicknessSolve, ConcentricShellsReachTheTargetEverywhere) {
   const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
   const ThicknessSolveResult r = solve_thickness(s.crown.vertices, s.abutment.vertices, input(s, targets), 20);
   EXPECT_TRUE(r.all_in_range);
+  EXPECT_EQ(r.unplaced, 0);
+  // The erosion of a sphere is the concentric sphere: every vertex at its ball radius, up to the chords
+  // of the abutment's triangles (about 0.01 mm on this mesh).
   const Measured m = measure(s, s.abutment.vertices, targets);
   EXPECT_GE(m.min, 1.0);
   EXPECT_LE(m.max, 1.5);
-  EXPECT_LT(m.worst_error, 0.05);
-  EXPECT_LT(r.rms_error, 0.02);
+  EXPECT_LT(m.worst_error, 0.02);
+  EXPECT_LT(r.rms_error, 0.01);
 }
 
 TEST(ThicknessSolve, TooThinShellsRetreat) {
@@ -115,7 +126,7 @@ TEST(ThicknessSolve, TooThinShellsRetreat) {
   EXPECT_EQ(r.below, 0);
   const Measured m = measure(s, s.abutment.vertices, targets);
   EXPECT_GE(m.min, 1.0);
-  EXPECT_LT(m.worst_error, 0.15);
+  EXPECT_LE(m.max, 2.0);
 }
 
 TEST(ThicknessSolve, TheMarginLoopStays) {
@@ -140,12 +151,31 @@ TEST(ThicknessSolve, AnEllipsoidalCrownAlongItsSmoothedNormalsHasNoThinVertex) {
   const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
   const ThicknessSolveResult r = solve_thickness(s.crown.vertices, s.abutment.vertices, input(s, targets), 30);
   // No vertex too thin; a few next to the occlusal/axial boundary may stay a little too thick (the
-  // ellipsoid bends there faster than the offset can follow both targets).
+  // occlusal balls reach over the axial vertices next to them).
   EXPECT_EQ(r.below, 0);
   int judged = 0;
   for (double t : targets) judged += std::isfinite(t) ? 1 : 0;
   EXPECT_LE(r.above, judged / 100) << r.above << " of " << judged << " too thick";
   const Measured m = measure(s, s.abutment.vertices, targets);
   EXPECT_GE(m.min, 1.0);
-  EXPECT_LT(m.worst_error, 0.2);
+  EXPECT_LE(m.max, 2.0);
+}
+
+TEST(ThicknessSolve, AWallThinnerThanTwoBallsLeavesNoVertexTooThinAndTheAbutmentInside) {
+  // Squashed to 5 mm across: above z = 4.5 the wall is thinner than two 1.05 mm balls, so no abutment
+  // fits between its sides there (an incisal edge) and the abutment must end below it.
+  Shells s = shells(5.0, 3.0, 3.5);
+  for (Vec3& v : s.crown.vertices) v = Vec3(0.5 * v.x(), v.y(), v.z());
+  for (Vec3& v : s.abutment.vertices) v = Vec3(0.5 * v.x(), v.y(), v.z());
+  s.rays = smoothed_normal_field(s.crown, s.topology);
+  const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
+  const ThicknessSolveResult r = solve_thickness(s.crown.vertices, s.abutment.vertices, input(s, targets), 30);
+  EXPECT_EQ(r.below, 0);
+  const Measured m = measure(s, s.abutment.vertices, targets);
+  EXPECT_GE(m.min, 1.0);
+  const SurfaceDistance crown(s.crown);
+  for (size_t i = 0; i < s.abutment.vertices.size(); ++i) {
+    if (!s.fixed[i] && !s.labels.in_margin_band[i])
+      EXPECT_LT(crown.closest(s.abutment.vertices[i]).signed_distance(), 0.0) << "vertex " << i;
+  }
 }

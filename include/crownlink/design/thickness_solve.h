@@ -1,24 +1,26 @@
 #pragma once
 /// @file thickness_solve.h
-/// CrownLink's thickness loop (LoopVariant::CrownLink): the abutment that puts every crown vertex at its
-/// target thickness, found by Gauss–Newton on the exact crown-side distance. See docs/algorithms/lffd.md.
+/// CrownLink's thickness loop (LoopVariant::CrownLink): the abutment as the weighted erosion of the crown.
+/// See docs/algorithms/lffd.md.
 ///
-/// The abutment is the crown's inner offset (its erosion): every abutment vertex sits where the ray from
-/// its crown vertex along the smoothed normal field first reaches distance τ_i from the crown surface
-/// (exact point-to-surface distance, found by Newton steps along the ray). Everything within τ of the
-/// crown is ceramic, so each crown vertex's thickness is at least about τ; it exceeds τ only where the
-/// crown bends faster than the ball of radius τ (sharp cusp tips, ridges). τ_i starts at the target
-/// thickness t*_i (the middle of the region's range, ramping to the shared bound where the regions meet);
-/// then crown-side exact detection finds the vertices still out of range and lowers (too thick) or raises
-/// (too thin) τ of the abutment vertices under them, and those are projected again. Unlike smoothing the
-/// abutment (Eq. 3.3), which fills fissures and leaves their floors thin, the offset keeps the anatomy
-/// and is smooth at the scale of τ by construction.
+/// The requirement is a lower bound per crown vertex j (its thickness, the exact distance from c_j to
+/// the abutment's triangles, at least lo_j) and an upper bound (at most hi_j). The lower bounds say
+/// exactly that the abutment stays outside every ball B(c_j, lo_j); the abutment closest to every crown
+/// vertex at once is therefore the boundary of E = {x inside the crown : |x − c_j| ≥ r_j for all j}
+/// with r_j = lo_j plus a small clearance. Any abutment meeting the lower bounds lies inside E, so
+/// where a vertex of this one is too thick no abutment can make it thinner without making another
+/// vertex too thin: those misses are infeasible for the given classification, not a solver limit
+/// (docs/algorithms/lffd.md "Status"). Each abutment vertex is placed on ∂E along the ray from its
+/// crown vertex (sphere tracing on φ(x) = min_j |x − c_j| − r_j, then bisection), the vertices are
+/// relaxed along ∂E (1-ring centroid, projected back) so the mesh does not fold where rays converge,
+/// and crown-side exact detection raises r_j wherever the triangles still cut into a ball.
 #include <crownlink/design/design_params.h>
 #include <crownlink/design/thickness.h>
 #include <crownlink/frame/regions.h>
 #include <crownlink/mesh/mesh_topology.h>
 
 #include <functional>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -26,19 +28,21 @@ namespace crownlink {
 
 /// Options of the thickness solve (defaults measured on the bundled and real teeth, docs/algorithms/lffd.md).
 struct ThicknessSolveOptions {
-  /// Width of the ramp of the target field at the occlusal/axial boundary, mm: the target is the
-  /// common bound of the two ranges (1.5 mm by default) at the boundary and the middle of each range
-  /// this far from it, so the abutment needs no step where the regions meet.
+  /// mm above its region's minimum that each crown vertex keeps clear (its ball radius r_j = lo_j +
+  /// clearance), so the triangles of the abutment, which cut chords into the balls, stay outside lo_j.
+  double clearance = 0.05;
+  /// The clearance at the occlusal/axial boundary, mm: smaller, because the occlusal balls there set
+  /// the thickness of the axial vertices next to them, which must stay under the axial maximum.
+  double boundary_clearance = 0.02;
+  /// Width of the ramp from `boundary_clearance` to `clearance`, mm of edge-path distance to the other
+  /// region (also the ramp of the initial abutment's depth field).
   double boundary_ramp = 0.8;
-  /// Safety of the target at the boundary, mm: occlusal vertices aim this much above the occlusal
-  /// minimum, axial ones `boundary_margin / 2` below the axial maximum.
-  double boundary_margin = 0.04;
-  double tolerance = 0.002;     ///< mm: bisection tolerance of a projection along its ray
-  /// How far τ may go toward a range's bounds when correcting, mm inside the range.
-  double tau_margin = 0.05;
-  int fill_passes = 500;        ///< 1-ring averaging passes filling vertices whose ray never got τ deep
-  int patience = 8;             ///< correction rounds without a better state before stopping
-  int final_taubin = 3;         ///< Taubin λ|μ passes on the result (kept unless more vertices end too thin)
+  double tolerance = 0.002;     ///< mm: bisection tolerance of a projection onto ∂E
+  int relax_passes = 4;         ///< relaxations of the abutment along ∂E after the first projection
+  int untangle_passes = 30;     ///< at most this many more, on faces turned over against their crown face
+  double relax_weight = 0.5;    ///< how far a relaxation moves a vertex toward its 1-ring centroid
+  int fill_passes = 500;        ///< 1-ring averaging passes filling vertices no ray placed
+  int patience = 3;             ///< correction rounds without a better state before stopping
 };
 
 /// Per-vertex values by region (#V): `axial` and `occlusal` deep inside each region, `axial_edge` and
@@ -48,9 +52,9 @@ struct ThicknessSolveOptions {
                                                       const RegionLabels& labels, double axial, double occlusal,
                                                       double axial_edge, double occlusal_edge, double ramp);
 
-/// The target thickness t*_j of every vertex (#V, mm): the middle of its region's range, ramping to the
-/// common bound at the occlusal/axial boundary (ThicknessSolveOptions::boundary_ramp); NaN in the margin
-/// band (not judged). When the ranges do not touch (axial hi < occlusal lo) each side ramps to its own bound.
+/// The thickness every crown vertex is given, t*_j = r_j (#V, mm): its region's minimum plus the
+/// clearance (ThicknessSolveOptions::clearance, ramping to boundary_clearance at the occlusal/axial
+/// boundary), never more than a quarter of the range above the minimum; NaN in the margin band (not judged).
 /// `crown` gives the edge lengths of the ramp (distances along edges).
 [[nodiscard]] std::vector<double> thickness_targets(const TriMesh& crown, const MeshTopology& topology,
                                                     const RegionLabels& labels, const ThicknessRanges& ranges,
@@ -63,8 +67,11 @@ struct ThicknessSolveInput {
   const RegionLabels* labels = nullptr;
   const ThicknessRanges* ranges = nullptr;
   std::span<const char> fixed;       ///< abutment vertices that never move (the margin loop)
-  std::span<const Vec3> rays;        ///< unit u_i: the direction each abutment vertex moves along
-  std::span<const double> targets;   ///< t*_j (thickness_targets); NaN = not judged
+  std::span<const Vec3> rays;        ///< unit u_i, outward: abutment vertex i lies on c_i − h·u_i, h > 0
+  std::span<const double> targets;   ///< t*_j = r_j (thickness_targets); NaN = not judged
+  /// A point inside the tooth (the frame origin O): vertices whose own ray leaves the crown before it
+  /// reaches ∂E (a wall thinner than 2 r) try the ray toward it. Unset: the crown's vertex centroid.
+  std::optional<Vec3> center;
 };
 
 /// What one solve did.
@@ -74,12 +81,14 @@ struct ThicknessSolveResult {
   int below = 0, above = 0;    ///< judged crown vertices under / over their range at the end
   double rms_error = 0.0;      ///< mm, RMS of t − t* over the judged vertices at the end
   double thickness_ms = 0.0;   ///< crown-side detection
-  double solve_ms = 0.0;       ///< projecting abutment vertices onto the offset
+  double solve_ms = 0.0;       ///< projecting abutment vertices onto ∂E and relaxing them
   int projected = 0;           ///< vertex projections done (all iterations)
+  int unplaced = 0;            ///< free vertices no ray placed on ∂E (filled from their neighbours)
 };
 
-/// Projects `abutment` (modified in place) onto the offset, then runs up to `max_iterations` rounds of
-/// detection and τ correction, stopping when every judged vertex is in range.
+/// Places `abutment` (modified in place) on ∂E and relaxes it there, then runs up to `max_iterations`
+/// rounds of detection and radius correction (r_j grows where c_j is still thinner than t*_j), stopping
+/// when no judged vertex is too thin (too-thick ones cannot be helped: see the file comment).
 /// `clamp` (may be empty) is called after each step to impose bounds on the abutment (the reduction limit).
 /// Keeps the best state measured (fewest vertices below range, then fewest out of range, then RMS).
 /// Throws InputError on inputs of the wrong size.
