@@ -99,7 +99,8 @@ TEST(ThicknessTargets, TheClearanceStaysInTheLowerQuarterOfANarrowRange) {
   s.ranges.axial = {1.0, 1.08};
   const std::vector<double> t = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
   for (size_t i = 0; i < t.size(); ++i) {
-    if (std::isfinite(t[i])) EXPECT_LE(t[i], 1.0 + 0.25 * 0.08 + 1e-12);
+    if (!std::isfinite(t[i])) continue;
+    EXPECT_LE(t[i], 1.0 + 0.25 * 0.08 + 1e-12);
   }
 }
 
@@ -175,7 +176,7 @@ TEST(ThicknessSolve, AWallThinnerThanTwoBallsLeavesNoVertexTooThinAndTheAbutment
   EXPECT_GE(m.min, 1.0);
   const SurfaceDistance crown(s.crown);
   for (size_t i = 0; i < s.abutment.vertices.size(); ++i) {
-    if (!s.fixed[i] && !s.labels.in_margin_band[i])
-      EXPECT_LT(crown.closest(s.abutment.vertices[i]).signed_distance(), 0.0) << "vertex " << i;
+    if (s.fixed[i] || s.labels.in_margin_band[i]) continue;
+    EXPECT_LT(crown.closest(s.abutment.vertices[i]).signed_distance(), 0.0) << "vertex " << i;
   }
 }
