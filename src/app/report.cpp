@@ -54,6 +54,7 @@ json::Value build_report(const DesignSession& s, const ExportPaths& outputs) {
     th["axial"] = stats_to_json(t.axial);
     th["occlusal"] = stats_to_json(t.occlusal);
     th["margin"] = stats_to_json(t.margin);
+    th["forced_too_thick"] = forced_to_json(s.forced_too_thick());
     r["thickness"] = th;
     r["all_in_range"] = t.all_in_range;
     const StageTimings& tm = s.last_timings();

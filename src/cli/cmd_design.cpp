@@ -130,6 +130,7 @@ int run_design(const std::vector<std::string>& args) {
   th["axial"] = stats_to_json(rep.axial);
   th["occlusal"] = stats_to_json(rep.occlusal);
   th["margin"] = stats_to_json(rep.margin);
+  th["forced_too_thick"] = forced_to_json(session.forced_too_thick());
   r["thickness"] = std::move(th);
   r["all_in_range"] = rep.all_in_range;
   r["iterations"] = total.iterations;

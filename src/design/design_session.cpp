@@ -6,6 +6,7 @@
 #include <crownlink/design/initial_abutment.h>
 #include <crownlink/design/linkage.h>
 #include <crownlink/design/solids.h>
+#include <crownlink/design/thickness_bound.h>
 #include <crownlink/design/thickness_loop.h>
 #include <crownlink/frame/auto_landmarks.h>
 #include <crownlink/frame/classification.h>
@@ -360,6 +361,13 @@ struct DesignSession::Impl {
   ThicknessReport thickness_report() const {
     if (!doc.has_abutment) return {};
     return summarize(thickness, labels, doc.params.ranges);
+  }
+
+  ForcedTooThick forced() const {
+    if (!doc.has_abutment) return {};
+    std::vector<Vec3> inward(directions.size());
+    for (size_t i = 0; i < directions.size(); ++i) inward[i] = -directions[i];
+    return crownlink::forced_too_thick(crown, topology, labels, doc.params.ranges, thickness, inward);
   }
 
   std::string out_of_range_warning(const std::string& what) const {
@@ -733,6 +741,7 @@ TriMesh DesignSession::crown_solid() const {
 
 const ThicknessField& DesignSession::thickness() const { return impl_->thickness; }
 ThicknessReport DesignSession::thickness_report() const { return impl_->thickness_report(); }
+ForcedTooThick DesignSession::forced_too_thick() const { return impl_->forced(); }
 const StageTimings& DesignSession::last_timings() const { return impl_->timings; }
 const std::vector<std::string>& DesignSession::warnings() const { return impl_->warnings; }
 const std::vector<std::string>& DesignSession::all_warnings() const { return impl_->all_warnings; }

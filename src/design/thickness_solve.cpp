@@ -2,10 +2,12 @@
 // and docs/algorithms/lffd.md.
 #include <crownlink/core/exceptions.h>
 #include <crownlink/core/parallel.h>
+#include <crownlink/design/thickness_bound.h>
 #include <crownlink/design/thickness_solve.h>
 #include <crownlink/geometry/closest_point.h>
-#include <crownlink/geometry/edge_geodesic.h>
 #include <crownlink/geometry/spatial_index.h>
+#include <crownlink/geometry/edge_geodesic.h>
+#include <crownlink/geometry/ball_field.h>
 
 #include <algorithm>
 #include <chrono>
@@ -92,77 +94,6 @@ std::vector<double> thickness_targets(const TriMesh& crown, const MeshTopology& 
   return t;
 }
 
-namespace {
-
-/// φ(x) = min_j |x − c_j| − r_j over the judged crown vertices (the balls the abutment must avoid):
-/// exact where negative (inside a ball), a non-negative lower bound elsewhere. 1-Lipschitz.
-class BallField {
- public:
-  BallField(const std::vector<Vec3>& crown, const std::vector<int>& judged, std::vector<double> radii)
-      : radii_(std::move(radii)) {
-    std::vector<Vec3> centres;
-    centres.reserve(judged.size());
-    for (int j : judged) centres.push_back(crown[j]);
-    index_ = PointIndex(std::move(centres));
-    update_max();
-  }
-  /// Radius of ball k (in judged order), mm.
-  double& radius(size_t k) { return radii_[k]; }
-  void update_max() {
-    r_max_ = 0.0;
-    for (double r : radii_) r_max_ = std::max(r_max_, r);
-  }
-  [[nodiscard]] double operator()(const Vec3& x) const { return nearest(x, 0.0).phi; }
-  /// φ(x) and the centre of the ball that attains it, exact when φ(x) < `slack`; otherwise φ is only
-  /// a lower bound (>= 0) and `centre` is meaningless (`found` false).
-  struct Nearest {
-    double phi = 0.0;
-    Vec3 centre = Vec3::Zero();
-    bool found = false;
-  };
-  [[nodiscard]] Nearest nearest(const Vec3& x, double slack) const {
-    thread_local std::vector<Neighbor> near;
-    index_.radius_neighbors(x, r_max_ + slack, near, false);
-    Nearest best;
-    best.phi = slack;
-    for (const Neighbor& n : near) {
-      const double f = n.distance - radii_[n.index];
-      if (f < best.phi) {
-        best.phi = f;
-        best.centre = index_.points()[n.index];
-        best.found = true;
-      }
-    }
-    if (!best.found) best.phi = std::max(0.0, std::min(best.phi, slack));
-    return best;
-  }
-  /// The point of ∂E nearest to x (x within `slack` of it): onto the sphere of the nearest ball from
-  /// inside E, out of the balls one at a time from inside them. False when x is farther than `slack`
-  /// into E or the walk out of the balls does not settle.
-  bool project(Vec3& x, double slack, double tol) const {
-    for (int step = 0; step < 32; ++step) {
-      const Nearest n = nearest(x, slack);
-      if (!n.found) return false;
-      const Vec3 away = x - n.centre;
-      const double len = away.norm();
-      if (len < 1e-12) return false;
-      if (n.phi >= 0) {
-        x -= n.phi * away / len;  // onto that sphere: every other ball is at least as far
-        return true;
-      }
-      if (n.phi > -tol) return true;
-      x += (-n.phi + 0.25 * tol) * away / len;  // out of that ball; another may still hold x
-    }
-    return false;
-  }
-
- private:
-  std::vector<double> radii_;
-  PointIndex index_;
-  double r_max_ = 0.0;
-};
-
-}  // namespace
 
 ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment,
                                      const ThicknessSolveInput& in, int max_iterations,
@@ -181,13 +112,15 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   std::vector<int> free_vertices, judged;
   for (int i = 0; i < nv; ++i)
     if (in.fixed.empty() || !in.fixed[i]) free_vertices.push_back(i);
+  std::vector<Vec3> centres;
   std::vector<double> radii;
   for (int j = 0; j < nv; ++j)
     if (std::isfinite(in.targets[j])) {
       judged.push_back(j);
+      centres.push_back(crown[j]);
       radii.push_back(in.targets[j]);
     }
-  BallField phi(crown, judged, radii);
+  BallField phi(std::move(centres), std::move(radii));  // ball k is crown vertex judged[k]
   Vec3 centre = Vec3::Zero();
   if (in.center) centre = *in.center;
   else {
@@ -322,11 +255,13 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   // direction. Rays that converge under a ridge bunch their vertices and fold the mesh; this spreads
   // them again without leaving ∂E (smoothing the abutment itself would cut into the balls).
   std::vector<Vec3> next(nv);
+  std::vector<char> pinned(nv, 0);
   auto relax_list = [&](const std::vector<int>& list, int passes, bool keep_in_e) {
     for (int pass = 0; pass < passes; ++pass) {
       parallel_for(static_cast<int>(list.size()), [&](int k) {
         const int i = list[k];
         next[i] = abutment[i];
+        if (pinned[i]) return;  // placed at a crown vertex's nearest point of ∂E: stays
         const auto nb = in.topology->neighbors(i);
         if (nb.empty()) return;
         Vec3 avg = Vec3::Zero();
@@ -408,26 +343,94 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   std::vector<Vec3> best = abutment;
   Score best_score = current;
   int since_best = 0;
-  for (int it = 0; it < max_iterations && current.below > 0; ++it) {
+  ThicknessBoundOptions snap_options;
+  snap_options.refine_levels = 5;  // from a good start (the current closest point): 0.4 rad down to 0.025
+  snap_options.initial_step = 0.4;
+  snap_options.rounds_per_level = 2;
+  std::vector<char> snapped(nv, 0), refused(nv, 0);
+  std::vector<Vec3> before_snap(nv);
+  std::vector<int> snap;
+  for (int it = 0; it < max_iterations && current.below + current.above > 0; ++it) {
     t0 = Clock::now();
     // A crown vertex still thinner than its target (the abutment's triangles cut a chord into its
     // ball, or a fixed vertex holds them there) gets a larger ball by the shortfall.
-    bool grown = false;
+    bool changed = false;
     for (size_t k = 0; k < judged.size(); ++k) {
       const ThicknessRange& range = in.ranges->of(in.labels->region[judged[k]]);
       if (t[k] >= range.lo) continue;
-      phi.radius(k) += std::max(in.targets[judged[k]] - hits[k].distance, 0.0) + tol;  // unsigned: a fold flips the sign
-      grown = true;
+      // Thin against a face a snap moved: undo that snap first (the thin bound comes first).
+      bool undone = false;
+      for (int c = 0; c < 3; ++c) {
+        const int v = (*in.faces)[hits[k].face][c];
+        if (!pinned[v]) continue;
+        abutment[v] = before_snap[v];
+        pinned[v] = 0;
+        refused[v] = 1;
+        undone = true;
+      }
+      if (undone) {
+        changed = true;
+        continue;
+      }
+      // Unsigned distance: a folded face can flip the sign.
+      phi.radius(static_cast<int>(k)) += std::max(in.targets[judged[k]] - hits[k].distance, 0.0) + tol;
+      changed = true;
     }
-    if (!grown) break;
-    phi.update_max();
-    parallel_for(static_cast<int>(free_vertices.size()), [&](int k) {
-      const int i = free_vertices[k];
-      Vec3 x;
-      if (phi.project(x = abutment[i], 0.5, tol)) abutment[i] = x;
+    if (changed) {
+      phi.update_max();
+      parallel_for(static_cast<int>(free_vertices.size()), [&](int k) {
+        const int i = free_vertices[k];
+        Vec3 x;
+        if (phi.project(x = abutment[i], 0.5, tol)) abutment[i] = x;
+      });
+      result.projected += static_cast<int>(free_vertices.size());
+    }
+    // A crown vertex too thick has its own abutment vertex where the rays and the relaxation put it;
+    // the nearest point of ∂E to it may be much nearer (a crease under a ridge the rays miss): the
+    // abutment vertex nearest to that point goes there (up to `snap_attempts` rounds per crown vertex).
+    snap.clear();
+    for (size_t k = 0; k < judged.size(); ++k) {
+      const int j = judged[k];
+      if (snapped[j] >= options.snap_attempts || (!in.fixed.empty() && in.fixed[j])) continue;
+      if (t[k] > in.ranges->of(in.labels->region[j]).hi) snap.push_back(static_cast<int>(k));
+    }
+    std::vector<ClearPoint> targets_of(snap.size());
+    parallel_for(static_cast<int>(snap.size()), [&](int idx) {
+      const int k = snap[idx];
+      const int j = judged[k];
+      const Vec3 to_hit = hits[k].point - crown[j];
+      const std::vector<Vec3> starts = {to_hit.norm() > 1e-9 ? Vec3(to_hit.normalized()) : Vec3(-in.rays[j]),
+                                        -in.rays[j]};
+      targets_of[idx] = nearest_clear_point(phi, crown_surface, crown[j], j, -in.rays[j], starts, snap_options);
+      ++snapped[j];
     });
-    result.projected += static_cast<int>(free_vertices.size());
-    relax(1);
+    if (!snap.empty()) {
+      // The abutment vertex nearest to that point moves there: its neighbours are on the same sheet of
+      // the abutment, so its triangles stay short (moving crown vertex j's own vertex would stretch them
+      // across the crease). The nearest claim wins where two crown vertices pick the same vertex.
+      const PointIndex abutment_index(abutment);
+      std::vector<double> claim(nv, std::numeric_limits<double>::infinity());
+      std::vector<Vec3> claimed(nv);
+      for (size_t idx = 0; idx < snap.size(); ++idx) {
+        const int k = snap[idx];
+        const ClearPoint& p = targets_of[idx];
+        if (!(p.distance < hits[k].distance - 0.005)) continue;
+        const Neighbor n = abutment_index.nearest(p.point);
+        if (n.index < 0 || (!in.fixed.empty() && in.fixed[n.index]) || refused[n.index] ||
+            n.distance >= claim[n.index])
+          continue;
+        claim[n.index] = n.distance;
+        claimed[n.index] = p.point;
+      }
+      for (int i = 0; i < nv; ++i) {
+        if (!std::isfinite(claim[i])) continue;
+        before_snap[i] = abutment[i];
+        abutment[i] = claimed[i];
+        pinned[i] = 1;
+      }
+    }
+    changed = changed || !snap.empty();
+    if (!changed) break;
     untangle(options.untangle_passes / 3);
     if (clamp) clamp(abutment);
     result.solve_ms += ms_since(t0);

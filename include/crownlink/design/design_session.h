@@ -10,6 +10,7 @@
 #include <crownlink/design/design_params.h>
 #include <crownlink/design/edits.h>
 #include <crownlink/design/thickness.h>
+#include <crownlink/design/thickness_bound.h>
 #include <crownlink/frame/local_frame.h>
 #include <crownlink/frame/regions.h>
 #include <crownlink/mesh/tri_mesh.h>
@@ -125,6 +126,9 @@ class DesignSession {
   /// thinner by the cement gap).
   [[nodiscard]] const ThicknessField& thickness() const;
   [[nodiscard]] ThicknessReport thickness_report() const;
+  /// The too-thick vertices no abutment meeting the minima could put in range (thickness_bound.h); about
+  /// a second on a molar, so reports call it, the drag loop does not.
+  [[nodiscard]] ForcedTooThick forced_too_thick() const;
   [[nodiscard]] const StageTimings& last_timings() const;
   /// Warnings of the last operation (e.g. a drag beyond the linkage limit), cleared by the next one.
   [[nodiscard]] const std::vector<std::string>& warnings() const;

@@ -5,15 +5,14 @@
 ///
 /// The requirement is a lower bound per crown vertex j (its thickness, the exact distance from c_j to
 /// the abutment's triangles, at least lo_j) and an upper bound (at most hi_j). The lower bounds say
-/// exactly that the abutment stays outside every ball B(c_j, lo_j); the abutment closest to every crown
-/// vertex at once is therefore the boundary of E = {x inside the crown : |x − c_j| ≥ r_j for all j}
-/// with r_j = lo_j plus a small clearance. Any abutment meeting the lower bounds lies inside E, so
-/// where a vertex of this one is too thick no abutment can make it thinner without making another
-/// vertex too thin: those misses are infeasible for the given classification, not a solver limit
-/// (docs/algorithms/lffd.md "Status"). Each abutment vertex is placed on ∂E along the ray from its
-/// crown vertex (sphere tracing on φ(x) = min_j |x − c_j| − r_j, then bisection), the vertices are
-/// relaxed along ∂E (1-ring centroid, projected back) so the mesh does not fold where rays converge,
-/// and crown-side exact detection raises r_j wherever the triangles still cut into a ball.
+/// exactly that the abutment stays outside every ball B(c_j, lo_j), so every valid abutment lies inside
+/// E = {x inside the crown : |x − c_j| ≥ r_j for all j} and no abutment brings c_j nearer than
+/// d(c_j, E) (thickness_bound.h measures it). The solve builds the abutment on ∂E with r_j = lo_j plus
+/// a small clearance: each abutment vertex along the ray from its crown vertex (sphere tracing on
+/// φ(x) = min_j |x − c_j| − r_j, then bisection), relaxed along ∂E (1-ring centroid, projected back) so
+/// the mesh does not fold where rays converge; then rounds in which crown vertices still too thin
+/// (chords of the triangles) get larger balls and crown vertices too thick pull the nearest abutment
+/// vertex to their nearest point of ∂E.
 #include <crownlink/design/design_params.h>
 #include <crownlink/design/thickness.h>
 #include <crownlink/frame/regions.h>
@@ -43,6 +42,9 @@ struct ThicknessSolveOptions {
   double relax_weight = 0.5;    ///< how far a relaxation moves a vertex toward its 1-ring centroid
   int fill_passes = 500;        ///< 1-ring averaging passes filling vertices no ray placed
   int patience = 3;             ///< correction rounds without a better state before stopping
+  /// Rounds in which a too-thick crown vertex may pull the abutment vertex nearest to its nearest point
+  /// of ∂E there (thickness_bound.h); several crown vertices often want the same abutment vertex.
+  int snap_attempts = 3;
 };
 
 /// Per-vertex values by region (#V): `axial` and `occlusal` deep inside each region, `axial_edge` and

@@ -1,0 +1,74 @@
+#pragma once
+/// @file thickness_bound.h
+/// How thin any valid abutment can make the crown at a vertex. The minima alone say that the abutment
+/// stays outside every ball B(c_k, lo_k) around the judged crown vertices, so no abutment comes closer
+/// to crown vertex c_j than the nearest point inside the crown that lies in none of the balls. Where that
+/// distance exceeds the region's maximum, being too thick at c_j is forced: no abutment that meets the
+/// minima elsewhere puts c_j in range. See docs/algorithms/lffd.md "Status".
+#include <crownlink/core/json.h>
+#include <crownlink/design/thickness.h>
+#include <crownlink/frame/regions.h>
+#include <crownlink/geometry/ball_field.h>
+#include <crownlink/geometry/closest_point.h>
+#include <crownlink/mesh/mesh_topology.h>
+
+#include <limits>
+#include <span>
+#include <vector>
+
+namespace crownlink {
+
+/// Options of the estimate.
+struct ThicknessBoundOptions {
+  int directions = 96;       ///< rays per vertex, spread over the inward hemisphere (and a little beyond)
+  int refine_levels = 6;     ///< halvings of the angular step of the local search around the best ray
+  double initial_step = 0.0; ///< rad, first step of that search; 0 = twice the spacing of `directions`
+  int rounds_per_level = 4;  ///< moves per step size while they improve
+  double tolerance = 0.002;  ///< mm, bisection tolerance along a ray
+};
+
+/// `n` unit directions spread evenly over the sphere (a Fibonacci lattice).
+[[nodiscard]] std::vector<Vec3> sphere_directions(int n);
+
+/// The nearest point to c inside the crown (`crown_surface`, negative signed distance) that lies in no
+/// ball of `balls`, searched along `directions` (those within about 107° of `inward`) and refined
+/// locally; `hint_vertex` is c's vertex on the crown (a warm start for the inside test).
+struct ClearPoint {
+  double distance = std::numeric_limits<double>::infinity();  ///< mm; +inf when no ray found one
+  Vec3 point = Vec3::Zero();
+};
+[[nodiscard]] ClearPoint nearest_clear_point(const BallField& balls, const SurfaceDistance& crown_surface,
+                                             const Vec3& c, int hint_vertex, const Vec3& inward,
+                                             const std::vector<Vec3>& directions,
+                                             const ThicknessBoundOptions& options = {});
+
+/// For each vertex j in `vertices`: the distance from c_j to the nearest point inside the crown outside
+/// every ball B(c_k, lower[k]) (k with a finite lower bound), mm; +inf when no ray finds one. It is found
+/// by sphere tracing along `directions` rays from c_j plus a local search around the best, so it is an
+/// upper bound of the true least thickness that is tight when the search finds the nearest point (a few
+/// 0.01 mm on the teeth we measured; docs/algorithms/lffd.md). `inward` (#V, unit) is the
+/// inward direction the rays are spread about. Throws InputError on sizes that do not match.
+[[nodiscard]] std::vector<double> least_possible_thickness(const TriMesh& crown, const MeshTopology& topology,
+                                                           std::span<const double> lower,
+                                                           std::span<const Vec3> inward,
+                                                           std::span<const int> vertices,
+                                                           const ThicknessBoundOptions& options = {});
+
+/// Judged crown vertices too thick in `field` whose least possible thickness also exceeds their
+/// region's maximum (by more than 0.005 mm), per region.
+struct ForcedTooThick {
+  int axial = 0, occlusal = 0;
+  int axial_checked = 0, occlusal_checked = 0;  ///< too-thick vertices examined
+};
+
+/// Counts ForcedTooThick for the vertices of `field` above their range (margin band excluded).
+/// `inward` as above (#V).
+[[nodiscard]] ForcedTooThick forced_too_thick(const TriMesh& crown, const MeshTopology& topology,
+                                              const RegionLabels& labels, const ThicknessRanges& ranges,
+                                              const ThicknessField& field, std::span<const Vec3> inward,
+                                              const ThicknessBoundOptions& options = {});
+
+/// {"axial", "occlusal", "axial_checked", "occlusal_checked", "meaning"}: as report.json writes it.
+[[nodiscard]] json::Value forced_to_json(const ForcedTooThick& forced);
+
+}  // namespace crownlink

@@ -1,0 +1,51 @@
+#pragma once
+/// @file ball_field.h
+/// The distance field of a union of balls, φ(x) = min_k |x − c_k| − r_k (mm): negative inside some
+/// ball, zero on the boundary of the union, positive outside it. φ is 1-Lipschitz, which is what makes
+/// sphere tracing on it safe. The thickness loop (design/thickness_solve.h) keeps the abutment outside
+/// the balls B(c_j, lo_j) around the crown vertices; design/thickness_bound.h asks how close to a crown
+/// vertex any such abutment can come.
+#include <crownlink/geometry/spatial_index.h>
+#include <crownlink/mesh/tri_mesh.h>
+
+#include <vector>
+
+namespace crownlink {
+
+/// φ over #K balls (centres in mm, radii in mm >= 0). Const queries may run on several threads at once.
+class BallField {
+ public:
+  /// Throws InputError when the sizes differ or a centre or radius is not finite.
+  BallField(std::vector<Vec3> centres, std::vector<double> radii);
+
+  [[nodiscard]] int size() const { return static_cast<int>(radii_.size()); }
+  /// Radius of ball k, mm; after changing radii call update_max() before the next query.
+  [[nodiscard]] double& radius(int k) { return radii_[k]; }
+  [[nodiscard]] double radius(int k) const { return radii_[k]; }
+  void update_max();
+
+  /// φ(x), exact when negative; otherwise 0 (a lower bound: x is in no ball).
+  [[nodiscard]] double operator()(const Vec3& x) const { return nearest(x, 0.0).phi; }
+
+  /// φ(x) and the ball attaining it, exact when φ(x) < `slack` (`found`); otherwise `phi` is a lower
+  /// bound in [0, slack] and `centre` is meaningless.
+  struct Nearest {
+    double phi = 0.0;
+    Vec3 centre = Vec3::Zero();
+    bool found = false;
+  };
+  [[nodiscard]] Nearest nearest(const Vec3& x, double slack) const;
+
+  /// Moves x (within `slack` of the union's boundary) to the boundary: from outside the balls onto the
+  /// sphere of the nearest one (exact: every other ball is at least as far); from inside, out of the
+  /// deepest ball, one ball at a time (at most 32 steps), until φ > −tol. False when x is more than
+  /// `slack` outside every ball or the walk does not settle.
+  bool project(Vec3& x, double slack, double tol) const;
+
+ private:
+  std::vector<double> radii_;
+  PointIndex index_;
+  double r_max_ = 0.0;
+};
+
+}  // namespace crownlink

@@ -1,0 +1,156 @@
+// How thin any valid abutment can make the crown at a vertex. See thickness_bound.h.
+#include <crownlink/core/exceptions.h>
+#include <crownlink/core/parallel.h>
+#include <crownlink/design/thickness_bound.h>
+#include <crownlink/geometry/ball_field.h>
+#include <crownlink/geometry/closest_point.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace crownlink {
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+}  // namespace
+
+std::vector<Vec3> sphere_directions(int n) {
+  std::vector<Vec3> d;
+  d.reserve(static_cast<size_t>(n));
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - 2.0 * (i + 0.5) / n;
+    const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    d.emplace_back(r * std::cos(golden * i), r * std::sin(golden * i), z);
+  }
+  return d;
+}
+
+ClearPoint nearest_clear_point(const BallField& phi, const SurfaceDistance& surface, const Vec3& c, int hint_vertex,
+                               const Vec3& inward, const std::vector<Vec3>& directions,
+                               const ThicknessBoundOptions& options) {
+  const double tol = std::max(options.tolerance, 1e-6);
+  // Distance along d to the first point in no ball, if it is inside the crown and nearer than `limit`.
+  auto trace = [&](const Vec3& d, double limit) {
+    double f = phi(c);
+    if (f >= 0) return 0.0;
+    double lo = 0.0, h = 0.0;
+    while (f < 0) {
+      lo = h;
+      h += std::max(-f, 4.0 * tol);
+      if (h >= limit) return kInf;
+      f = phi(c + h * d);
+    }
+    double hi = h;
+    while (hi - lo > tol) {
+      const double mid = 0.5 * (lo + hi);
+      (phi(c + mid * d) >= 0 ? hi : lo) = mid;
+    }
+    if (surface.closest_from_hint(c + hi * d, hint_vertex).signed_distance() >= 0.0) return kInf;  // beyond a wall
+    return hi;
+  };
+  const Vec3 n = inward.norm() > 1e-12 ? Vec3(inward.normalized()) : Vec3::UnitZ();
+  ClearPoint best;
+  Vec3 best_dir = n;
+  for (const Vec3& d : directions) {
+    if (d.dot(n) < -0.3) continue;  // rays far outward leave the crown at once
+    const double t = trace(d, best.distance);
+    if (t < best.distance) {
+      best.distance = t;
+      best_dir = d;
+    }
+  }
+  if (!std::isfinite(best.distance)) return best;
+  // Local search on the sphere of directions about the best ray, halving the step.
+  double step = options.initial_step > 0
+                    ? options.initial_step
+                    : 2.0 * std::sqrt(4.0 * M_PI / static_cast<double>(std::max<size_t>(directions.size(), 1)));
+  for (int level = 0; level < options.refine_levels; ++level, step *= 0.5) {
+    for (int round = 0; round < options.rounds_per_level; ++round) {
+      const Vec3 e1 = best_dir.unitOrthogonal(), e2 = best_dir.cross(e1);
+      bool improved = false;
+      for (int k = 0; k < 8; ++k) {
+        const double a = k * M_PI / 4.0;
+        const Vec3 d = (best_dir + step * (std::cos(a) * e1 + std::sin(a) * e2)).normalized();
+        const double t = trace(d, best.distance);
+        if (t < best.distance) {
+          best.distance = t;
+          best_dir = d;
+          improved = true;
+        }
+      }
+      if (!improved) break;
+    }
+  }
+  best.point = c + best.distance * best_dir;
+  return best;
+}
+
+std::vector<double> least_possible_thickness(const TriMesh& crown, const MeshTopology& topology,
+                                             std::span<const double> lower, std::span<const Vec3> inward,
+                                             std::span<const int> vertices, const ThicknessBoundOptions& options) {
+  const int nv = crown.num_vertices();
+  if (static_cast<int>(lower.size()) != nv || static_cast<int>(inward.size()) != nv)
+    throw InputError("least possible thickness: the lower bounds and inward directions need one entry per vertex");
+  for (int j : vertices)
+    if (j < 0 || j >= nv) throw InputError("least possible thickness: vertex " + std::to_string(j) + " does not exist");
+  std::vector<Vec3> centres;
+  std::vector<double> radii;
+  for (int k = 0; k < nv; ++k)
+    if (std::isfinite(lower[k])) {
+      centres.push_back(crown.vertices[k]);
+      radii.push_back(std::max(0.0, lower[k]));
+    }
+  std::vector<double> out(vertices.size(), kInf);
+  if (centres.empty() || vertices.empty()) return out;
+  const BallField phi(std::move(centres), std::move(radii));
+  const SurfaceDistance surface(crown.vertices, crown.faces, topology);
+  const std::vector<Vec3> directions = sphere_directions(std::max(options.directions, 8));
+
+  parallel_for(static_cast<int>(vertices.size()), [&](int idx) {
+    const int j = vertices[idx];
+    out[idx] = nearest_clear_point(phi, surface, crown.vertices[j], j, inward[j], directions, options).distance;
+  });
+  return out;
+}
+
+ForcedTooThick forced_too_thick(const TriMesh& crown, const MeshTopology& topology, const RegionLabels& labels,
+                                const ThicknessRanges& ranges, const ThicknessField& field,
+                                std::span<const Vec3> inward, const ThicknessBoundOptions& options) {
+  const int nv = crown.num_vertices();
+  if (static_cast<int>(field.value.size()) != nv || static_cast<int>(labels.region.size()) != nv)
+    throw InputError("forced too thick: the thickness field and labels need one entry per crown vertex");
+  ranges.validate();
+  auto banded = [&](int v) { return !labels.in_margin_band.empty() && labels.in_margin_band[v]; };
+  std::vector<double> lower(static_cast<size_t>(nv), std::numeric_limits<double>::quiet_NaN());
+  std::vector<int> thick;
+  for (int v = 0; v < nv; ++v) {
+    if (banded(v)) continue;
+    const ThicknessRange& r = ranges.of(labels.region[v]);
+    lower[v] = r.lo;
+    if (std::isfinite(field.value[v]) && field.value[v] > r.hi) thick.push_back(v);
+  }
+  ForcedTooThick result;
+  const std::vector<double> least = least_possible_thickness(crown, topology, lower, inward, thick, options);
+  for (size_t k = 0; k < thick.size(); ++k) {
+    const int v = thick[k];
+    const bool occlusal = labels.region[v] == Region::Occlusal;
+    (occlusal ? result.occlusal_checked : result.axial_checked)++;
+    if (least[k] > ranges.of(labels.region[v]).hi + 0.005) (occlusal ? result.occlusal : result.axial)++;
+  }
+  return result;
+}
+
+json::Value forced_to_json(const ForcedTooThick& f) {
+  json::Value v = json::Value::object();
+  v["axial"] = f.axial;
+  v["occlusal"] = f.occlusal;
+  v["axial_checked"] = f.axial_checked;
+  v["occlusal_checked"] = f.occlusal_checked;
+  v["meaning"] =
+      "too-thick vertices that no abutment meeting the minima could put in range (the nearest point clear of "
+      "every minimum ball is farther than the maximum)";
+  return v;
+}
+
+}  // namespace crownlink

@@ -1,0 +1,83 @@
+// The least thickness any abutment meeting the minima can give a crown vertex: a sphere and a convex
+// corner with a known answer, and the forced count.
+#include <crownlink/core/exceptions.h>
+#include <crownlink/design/thickness_bound.h>
+#include <crownlink/mesh/mesh_topology.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "test_helpers.h"
+
+using namespace crownlink;
+
+namespace {
+int nearest_vertex(const TriMesh& m, const Vec3& p) {
+  int best = 0;
+  for (int v = 1; v < m.num_vertices(); ++v)
+    if ((m.vertices[v] - p).squaredNorm() < (m.vertices[best] - p).squaredNorm()) best = v;
+  return best;
+}
+}  // namespace
+
+TEST(ThicknessBound, OnAHemisphereItIsTheMinimum) {
+  const TriMesh crown = test::hemisphere(5.0, 24, 96);
+  const MeshTopology topology(crown);
+  const std::vector<double> lower(crown.vertices.size(), 1.0);
+  std::vector<Vec3> inward;
+  for (const Vec3& v : crown.vertices) inward.push_back(-v.normalized());
+  const std::vector<int> vertices = {0, nearest_vertex(crown, Vec3(3, 0, 4)), nearest_vertex(crown, Vec3(0, -4, 3))};
+  const std::vector<double> least = least_possible_thickness(crown, topology, lower, inward, vertices);
+  for (double t : least) EXPECT_NEAR(t, 1.0, 0.005);
+}
+
+TEST(ThicknessBound, AtAConvexCornerTheAxialVertexBelowTheEdgeIsForcedThick) {
+  // A cube: top face "occlusal" (minimum 1.5 mm), the rest "axial" (1.0 mm). Under the top edge the
+  // nearest point clear of every ball is the corner of the eroded cube: an axial vertex h below the
+  // edge is sqrt(1.0^2 + (1.5 - h)^2) from it (up to the ripple of the balls, spacing 0.25 mm).
+  const TriMesh crown = test::box(Vec3(-4, -4, -4), Vec3(4, 4, 4), 32);
+  const MeshTopology topology(crown);
+  RegionLabels labels;
+  labels.region.assign(crown.vertices.size(), Region::Axial);
+  labels.in_margin_band.assign(crown.vertices.size(), 0);
+  std::vector<double> lower(crown.vertices.size(), 1.0);
+  std::vector<Vec3> inward;
+  for (size_t v = 0; v < crown.vertices.size(); ++v) {
+    inward.push_back(-crown.vertices[v].normalized());
+    if (crown.vertices[v].z() > 4.0 - 1e-9) {
+      labels.region[v] = Region::Occlusal;
+      lower[v] = 1.5;
+    }
+  }
+  const int below_edge = nearest_vertex(crown, Vec3(4, 0, 3.75));
+  const int mid_side = nearest_vertex(crown, Vec3(4, 0, -1));
+  const int top = nearest_vertex(crown, Vec3(0, 0, 4));
+  const std::vector<double> least =
+      least_possible_thickness(crown, topology, lower, inward, std::vector<int>{below_edge, mid_side, top});
+  EXPECT_NEAR(least[0], std::sqrt(1.0 + 1.25 * 1.25), 0.05);  // 1.60: more than the axial 1.5
+  EXPECT_NEAR(least[1], 1.0, 0.005);
+  EXPECT_NEAR(least[2], 1.5, 0.005);
+
+  // A field that has both too thick at 1.7 mm: only the one under the edge is forced.
+  ThicknessField field;
+  field.value.assign(crown.vertices.size(), 1.2);
+  for (size_t v = 0; v < crown.vertices.size(); ++v)
+    if (labels.region[v] == Region::Occlusal) field.value[v] = 1.7;
+  field.value[below_edge] = 1.7;
+  field.value[mid_side] = 1.7;
+  const ForcedTooThick forced = forced_too_thick(crown, topology, labels, ThicknessRanges{}, field, inward);
+  EXPECT_EQ(forced.axial_checked, 2);
+  EXPECT_EQ(forced.axial, 1);
+  EXPECT_EQ(forced.occlusal_checked, 0);  // 1.7 is in the occlusal range
+}
+
+TEST(ThicknessBound, WrongSizesAreAnInputError) {
+  const TriMesh crown = test::hemisphere(5.0, 6, 12);
+  const MeshTopology topology(crown);
+  const std::vector<double> lower(3, 1.0);
+  const std::vector<Vec3> inward(crown.vertices.size(), Vec3::UnitZ());
+  EXPECT_THROW((void)least_possible_thickness(crown, topology, lower, inward, std::vector<int>{0}), InputError);
+  const std::vector<double> ok(crown.vertices.size(), 1.0);
+  EXPECT_THROW((void)least_possible_thickness(crown, topology, ok, inward, std::vector<int>{-1}), InputError);
+}
