@@ -44,7 +44,7 @@ struct ThicknessSolveOptions {
   int patience = 3;             ///< correction rounds without a better state before stopping
   /// Rounds in which a too-thick crown vertex may pull the abutment vertex nearest to its nearest point
   /// of ∂E there (thickness_bound.h); several crown vertices often want the same abutment vertex.
-  int snap_attempts = 3;
+  int snap_attempts = 1;
 };
 
 /// Per-vertex values by region (#V): `axial` and `occlusal` deep inside each region, `axial_edge` and
