@@ -47,4 +47,18 @@ if [[ $rc -eq 3 ]]; then grep -q '"all_in_range": false' "$tmp/design/report.jso
 grep -q '"abutment": "closed, outward' "$tmp/design/report.json" || fail "abutment not watertight and outward"
 grep -q '"crown_solid": "closed, outward' "$tmp/design/report.json" || fail "crown solid not watertight and outward"
 "$cli" info "$tmp/design/crown_solid.stl" > /dev/null || fail "crown_solid.stl does not read back"
+# The minimum half of the requirement: after the standard edits no judged vertex is thinner than its
+# region's minimum (the erosion loop keeps the abutment out of every minimum ball); and the report says
+# how many of the too-thick vertices no abutment could fix.
+python3 - "$tmp/design/report.json" <<'PY2' || fail "thickness below the minimum after the standard edits"
+import json, sys
+t = json.load(open(sys.argv[1]))["thickness"]
+for region in ("axial", "occlusal"):
+    r = t[region]
+    print(f"{region}: {r['below']} thin, {r['above']} thick, min {r['min']:.3f} mm")
+    assert r["below"] == 0, region
+f = t["forced_too_thick"]
+assert 0 <= f["axial"] <= f["axial_checked"] == t["axial"]["above"]
+assert 0 <= f["occlusal"] <= f["occlusal_checked"] == t["occlusal"]["above"]
+PY2
 echo "ok: design exit $rc with four STL files and report.json"
