@@ -62,3 +62,21 @@ assert 0 <= f["axial"] <= f["axial_checked"] == t["axial"]["above"]
 assert 0 <= f["occlusal"] <= f["occlusal_checked"] == t["occlusal"]["above"]
 PY2
 echo "ok: design exit $rc with four STL files and report.json"
+
+# The same on a real crown (an intraoral scan), when ../shared is beside the source tree.
+scan="$src/../shared/teeth/scan-molar-26.ply"
+if [[ -f "$scan" ]]; then
+  "$cli" design "$scan" --auto --edits "$src/assets/edits/standard.json" --out "$tmp/scan" > "$tmp/scan.txt" 2>&1
+  rc=$?
+  [[ $rc -eq 0 || $rc -eq 3 ]] || { cat "$tmp/scan.txt"; fail "design of the scan exit $rc"; }
+  python3 - "$tmp/scan/report.json" <<'PY2' || fail "thickness below the minimum on the scan after the standard edits"
+import json, sys
+t = json.load(open(sys.argv[1]))["thickness"]
+for region in ("axial", "occlusal"):
+    r = t[region]
+    print(f"scan {region}: {r['below']} thin, {r['above']} thick, min {r['min']:.3f} mm")
+    assert r["below"] == 0, region
+PY2
+else
+  echo "skipped the real crown: $scan is absent (../shared is not beside the source tree)"
+fi
