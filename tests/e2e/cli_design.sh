@@ -48,19 +48,21 @@ grep -q '"abutment": "closed, outward' "$tmp/design/report.json" || fail "abutme
 grep -q '"crown_solid": "closed, outward' "$tmp/design/report.json" || fail "crown solid not watertight and outward"
 "$cli" info "$tmp/design/crown_solid.stl" > /dev/null || fail "crown_solid.stl does not read back"
 # The minimum half of the requirement: after the standard edits no judged vertex is thinner than its
-# region's minimum (the erosion loop keeps the abutment out of every minimum ball); and the report says
-# how many of the too-thick vertices no abutment could fix.
-python3 - "$tmp/design/report.json" <<'PY2' || fail "thickness below the minimum after the standard edits"
+# region's minimum (the erosion loop keeps the abutment out of every minimum ball); and the report's
+# count of too-thick vertices no abutment could fix is consistent with its too-thick counts.
+no_thin() {  # report.json, label
+  python3 - "$1" "$2" <<'PY2'
 import json, sys
 t = json.load(open(sys.argv[1]))["thickness"]
 for region in ("axial", "occlusal"):
     r = t[region]
-    print(f"{region}: {r['below']} thin, {r['above']} thick, min {r['min']:.3f} mm")
+    print(f"{sys.argv[2]} {region}: {r['below']} thin, {r['above']} thick, min {r['min']:.3f} mm")
     assert r["below"] == 0, region
-f = t["forced_too_thick"]
-assert 0 <= f["axial"] <= f["axial_checked"] == t["axial"]["above"]
-assert 0 <= f["occlusal"] <= f["occlusal_checked"] == t["occlusal"]["above"]
+    f = t["forced_too_thick"]
+    assert 0 <= f[region] <= f[region + "_checked"] == r["above"], region
 PY2
+}
+no_thin "$tmp/design/report.json" molar || fail "thickness below the minimum after the standard edits"
 echo "ok: design exit $rc with four STL files and report.json"
 
 # The same on a real crown (an intraoral scan), when ../shared is beside the source tree.
@@ -69,14 +71,7 @@ if [[ -f "$scan" ]]; then
   "$cli" design "$scan" --auto --edits "$src/assets/edits/standard.json" --out "$tmp/scan" > "$tmp/scan.txt" 2>&1
   rc=$?
   [[ $rc -eq 0 || $rc -eq 3 ]] || { cat "$tmp/scan.txt"; fail "design of the scan exit $rc"; }
-  python3 - "$tmp/scan/report.json" <<'PY2' || fail "thickness below the minimum on the scan after the standard edits"
-import json, sys
-t = json.load(open(sys.argv[1]))["thickness"]
-for region in ("axial", "occlusal"):
-    r = t[region]
-    print(f"scan {region}: {r['below']} thin, {r['above']} thick, min {r['min']:.3f} mm")
-    assert r["below"] == 0, region
-PY2
+  no_thin "$tmp/scan/report.json" scan || fail "thickness below the minimum on the scan after the standard edits"
 else
   echo "skipped the real crown: $scan is absent (../shared is not beside the source tree)"
 fi
