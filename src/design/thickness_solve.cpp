@@ -129,43 +129,29 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   }
 
   const double tol = std::max(options.tolerance, 1e-6);
-  // Along the line x + h·g, the crossing of ∂E nearest to x: when φ(x) < 0 the first h in (0, ahead]
-  // where φ turns non-negative (sphere tracing: φ is 1-Lipschitz, so a step of −φ cannot cross ∂E);
-  // when x is already in E the first h in [−behind, 0) where a ball is entered, walking back toward the
-  // crown. Then bisection. False (out untouched) when there is none.
-  auto to_boundary = [&](const Vec3& x, const Vec3& g, double ahead, double behind, Vec3& out,
-                         bool stop_at_medial = true) {
+  // Along the ray x + h·g: x itself when it is in no ball, else the first h in (0, ahead] where φ
+  // turns non-negative (sphere tracing: φ is 1-Lipschitz, so a step of −φ cannot cross ∂E), then
+  // bisection. False (out untouched) when there is none.
+  auto to_boundary = [&](const Vec3& x, const Vec3& g, double ahead, Vec3& out, bool stop_at_medial = true) {
     double f = phi(x);
-    double lo = 0.0, hi = 0.0;  // φ < 0 at lo, φ >= 0 at hi
     if (f >= 0) {
-      if (behind <= 0) {
-        out = x;
-        return true;
-      }
-      const double step = std::min(0.025, behind);
-      double h = 0.0;
-      do {
-        h -= step;
-        if (-h > behind + 1e-12) return false;  // deep inside E: no boundary near
-      } while (phi(x + h * g) >= 0);
-      lo = h;
-      hi = h + step;
-    } else {
-      // The ray must not pass the medial surface: once the ball that holds it deepest lies ahead of it
-      // (the far side of a cusp or a thin wall), its own offset is behind it and it would land on the
-      // far side's, folding the abutment.
-      double h = 0.0;
-      while (f < 0) {
-        lo = h;
-        h += std::max(-f, 4.0 * tol);
-        if (h > ahead) return false;
-        const BallField::Nearest n = phi.nearest(x + h * g, 0.0);
-        const Vec3 from_centre = x + h * g - n.centre;
-        if (stop_at_medial && n.found && from_centre.dot(g) < -0.5 * from_centre.norm()) return false;
-        f = n.phi;
-      }
-      hi = h;
+      out = x;
+      return true;
     }
+    // The ray must not pass the medial surface: once the ball that holds it deepest lies ahead of it
+    // (the far side of a cusp or a thin wall), its own offset is behind it and it would land on the far
+    // side's, folding the abutment.
+    double lo = 0.0, h = 0.0;  // φ < 0 at lo
+    while (f < 0) {
+      lo = h;
+      h += std::max(-f, 4.0 * tol);
+      if (h > ahead) return false;
+      const BallField::Nearest n = phi.nearest(x + h * g, 0.0);
+      const Vec3 from_centre = x + h * g - n.centre;
+      if (stop_at_medial && n.found && from_centre.dot(g) < -0.5 * from_centre.norm()) return false;
+      f = n.phi;
+    }
+    double hi = h;  // φ >= 0 at hi
     while (hi - lo > tol) {
       const double mid = 0.5 * (lo + hi);
       (phi(x + mid * g) >= 0 ? hi : lo) = mid;
@@ -191,7 +177,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       placed[i] = 1;
       return;
     }
-    if (to_boundary(crown[i], own, reach, 0.0, x) && inside_crown(x, i)) {
+    if (to_boundary(crown[i], own, reach, x) && inside_crown(x, i)) {
       abutment[i] = x;
       inward[i] = own;
       placed[i] = 1;
@@ -200,7 +186,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     const Vec3 to_centre = centre - crown[i];
     if (to_centre.norm() > 1e-9) {
       const Vec3 g = to_centre.normalized();
-      if (to_boundary(crown[i], g, reach, 0.0, x) && inside_crown(x, i)) {
+      if (to_boundary(crown[i], g, reach, x) && inside_crown(x, i)) {
         abutment[i] = x;
         inward[i] = g;
         placed[i] = 1;
@@ -241,7 +227,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       const Vec3 to_centre = centre - abutment[i];
       Vec3 x;
       if (to_centre.norm() > 1e-9 &&
-          to_boundary(abutment[i], to_centre.normalized(), reach, 0.0, x, /*stop_at_medial=*/false) &&
+          to_boundary(abutment[i], to_centre.normalized(), reach, x, /*stop_at_medial=*/false) &&
           inside_crown(x, i)) {
         abutment[i] = x;
         inward[i] = to_centre.normalized();
