@@ -7,8 +7,8 @@
 #include <crownlink/core/atomic_file.h>
 #include <crownlink/core/exceptions.h>
 #include <crownlink/core/json.h>
+#include <crownlink/design/design_report.h>
 #include <crownlink/design/design_session.h>
-#include <crownlink/design/solids.h>
 #include <crownlink/frame/landmarks.h>
 
 #include <chrono>
@@ -18,16 +18,6 @@
 
 namespace crownlink::cli {
 namespace {
-
-json::Value timings_json(const StageTimings& t) {
-  json::Value o = json::Value::object();
-  o["dmffd_crown"] = t.dmffd_crown_ms;
-  o["dmffd_abutment"] = t.dmffd_abutment_ms;
-  o["thickness"] = t.thickness_ms;
-  o["smoothing"] = t.smoothing_ms;
-  o["total"] = t.total_ms;
-  return o;
-}
 
 void add(StageTimings& sum, const StageTimings& t) {
   sum.dmffd_crown_ms += t.dmffd_crown_ms;
@@ -87,7 +77,7 @@ int run_design(const std::vector<std::string>& args) {
     json::Value o = json::Value::object();
     o["edit"] = e.describe();
     o["iterations"] = session.last_timings().iterations;
-    o["timings_ms"] = timings_json(session.last_timings());
+    o["timings_ms"] = timings_to_json(session.last_timings());
     json::Value w = json::Value::array();
     for (const auto& s : session.warnings()) w.push_back(s);
     o["warnings"] = std::move(w);
@@ -98,57 +88,11 @@ int run_design(const std::vector<std::string>& args) {
   const ExportPaths out = session.export_all(out_dir);
   const ThicknessReport rep = session.thickness_report();
 
-  json::Value r = json::Value::object();
+  json::Value r = design_report(session, out);
   r["input"] = file;
-  r["vertices"] = session.crown().num_vertices();
-  r["triangles"] = session.crown().num_faces();
-  json::Value lm = json::Value::object();
-  for (int i = 0; i < 4; ++i) {
-    const char id = static_cast<char>('A' + i);
-    const auto p = session.landmark(id);
-    json::Value o = json::Value::object();
-    o["seed"] = json::Value(p->seed);
-    o["vertex"] = p->vertex;
-    o["point"] = json::Value(p->point);
-    o["gaussian_curvature"] = p->gaussian_curvature;
-    lm[std::string(1, id)] = std::move(o);
-  }
-  r["landmarks"] = std::move(lm);
-  json::Value fr = json::Value::object();
-  fr["origin"] = json::Value(session.frame().origin);
-  fr["x"] = json::Value(session.frame().x);
-  fr["y"] = json::Value(session.frame().y);
-  fr["z"] = json::Value(session.frame().z);
-  fr["bbox_min"] = json::Value(session.box().min);
-  fr["bbox_max"] = json::Value(session.box().max);
-  r["frame"] = std::move(fr);
-  r["params"] = params_to_json(session.params());
-  json::Value th = json::Value::object();
-  th["method"] = "point-to-surface";
-  th["measured"] = "crown vertex to abutment surface; the ceramic is thinner by the cement gap";
-  th["margin_excluded"] = rep.margin_excluded;
-  th["axial"] = stats_to_json(rep.axial);
-  th["occlusal"] = stats_to_json(rep.occlusal);
-  th["margin"] = stats_to_json(rep.margin);
-  th["forced_too_thick"] = forced_to_json(session.forced_too_thick());
-  r["thickness"] = std::move(th);
-  r["all_in_range"] = rep.all_in_range;
-  r["iterations"] = total.iterations;
-  r["timings_ms"] = timings_json(total);
+  r["iterations"] = total.iterations;  // over generation and every edit (the session keeps the last)
+  r["timings_ms"] = timings_to_json(total);
   r["edits"] = std::move(edit_log);
-  json::Value w = json::Value::array();
-  for (const auto& s : warnings) w.push_back(s);
-  r["warnings"] = std::move(w);
-  json::Value outputs = json::Value::object();
-  outputs["crown"] = out.crown;
-  outputs["abutment"] = out.abutment;
-  outputs["inner_crown"] = out.inner_crown;
-  outputs["crown_solid"] = out.crown_solid;
-  r["outputs"] = std::move(outputs);
-  json::Value checks = json::Value::object();
-  checks["abutment"] = check_watertight(session.closed_abutment()).describe();
-  checks["crown_solid"] = check_watertight(session.crown_solid()).describe();
-  r["watertight"] = std::move(checks);
   r["wall_time_ms"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const std::string report_file =
       report_path.empty() ? (std::filesystem::path(out_dir) / "report.json").string() : report_path;
@@ -161,6 +105,14 @@ int run_design(const std::vector<std::string>& args) {
             << 100.0 * rep.occlusal.in_range_fraction << "%\n"
             << "  margin band " << rep.margin_excluded << " vertices reported apart\n"
             << "  all in range: " << (rep.all_in_range ? "yes" : "NO") << "\n";
+  for (const char* part : {"abutment", "crown_solid"}) {
+    json::Value& c = r["self_intersections"][part];
+    const int pairs = c["crossing_face_pairs"].as_int(), folds = c["folded_edges"].as_int();
+    std::cout << "  " << part << ": " << (pairs + folds == 0 ? std::string("does not cross itself")
+                                                            : std::to_string(pairs) + " crossing face pairs, " +
+                                                                  std::to_string(folds) + " folded edges")
+              << "\n";
+  }
   for (const auto& s : warnings) std::cout << "  warning: " << s << "\n";
   std::cout << "  wrote " << out.crown << ", " << out.abutment << ", " << out.inner_crown << ", " << out.crown_solid
             << ", " << report_file << "\n";

@@ -6,6 +6,7 @@
 #include <crownlink/core/json.h>
 #include <crownlink/mesh/mesh_facts.h>
 #include <crownlink/mesh/mesh_io.h>
+#include <crownlink/mesh/self_intersection.h>
 
 #include <cstdio>
 #include <iostream>
@@ -26,7 +27,8 @@ std::string vec(const Vec3& v) {
   return buf;
 }
 
-void print_human(const std::string& file, const ReadResult& read, const MeshFacts& f, std::ostream& out) {
+void print_human(const std::string& file, const ReadResult& read, const MeshFacts& f, const SelfIntersections& si,
+                 std::ostream& out) {
   out << "file:         " << file << "\n"
       << "format:       " << read.format << "\n"
       << "vertices:     " << f.num_vertices << "\n"
@@ -59,7 +61,12 @@ void print_human(const std::string& file, const ReadResult& read, const MeshFact
       << "volume:       " << (f.has_volume ? num(f.volume, "%.2f") + " mm^3" : std::string("n/a (not watertight)"))
       << "\n"
       << "edge length:  mean " << num(f.mean_edge_length, "%.4f") << " mm, min " << num(f.shortest_edge_length, "%.4f")
-      << " mm, max " << num(f.longest_edge_length, "%.4f") << " mm\n";
+      << " mm, max " << num(f.longest_edge_length, "%.4f") << " mm\n"
+      << "crossings:    " << (si.none() ? std::string("none (the surface does not pass through itself)")
+                                        : std::to_string(si.pairs.size()) + " crossing face pairs, " +
+                                              std::to_string(si.folded_edges) + " folded edges, " +
+                                              std::to_string(si.faces.size()) + " faces involved")
+      << "\n";
   if (read.warnings.empty()) {
     out << "warnings:     none\n";
   } else {
@@ -86,17 +93,19 @@ int run_info(const std::vector<std::string>& args) {
 
   const ReadResult read = read_mesh(file);
   const MeshFacts facts = compute_facts(read.mesh);
+  const SelfIntersections crossings = find_self_intersections(read.mesh);
   if (as_json) {
     json::Value j = json::Value::object();
     j["file"] = file;
     j["format"] = read.format;
     j["facts"] = facts_to_json(facts);
+    j["self_intersections"] = self_intersections_to_json(crossings);
     json::Value warnings = json::Value::array();
     for (const std::string& w : read.warnings) warnings.push_back(w);
     j["warnings"] = std::move(warnings);
     std::cout << json::dump(j, 2) << "\n";
   } else {
-    print_human(file, read, facts, std::cout);
+    print_human(file, read, facts, crossings, std::cout);
   }
   return std::cout.good() ? kOk : kFailure;
 }

@@ -1,0 +1,200 @@
+// Self-intersections of a triangle mesh. See self_intersection.h.
+#include <crownlink/core/exceptions.h>
+#include <crownlink/core/parallel.h>
+#include <crownlink/mesh/self_intersection.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+namespace crownlink {
+namespace {
+
+/// 6 × the signed volume of (a, b, c, d): > 0 when d is on the side of (a, b, c) its normal points to.
+double orient(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+  return (b - a).cross(c - a).dot(d - a);
+}
+
+/// Rounding noise of orient() on points spread over `scale` (mm): volumes below it count as zero, so a
+/// vertex lying on another face (touching) is not reported as a crossing.
+double noise(double scale) { return 1e-10 * scale * scale * scale; }
+
+double spread(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
+  Vec3 lo = p.cwiseMin(q).cwiseMin(a).cwiseMin(b).cwiseMin(c);
+  Vec3 hi = p.cwiseMax(q).cwiseMax(a).cwiseMax(b).cwiseMax(c);
+  return (hi - lo).maxCoeff();
+}
+
+struct Box {
+  Vec3 lo, hi;
+  [[nodiscard]] bool overlaps(const Box& o) const {
+    return (lo.array() <= o.hi.array()).all() && (o.lo.array() <= hi.array()).all();
+  }
+};
+
+using CellKey = std::array<std::int64_t, 3>;
+
+}  // namespace
+
+bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const double eps = noise(spread(p, q, a, b, c));
+  const double dp = orient(a, b, c, p), dq = orient(a, b, c, q);
+  if (!((dp > eps && dq < -eps) || (dp < -eps && dq > eps))) return false;
+  // The line through p, q passes a, b, c on one turning side each: the same sign for all three edges.
+  const double s1 = orient(p, q, a, b), s2 = orient(p, q, b, c), s3 = orient(p, q, c, a);
+  return (s1 > eps && s2 > eps && s3 > eps) || (s1 < -eps && s2 < -eps && s3 < -eps);
+}
+
+SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfIntersectionOptions& options) {
+  if (options.max_pairs < 1) throw InputError("self-intersections: max_pairs must be at least 1");
+  const int nf = mesh.num_faces();
+  const std::vector<Vec3>& v = mesh.vertices;
+  SelfIntersections result;
+  std::vector<char> degenerate(nf, 0);
+  std::vector<Box> box(nf);
+  double extent = 0.0;
+  int counted = 0;
+  for (int f = 0; f < nf; ++f) {
+    const Triangle& t = mesh.faces[f];
+    for (int k = 0; k < 3; ++k)
+      if (t[k] < 0 || t[k] >= mesh.num_vertices())
+        throw InputError("self-intersections: face " + std::to_string(f) + " indexes a missing vertex");
+    if (t[0] == t[1] || t[1] == t[2] || t[2] == t[0]) {
+      degenerate[f] = 1;
+      continue;
+    }
+    box[f] = {v[t[0]].cwiseMin(v[t[1]]).cwiseMin(v[t[2]]), v[t[0]].cwiseMax(v[t[1]]).cwiseMax(v[t[2]])};
+    extent += (box[f].hi - box[f].lo).maxCoeff();
+    ++counted;
+  }
+  if (counted == 0) return result;
+  // Cells about twice a face's size: a face spans a few cells, a cell holds a few dozen faces.
+  const double cell = std::max(2.0 * extent / counted, 1e-9);
+  auto cell_of = [&](const Vec3& p) {
+    return CellKey{static_cast<std::int64_t>(std::floor(p.x() / cell)), static_cast<std::int64_t>(std::floor(p.y() / cell)),
+                   static_cast<std::int64_t>(std::floor(p.z() / cell))};
+  };
+  std::vector<std::pair<CellKey, int>> entries;
+  entries.reserve(static_cast<size_t>(counted) * 4);
+  for (int f = 0; f < nf; ++f) {
+    if (degenerate[f]) continue;
+    const CellKey lo = cell_of(box[f].lo), hi = cell_of(box[f].hi);
+    for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
+      for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+        for (std::int64_t z = lo[2]; z <= hi[2]; ++z) entries.push_back({CellKey{x, y, z}, f});
+  }
+  std::sort(entries.begin(), entries.end());
+  std::vector<size_t> starts;
+  for (size_t i = 0; i < entries.size(); ++i)
+    if (i == 0 || entries[i].first != entries[i - 1].first) starts.push_back(i);
+  starts.push_back(entries.size());
+
+  auto shared = [&](int f, int g, std::array<int, 3>& fi, std::array<int, 3>& gi) {
+    int n = 0;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        if (mesh.faces[f][a] == mesh.faces[g][b]) {
+          fi[n] = a;
+          gi[n] = b;
+          ++n;
+        }
+    return n;
+  };
+  auto corner = [&](int f, int k) -> const Vec3& { return v[mesh.faces[f][k]]; };
+  auto edge_crosses = [&](int f, int k, int g) {  // edge k → k+1 of f against face g
+    return segment_crosses_triangle(corner(f, k), corner(f, (k + 1) % 3), corner(g, 0), corner(g, 1), corner(g, 2));
+  };
+  auto normal = [&](int f) { return Vec3((corner(f, 1) - corner(f, 0)).cross(corner(f, 2) - corner(f, 0))); };
+  // The corners of g not shared with f all on one side of f's plane, beyond rounding.
+  auto one_side = [&](int f, int g) {
+    const Vec3& a = corner(f, 0);
+    const Vec3 n = normal(f);
+    const double scale = (box[f].hi - box[f].lo).cwiseMax(box[g].hi - box[g].lo).maxCoeff();
+    const double eps = 1e-10 * scale * scale * scale;
+    int above = 0, below = 0;
+    for (int k = 0; k < 3; ++k) {
+      const int vg = mesh.faces[g][k];
+      if (vg == mesh.faces[f][0] || vg == mesh.faces[f][1] || vg == mesh.faces[f][2]) continue;
+      const double d = n.dot(v[vg] - a);
+      if (d > eps) ++above;
+      else if (d < -eps) ++below;
+      else return false;  // on the plane (or nearly): decide by the exact tests
+    }
+    return above == 0 || below == 0;
+  };
+
+  const int cells = static_cast<int>(starts.size()) - 1;
+  std::vector<std::vector<std::pair<int, int>>> found(cells);
+  std::vector<std::vector<std::pair<int, int>>> folds(cells);
+  parallel_for(
+      cells,
+      [&](int c) {
+        const size_t b = starts[c], e = starts[c + 1];
+        const CellKey here = entries[b].first;
+        for (size_t i = b; i < e; ++i)
+          for (size_t j = i + 1; j < e; ++j) {
+            int f = entries[i].second, g = entries[j].second;
+            if (f > g) std::swap(f, g);
+            if (!box[f].overlaps(box[g])) continue;
+            // Each pair once: in the cell holding the low corner of the overlap of their boxes.
+            if (cell_of(box[f].lo.cwiseMax(box[g].lo)) != here) continue;
+            std::array<int, 3> fi{}, gi{};
+            const int n = shared(f, g, fi, gi);
+            // Möller's early out: the corners of one face (other than shared ones) all strictly on one
+            // side of the other's plane cannot cross it. Rejects nearly every neighbouring pair.
+            if (n < 2 && (one_side(f, g) || one_side(g, f))) continue;
+            bool crossing = false;
+            if (n == 0) {
+              for (int k = 0; k < 3 && !crossing; ++k) crossing = edge_crosses(f, k, g) || edge_crosses(g, k, f);
+            } else if (n == 1) {
+              // Sharing corner s, they cross beyond it only through the edge opposite s of one of them.
+              crossing = edge_crosses(f, (fi[0] + 1) % 3, g) || edge_crosses(g, (gi[0] + 1) % 3, f);
+            } else if (n == 2) {
+              const Vec3 nf_ = normal(f), ng = normal(g);
+              const double len = nf_.norm() * ng.norm();
+              if (len > 0 && nf_.dot(ng) < -options.fold_cosine * len) folds[c].push_back({f, g});
+              continue;
+            } else {
+              continue;  // the same three vertices: a duplicate face, which mesh facts report
+            }
+            if (crossing) found[c].push_back({f, g});
+          }
+      },
+      64);
+  std::vector<int> faces;
+  for (int c = 0; c < cells; ++c) {
+    result.folded_edges += static_cast<int>(folds[c].size());
+    for (const auto& [f, g] : folds[c]) {
+      faces.push_back(f);
+      faces.push_back(g);
+    }
+    for (const auto& p : found[c]) {
+      if (static_cast<int>(result.pairs.size()) >= options.max_pairs) {
+        result.truncated = true;
+        break;
+      }
+      result.pairs.push_back(p);
+    }
+  }
+  std::sort(result.pairs.begin(), result.pairs.end());
+  for (const auto& [f, g] : result.pairs) {
+    faces.push_back(f);
+    faces.push_back(g);
+  }
+  std::sort(faces.begin(), faces.end());
+  faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
+  result.faces = std::move(faces);
+  return result;
+}
+
+json::Value self_intersections_to_json(const SelfIntersections& s) {
+  json::Value o = json::Value::object();
+  o["crossing_face_pairs"] = static_cast<int>(s.pairs.size());
+  o["folded_edges"] = s.folded_edges;
+  o["faces"] = static_cast<int>(s.faces.size());
+  o["truncated"] = s.truncated;
+  return o;
+}
+
+}  // namespace crownlink

@@ -1,0 +1,108 @@
+// Self-intersections: crossing segments and faces, meshes that do and do not pass through themselves.
+#include "test_helpers.h"
+
+#include <crownlink/core/exceptions.h>
+#include <crownlink/mesh/mesh_io.h>
+#include <crownlink/mesh/self_intersection.h>
+
+#include <gtest/gtest.h>
+
+namespace crownlink {
+namespace {
+using namespace test;
+
+TEST(SegmentCrossesTriangle, ProperCrossingTouchingAndMisses) {
+  const Vec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
+  EXPECT_TRUE(segment_crosses_triangle({0.2, 0.2, -1}, {0.2, 0.2, 1}, a, b, c));
+  EXPECT_TRUE(segment_crosses_triangle({0.2, 0.2, 1}, {0.2, 0.2, -1}, a, b, c));  // either direction
+  EXPECT_FALSE(segment_crosses_triangle({0.8, 0.8, -1}, {0.8, 0.8, 1}, a, b, c));  // beside it
+  EXPECT_FALSE(segment_crosses_triangle({0.2, 0.2, 0.5}, {0.2, 0.2, 1}, a, b, c));  // stops short
+  EXPECT_FALSE(segment_crosses_triangle({0.2, 0.2, 0}, {0.2, 0.2, 1}, a, b, c));    // touches it only
+  EXPECT_FALSE(segment_crosses_triangle({-1, 0.2, 0}, {2, 0.2, 0}, a, b, c));       // in its plane
+}
+
+TEST(SelfIntersections, ClosedSpheresAndOpenSurfacesHaveNone) {
+  for (const TriMesh& m : {icosphere(3.0, 3), hemisphere(4.0, 12, 24), box({0, 0, 0}, {1, 2, 3}, 4), grid(5.0, 20)}) {
+    const SelfIntersections s = find_self_intersections(m);
+    EXPECT_TRUE(s.none()) << s.pairs.size() << " pairs, " << s.folded_edges << " folds";
+    EXPECT_TRUE(s.faces.empty());
+  }
+}
+
+TEST(SelfIntersections, TwoInterpenetratingSpheres) {
+  // Two spheres of radius 1 about 1 apart cross along a circle: every face pair found joins one sphere
+  // to the other, and both spheres contribute faces. (Not exactly 1 along x: the icosphere is
+  // symmetric, so the mirrored faces would meet exactly on each other's edges, touching, not crossing.)
+  const TriMesh a = icosphere(1.0, 3), b = icosphere(1.0, 3, Vec3(0.93, 0.11, 0.07));
+  const TriMesh both = concatenate(a, b);
+  const SelfIntersections s = find_self_intersections(both);
+  ASSERT_FALSE(s.pairs.empty());
+  for (const auto& [f, g] : s.pairs) {
+    EXPECT_LT(f, a.num_faces());
+    EXPECT_GE(g, a.num_faces());
+  }
+  bool on_a = false, on_b = false;
+  for (int f : s.faces) (f < a.num_faces() ? on_a : on_b) = true;
+  EXPECT_TRUE(on_a && on_b);
+  // Far apart: none.
+  const TriMesh apart = concatenate(a, icosphere(1.0, 3, Vec3(2.5, 0.0, 0.0)));
+  EXPECT_TRUE(find_self_intersections(apart).none());
+}
+
+TEST(SelfIntersections, AFoldedSheetIsFound) {
+  // A flat grid whose right half is folded back over and down through its left half. (Heights chosen
+  // so no vertex lands exactly on the sheet, where the fold would only touch it.)
+  TriMesh m = grid(4.0, 16);
+  TriMesh folded = m;
+  for (Vec3& p : folded.vertices)
+    if (p.x() > 2.0) p = Vec3(2.0 - 0.9 * (p.x() - 2.0), p.y(), 0.47 - 0.4 * (p.x() - 2.0));  // over, down through the left half
+  EXPECT_TRUE(find_self_intersections(m).none());
+  const SelfIntersections s = find_self_intersections(folded);
+  EXPECT_FALSE(s.pairs.empty());
+}
+
+TEST(SelfIntersections, SharedVertexAndSharedEdgeCases) {
+  // Two faces sharing vertex 0. Crossing: the second passes through the first beyond the corner.
+  TriMesh m;
+  m.vertices = {{0, 0, 0}, {2, 0, 0}, {0, 2, 0}, {1, 0.3, -1}, {0.3, 1, 1}};
+  m.faces = {{0, 1, 2}, {0, 3, 4}};
+  EXPECT_EQ(find_self_intersections(m).pairs.size(), 1U);
+  // Not crossing: the second face stays on one side of the first.
+  m.vertices[3] = {1, 0.3, 0.5};
+  EXPECT_TRUE(find_self_intersections(m).none());
+  // Two faces sharing an edge, folded flat onto each other: a folded edge, not a crossing pair.
+  TriMesh f;
+  f.vertices = {{0, 0, 0}, {1, 0, 0}, {0.3, 1, 0}, {0.6, 0.8, 0}};
+  f.faces = {{0, 1, 2}, {1, 0, 3}};
+  const SelfIntersections s = find_self_intersections(f);
+  EXPECT_EQ(s.folded_edges, 1);
+  EXPECT_EQ(s.faces, (std::vector<int>{0, 1}));
+  // Unfolded (the usual hinge): nothing.
+  f.vertices[3] = {0.5, -1, 0};
+  EXPECT_TRUE(find_self_intersections(f).none());
+}
+
+TEST(SelfIntersections, MaxPairsTruncatesAndBadOptionsThrow) {
+  const TriMesh both = concatenate(icosphere(1.0, 3), icosphere(1.0, 3, Vec3(0.93, 0.11, 0.07)));
+  SelfIntersectionOptions o;
+  o.max_pairs = 3;
+  const SelfIntersections s = find_self_intersections(both, o);
+  EXPECT_EQ(s.pairs.size(), 3U);
+  EXPECT_TRUE(s.truncated);
+  o.max_pairs = 0;
+  EXPECT_THROW(find_self_intersections(both, o), InputError);
+  TriMesh bad;
+  bad.vertices = {{0, 0, 0}};
+  bad.faces = {{0, 1, 2}};
+  EXPECT_THROW(find_self_intersections(bad), InputError);
+}
+
+TEST(SelfIntersections, TheBundledTeethDoNotCrossThemselves) {
+  for (const char* name : {"molar-16.stl", "incisor-11.stl"}) {
+    const TriMesh m = read_mesh(asset_dir() + "/teeth/" + name).mesh;
+    EXPECT_TRUE(find_self_intersections(m).none()) << name;
+  }
+}
+
+}  // namespace
+}  // namespace crownlink
