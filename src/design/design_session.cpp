@@ -2,6 +2,7 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/deform/dmffd.h>
 #include <crownlink/design/design_session.h>
+#include <crownlink/mesh/self_intersection.h>
 #include <crownlink/geometry/direction_field.h>
 #include <crownlink/design/initial_abutment.h>
 #include <crownlink/design/linkage.h>
@@ -21,6 +22,7 @@
 #include <crownlink/mesh/mesh_topology.h>
 
 #include <algorithm>
+#include <optional>
 #include <limits>
 #include <chrono>
 #include <cmath>
@@ -347,6 +349,7 @@ struct DesignSession::Impl {
       timings.converged = thickness_report().all_in_range;
       std::vector<std::string> w;
       if (!timings.converged) w.push_back(out_of_range_warning("the initial abutment"));
+      if (auto c = crossing_warning("the initial abutment")) w.push_back(*c);
       set_warnings(std::move(w));
     } catch (...) {
       doc = std::move(previous);
@@ -368,6 +371,17 @@ struct DesignSession::Impl {
     std::vector<Vec3> inward(directions.size());
     for (size_t i = 0; i < directions.size(); ++i) inward[i] = -directions[i];
     return crownlink::forced_too_thick(crown, topology, labels, doc.params.ranges, thickness, inward);
+  }
+
+  /// A warning when the abutment passes through itself (it could not be milled), else nothing.
+  std::optional<std::string> crossing_warning(const std::string& what) const {
+    const SelfIntersections c = find_self_intersections(abutment);
+    if (c.none()) return std::nullopt;
+    std::ostringstream s;
+    s << what << ": the abutment passes through itself at " << c.faces.size() << " faces ("
+      << c.pairs.size() << " crossing face pairs): it cannot be milled as it is; undo the last edit or "
+      << "regenerate the abutment";
+    return s.str();
   }
 
   std::string out_of_range_warning(const std::string& what) const {
@@ -507,6 +521,7 @@ struct DesignSession::Impl {
       w.push_back(s.str());
     }
     if (!t.converged) w.push_back(out_of_range_warning("after " + description));
+    if (auto c = crossing_warning("after " + description)) w.push_back(*c);
     set_warnings(std::move(w));
     drag.active = false;
     Document d = doc;
@@ -729,7 +744,8 @@ TriMesh DesignSession::closed_abutment() const {
 
 TriMesh DesignSession::inner_crown() const {
   impl_->require_abutment();
-  return offset_along_normals(impl_->abutment, impl_->doc.params.cement_gap);
+  // Where a crease of the abutment is sharper than the gap the plain offset would cross itself.
+  return offset_without_crossings(impl_->abutment, impl_->doc.params.cement_gap).mesh;
 }
 
 TriMesh DesignSession::crown_solid() const {

@@ -8,10 +8,13 @@
 #include <crownlink/geometry/spatial_index.h>
 #include <crownlink/geometry/edge_geodesic.h>
 #include <crownlink/geometry/ball_field.h>
+#include <crownlink/geometry/vertex_normals.h>
+#include <crownlink/mesh/self_intersection.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iterator>
 #include <limits>
 
 namespace crownlink {
@@ -46,11 +49,14 @@ std::vector<double> distance_to_other_region(const TriMesh& crown, const MeshTop
 
 /// The state of one measurement: signed thickness per judged vertex and how it scores.
 struct Score {
+  int crossing = 0;  ///< abutment faces crossing other abutment faces
   int below = 0, above = 0;
   double rms = 0.0;
-  /// Fewer vertices below range first (the hard bound), then fewer out of range, then the RMS error.
+  /// Fewer vertices below range first (the hard bound), then fewer crossing faces (such an abutment
+  /// cannot be milled), then fewer out of range, then the RMS error.
   [[nodiscard]] bool better_than(const Score& o) const {
     if (below != o.below) return below < o.below;
+    if (crossing != o.crossing) return crossing < o.crossing;
     if (below + above != o.below + o.above) return below + above < o.below + o.above;
     return rms < o.rms;
   }
@@ -201,11 +207,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
 
   // Vertices no ray placed (under a cusp tip sharper than the balls, along a thin incisal edge) span a
   // membrane between their placed neighbours (1-ring averaging), then go down to ∂E.
-  std::vector<int> holes;
-  for (int i : free_vertices)
-    if (!placed[i]) holes.push_back(i);
-  result.unplaced = static_cast<int>(holes.size());
-  if (!holes.empty()) {
+  auto fill = [&](const std::vector<int>& holes, bool along_membrane) {
     for (int pass = 0; pass < options.fill_passes; ++pass) {
       double moved = 0;
       for (int i : holes) {
@@ -219,13 +221,23 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       }
       if (moved < 1e-4) break;
     }
+    // Down the membrane's own inward normal: neighbours go down nearly parallel, so the patch does not
+    // fold again (rays toward one centre converge, and fold it where it is wide).
+    std::vector<Vec3> membrane_normal;
+    if (along_membrane) membrane_normal = vertex_normals(abutment, *in.faces);
     parallel_for(static_cast<int>(holes.size()), [&](int k) {
       const int i = holes[k];
       if (phi(abutment[i]) >= 0) return;  // the membrane passes under the balls here already
+      Vec3 x;
+      if (along_membrane && membrane_normal[i].norm() > 0.5 &&
+          to_boundary(abutment[i], -membrane_normal[i], reach, x, /*stop_at_medial=*/false) && inside_crown(x, i)) {
+        abutment[i] = x;
+        inward[i] = -membrane_normal[i];
+        return;
+      }
       // Inside a thin wall the balls of both sides overlap: go down the wall toward the centre, where
       // it thickens, to the first point clear of every ball.
       const Vec3 to_centre = centre - abutment[i];
-      Vec3 x;
       if (to_centre.norm() > 1e-9 &&
           to_boundary(abutment[i], to_centre.normalized(), reach, x, /*stop_at_medial=*/false) &&
           inside_crown(x, i)) {
@@ -235,7 +247,50 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
         abutment[i] = x;
       }
     });
+  };
+  // The faces of the abutment that cross other faces of it.
+  auto crossing_faces = [&]() {
+    TriMesh m;
+    m.vertices = abutment;
+    m.faces = *in.faces;
+    return find_self_intersections(m).faces;
+  };
+  // Vertices within two rings of a fixed one: a fold held by the margin line (a scan's jagged gum
+  // line) cannot be undone by re-filling the free vertices next to it, and a membrane there cuts
+  // into the balls of the crown vertices above it; the repair leaves them where their rays put them.
+  std::vector<char> near_fixed(nv, 0);
+  if (!in.fixed.empty()) {
+    for (int i = 0; i < nv; ++i) near_fixed[i] = in.fixed[i];
+    for (int r = 0; r < 2; ++r) {
+      std::vector<char> grown = near_fixed;
+      for (int i = 0; i < nv; ++i)
+        if (near_fixed[i])
+          for (int w : in.topology->neighbors(i)) grown[w] = 1;
+      near_fixed.swap(grown);
+    }
   }
+  // The free vertices of `faces` and of `rings` rings around them.
+  auto patch_around = [&](const std::vector<int>& faces, int rings) {
+    std::vector<char> in_patch(nv, 0);
+    for (int f : faces)
+      for (int c = 0; c < 3; ++c) in_patch[(*in.faces)[f][c]] = 1;
+    for (int r = 0; r < rings; ++r) {
+      std::vector<char> grown = in_patch;
+      for (int i = 0; i < nv; ++i)
+        if (in_patch[i])
+          for (int w : in.topology->neighbors(i)) grown[w] = 1;
+      in_patch.swap(grown);
+    }
+    std::vector<int> list;
+    for (int i : free_vertices)
+      if (in_patch[i]) list.push_back(i);
+    return list;
+  };
+  std::vector<int> holes;
+  for (int i : free_vertices)
+    if (!placed[i]) holes.push_back(i);
+  result.unplaced = static_cast<int>(holes.size());
+  if (!holes.empty()) fill(holes, false);
 
   // Relaxation along ∂E: each free vertex moves toward its 1-ring centroid and back onto ∂E along its
   // direction. Rays that converge under a ridge bunch their vertices and fold the mesh; this spreads
@@ -287,9 +342,68 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       relax_list(tangled, 1, true);
     }
   };
+  // Where the abutment passes through itself (rays from the two flanks of a cusp that crossed before
+  // reaching ∂E), the crossing faces and the rings around them are filled again from the vertices
+  // around them and sent down the membrane's normal to ∂E. A round that does not lower the number of
+  // crossing faces is taken back and the next one tries a patch a ring wider.
+  auto repair_crossings = [&](int rounds) {
+    std::vector<int> faces = crossing_faces();
+    for (int round = 0; round < rounds && !faces.empty(); ++round) {
+      const std::vector<Vec3> before = abutment, inward_before = inward;
+      std::vector<int> patch = patch_around(faces, 2 + round);
+      std::erase_if(patch, [&](int i) { return near_fixed[i] != 0; });
+      fill(patch, true);
+      relax_list(patch, options.repair_relax_passes, /*keep_in_e=*/false);
+      std::vector<int> after = crossing_faces();
+      if (after.size() >= faces.size()) {
+        abutment = before;
+        inward = inward_before;
+        continue;
+      }
+      result.refilled += static_cast<int>(patch.size());
+      faces = std::move(after);
+    }
+  };
+  repair_crossings(options.crossing_repair_rounds);
   relax(options.relax_passes);
   untangle(options.untangle_passes);
-  if (clamp) clamp(abutment);
+  repair_crossings(options.crossing_repair_rounds);
+  // Where the abutment crosses itself at more faces than `before_faces` (sorted), the patch around the
+  // faces that newly cross, a ring wider each pass, returns to `before`; after 5 passes everything does.
+  std::vector<char> keep(nv, 0);  // vertices undo_new_crossings leaves where they are
+  auto undo_new_crossings = [&](const std::vector<Vec3>& before, const std::vector<int>& before_faces, bool unpin) {
+    for (int pass = 0; pass < 6; ++pass) {
+      const std::vector<int> now = crossing_faces();
+      std::vector<int> fresh;
+      std::set_difference(now.begin(), now.end(), before_faces.begin(), before_faces.end(), std::back_inserter(fresh));
+      // Only where the abutment crosses itself more than before: a fold held by the fixed margin
+      // vertices shifts by a face or two from round to round, and undoing that would undo the round.
+      if (fresh.empty() || now.size() <= before_faces.size()) return;
+      if (pass == 5) {
+        abutment = before;
+        if (unpin) std::fill(pinned.begin(), pinned.end(), 0);
+        return;
+      }
+      for (int i : patch_around(fresh, pass)) {
+        if (keep[i] && pass < 4) continue;
+        abutment[i] = before[i];
+        if (unpin) pinned[i] = 0;
+      }
+    }
+  };
+  // The reduction limit pushes vertices back one at a time onto an inward offset of the reference,
+  // which folds where that offset does (under a cusp narrower than the limit): where the limit makes
+  // the abutment cross itself, the vertices of the crossing faces keep their unlimited place, deeper
+  // than the limit but not folded.
+  std::vector<Vec3> unclamped;
+  auto clamp_and_repair = [&]() {
+    if (!clamp) return;
+    unclamped = abutment;
+    const std::vector<int> before = crossing_faces();
+    clamp(abutment);
+    undo_new_crossings(unclamped, before, /*unpin=*/false);
+  };
+  clamp_and_repair();
   result.solve_ms += ms_since(t0);
 
   std::vector<SurfaceHit> hits(judged.size());
@@ -313,7 +427,10 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     double sq = 0;
     for (size_t k = 0; k < judged.size(); ++k) {
       const int j = judged[k];
-      t[k] = hits[k].signed_distance();
+      // Unsigned: every vertex is placed inside the crown, and next to a fold held by the margin line
+      // (a scan's jagged gum line) the open surface's pseudonormal tells the side wrongly; counting
+      // those as too thin made the rounds trade them for real thin vertices.
+      t[k] = hits[k].distance;
       const ThicknessRange& range = in.ranges->of(in.labels->region[j]);
       if (t[k] < range.lo) ++sc.below;
       else if (t[k] > range.hi) ++sc.above;
@@ -322,6 +439,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     }
     sc.rms = judged.empty() ? 0.0 : std::sqrt(sq / static_cast<double>(judged.size()));
     result.thickness_ms += ms_since(t1);
+    sc.crossing = static_cast<int>(crossing_faces().size());
     return sc;
   };
 
@@ -336,8 +454,17 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   std::vector<char> snapped(nv, 0), refused(nv, 0);
   std::vector<Vec3> before_snap(nv);
   std::vector<int> snap;
-  for (int it = 0; it < max_iterations && current.below + current.above > 0; ++it) {
+  std::vector<Vec3> round_start;
+  for (int it = 0; it < max_iterations && current.crossing + current.below + current.above > 0; ++it) {
     t0 = Clock::now();
+    round_start = abutment;
+    const std::vector<int> crossing_at_start = crossing_faces();
+    // The corners of the faces too close to a crown vertex are what this round must move: taking their
+    // move back for a crossing would trade the hard lower bound for the crossing.
+    std::fill(keep.begin(), keep.end(), 0);
+    for (size_t k = 0; k < judged.size(); ++k)
+      if (t[k] < in.ranges->of(in.labels->region[judged[k]]).lo)
+        for (int c = 0; c < 3; ++c) keep[(*in.faces)[hits[k].face][c]] = 1;
     // A crown vertex still thinner than its target (the abutment's triangles cut a chord into its
     // ball, or a fixed vertex holds them there) gets a larger ball by the shortfall.
     bool changed = false;
@@ -418,7 +545,11 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     changed = changed || !snap.empty();
     if (!changed) break;
     untangle(options.untangle_passes / 3);
-    if (clamp) clamp(abutment);
+    // A correction that makes the abutment cross itself (a snapped vertex pulling its faces through a
+    // neighbouring sheet, a grown ball pushing a fold over) is taken back where it does: the vertices of
+    // the newly crossing faces, a ring wider each pass, return to where the round found them.
+    undo_new_crossings(round_start, crossing_at_start, /*unpin=*/true);
+    clamp_and_repair();
     result.solve_ms += ms_since(t0);
     ++result.iterations;
     current = evaluate();
@@ -434,9 +565,19 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     abutment = best;
     current = best_score;
   }
+  // The rounds may leave folds the first repair had removed (a kept thin-fix, a snap): one more repair
+  // of the state kept, taken only if it scores better.
+  if (current.crossing > 0 && options.crossing_repair_rounds > 0) {
+    const std::vector<Vec3> kept = abutment;
+    repair_crossings(options.crossing_repair_rounds);
+    const Score repaired = evaluate();
+    if (repaired.better_than(current)) current = repaired;
+    else abutment = kept;
+  }
+  result.crossing_faces = current.crossing;
   result.below = current.below;
   result.above = current.above;
-  result.all_in_range = current.below + current.above == 0;
+  result.all_in_range = current.below + current.above == 0;  // judged on thickness only
   result.rms_error = current.rms;
   return result;
 }

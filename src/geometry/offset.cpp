@@ -1,5 +1,7 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/geometry/offset.h>
+#include <crownlink/mesh/mesh_topology.h>
+#include <crownlink/mesh/self_intersection.h>
 
 #include <cmath>
 #include <string>
@@ -23,6 +25,51 @@ TriMesh offset_along_normals(const TriMesh& mesh, double distance, NormalWeighti
                                       distance, weighting);
   out.faces = mesh.faces;
   return out;
+}
+
+CrossingFreeOffset offset_without_crossings(const TriMesh& mesh, double distance, int passes,
+                                            NormalWeighting weighting) {
+  CrossingFreeOffset result;
+  result.mesh = offset_along_normals(mesh, distance, weighting);
+  SelfIntersections crossings = find_self_intersections(result.mesh);
+  if (crossings.none()) return result;
+  const MeshTopology topology(mesh);
+  std::vector<Vec3> direction =
+      vertex_normals(std::span<const Vec3>(mesh.vertices), std::span<const Triangle>(mesh.faces), weighting);
+  const int nv = mesh.num_vertices();
+  std::vector<char> redirected(nv, 0);
+  for (int pass = 0; pass < passes && !crossings.none(); ++pass) {
+    std::vector<char> patch(nv, 0);
+    for (int f : crossings.faces)
+      for (int c = 0; c < 3; ++c) patch[mesh.faces[f][c]] = 1;
+    for (int ring = 0; ring < 1 + pass; ++ring) {
+      std::vector<char> grown = patch;
+      for (int v = 0; v < nv; ++v)
+        if (patch[v])
+          for (int w : topology.neighbors(v)) grown[w] = 1;
+      patch.swap(grown);
+    }
+    // Jacobi averaging of the directions inside the patch, a few sweeps, the rest held.
+    for (int sweep = 0; sweep < 4; ++sweep) {
+      std::vector<Vec3> next = direction;
+      for (int v = 0; v < nv; ++v) {
+        if (!patch[v]) continue;
+        Vec3 sum = direction[v];
+        for (int w : topology.neighbors(v)) sum += direction[w];
+        if (sum.norm() > 1e-12) next[v] = sum.normalized();
+      }
+      direction.swap(next);
+    }
+    for (int v = 0; v < nv; ++v)
+      if (patch[v]) {
+        result.mesh.vertices[v] = mesh.vertices[v] + distance * direction[v];
+        redirected[v] = 1;
+      }
+    crossings = find_self_intersections(result.mesh);
+  }
+  for (char r : redirected) result.redirected += r;
+  result.crossing_faces = static_cast<int>(crossings.faces.size());
+  return result;
 }
 
 }  // namespace crownlink

@@ -18,7 +18,9 @@ double orient(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
 
 /// Rounding noise of orient() on points spread over `scale` (mm): volumes below it count as zero, so a
 /// vertex lying on another face (touching) is not reported as a crossing.
-double noise(double scale) { return 1e-10 * scale * scale * scale; }
+double noise(double scale) {
+  return 1e-10 * scale * scale * scale;
+}
 
 double spread(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
   Vec3 lo = p.cwiseMin(q).cwiseMin(a).cwiseMin(b).cwiseMin(c);
@@ -72,7 +74,8 @@ SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfInterse
   // Cells about twice a face's size: a face spans a few cells, a cell holds a few dozen faces.
   const double cell = std::max(2.0 * extent / counted, 1e-9);
   auto cell_of = [&](const Vec3& p) {
-    return CellKey{static_cast<std::int64_t>(std::floor(p.x() / cell)), static_cast<std::int64_t>(std::floor(p.y() / cell)),
+    return CellKey{static_cast<std::int64_t>(std::floor(p.x() / cell)),
+                   static_cast<std::int64_t>(std::floor(p.y() / cell)),
                    static_cast<std::int64_t>(std::floor(p.z() / cell))};
   };
   std::vector<std::pair<CellKey, int>> entries;
@@ -117,9 +120,12 @@ SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfInterse
       const int vg = mesh.faces[g][k];
       if (vg == mesh.faces[f][0] || vg == mesh.faces[f][1] || vg == mesh.faces[f][2]) continue;
       const double d = n.dot(v[vg] - a);
-      if (d > eps) ++above;
-      else if (d < -eps) ++below;
-      else return false;  // on the plane (or nearly): decide by the exact tests
+      if (d > eps)
+        ++above;
+      else if (d < -eps)
+        ++below;
+      else
+        return false;  // on the plane (or nearly): decide by the exact tests
     }
     return above == 0 || below == 0;
   };

@@ -62,7 +62,23 @@ for region in ("axial", "occlusal"):
     assert 0 <= f[region] <= f[region + "_checked"] == r["above"], region
 PY2
 }
+# No exported surface passes through itself (report.json's self_intersections), and the report agrees
+# with `crownlink-cli info` on the written abutment.
+no_crossings() {  # output dir, label
+  python3 - "$1/report.json" "$2" <<'PY2' || return 1
+import json, sys
+s = json.load(open(sys.argv[1]))["self_intersections"]
+for part in ("abutment", "inner_crown", "crown_solid"):
+    print(f"{sys.argv[2]} {part}: {s[part]['crossing_face_pairs']} crossing face pairs, {s[part]['folded_edges']} folded edges")
+    assert s[part]["crossing_face_pairs"] == 0 and s[part]["folded_edges"] == 0, part
+PY2
+  "$cli" info --json "$1/abutment.stl" | python3 -c '
+import json, sys
+s = json.load(sys.stdin)["self_intersections"]
+assert s["crossing_face_pairs"] == 0 and s["folded_edges"] == 0, s'
+}
 no_thin "$tmp/design/report.json" molar || fail "thickness below the minimum after the standard edits"
+no_crossings "$tmp/design" molar || fail "an exported surface passes through itself"
 echo "ok: design exit $rc with four STL files and report.json"
 
 # The same on a real crown (an intraoral scan), when ../shared is beside the source tree.
@@ -72,6 +88,8 @@ if [[ -f "$scan" ]]; then
   rc=$?
   [[ $rc -eq 0 || $rc -eq 3 ]] || { cat "$tmp/scan.txt"; fail "design of the scan exit $rc"; }
   no_thin "$tmp/scan/report.json" scan || fail "thickness below the minimum on the scan after the standard edits"
+  # Not asserted on the scan: its jagged gum line crosses (docs/algorithms/lffd.md, "Self-intersections").
+  no_crossings "$tmp/scan" scan || echo "known: the scan's exports cross themselves next to its jagged margin"
 else
   echo "skipped the real crown: $scan is absent (../shared is not beside the source tree)"
 fi

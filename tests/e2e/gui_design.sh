@@ -191,6 +191,10 @@ for region in ('axial', 'occlusal'):
     print(f"{region}: n={r['count']} min={r['min']:.3f} max={r['max']:.3f} mean={r['mean']:.3f} in range {100*r['in_range_fraction']:.1f}%")
 print("all_in_range:", rep['all_in_range'], "iterations:", rep.get('iterations'), "warnings:", rep.get('warnings'))
 assert len(rep['history']) >= 4, "history misses steps"
+for part in ('abutment', 'inner_crown', 'crown_solid'):  # a surface that crosses itself cannot be milled
+    c = rep['self_intersections'][part]
+    print(f"{part}: {c['crossing_face_pairs']} crossing face pairs, {c['folded_edges']} folded edges")
+    assert c['crossing_face_pairs'] == 0 and c['folded_edges'] == 0, f"the exported {part} passes through itself"
 # The requirement is judged at the end (after the screenshot and frame-time checks have reported).
 open(out + '/../thickness_verdict', 'w').write('ok' if rep['all_in_range'] is True else 'out of range')
 

@@ -2,6 +2,7 @@
 // exports. Real crowns are in test_lffd_real.cpp.
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/design_session.h>
+#include <crownlink/mesh/self_intersection.h>
 #include <crownlink/design/solids.h>
 #include <crownlink/mesh/mesh_io.h>
 #include <gtest/gtest.h>
@@ -49,13 +50,17 @@ TEST(DesignSession, GeneratedAbutmentIsInRangeAndWatertight) {
   DesignSession s = designed_molar();
   ASSERT_TRUE(s.has_abutment());
   const ThicknessReport r = s.thickness_report();
-  // What the loop achieves today on the bundled molar (issue 4's requirement, min >= lo and 99 % in range,
-  // is not met yet: measured minima 0.32 mm axial / 0.86 mm occlusal, about 85 % in range). These bounds
-  // catch a regression, they are not the requirement.
-  EXPECT_GE(r.axial.min, 0.25);
-  EXPECT_GE(r.occlusal.min, 0.75);
-  EXPECT_GE(r.axial.in_range_fraction, 0.8);
-  EXPECT_GE(r.occlusal.in_range_fraction, 0.8);
+  // The erosion loop keeps every judged vertex at or above its region's minimum on the bundled molar
+  // (docs/algorithms/lffd.md: 97.9 % / 99.6 % in range after generation); the in-range bounds catch a
+  // regression, they are not issue 4's 99 %.
+  EXPECT_EQ(r.axial.below, 0) << "min axial " << r.axial.min;
+  EXPECT_EQ(r.occlusal.below, 0) << "min occlusal " << r.occlusal.min;
+  EXPECT_GE(r.axial.in_range_fraction, 0.95);
+  EXPECT_GE(r.occlusal.in_range_fraction, 0.95);
+  // None of the exported surfaces passes through itself (one that does cannot be milled or printed).
+  EXPECT_TRUE(find_self_intersections(s.closed_abutment()).none());
+  EXPECT_TRUE(find_self_intersections(s.inner_crown()).none());
+  EXPECT_TRUE(find_self_intersections(s.crown_solid()).none());
   EXPECT_TRUE(check_watertight(s.closed_abutment()).ok()) << check_watertight(s.closed_abutment()).describe();
   EXPECT_TRUE(check_watertight(s.crown_solid()).ok()) << check_watertight(s.crown_solid()).describe();
 }
@@ -230,6 +235,9 @@ TEST(DesignSession, LargePressWarnsAndKeepsTheMinimumAwayFromIt) {
   for (const std::string& w : s.warnings()) warned = warned || w.find("beyond the linkage limit") != std::string::npos;
   EXPECT_TRUE(warned) << "no linkage-limit warning for a 1.5 mm press";
   EXPECT_TRUE(check_watertight(s.closed_abutment()).ok()) << check_watertight(s.closed_abutment()).describe();
+  // Beyond the limit the abutment stays valid: it does not pass through itself.
+  const SelfIntersections crossings = find_self_intersections(s.closed_abutment());
+  EXPECT_TRUE(crossings.none()) << crossings.pairs.size() << " crossing face pairs";
   // Away from the press the abutment followed: no more vertices too thin there than before the edit. The
   // press moves the crown over one handle's lattice kernel (measured: 4-6 mm from B the crown moved far
   // enough for the reduction limit to hold the abutment), so "away" is beyond 6 mm.

@@ -1,6 +1,7 @@
 // Offset along vertex normals (the inner crown: abutment + cement gap).
 #include <crownlink/core/exceptions.h>
 #include <crownlink/geometry/offset.h>
+#include <crownlink/mesh/self_intersection.h>
 
 #include <gtest/gtest.h>
 
@@ -48,6 +49,48 @@ TEST(Offset, PositionsOverloadAndPlane) {
   for (size_t v = 0; v < p.size(); ++v) EXPECT_LT((p[v] - g.vertices[v] - Vec3(0, 0, 0.2)).norm(), 1e-15);
 }
 
+/// A V-shaped groove (open upward, the normals pointing into it) with flanks of slope 4 and 3.3 over
+/// x in [-0.5, 0.5] mm, 0.02 mm apart across and 0.1 mm along y: sharper than a 0.05 mm offset can
+/// follow, so the plain offset of the two flanks crosses near the crease.
+TriMesh sharp_groove() {
+  TriMesh m;
+  const int nx = 50, ny = 10;
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) {
+      const double x = -0.5 + 0.007 + 0.02 * i, y = 0.1 * j;
+      m.vertices.push_back({x, y, x < 0 ? -4.0 * x : 3.3 * x});
+    }
+  auto id = [&](int i, int j) { return j * (nx + 1) + i; };
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      m.faces.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      m.faces.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  return m;
+}
+
+TEST(Offset, WithoutCrossingsKeepsTheDistanceAndDoesNotFold) {
+  const TriMesh groove = sharp_groove();
+  const double d = 0.05;
+  ASSERT_TRUE(find_self_intersections(groove).none());
+  ASSERT_FALSE(find_self_intersections(offset_along_normals(groove, d)).none());  // the plain offset folds
+  const CrossingFreeOffset o = offset_without_crossings(groove, d);
+  EXPECT_EQ(o.crossing_faces, 0);
+  EXPECT_TRUE(find_self_intersections(o.mesh).none());
+  EXPECT_GT(o.redirected, 0);
+  EXPECT_LT(o.redirected, groove.num_vertices() / 2);  // only around the crease
+  EXPECT_EQ(o.mesh.faces, groove.faces);
+  for (int v = 0; v < groove.num_vertices(); ++v) {
+    EXPECT_NEAR((o.mesh.vertices[v] - groove.vertices[v]).norm(), d, 1e-12);
+    EXPECT_GT(o.mesh.vertices[v].z() - groove.vertices[v].z(), 0.0);  // still to the normals' side
+  }
+  // Where the plain offset does not fold, nothing changes.
+  const TriMesh sphere = test::icosphere(4.0, 3);
+  const CrossingFreeOffset same = offset_without_crossings(sphere, d);
+  EXPECT_EQ(same.redirected, 0);
+  EXPECT_EQ(same.mesh.vertices, offset_along_normals(sphere, d).vertices);
+}
+
 TEST(Offset, InputErrors) {
   const TriMesh s = test::icosphere(1.0, 1);
   EXPECT_THROW((void)offset_along_normals(s, std::nan("")), InputError);
@@ -55,6 +98,7 @@ TEST(Offset, InputErrors) {
   EXPECT_THROW((void)offset_along_normals(s, 1.01), InputError);
   EXPECT_THROW((void)offset_along_normals(s, -1.5), InputError);
   EXPECT_NO_THROW((void)offset_along_normals(s, 1.0));
+  EXPECT_THROW((void)offset_without_crossings(s, 1.5), InputError);
 }
 
 }  // namespace

@@ -1,11 +1,11 @@
 // Self-intersections: crossing segments and faces, meshes that do and do not pass through themselves.
-#include "test_helpers.h"
-
 #include <crownlink/core/exceptions.h>
 #include <crownlink/mesh/mesh_io.h>
 #include <crownlink/mesh/self_intersection.h>
 
 #include <gtest/gtest.h>
+
+#include "test_helpers.h"
 
 namespace crownlink {
 namespace {
@@ -14,8 +14,8 @@ using namespace test;
 TEST(SegmentCrossesTriangle, ProperCrossingTouchingAndMisses) {
   const Vec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
   EXPECT_TRUE(segment_crosses_triangle({0.2, 0.2, -1}, {0.2, 0.2, 1}, a, b, c));
-  EXPECT_TRUE(segment_crosses_triangle({0.2, 0.2, 1}, {0.2, 0.2, -1}, a, b, c));  // either direction
-  EXPECT_FALSE(segment_crosses_triangle({0.8, 0.8, -1}, {0.8, 0.8, 1}, a, b, c));  // beside it
+  EXPECT_TRUE(segment_crosses_triangle({0.2, 0.2, 1}, {0.2, 0.2, -1}, a, b, c));    // either direction
+  EXPECT_FALSE(segment_crosses_triangle({0.8, 0.8, -1}, {0.8, 0.8, 1}, a, b, c));   // beside it
   EXPECT_FALSE(segment_crosses_triangle({0.2, 0.2, 0.5}, {0.2, 0.2, 1}, a, b, c));  // stops short
   EXPECT_FALSE(segment_crosses_triangle({0.2, 0.2, 0}, {0.2, 0.2, 1}, a, b, c));    // touches it only
   EXPECT_FALSE(segment_crosses_triangle({-1, 0.2, 0}, {2, 0.2, 0}, a, b, c));       // in its plane
@@ -55,7 +55,8 @@ TEST(SelfIntersections, AFoldedSheetIsFound) {
   TriMesh m = grid(4.0, 16);
   TriMesh folded = m;
   for (Vec3& p : folded.vertices)
-    if (p.x() > 2.0) p = Vec3(2.0 - 0.9 * (p.x() - 2.0), p.y(), 0.47 - 0.4 * (p.x() - 2.0));  // over, down through the left half
+    if (p.x() > 2.0)
+      p = Vec3(2.0 - 0.9 * (p.x() - 2.0), p.y(), 0.47 - 0.4 * (p.x() - 2.0));  // over, down through the left half
   EXPECT_TRUE(find_self_intersections(m).none());
   const SelfIntersections s = find_self_intersections(folded);
   EXPECT_FALSE(s.pairs.empty());

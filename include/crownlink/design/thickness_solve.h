@@ -12,7 +12,11 @@
 /// φ(x) = min_j |x − c_j| − r_j, then bisection), relaxed along ∂E (1-ring centroid, projected back) so
 /// the mesh does not fold where rays converge; then rounds in which crown vertices still too thin
 /// (chords of the triangles) get larger balls and crown vertices too thick pull the nearest abutment
-/// vertex to their nearest point of ∂E.
+/// vertex to their nearest point of ∂E. The abutment must not pass through itself (it could not be
+/// milled): where rays from the two flanks of a cusp crossed before reaching ∂E, the crossing faces
+/// and rings around them are filled again from the vertices around them (mesh/self_intersection.h
+/// finds them), and a correction round's or the reduction limit's move that makes faces cross is
+/// taken back where it does.
 #include <crownlink/design/design_params.h>
 #include <crownlink/design/thickness.h>
 #include <crownlink/frame/regions.h>
@@ -45,6 +49,13 @@ struct ThicknessSolveOptions {
   /// Rounds in which a too-thick crown vertex may pull the abutment vertex nearest to its nearest point
   /// of ∂E there (thickness_bound.h); several crown vertices often want the same abutment vertex.
   int snap_attempts = 1;
+  /// Rounds of re-filling the faces where the abutment passes through itself (and 2 + round/2 rings
+  /// around them) from the vertices around them, after the first placement and after relaxing (half as
+  /// many after each correction round); 0 = never (the abutment may then cross itself under cusps).
+  int crossing_repair_rounds = 8;
+  /// Relaxation passes along ∂E over each re-filled patch. 2 was measured worse on four of six teeth
+  /// (library molar 254 -> 642 crossing face pairs, scan 95.8 -> 93.4 % axial in range): off.
+  int repair_relax_passes = 0;
 };
 
 /// Per-vertex values by region (#V): `axial` and `occlusal` deep inside each region, `axial_edge` and
@@ -86,13 +97,16 @@ struct ThicknessSolveResult {
   double solve_ms = 0.0;       ///< projecting abutment vertices onto ∂E and relaxing them
   int projected = 0;           ///< vertex projections done (all iterations)
   int unplaced = 0;            ///< free vertices no ray placed on ∂E (filled from their neighbours)
+  int refilled = 0;            ///< vertex re-fills around faces that crossed other faces (all rounds)
+  int crossing_faces = 0;      ///< abutment faces still crossing other abutment faces at the end
 };
 
 /// Places `abutment` (modified in place) on ∂E and relaxes it there, then runs up to `max_iterations`
 /// rounds of detection and radius correction (r_j grows where c_j is still thinner than t*_j), stopping
 /// when no judged vertex is too thin (too-thick ones cannot be helped: see the file comment).
 /// `clamp` (may be empty) is called after each step to impose bounds on the abutment (the reduction limit).
-/// Keeps the best state measured (fewest vertices below range, then fewest out of range, then RMS).
+/// Keeps the best state measured (fewest vertices below range, then fewest faces crossing other faces,
+/// then fewest out of range, then RMS).
 /// Throws InputError on inputs of the wrong size.
 ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment,
                                      const ThicknessSolveInput& input, int max_iterations,

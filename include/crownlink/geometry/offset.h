@@ -27,4 +27,20 @@ inline constexpr double kMaxOffsetDistance = 1.0;
                                                      double distance,
                                                      NormalWeighting weighting = NormalWeighting::Angle);
 
+/// An offset that does not pass through itself where the input does not (see offset_without_crossings).
+struct CrossingFreeOffset {
+  TriMesh mesh;               ///< the offset surface, same connectivity as the input
+  int redirected = 0;         ///< vertices whose offset direction was smoothed
+  int crossing_faces = 0;     ///< faces of `mesh` still crossing other faces (0 unless the input crosses itself)
+};
+
+/// offset_along_normals(), then, where the offset passes through itself (a concave crease of the input
+/// sharper than |distance|, where the normals of its two sides point at each other), the offset
+/// directions of the crossing faces' vertices, a ring wider each pass, are replaced by the mean of
+/// their 1-ring's directions and those vertices offset again. Every vertex still moves exactly
+/// |distance| (mm), along a unit direction within its faces' normals. At most `passes` passes.
+/// @throws InputError as offset_along_normals.
+[[nodiscard]] CrossingFreeOffset offset_without_crossings(const TriMesh& mesh, double distance, int passes = 8,
+                                                          NormalWeighting weighting = NormalWeighting::Angle);
+
 }  // namespace crownlink
