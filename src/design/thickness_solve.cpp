@@ -358,7 +358,14 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       if (after.size() >= faces.size()) {
         abutment = before;
         inward = inward_before;
-        continue;
+        // The membrane did not help (two sheets of ∂E close together under a fissure): relax the patch
+        // along ∂E instead, keeping each centroid that lies in E.
+        relax_list(patch, options.repair_untangle_passes, /*keep_in_e=*/true);
+        after = crossing_faces();
+        if (after.size() >= faces.size()) {
+          abutment = before;
+          continue;
+        }
       }
       result.refilled += static_cast<int>(patch.size());
       faces = std::move(after);

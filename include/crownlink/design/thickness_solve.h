@@ -56,6 +56,9 @@ struct ThicknessSolveOptions {
   /// Relaxation passes along ∂E over each re-filled patch. 2 was measured worse on four of six teeth
   /// (library molar 254 -> 642 crossing face pairs, scan 95.8 -> 93.4 % axial in range): off.
   int repair_relax_passes = 0;
+  /// Where a re-fill does not lower the number of crossing faces: this many relaxation passes of the
+  /// patch along ∂E instead, each keeping a centroid that lies in E (library molar: 289 -> 0 pairs).
+  int repair_untangle_passes = 10;
 };
 
 /// Per-vertex values by region (#V): `axial` and `occlusal` deep inside each region, `axial_edge` and
