@@ -644,7 +644,7 @@ void App::draw_thickness_panel() {
     const struct {
       const char* name;
       double v;
-    } rows[] = {{"DMFFD crown", t.dmffd_crown_ms}, {"DMFFD abutment", t.dmffd_abutment_ms},
+    } rows[] = {{"DMFFD crown", t.dmffd_crown_ms}, {"abutment (DMFFD / erosion)", t.dmffd_abutment_ms},
                 {"thickness detection", t.thickness_ms}, {"smoothing", t.smoothing_ms}, {"total", t.total_ms}};
     for (const auto& row : rows) {
       ImGui::TableNextRow();

@@ -26,7 +26,7 @@ namespace crownlink {
 /// Per-stage timings of the last update, like the paper's Table 1 (ms).
 struct StageTimings {
   double dmffd_crown_ms = 0;     ///< crown DMFFD (the drag itself)
-  double dmffd_abutment_ms = 0;  ///< abutment DMFFD: linkage + local adjustments
+  double dmffd_abutment_ms = 0;  ///< abutment update: linkage + local DMFFD (paper) or erosion solve (CrownLink)
   double thickness_ms = 0;       ///< thickness detection
   double smoothing_ms = 0;       ///< abutment smoothing
   double total_ms = 0;
