@@ -5,8 +5,10 @@
 #include <crownlink/geometry/closest_point.h>
 #include <crownlink/geometry/direction_field.h>
 #include <crownlink/mesh/mesh_topology.h>
+#include <crownlink/mesh/self_intersection.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "test_helpers.h"
@@ -179,4 +181,37 @@ TEST(ThicknessSolve, AWallThinnerThanTwoBallsLeavesNoVertexTooThinAndTheAbutment
     if (s.fixed[i] || s.labels.in_margin_band[i]) continue;
     EXPECT_LT(crown.closest(s.abutment.vertices[i]).signed_distance(), 0.0) << "vertex " << i;
   }
+}
+
+TEST(ThicknessSolve, RaysThatCrossUnderACuspDoNotFoldTheAbutment) {
+  // The crown's top drawn out into a cusp narrower than its 1.55 mm balls: the rays from its flanks
+  // cross before they reach ∂E. Without the repair the abutment passes through itself there; with it
+  // (the default) it does not, and no vertex is too thin.
+  auto cusp = [](Shells& s) {
+    for (std::vector<Vec3>* mesh : {&s.crown.vertices, &s.abutment.vertices})
+      for (Vec3& v : *mesh)
+        if (v.z() > 1.0) {
+          const double k = std::max(0.25, 1.0 - 0.8 * (v.z() - 1.0) / 4.0);
+          v = Vec3(k * v.x() + 0.3 * (v.z() - 1.0), k * v.y(), v.z() + 0.6 * (v.z() - 1.0));
+        }
+    s.rays = smoothed_normal_field(s.crown, s.topology);
+  };
+  auto crossings = [](const Shells& s) {
+    return find_self_intersections(TriMesh{s.abutment.vertices, s.crown.faces}).pairs.size();
+  };
+  Shells off = shells(5.0, 3.0, 3.0);
+  cusp(off);
+  const std::vector<double> targets = thickness_targets(off.crown, off.topology, off.labels, off.ranges);
+  ThicknessSolveOptions no_repair;
+  no_repair.crossing_repair_rounds = 0;
+  (void)solve_thickness(off.crown.vertices, off.abutment.vertices, input(off, targets), 30, no_repair);
+  EXPECT_GT(crossings(off), 0U) << "the case no longer makes rays cross: it tests nothing";
+
+  Shells on = shells(5.0, 3.0, 3.0);
+  cusp(on);
+  const ThicknessSolveResult r = solve_thickness(on.crown.vertices, on.abutment.vertices, input(on, targets), 30);
+  EXPECT_EQ(crossings(on), 0U);
+  EXPECT_EQ(r.crossing_faces, 0);
+  EXPECT_EQ(r.below, 0);
+  EXPECT_GE(measure(on, on.abutment.vertices, targets).min, 1.0);
 }
