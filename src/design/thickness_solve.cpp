@@ -261,26 +261,14 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   std::vector<char> near_fixed(nv, 0);
   if (!in.fixed.empty()) {
     for (int i = 0; i < nv; ++i) near_fixed[i] = in.fixed[i];
-    for (int r = 0; r < 2; ++r) {
-      std::vector<char> grown = near_fixed;
-      for (int i = 0; i < nv; ++i)
-        if (near_fixed[i])
-          for (int w : in.topology->neighbors(i)) grown[w] = 1;
-      near_fixed.swap(grown);
-    }
+    in.topology->grow_by_rings(near_fixed, 2);
   }
   // The free vertices of `faces` and of `rings` rings around them.
   auto patch_around = [&](const std::vector<int>& faces, int rings) {
     std::vector<char> in_patch(nv, 0);
     for (int f : faces)
       for (int c = 0; c < 3; ++c) in_patch[(*in.faces)[f][c]] = 1;
-    for (int r = 0; r < rings; ++r) {
-      std::vector<char> grown = in_patch;
-      for (int i = 0; i < nv; ++i)
-        if (in_patch[i])
-          for (int w : in.topology->neighbors(i)) grown[w] = 1;
-      in_patch.swap(grown);
-    }
+    in.topology->grow_by_rings(in_patch, rings);
     std::vector<int> list;
     for (int i : free_vertices)
       if (in_patch[i]) list.push_back(i);
@@ -421,6 +409,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   for (int j : judged) judged_points.push_back(crown[j]);
   SurfaceDistance surface(abutment, *in.faces, *in.topology);
   std::vector<int> warm_faces(judged.size(), -1);
+  std::vector<int> last_crossing;  // the crossing faces of the state evaluate() measured last
   auto evaluate = [&]() {
     const auto t1 = Clock::now();
     surface.refit(abutment);
@@ -446,7 +435,8 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     }
     sc.rms = judged.empty() ? 0.0 : std::sqrt(sq / static_cast<double>(judged.size()));
     result.thickness_ms += ms_since(t1);
-    sc.crossing = static_cast<int>(crossing_faces().size());
+    last_crossing = crossing_faces();
+    sc.crossing = static_cast<int>(last_crossing.size());
     return sc;
   };
 
@@ -465,7 +455,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   for (int it = 0; it < max_iterations && current.crossing + current.below + current.above > 0; ++it) {
     t0 = Clock::now();
     round_start = abutment;
-    const std::vector<int> crossing_at_start = crossing_faces();
+    const std::vector<int> crossing_at_start = last_crossing;  // evaluate() measured this state
     // The corners of the faces too close to a crown vertex are what this round must move: taking their
     // move back for a crossing would trade the hard lower bound for the crossing.
     std::fill(keep.begin(), keep.end(), 0);

@@ -42,13 +42,7 @@ CrossingFreeOffset offset_without_crossings(const TriMesh& mesh, double distance
     std::vector<char> patch(nv, 0);
     for (int f : crossings.faces)
       for (int c = 0; c < 3; ++c) patch[mesh.faces[f][c]] = 1;
-    for (int ring = 0; ring < 1 + pass; ++ring) {
-      std::vector<char> grown = patch;
-      for (int v = 0; v < nv; ++v)
-        if (patch[v])
-          for (int w : topology.neighbors(v)) grown[w] = 1;
-      patch.swap(grown);
-    }
+    topology.grow_by_rings(patch, 1 + pass);
     // Jacobi averaging of the directions inside the patch, a few sweeps, the rest held.
     for (int sweep = 0; sweep < 4; ++sweep) {
       std::vector<Vec3> next = direction;

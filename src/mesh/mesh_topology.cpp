@@ -1,6 +1,7 @@
 #include <crownlink/mesh/mesh_topology.h>
 
 #include <algorithm>
+#include <cassert>
 #include <cstdint>
 #include <unordered_map>
 #include <utility>
@@ -89,6 +90,18 @@ MeshTopology::MeshTopology(const TriMesh& mesh) {
   }
   std::stable_sort(loops_.begin(), loops_.end(),
                    [](const auto& a, const auto& b) { return a.size() > b.size(); });
+}
+
+void MeshTopology::grow_by_rings(std::vector<char>& mask, int rings) const {
+  assert(static_cast<int>(mask.size()) == num_vertices());
+  std::vector<char> grown;
+  for (int r = 0; r < rings; ++r) {
+    grown = mask;
+    for (int v = 0; v < num_vertices(); ++v)
+      if (mask[v])
+        for (int w : neighbors(v)) grown[w] = 1;
+    mask.swap(grown);
+  }
 }
 
 }  // namespace crownlink

@@ -38,3 +38,26 @@ TEST(MeshTopology, BoxIsClosed) {
   EXPECT_TRUE(t.boundary_loops().empty());
   EXPECT_EQ(m.num_vertices() - t.num_edges() + m.num_faces(), 2);
 }
+
+TEST(MeshTopology, GrowByRingsReachesExactlyTheVerticesWithinThatManyEdges) {
+  // A 10 x 10 grid: from the centre vertex, k rings reach the vertices within k edges (the grid's
+  // diagonals are edges too, one per square, so the count is not a Manhattan ball: compare with a BFS).
+  const TriMesh m = test::grid(10.0, 10);
+  const MeshTopology t(m);
+  const int centre = 5 * 11 + 5;
+  std::vector<int> hops(m.num_vertices(), -1);
+  std::vector<int> queue = {centre};
+  hops[centre] = 0;
+  for (size_t q = 0; q < queue.size(); ++q)
+    for (int w : t.neighbors(queue[q]))
+      if (hops[w] < 0) {
+        hops[w] = hops[queue[q]] + 1;
+        queue.push_back(w);
+      }
+  for (int rings : {0, 1, 3}) {
+    std::vector<char> mask(m.num_vertices(), 0);
+    mask[centre] = 1;
+    t.grow_by_rings(mask, rings);
+    for (int v = 0; v < m.num_vertices(); ++v) EXPECT_EQ(mask[v] != 0, hops[v] <= rings) << "vertex " << v;
+  }
+}

@@ -33,6 +33,8 @@ class MeshTopology {
   [[nodiscard]] const std::vector<std::vector<int>>& boundary_loops() const { return loops_; }
   /// Number of undirected edges.
   [[nodiscard]] int num_edges() const { return num_edges_; }
+  /// Adds to `mask` (#V, nonzero = in) every vertex within `rings` edges of a vertex in it.
+  void grow_by_rings(std::vector<char>& mask, int rings) const;
 
  private:
   std::vector<int> neighbor_offsets_{0}, neighbors_;
