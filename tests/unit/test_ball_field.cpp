@@ -3,6 +3,8 @@
 #include <crownlink/geometry/ball_field.h>
 #include <gtest/gtest.h>
 
+#include <random>
+
 using namespace crownlink;
 
 namespace {
@@ -44,4 +46,50 @@ TEST(BallField, BadInputIsAnInputError) {
   EXPECT_THROW(BallField({Vec3(0, 0, 0)}, {1.0, 2.0}), InputError);
   EXPECT_THROW(BallField({Vec3(0, 0, 0)}, {-1.0}), InputError);
   EXPECT_THROW(BallField({Vec3(0, 0, 0)}, {std::nan("")}), InputError);
+}
+
+TEST(BallField, TreeSearchEqualsTheBruteForceOverEveryBall) {
+  // 2,000 balls of mixed radii on and around a sphere (as the crown's balls are), queried inside,
+  // outside and far away with several slacks: the kd-tree's pruning by the node's largest radius must
+  // never skip the attaining ball.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), ur(0.0, 2.0);
+  std::vector<Vec3> centres;
+  std::vector<double> radii;
+  for (int k = 0; k < 2000; ++k) {
+    Vec3 d(u(rng), u(rng), u(rng));
+    if (d.norm() < 1e-3) d = Vec3(1, 0, 0);
+    centres.push_back(5.0 * d.normalized() + 0.2 * Vec3(u(rng), u(rng), u(rng)));
+    radii.push_back(k % 10 == 0 ? 3.0 * ur(rng) : ur(rng));
+  }
+  BallField f(centres, radii);
+  f.radius(17) = 4.0;  // a radius changed after construction
+  radii[17] = 4.0;
+  f.update_max();
+  for (int q = 0; q < 3000; ++q) {
+    const Vec3 x = (q % 3 == 0 ? 9.0 : 6.0) * Vec3(u(rng), u(rng), u(rng));
+    const double slack = q % 4 == 0 ? 0.0 : 0.5 * (q % 4);
+    double best = slack;
+    int arg = -1;
+    for (int k = 0; k < 2000; ++k) {
+      const double phi = (x - centres[k]).norm() - radii[k];
+      if (phi < best) {
+        best = phi;
+        arg = k;
+      }
+    }
+    const BallField::Nearest n = f.nearest(x, slack);
+    ASSERT_EQ(n.found, arg >= 0) << "query " << q;
+    if (arg >= 0) {
+      EXPECT_EQ(n.phi, best) << "query " << q;
+      EXPECT_EQ(n.centre, centres[arg]) << "query " << q;
+    } else {
+      EXPECT_EQ(n.phi, slack);
+    }
+  }
+}
+
+TEST(BallField, EqualBallsTieToTheLowerIndex) {
+  const BallField f({Vec3(1, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0)}, {0.5, 0.5, 0.2});
+  EXPECT_EQ(f.nearest(Vec3(0, 0, 0), 1.0).centre, Vec3(1, 0, 0));
 }

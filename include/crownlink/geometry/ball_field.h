@@ -5,7 +5,6 @@
 /// sphere tracing on it safe. The thickness loop (design/thickness_solve.h) keeps the abutment outside
 /// the balls B(c_j, lo_j) around the crown vertices; design/thickness_bound.h asks how close to a crown
 /// vertex any such abutment can come.
-#include <crownlink/geometry/spatial_index.h>
 #include <crownlink/mesh/tri_mesh.h>
 
 #include <vector>
@@ -13,6 +12,10 @@
 namespace crownlink {
 
 /// φ over #K balls (centres in mm, radii in mm >= 0). Const queries may run on several threads at once.
+///
+/// The balls sit in a kd-tree whose nodes carry their largest radius; a query visits the nodes nearest
+/// first and skips a node when |x − box| − r_max(node) already reaches the best φ found (or the slack):
+/// the exact minimum without collecting every ball within r_max + slack.
 class BallField {
  public:
   /// Throws InputError when the sizes differ or a centre or radius is not finite.
@@ -22,6 +25,7 @@ class BallField {
   /// Radius of ball k, mm; after changing radii call update_max() before the next query.
   [[nodiscard]] double& radius(int k) { return radii_[k]; }
   [[nodiscard]] double radius(int k) const { return radii_[k]; }
+  /// Refreshes the tree's per-node largest radii after radius() changed some, O(#K).
   void update_max();
 
   /// φ(x), exact when negative; otherwise 0 (a lower bound: x is in no ball).
@@ -43,9 +47,17 @@ class BallField {
   bool project(Vec3& x, double slack, double tol) const;
 
  private:
-  std::vector<double> radii_;
-  PointIndex index_;
-  double r_max_ = 0.0;
+  struct Node {
+    double lo[3], hi[3];  // box of the node's centres, mm
+    double r_max;         // largest radius in the node, mm
+    int first, count;     // leaf: slots [first, first + count); internal: count = 0, children below
+    int right;            // internal: index of the right child (the left one follows the node)
+  };
+  std::vector<double> radii_;        // per ball (the caller's order)
+  std::vector<Vec3> centres_;        // per ball
+  std::vector<int> slot_ball_;       // leaf order -> ball
+  std::vector<double> slot_xyzr_;    // leaf order: x, y, z, r (kept in step with radii_ by update_max)
+  std::vector<Node> nodes_;          // preorder
 };
 
 }  // namespace crownlink
