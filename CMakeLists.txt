@@ -42,6 +42,13 @@ target_compile_definitions(crownlink_core PUBLIC
   CROWNLINK_ASSET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/assets"
   CROWNLINK_SHARED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared")
 set_target_properties(crownlink_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# The inner loops of the distance queries bound four children (or eight triangles) at once: GCC's
+# vectorizer turns their min/max/abs/sqrt into vector instructions only when sqrt need not set errno and
+# FP exceptions need not trap. Neither flag changes a computed value (no reassociation, not fast-math);
+# docs/performance.md measures what they bring.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(crownlink_core PRIVATE -fno-math-errno -fno-trapping-math)
+endif()
 
 # ---- crownlink-cli -------------------------------------------------------------------------------------
 file(GLOB CROWNLINK_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)

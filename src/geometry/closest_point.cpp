@@ -141,6 +141,65 @@ struct TriBound {
   double c[3], n[3], tau, rho;
 };
 
+/// The query layout. The binary hierarchy (double, what the refit computes) is collapsed into 4-wide
+/// nodes holding their children's bounds in float, structure of arrays, so that one visit bounds four
+/// children in a few vector instructions and a node fits five cache lines instead of four nodes' eight.
+/// Floats are rounded outward (boxes) or inflated (cylinders) so that they still hold what they bound,
+/// and every comparison allows kFloatMargin for the rounding of the float arithmetic: a float bound is
+/// never taken above the true distance.
+struct alignas(64) WideNode {
+  float lo[3][4], hi[3][4];                  // the children's boxes
+  float c[3][4], n[3][4], tau[4], rho[4];    // the children's cylinders
+  int child[4];                              // >= 0: a wide node; -1: a leaf [first, first + count) or empty
+  int first[4], count[4];
+};
+
+/// The triangles' cylinders in float, per slot (structure of arrays).
+struct FloatTriBounds {
+  std::vector<float> c[3], n[3], tau, rho;
+  void resize(size_t n_slots) {
+    for (int k = 0; k < 3; ++k) {
+      c[k].resize(n_slots);
+      n[k].resize(n_slots);
+    }
+    tau.resize(n_slots);
+    rho.resize(n_slots);
+  }
+};
+
+/// Relative allowance of a float bound for rounding, times (1 + the largest coordinate magnitude of
+/// the mesh and the query): float's unit roundoff is 6e-8, the bounds take a dozen operations.
+constexpr double kFloatMargin = 4e-6;
+
+// The nearest float to x moved down (up) by more than half a float ulp: at most x (at least x). No
+// branch and no nextafter call: the refit converts every bound.
+// Beyond float's range the result is +-FLT_MAX or +-inf, still on the right side of x.
+inline float round_down(double x) {
+  return static_cast<float>(std::min(x - (std::abs(x) * 0x1p-22 + 1e-30), double{std::numeric_limits<float>::max()}));
+}
+inline float round_up(double x) {
+  return static_cast<float>(std::max(x + (std::abs(x) * 0x1p-22 + 1e-30), -double{std::numeric_limits<float>::max()}));
+}
+
+/// A cylinder (centre c, unit axis n, half-height tau, radius rho; doubles) as floats that still hold
+/// everything it holds: moving the centre by dc and the axis by dn grows the half-height and the radius
+/// by at most dc + 3 R dn, R = sqrt(tau^2 + rho^2) + dc.
+inline void float_cylinder(const double c[3], const double n[3], double tau, double rho, float fc[3], float fn[3],
+                           float& ftau, float& frho) {
+  double dc2 = 0.0, dn2 = 0.0, nn = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    fc[k] = static_cast<float>(c[k]);
+    fn[k] = static_cast<float>(n[k]);
+    dc2 += (c[k] - fc[k]) * (c[k] - fc[k]);
+    dn2 += (n[k] - fn[k]) * (n[k] - fn[k]);
+    nn += static_cast<double>(fn[k]) * fn[k];
+  }
+  const double dc = std::sqrt(dc2), dn = std::sqrt(dn2) + std::abs(std::sqrt(nn) - 1.0);
+  const double grow = dc + 3.0 * (std::sqrt(tau * tau + rho * rho) + dc) * dn;
+  ftau = round_up((tau + grow) * (1.0 + 1e-7));
+  frho = round_up((rho + grow) * (1.0 + 1e-7));
+}
+
 /// Face indices in range (MeshTopology assumes it), else InputError.
 void check_faces(const std::vector<Triangle>& faces, int nv) {
   for (size_t f = 0; f < faces.size(); ++f)
@@ -232,7 +291,11 @@ void parallel_chunks(int n, int max_threads, const Body& body) {
 struct SurfaceDistance::Accel {
   std::vector<Node> nodes;
   std::vector<int> slot_face, face_slot;  // leaf order <-> face index
-  std::vector<TriBound> bounds;           // per slot
+  std::vector<TriBound> bounds;           // per slot (double; the refit's)
+  FloatTriBounds fbounds;                 // per slot (float; the queries')
+  std::vector<WideNode> wide;             // the query hierarchy (empty when the tree is one leaf)
+  std::vector<int> wide_source;           // 4 per wide node: the binary node of each child (-1 empty)
+  double magnitude = 0.0;                 // largest |coordinate| of the mesh at the last refit, mm
   std::vector<double> corners;            // per slot: the 3 corners, 9 doubles (mm), face order
   std::vector<int> unreferenced;          // vertices in no face (nearest-vertex candidates only)
   std::vector<Vec3> node_area;            // per node: twice its area-weighted normal (refit scratch)
@@ -247,7 +310,8 @@ struct SurfaceDistance::Accel {
   Accel() = default;
   /// Copies the hierarchy; the caches are rebuilt on demand.
   Accel(const Accel& o)
-      : nodes(o.nodes), slot_face(o.slot_face), face_slot(o.face_slot), bounds(o.bounds), corners(o.corners),
+      : nodes(o.nodes), slot_face(o.slot_face), face_slot(o.face_slot), bounds(o.bounds), fbounds(o.fbounds),
+        wide(o.wide), wide_source(o.wide_source), magnitude(o.magnitude), corners(o.corners),
         unreferenced(o.unreferenced), node_area(o.node_area) {}
   Accel& operator=(const Accel&) = delete;
 
@@ -296,6 +360,58 @@ void build_tree(std::vector<Node>& nodes, std::vector<int>& items, const std::ve
   Builder{nodes, items, centroids}.build(0, static_cast<int>(items.size()), 0);
 }
 
+/// Collapses the binary tree (preorder) into wide nodes: each takes its binary node's grandchildren
+/// (a child that is a leaf stays one child). source[4 w + i] = the binary node behind child i of w.
+void build_wide(const std::vector<Node>& nodes, std::vector<WideNode>& wide, std::vector<int>& source) {
+  wide.clear();
+  source.clear();
+  if (nodes.empty() || nodes[0].count > 0) return;  // the whole tree is one leaf
+  struct Builder {
+    const std::vector<Node>& nodes;
+    std::vector<WideNode>& wide;
+    std::vector<int>& source;
+    int make(int b) {
+      const int w = static_cast<int>(wide.size());
+      wide.emplace_back();
+      source.resize(4 * wide.size(), -1);
+      int kids[4], k = 0;
+      for (int c : {b + 1, nodes[static_cast<size_t>(b)].right}) {
+        const Node& n = nodes[static_cast<size_t>(c)];
+        if (n.count > 0) {
+          kids[k++] = c;
+        } else {
+          kids[k++] = c + 1;
+          kids[k++] = n.right;
+        }
+      }
+      for (int i = 0; i < 4; ++i) {
+        WideNode& wn = wide[static_cast<size_t>(w)];
+        wn.child[i] = -1;
+        wn.first[i] = 0;
+        wn.count[i] = 0;
+        for (int a = 0; a < 3; ++a) {  // empty: an infinitely far box
+          wn.lo[a][i] = wn.hi[a][i] = std::numeric_limits<float>::infinity();
+          wn.c[a][i] = wn.n[a][i] = 0.0f;
+        }
+        wn.tau[i] = wn.rho[i] = 0.0f;
+      }
+      for (int i = 0; i < k; ++i) {
+        source[4 * static_cast<size_t>(w) + i] = kids[i];
+        const Node& n = nodes[static_cast<size_t>(kids[i])];
+        if (n.count > 0) {
+          wide[static_cast<size_t>(w)].first[i] = n.first;
+          wide[static_cast<size_t>(w)].count[i] = n.count;
+        } else {
+          const int cw = make(kids[i]);
+          wide[static_cast<size_t>(w)].child[i] = cw;
+        }
+      }
+      return w;
+    }
+  };
+  Builder{nodes, wide, source}.make(0);
+}
+
 }  // namespace
 
 SurfaceDistance::SurfaceDistance() : accel_(new Accel) {}
@@ -338,11 +454,13 @@ SurfaceDistance::SurfaceDistance(std::vector<Vec3> positions, std::vector<Triang
   a.slot_face.resize(nf);
   std::iota(a.slot_face.begin(), a.slot_face.end(), 0);
   build_tree(a.nodes, a.slot_face, centroids);
+  build_wide(a.nodes, a.wide, a.wide_source);
   a.face_slot.resize(nf);
   for (size_t s = 0; s < nf; ++s) a.face_slot[static_cast<size_t>(a.slot_face[s])] = static_cast<int>(s);
   for (int v = 0; v < nv; ++v)
     if (topology_.vertex_faces(v).empty()) a.unreferenced.push_back(v);
   a.bounds.resize(nf);
+  a.fbounds.resize(nf);
   a.corners.resize(9 * nf);
   face_normals_.resize(nf);
   refit_geometry();
@@ -407,6 +525,14 @@ void SurfaceDistance::refit_geometry() {
       }
       b.tau = tau * (1.0 + 1e-9) + pad;
       b.rho = std::sqrt(std::max(rho2, 0.0)) * (1.0 + 1e-9) + pad;
+      float fc[3], fn[3], ftau, frho;
+      float_cylinder(b.c, b.n, b.tau, b.rho, fc, fn, ftau, frho);
+      for (int k = 0; k < 3; ++k) {
+        a.fbounds.c[k][static_cast<size_t>(s)] = fc[k];
+        a.fbounds.n[k][static_cast<size_t>(s)] = fn[k];
+      }
+      a.fbounds.tau[static_cast<size_t>(s)] = ftau;
+      a.fbounds.rho[static_cast<size_t>(s)] = frho;
     }
   });
   // Boxes and cylinders bottom-up (children follow their parent in preorder). A leaf's cylinder is fitted
@@ -484,6 +610,27 @@ void SurfaceDistance::refit_geometry() {
     }
     a.node_area[static_cast<size_t>(i)] = area;
   }
+  // The wide nodes' float copies of their children's bounds.
+  for (size_t w = 0; w < a.wide.size(); ++w) {
+    WideNode& wn = a.wide[w];
+    for (int i = 0; i < 4; ++i) {
+      const int b = a.wide_source[4 * w + static_cast<size_t>(i)];
+      if (b < 0) continue;
+      const Node& n = a.nodes[static_cast<size_t>(b)];
+      float fc[3], fn[3];
+      float_cylinder(n.c, n.n, n.tau, n.rho, fc, fn, wn.tau[i], wn.rho[i]);
+      for (int k = 0; k < 3; ++k) {
+        wn.lo[k][i] = round_down(n.lo[k]);
+        wn.hi[k][i] = round_up(n.hi[k]);
+        wn.c[k][i] = fc[k];
+        wn.n[k][i] = fn[k];
+      }
+    }
+  }
+  a.magnitude = 0.0;
+  if (!a.nodes.empty())
+    for (int k = 0; k < 3; ++k)
+      a.magnitude = std::max({a.magnitude, std::abs(a.nodes[0].lo[k]), std::abs(a.nodes[0].hi[k])});
 }
 
 Vec3 SurfaceDistance::vertex_pseudonormal(int v) const {
@@ -746,46 +893,115 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
     for (int f : topology_.vertex_faces(hint_vertex)) test_slot(a.face_slot[static_cast<size_t>(f)]);
   }
 
-  // 2. The hierarchy, nearest child first. A box is skipped when it lies farther than the best face (and,
-  // for the nearest vertex, the best vertex: every vertex of a subtree is inside its box); a triangle when
-  // its cylinder does. Every skip is by a lower bound > an achieved distance >= the true one, so the
-  // closest triangle (and vertex) is never skipped.
-  struct Entry {
-    int node;
-    double d2;
+  // 2. The hierarchy, nearest child first, on the wide float nodes. A child is skipped when its bound
+  // lies farther than the best face (and, for the nearest vertex, the best vertex: every vertex of a
+  // subtree is inside its box and its cylinder); a triangle when its cylinder does. Every skip is by a
+  // lower bound (less the float allowance) > an achieved distance >= the true one, so the closest
+  // triangle (and vertex) is never skipped.
+  const float px = static_cast<float>(p.x()), py = static_cast<float>(p.y()), pz = static_cast<float>(p.z());
+  const double allowance = kFloatMargin * (1.0 + a.magnitude + p.cwiseAbs().maxCoeff());
+  // Squared thresholds in float: a bound (float) may be kept when <= them.
+  auto threshold2 = [&](double d2) {
+    if (!(d2 < kInf)) return std::numeric_limits<float>::infinity();
+    const double t = std::sqrt(d2) * (1.0 + kSlack) + allowance;
+    return round_up(t * t);
   };
-  Entry stack[kMaxDepth + 2];
-  int top = 0;
-  stack[top++] = {0, node_distance2(a.nodes[0], p, kInf)};
-  while (top > 0) {
-    const Entry e = stack[--top];
-    const double bound2 = (want_nearest ? std::max(best2, vertex2) : best2) * (1.0 + kSlack);
-    if (e.d2 > bound2) continue;
-    const Node& node = a.nodes[static_cast<size_t>(e.node)];
-    if (node.count > 0) {
-      for (int s = node.first; s < node.first + node.count; ++s) {
-        if (want_nearest) {
-          const double* c = &a.corners[9 * static_cast<size_t>(s)];
-          const Triangle& t = faces_[static_cast<size_t>(a.slot_face[static_cast<size_t>(s)])];
-          offer_vertex(t[0], Vec3(c[0], c[1], c[2]));
-          offer_vertex(t[1], Vec3(c[3], c[4], c[5]));
-          offer_vertex(t[2], Vec3(c[6], c[7], c[8]));
-        }
-        if (cylinder_distance2(a.bounds[static_cast<size_t>(s)], p) > best2 * (1.0 + kSlack)) continue;
-        test_slot(s);
-      }
-      continue;
+  float node_limit = threshold2(want_nearest ? std::max(best2, vertex2) : best2);
+  float face_limit = threshold2(best2);
+  auto offer_face = [&](int s) {
+    const double before = best2, before_vertex = vertex2;
+    test_slot(s);
+    if (best2 != before || vertex2 != before_vertex) {
+      node_limit = threshold2(want_nearest ? std::max(best2, vertex2) : best2);
+      face_limit = threshold2(best2);
     }
-    const int l = e.node + 1, r = node.right;
-    const double dl = node_distance2(a.nodes[static_cast<size_t>(l)], p, bound2);
-    const double dr = node_distance2(a.nodes[static_cast<size_t>(r)], p, bound2);
-    // Push the farther child first so that the nearer one is visited next.
-    if (dl <= dr) {
-      if (dr <= bound2) stack[top++] = {r, dr};
-      if (dl <= bound2) stack[top++] = {l, dl};
-    } else {
-      if (dl <= bound2) stack[top++] = {l, dl};
-      if (dr <= bound2) stack[top++] = {r, dr};
+  };
+  const FloatTriBounds& tb = a.fbounds;
+  auto visit_chunk = [&](int first, int count) {
+    float bound[kLeafSize];
+    for (int j = 0; j < count; ++j) {
+      const size_t s = static_cast<size_t>(first + j);
+      const float ex = px - tb.c[0][s], ey = py - tb.c[1][s], ez = pz - tb.c[2][s];
+      const float z = ex * tb.n[0][s] + ey * tb.n[1][s] + ez * tb.n[2][s];
+      const float dz = std::max(std::abs(z) - tb.tau[s], 0.0f);
+      const float lx = ex - z * tb.n[0][s], ly = ey - z * tb.n[1][s], lz = ez - z * tb.n[2][s];
+      const float dr = std::max(std::sqrt(lx * lx + ly * ly + lz * lz) - tb.rho[s], 0.0f);
+      bound[j] = dz * dz + dr * dr;
+    }
+    for (int j = 0; j < count; ++j) {
+      const int s = first + j;
+      if (want_nearest) {
+        const double* c = &a.corners[9 * static_cast<size_t>(s)];
+        const Triangle& t = faces_[static_cast<size_t>(a.slot_face[static_cast<size_t>(s)])];
+        const double before = vertex2;
+        offer_vertex(t[0], Vec3(c[0], c[1], c[2]));
+        offer_vertex(t[1], Vec3(c[3], c[4], c[5]));
+        offer_vertex(t[2], Vec3(c[6], c[7], c[8]));
+        if (vertex2 != before) node_limit = threshold2(std::max(best2, vertex2));
+      }
+      if (bound[j] > face_limit) continue;
+      offer_face(s);
+    }
+  };
+  auto visit_leaf = [&](int first, int count) {
+    // In chunks of a leaf's size (only a tree that hit its depth limit has longer leaves).
+    for (; count > kLeafSize; first += kLeafSize, count -= kLeafSize) visit_chunk(first, kLeafSize);
+    visit_chunk(first, count);
+  };
+  if (a.wide.empty() || !(allowance < 1e20)) {
+    // The tree is one leaf, or coordinates beyond 1e25 mm, where floats cannot bound: every triangle.
+    for (int s = 0; s < static_cast<int>(faces_.size()); ++s) {
+      if (want_nearest) {
+        const Triangle& t = faces_[static_cast<size_t>(a.slot_face[static_cast<size_t>(s)])];
+        for (int k = 0; k < 3; ++k) offer_vertex(t[k], positions_[static_cast<size_t>(t[k])]);
+      }
+      test_slot(s);
+    }
+  } else {
+    struct Entry {
+      int id;     // a wide node (count 0) or the first slot of a leaf
+      int count;  // triangles of a leaf; 0 for a wide node
+      float d2;
+    };
+    Entry stack[4 * kMaxDepth + 8];
+    int top = 0;
+    stack[top++] = {0, 0, 0.0f};
+    while (top > 0) {
+      const Entry e = stack[--top];
+      if (e.d2 > node_limit) continue;
+      if (e.count > 0) {
+        visit_leaf(e.id, e.count);
+        continue;
+      }
+      const WideNode& w = a.wide[static_cast<size_t>(e.id)];
+      float bound[4];
+      for (int i = 0; i < 4; ++i) {  // four children at once (the loop vectorizes)
+        const float bx = std::max(std::max(w.lo[0][i] - px, px - w.hi[0][i]), 0.0f);
+        const float by = std::max(std::max(w.lo[1][i] - py, py - w.hi[1][i]), 0.0f);
+        const float bz = std::max(std::max(w.lo[2][i] - pz, pz - w.hi[2][i]), 0.0f);
+        const float box = bx * bx + by * by + bz * bz;
+        const float ex = px - w.c[0][i], ey = py - w.c[1][i], ez = pz - w.c[2][i];
+        const float z = ex * w.n[0][i] + ey * w.n[1][i] + ez * w.n[2][i];
+        const float dz = std::max(std::abs(z) - w.tau[i], 0.0f);
+        const float lx = ex - z * w.n[0][i], ly = ey - z * w.n[1][i], lz = ez - z * w.n[2][i];
+        const float dr = std::max(std::sqrt(lx * lx + ly * ly + lz * lz) - w.rho[i], 0.0f);
+        bound[i] = std::max(box, dz * dz + dr * dr);
+      }
+      // Push the kept children farthest first, so that the nearest is visited next.
+      Entry kept[4];
+      int k = 0;
+      for (int i = 0; i < 4; ++i) {
+        if (!(bound[i] <= node_limit)) continue;
+        Entry x = w.child[i] >= 0 ? Entry{w.child[i], 0, bound[i]} : Entry{w.first[i], w.count[i], bound[i]};
+        if (x.count == 0 && w.child[i] < 0) continue;  // an empty slot
+        int j = k++;
+        while (j > 0 && kept[j - 1].d2 < x.d2) {
+          kept[j] = kept[j - 1];
+          --j;
+        }
+        kept[j] = x;
+      }
+      for (int j = 0; j < k; ++j) stack[top++] = kept[j];
     }
   }
   if (want_nearest)

@@ -147,6 +147,38 @@ TEST(SurfaceDistance, ExactAgainstBruteForceOnABumpySphere) {
   expect_exact(bumpy_sphere(3), random_points(400, 21, 7.0));
 }
 
+TEST(SurfaceDistance, ExactFarFromTheOriginWhereFloatBoundsAreCoarse) {
+  // The hierarchy's bounds are floats (a unit roundoff of 2e-4 mm at 3,000 mm); they must stay lower
+  // bounds there too, so the answer is the brute force's, for queries on, near and far from the surface.
+  TriMesh m = bumpy_sphere(3);
+  const Vec3 far(2000.0, -3000.0, 1500.0);
+  for (Vec3& v : m.vertices) v += far;
+  std::vector<Vec3> queries;
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> t(0.0, 1.0), off(-0.01, 0.01);
+  for (int i = 0; i < 300; ++i) {
+    const Triangle& f = m.faces[static_cast<size_t>(i * 7) % m.faces.size()];
+    const double a = t(rng), b = t(rng) * (1.0 - a);
+    const Vec3 on = a * m.vertices[f[0]] + b * m.vertices[f[1]] + (1.0 - a - b) * m.vertices[f[2]];
+    const Vec3 n = (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]).normalized();
+    queries.push_back(on + (i % 3 == 0 ? 0.0 : off(rng)) * n);
+  }
+  for (const Vec3& q : random_points(100, 32, 7.0)) queries.push_back(q + far);
+  const SurfaceDistance sd(m);
+  for (const Vec3& q : queries) {
+    EXPECT_NEAR(sd.closest(q).distance, brute_force(m, q), 1e-9) << "query " << q.transpose();
+    EXPECT_NEAR(sd.closest(q).nearest_vertex_distance, brute_nearest_vertex(m, q), 1e-9);
+  }
+  // Beyond float's range (1e40 mm) the search tests every triangle: still the brute force.
+  TriMesh huge = bumpy_sphere(1);
+  for (Vec3& v : huge.vertices) v = 1e40 * Vec3(1, 1, 1) + 1e36 * v;
+  const SurfaceDistance sh(huge);
+  for (const Vec3& q : random_points(20, 33, 7.0)) {
+    const Vec3 p = 1e40 * Vec3(1, 1, 1) + 1e36 * q;
+    EXPECT_NEAR(sh.closest(p).distance / brute_force(huge, p), 1.0, 1e-12);
+  }
+}
+
 TEST(SurfaceDistance, ExactOnAnOpenHemisphere) {
   expect_exact(test::hemisphere(5.0, 10, 36), random_points(300, 22, 8.0));
 }
