@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <string>
 
 namespace crownlink {
 namespace {
@@ -78,20 +79,68 @@ SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfInterse
                    static_cast<std::int64_t>(std::floor(p.y() / cell)),
                    static_cast<std::int64_t>(std::floor(p.z() / cell))};
   };
-  std::vector<std::pair<CellKey, int>> entries;
-  entries.reserve(static_cast<size_t>(counted) * 4);
+  // Bucket the faces by cell: (cell, face) entries in (cell, face) order, as per-cell runs
+  // [starts[c], starts[c + 1]) of cell_face, cell c being cell_key[c]. On a grid of manageable size
+  // (every tooth) by a counting sort over the cells' linear index, which keeps that order; otherwise
+  // by sorting the entries.
+  CellKey first = {INT64_MAX, INT64_MAX, INT64_MAX}, last = {INT64_MIN, INT64_MIN, INT64_MIN};
   for (int f = 0; f < nf; ++f) {
     if (degenerate[f]) continue;
     const CellKey lo = cell_of(box[f].lo), hi = cell_of(box[f].hi);
-    for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
-      for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
-        for (std::int64_t z = lo[2]; z <= hi[2]; ++z) entries.push_back({CellKey{x, y, z}, f});
+    for (int k = 0; k < 3; ++k) {
+      first[k] = std::min(first[k], lo[k]);
+      last[k] = std::max(last[k], hi[k]);
+    }
   }
-  std::sort(entries.begin(), entries.end());
+  std::vector<int> cell_face;
   std::vector<size_t> starts;
-  for (size_t i = 0; i < entries.size(); ++i)
-    if (i == 0 || entries[i].first != entries[i - 1].first) starts.push_back(i);
-  starts.push_back(entries.size());
+  std::vector<CellKey> cell_key;
+  const double dims[3] = {static_cast<double>(last[0] - first[0] + 1), static_cast<double>(last[1] - first[1] + 1),
+                          static_cast<double>(last[2] - first[2] + 1)};
+  const double grid_cells = dims[0] * dims[1] * dims[2];
+  if (grid_cells <= 8.0 * counted + 4096.0) {
+    const std::int64_t ny = last[1] - first[1] + 1, nz = last[2] - first[2] + 1;
+    auto linear = [&](const CellKey& k) { return ((k[0] - first[0]) * ny + (k[1] - first[1])) * nz + (k[2] - first[2]); };
+    std::vector<int> count(static_cast<size_t>(grid_cells) + 1, 0);
+    auto for_each_cell = [&](int f, auto&& body) {
+      const CellKey lo = cell_of(box[f].lo), hi = cell_of(box[f].hi);
+      for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
+        for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+          for (std::int64_t z = lo[2]; z <= hi[2]; ++z) body(linear(CellKey{x, y, z}));
+    };
+    for (int f = 0; f < nf; ++f)
+      if (!degenerate[f]) for_each_cell(f, [&](std::int64_t c) { ++count[static_cast<size_t>(c) + 1]; });
+    for (size_t c = 1; c < count.size(); ++c) count[c] += count[c - 1];
+    cell_face.resize(static_cast<size_t>(count.back()));
+    std::vector<int> fill(count.begin(), count.end() - 1);
+    for (int f = 0; f < nf; ++f)
+      if (!degenerate[f]) for_each_cell(f, [&](std::int64_t c) { cell_face[static_cast<size_t>(fill[static_cast<size_t>(c)]++)] = f; });
+    for (size_t c = 0; c + 1 < count.size(); ++c) {
+      if (count[c + 1] == count[c]) continue;
+      starts.push_back(static_cast<size_t>(count[c]));
+      const std::int64_t lin = static_cast<std::int64_t>(c);
+      cell_key.push_back({first[0] + lin / (ny * nz), first[1] + (lin / nz) % ny, first[2] + lin % nz});
+    }
+  } else {
+    std::vector<std::pair<CellKey, int>> entries;
+    entries.reserve(static_cast<size_t>(counted) * 4);
+    for (int f = 0; f < nf; ++f) {
+      if (degenerate[f]) continue;
+      const CellKey lo = cell_of(box[f].lo), hi = cell_of(box[f].hi);
+      for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
+        for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+          for (std::int64_t z = lo[2]; z <= hi[2]; ++z) entries.push_back({CellKey{x, y, z}, f});
+    }
+    std::sort(entries.begin(), entries.end());
+    for (size_t i = 0; i < entries.size(); ++i) {
+      if (i == 0 || entries[i].first != entries[i - 1].first) {
+        starts.push_back(i);
+        cell_key.push_back(entries[i].first);
+      }
+      cell_face.push_back(entries[i].second);
+    }
+  }
+  starts.push_back(cell_face.size());
 
   auto shared = [&](int f, int g, std::array<int, 3>& fi, std::array<int, 3>& gi) {
     int n = 0;
@@ -137,10 +186,10 @@ SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfInterse
       cells,
       [&](int c) {
         const size_t b = starts[c], e = starts[c + 1];
-        const CellKey here = entries[b].first;
+        const CellKey& here = cell_key[static_cast<size_t>(c)];
         for (size_t i = b; i < e; ++i)
           for (size_t j = i + 1; j < e; ++j) {
-            int f = entries[i].second, g = entries[j].second;
+            int f = cell_face[i], g = cell_face[j];
             if (f > g) std::swap(f, g);
             if (!box[f].overlaps(box[g])) continue;
             // Each pair once: in the cell holding the low corner of the overlap of their boxes.

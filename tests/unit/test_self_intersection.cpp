@@ -47,6 +47,12 @@ TEST(SelfIntersections, TwoInterpenetratingSpheres) {
   // Far apart: none.
   const TriMesh apart = concatenate(a, icosphere(1.0, 3, Vec3(2.5, 0.0, 0.0)));
   EXPECT_TRUE(find_self_intersections(apart).none());
+  // The same crossing pair beside a small sphere 10 km away: the grid of cells would be too large to
+  // count through, and the search buckets by sorting instead; the same pairs are found.
+  const TriMesh far = concatenate(both, icosphere(1.0, 1, Vec3(1e7, 1e7, 1e7)));
+  const SelfIntersections sf = find_self_intersections(far);
+  EXPECT_EQ(sf.pairs, s.pairs);
+  EXPECT_EQ(sf.faces, s.faces);
 }
 
 TEST(SelfIntersections, AFoldedSheetIsFound) {
