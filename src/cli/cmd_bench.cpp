@@ -1,13 +1,16 @@
-// crownlink-cli bench [--json] [--quick]: measures the rows of the paper's Table 1 on the bundled teeth (and
+// crownlink-cli bench [--json] [--quick] [--plot PNG]: measures the rows of the paper's Table 1 on the bundled teeth (and
 // the crowns in CROWNLINK_SHARED_DIR/teeth when present) plus the scaling rows on the subdivided molar, and
 // prints them as a table or as the JSON of DESIGN.md. Progress goes to stderr. See docs/performance.md.
 #include "command_registry.h"
 
 #include <crownlink/core/exceptions.h>
 #include <crownlink/core/json.h>
+#include <crownlink/core/png.h>
+#include <crownlink/design/bench_plot.h>
 #include <crownlink/design/bench_rows.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <string>
 
@@ -48,18 +51,32 @@ void print_human(const bench::BenchReport& r, std::ostream& out) {
 
 int run_bench(const std::vector<std::string>& args) {
   bool as_json = false;
+  std::string plot;
   bench::BenchOptions options;
-  for (const std::string& a : args) {
+  const std::string usage = "(usage: crownlink-cli bench [--json] [--quick] [--plot PNG])";
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
     if (a == "--json") {
       as_json = true;
     } else if (a == "--quick") {
       options.quick = true;
+    } else if (a == "--plot") {
+      if (i + 1 >= args.size()) throw InputError("--plot needs a PNG file name " + usage);
+      plot = args[++i];
+      // Before minutes of measuring: the folder must exist.
+      const std::filesystem::path dir = std::filesystem::path(plot).parent_path();
+      if (!dir.empty() && !std::filesystem::is_directory(dir))
+        throw InputError("--plot " + plot + ": the folder " + dir.string() + " does not exist");
     } else {
-      throw InputError("unknown argument '" + a + "' (usage: crownlink-cli bench [--json] [--quick])");
+      throw InputError("unknown argument '" + a + "' " + usage);
     }
   }
   options.progress = [](const std::string& s) { std::cerr << "bench: " << s << "\n"; };
   const bench::BenchReport report = bench::run_bench(options);
+  if (!plot.empty()) {
+    write_png(plot, bench::scaling_plot(report));  // IoError: reported like any other failure
+    std::cerr << "bench: scaling plot written to " << plot << "\n";
+  }
   if (as_json) {
     std::cout << json::dump(bench::to_json(report), 2) << "\n";
   } else {
@@ -68,7 +85,7 @@ int run_bench(const std::vector<std::string>& args) {
   return std::cout.good() ? kOk : kFailure;
 }
 
-const RegisterCommand kRegisterBench{{"bench", "bench [--json] [--quick]",
+const RegisterCommand kRegisterBench{{"bench", "bench [--json] [--quick] [--plot PNG]",
                                       "measure the Table 1 rows (DMFFD, thickness, smoothing, L-FFD update)",
                                       run_bench}};
 

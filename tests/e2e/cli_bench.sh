@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# crownlink-cli bench --json --quick: runs and prints the JSON of DESIGN.md ("machine", "teeth" with every
-# row key for both bundled teeth, "scaling"). Skips (77) without the CLI or python3, or when the quick run
+# crownlink-cli bench --json --quick --plot: runs and prints the JSON of DESIGN.md ("machine", "teeth" with
+# every row key for both bundled teeth, "scaling") and writes the scaling plot (a 960 x 600 PNG). Skips (77) without the CLI or python3, or when the quick run
 # takes longer than 110 s (a loaded machine), so that the test stays under 2 minutes.
 set -u
 cli="${CROWNLINK_BUILD_DIR:-}/crownlink-cli"
@@ -9,13 +9,21 @@ command -v python3 > /dev/null || { echo "SKIP: no python3"; exit 77; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-timeout 110 "$cli" bench --json --quick > "$tmp/bench.json" 2> "$tmp/err.txt"
+# A --plot into a missing folder is refused before any measuring (exit 2, one line naming the folder).
+"$cli" bench --quick --plot "$tmp/missing/plot.png" > /dev/null 2> "$tmp/err0.txt"
+rc=$?
+[[ $rc -eq 2 ]] && grep -q "does not exist" "$tmp/err0.txt" || { echo "FAIL: --plot into a missing folder: exit $rc: $(cat "$tmp/err0.txt")"; exit 1; }
+
+timeout 110 "$cli" bench --json --quick --plot "$tmp/plot.png" > "$tmp/bench.json" 2> "$tmp/err.txt"
 rc=$?
 [[ $rc -eq 124 ]] && { echo "SKIP: bench --quick took longer than 110 s"; exit 77; }
 [[ $rc -eq 0 ]] || { echo "FAIL: exit $rc: $(cat "$tmp/err.txt")"; exit 1; }
 
-python3 - "$tmp/bench.json" <<'PY'
-import json, math, sys
+python3 - "$tmp/bench.json" "$tmp/plot.png" <<'PY'
+import json, math, struct, sys
+png = open(sys.argv[2], "rb").read()
+assert png[:8] == b"\x89PNG\r\n\x1a\n" and png[12:16] == b"IHDR", "the scaling plot is not a PNG"
+assert struct.unpack(">II", png[16:24]) == (960, 600), struct.unpack(">II", png[16:24])
 j = json.load(open(sys.argv[1]))
 for k in ("machine", "teeth", "scaling"):
     assert k in j, f"missing {k}"
