@@ -1,8 +1,6 @@
-// crownlink-cli bench [--json] [--quick] [--plot PNG]: measures the rows of the paper's Table 1 on the bundled teeth (and
-// the crowns in CROWNLINK_SHARED_DIR/teeth when present) plus the scaling rows on the subdivided molar, and
-// prints them as a table or as the JSON of DESIGN.md. Progress goes to stderr. See docs/performance.md.
-#include "command_registry.h"
-
+// crownlink-cli bench [--json] [--quick] [--plot PNG]: measures the rows of the paper's Table 1 on the bundled teeth
+// (and the crowns in CROWNLINK_SHARED_DIR/teeth when present) plus the scaling rows on the subdivided molar, and prints
+// them as a table or as the JSON of DESIGN.md. Progress goes to stderr. See docs/performance.md.
 #include <crownlink/core/exceptions.h>
 #include <crownlink/core/json.h>
 #include <crownlink/core/png.h>
@@ -13,6 +11,8 @@
 #include <filesystem>
 #include <iostream>
 #include <string>
+
+#include "command_registry.h"
 
 namespace crownlink::cli {
 namespace {

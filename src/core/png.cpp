@@ -100,6 +100,8 @@ std::string encode_png(const RgbImage& image) {
   return png;
 }
 
-void write_png(const std::string& path, const RgbImage& image) { write_file_atomically(path, encode_png(image)); }
+void write_png(const std::string& path, const RgbImage& image) {
+  write_file_atomically(path, encode_png(image));
+}
 
 }  // namespace crownlink

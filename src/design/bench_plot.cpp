@@ -70,7 +70,8 @@ struct Canvas {
     for (int i = 0; i <= steps; ++i) {
       if (dashed && (i % 14) >= 8) continue;
       const double t = static_cast<double>(i) / steps;
-      dot(static_cast<int>(std::lround(x0 + t * (x1 - x0))), static_cast<int>(std::lround(y0 + t * (y1 - y0))), c, width);
+      dot(static_cast<int>(std::lround(x0 + t * (x1 - x0))), static_cast<int>(std::lround(y0 + t * (y1 - y0))), c,
+          width);
     }
   }
   void box(int x0, int y0, int x1, int y1, Colour c) {
@@ -94,15 +95,18 @@ struct Canvas {
 
 std::string vertices_label(double v) {
   char buf[32];
-  if (v >= 1000.0) std::snprintf(buf, sizeof buf, "%gK", v / 1000.0);
-  else std::snprintf(buf, sizeof buf, "%g", v);
+  if (v >= 1000.0)
+    std::snprintf(buf, sizeof buf, "%gK", v / 1000.0);
+  else
+    std::snprintf(buf, sizeof buf, "%g", v);
   return buf;
 }
 
 }  // namespace
 
 RgbImage scaling_plot(const BenchReport& report, const ScalingPlotOptions& options) {
-  if (options.width < 320 || options.height < 200) throw InputError("scaling plot: the image must be at least 320 x 200");
+  if (options.width < 320 || options.height < 200)
+    throw InputError("scaling plot: the image must be at least 320 x 200");
   struct Series {
     std::string name;
     Colour colour;

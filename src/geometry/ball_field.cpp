@@ -87,8 +87,10 @@ BallField::Nearest BallField::nearest(const Vec3& x, double slack) const {
     double d2 = 0.0;
     for (int k = 0; k < 3; ++k) {
       const double below = n.lo[k] - x[k], above = x[k] - n.hi[k];
-      if (below > 0.0) d2 += below * below;
-      else if (above > 0.0) d2 += above * above;
+      if (below > 0.0)
+        d2 += below * below;
+      else if (above > 0.0)
+        d2 += above * above;
     }
     return d2;
   };

@@ -148,9 +148,9 @@ struct TriBound {
 /// and every comparison allows kFloatMargin for the rounding of the float arithmetic: a float bound is
 /// never taken above the true distance.
 struct alignas(64) WideNode {
-  float lo[3][4], hi[3][4];                  // the children's boxes
-  float c[3][4], n[3][4], tau[4], rho[4];    // the children's cylinders
-  int child[4];                              // >= 0: a wide node; -1: a leaf [first, first + count) or empty
+  float lo[3][4], hi[3][4];                // the children's boxes
+  float c[3][4], n[3][4], tau[4], rho[4];  // the children's cylinders
+  int child[4];                            // >= 0: a wide node; -1: a leaf [first, first + count) or empty
   int first[4], count[4];
 };
 
@@ -310,9 +310,17 @@ struct SurfaceDistance::Accel {
   Accel() = default;
   /// Copies the hierarchy; the caches are rebuilt on demand.
   Accel(const Accel& o)
-      : nodes(o.nodes), slot_face(o.slot_face), face_slot(o.face_slot), bounds(o.bounds), fbounds(o.fbounds),
-        wide(o.wide), wide_source(o.wide_source), magnitude(o.magnitude), corners(o.corners),
-        unreferenced(o.unreferenced), node_area(o.node_area) {}
+      : nodes(o.nodes),
+        slot_face(o.slot_face),
+        face_slot(o.face_slot),
+        bounds(o.bounds),
+        fbounds(o.fbounds),
+        wide(o.wide),
+        wide_source(o.wide_source),
+        magnitude(o.magnitude),
+        corners(o.corners),
+        unreferenced(o.unreferenced),
+        node_area(o.node_area) {}
   Accel& operator=(const Accel&) = delete;
 
   void invalidate() {

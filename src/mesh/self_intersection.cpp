@@ -100,7 +100,9 @@ SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfInterse
   const double grid_cells = dims[0] * dims[1] * dims[2];
   if (grid_cells <= 8.0 * counted + 4096.0) {
     const std::int64_t ny = last[1] - first[1] + 1, nz = last[2] - first[2] + 1;
-    auto linear = [&](const CellKey& k) { return ((k[0] - first[0]) * ny + (k[1] - first[1])) * nz + (k[2] - first[2]); };
+    auto linear = [&](const CellKey& k) {
+      return ((k[0] - first[0]) * ny + (k[1] - first[1])) * nz + (k[2] - first[2]);
+    };
     std::vector<int> count(static_cast<size_t>(grid_cells) + 1, 0);
     auto for_each_cell = [&](int f, auto&& body) {
       const CellKey lo = cell_of(box[f].lo), hi = cell_of(box[f].hi);
@@ -114,7 +116,8 @@ SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfInterse
     cell_face.resize(static_cast<size_t>(count.back()));
     std::vector<int> fill(count.begin(), count.end() - 1);
     for (int f = 0; f < nf; ++f)
-      if (!degenerate[f]) for_each_cell(f, [&](std::int64_t c) { cell_face[static_cast<size_t>(fill[static_cast<size_t>(c)]++)] = f; });
+      if (!degenerate[f])
+        for_each_cell(f, [&](std::int64_t c) { cell_face[static_cast<size_t>(fill[static_cast<size_t>(c)]++)] = f; });
     for (size_t c = 0; c + 1 < count.size(); ++c) {
       if (count[c + 1] == count[c]) continue;
       starts.push_back(static_cast<size_t>(count[c]));

@@ -32,10 +32,10 @@ TEST(ScalingPlot, DrawsBothSeriesAndTheirLinearReferences) {
   const RgbImage img = bench::scaling_plot(report());
   EXPECT_EQ(img.width, 960);
   EXPECT_EQ(img.height, 600);
-  EXPECT_GT(count_colour(img, 31, 119, 180), 500);   // crown DMFFD
-  EXPECT_GT(count_colour(img, 230, 110, 20), 500);   // exact thickness
-  EXPECT_GT(count_colour(img, 150, 150, 150), 300);  // dashed references
-  EXPECT_GT(count_colour(img, 40, 40, 40), 2000);    // axes and labels
+  EXPECT_GT(count_colour(img, 31, 119, 180), 500);                               // crown DMFFD
+  EXPECT_GT(count_colour(img, 230, 110, 20), 500);                               // exact thickness
+  EXPECT_GT(count_colour(img, 150, 150, 150), 300);                              // dashed references
+  EXPECT_GT(count_colour(img, 40, 40, 40), 2000);                                // axes and labels
   if (const char* out = std::getenv("CROWNLINK_PLOT_OUT")) write_png(out, img);  // to look at it
 }
 

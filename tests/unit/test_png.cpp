@@ -15,8 +15,10 @@ using namespace crownlink;
 namespace {
 
 std::uint32_t be32(const std::string& s, size_t at) {
-  return (std::uint32_t{static_cast<std::uint8_t>(s[at])} << 24) | (std::uint32_t{static_cast<std::uint8_t>(s[at + 1])} << 16) |
-         (std::uint32_t{static_cast<std::uint8_t>(s[at + 2])} << 8) | std::uint32_t{static_cast<std::uint8_t>(s[at + 3])};
+  return (std::uint32_t{static_cast<std::uint8_t>(s[at])} << 24) |
+         (std::uint32_t{static_cast<std::uint8_t>(s[at + 1])} << 16) |
+         (std::uint32_t{static_cast<std::uint8_t>(s[at + 2])} << 8) |
+         std::uint32_t{static_cast<std::uint8_t>(s[at + 3])};
 }
 
 // Bitwise CRC-32 (no table: independent of the encoder's).
@@ -59,8 +61,10 @@ Decoded decode(const std::string& png) {
   for (;;) {
     const bool last = z[at] & 1;
     EXPECT_EQ(z[at] & 6, 0);  // stored
-    const size_t n = static_cast<std::uint8_t>(z[at + 1]) | (static_cast<size_t>(static_cast<std::uint8_t>(z[at + 2])) << 8);
-    const size_t nn = static_cast<std::uint8_t>(z[at + 3]) | (static_cast<size_t>(static_cast<std::uint8_t>(z[at + 4])) << 8);
+    const size_t n =
+        static_cast<std::uint8_t>(z[at + 1]) | (static_cast<size_t>(static_cast<std::uint8_t>(z[at + 2])) << 8);
+    const size_t nn =
+        static_cast<std::uint8_t>(z[at + 3]) | (static_cast<size_t>(static_cast<std::uint8_t>(z[at + 4])) << 8);
     EXPECT_EQ(n ^ 0xFFFFu, nn);
     raw += z.substr(at + 5, n);
     at += 5 + n;
