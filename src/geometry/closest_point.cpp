@@ -220,40 +220,6 @@ void check_finite(std::span<const Vec3> positions, const char* what) {
       throw InputError(std::string(what) + ": vertex " + std::to_string(i) + " has a non-finite coordinate");
 }
 
-/// Squared distance from p to the box of n (0 inside).
-inline double box_only_distance2(const Node& n, const Vec3& p) {
-  double d2 = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    const double below = n.lo[k] - p[k], above = p[k] - n.hi[k];
-    if (below > 0.0) d2 += below * below;
-    else if (above > 0.0) d2 += above * above;
-  }
-  return d2;
-}
-
-/// Squared distance from p to the cylinder of b (a TriBound or a Node), a lower bound of the squared
-/// distance to what it holds.
-template <class Bound>
-inline double cylinder_distance2(const Bound& b, const Vec3& p) {
-  const double ex = p.x() - b.c[0], ey = p.y() - b.c[1], ez = p.z() - b.c[2];
-  const double z = ex * b.n[0] + ey * b.n[1] + ez * b.n[2];
-  const double dz = std::abs(z) - b.tau;
-  double d2 = dz > 0.0 ? dz * dz : 0.0;
-  const double lateral2 = ex * ex + ey * ey + ez * ez - z * z;
-  if (lateral2 > b.rho * b.rho) {
-    const double dr = std::sqrt(lateral2) - b.rho;
-    d2 += dr * dr;
-  }
-  return d2;
-}
-
-/// Lower bound of the squared distance from p to the triangles under node n: box, then (when the box
-/// does not already exceed `bound2`) cylinder.
-inline double node_distance2(const Node& n, const Vec3& p, double bound2) {
-  const double box = box_only_distance2(n, p);
-  return box > bound2 ? box : std::max(box, cylinder_distance2(n, p));
-}
-
 /// Runs body(begin, end) over [0, n) in chunks on up to `max_threads` threads (0 = hardware, at most 8).
 template <class Body>
 void parallel_chunks(int n, int max_threads, const Body& body) {
@@ -291,7 +257,6 @@ void parallel_chunks(int n, int max_threads, const Body& body) {
 struct SurfaceDistance::Accel {
   std::vector<Node> nodes;
   std::vector<int> slot_face, face_slot;  // leaf order <-> face index
-  std::vector<TriBound> bounds;           // per slot (double; the refit's)
   FloatTriBounds fbounds;                 // per slot (float; the queries')
   std::vector<WideNode> wide;             // the query hierarchy (empty when the tree is one leaf)
   std::vector<int> wide_source;           // 4 per wide node: the binary node of each child (-1 empty)
@@ -313,7 +278,6 @@ struct SurfaceDistance::Accel {
       : nodes(o.nodes),
         slot_face(o.slot_face),
         face_slot(o.face_slot),
-        bounds(o.bounds),
         fbounds(o.fbounds),
         wide(o.wide),
         wide_source(o.wide_source),
@@ -467,7 +431,6 @@ SurfaceDistance::SurfaceDistance(std::vector<Vec3> positions, std::vector<Triang
   for (size_t s = 0; s < nf; ++s) a.face_slot[static_cast<size_t>(a.slot_face[s])] = static_cast<int>(s);
   for (int v = 0; v < nv; ++v)
     if (topology_.vertex_faces(v).empty()) a.unreferenced.push_back(v);
-  a.bounds.resize(nf);
   a.fbounds.resize(nf);
   a.corners.resize(9 * nf);
   face_normals_.resize(nf);
@@ -526,7 +489,7 @@ void SurfaceDistance::refit_geometry() {
       }
       // A hair of slack against rounding, relative to the size and to the coordinates' magnitude.
       const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
-      TriBound& b = a.bounds[static_cast<size_t>(s)];
+      TriBound b;  // in double, then as the queries' floats
       for (int k = 0; k < 3; ++k) {
         b.c[k] = centre[k];
         b.n[k] = axis[k];
