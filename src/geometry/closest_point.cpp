@@ -2,6 +2,7 @@
 // triangles, refitted when the vertices move, with hint seeds). See docs/algorithms/thickness.md for the
 // exactness argument.
 #include <crownlink/core/exceptions.h>
+#include <crownlink/core/parallel.h>
 #include <crownlink/geometry/closest_point.h>
 
 #include <Eigen/Geometry>
@@ -220,35 +221,6 @@ void check_finite(std::span<const Vec3> positions, const char* what) {
       throw InputError(std::string(what) + ": vertex " + std::to_string(i) + " has a non-finite coordinate");
 }
 
-/// Runs body(begin, end) over [0, n) in chunks on up to `max_threads` threads (0 = hardware, at most 8).
-template <class Body>
-void parallel_chunks(int n, int max_threads, const Body& body) {
-  constexpr int kMinPerThread = 1024, kChunk = 256;
-  const int hw = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  int threads = max_threads > 0 ? max_threads : std::min(hw, 8);
-  threads = std::clamp(std::min(threads, n / kMinPerThread), 1, 64);
-  if (threads == 1) {
-    if (n > 0) body(0, n);
-    return;
-  }
-  std::atomic<int> next{0};
-  auto work = [&] {
-    for (;;) {
-      const int b = next.fetch_add(kChunk, std::memory_order_relaxed);
-      if (b >= n) break;
-      body(b, std::min(n, b + kChunk));
-    }
-  };
-  std::vector<std::thread> pool;
-  pool.reserve(static_cast<size_t>(threads - 1));
-  try {
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  } catch (const std::system_error&) {
-    // No more threads available: the ones started and the calling thread share the work.
-  }
-  work();  // the calling thread takes a share too
-  for (std::thread& th : pool) th.join();
-}
 
 }  // namespace
 
@@ -461,7 +433,7 @@ void SurfaceDistance::refit_geometry() {
   const int nf = static_cast<int>(faces_.size());
   // Per triangle (leaf order): corners, unit normal and the cylinder around its plane (independent: on
   // both cores for a large mesh).
-  parallel_chunks(nf, 0, [&](int begin, int end) {
+  parallel_chunks(nf, [&](int begin, int end) {
     for (int s = begin; s < end; ++s) {
       const int f = a.slot_face[static_cast<size_t>(s)];
       const Triangle& t = faces_[static_cast<size_t>(f)];
@@ -813,12 +785,14 @@ void SurfaceDistance::closest_all(std::span<const Vec3> points, std::vector<Surf
   for (size_t s = 0; s < nf; ++s) start[s + 1] += start[s];
   for (size_t i = 0; i < n; ++i) order[static_cast<size_t>(start[static_cast<size_t>(key[i])]++)] = static_cast<int>(i);
 
-  parallel_chunks(static_cast<int>(n), query.max_threads, [&](int begin, int end) {
+  ChunkOptions chunks;
+  chunks.max_threads = query.max_threads;
+  parallel_chunks(static_cast<int>(n), [&](int begin, int end) {
     for (int k = begin; k < end; ++k) {
       const size_t i = static_cast<size_t>(order[static_cast<size_t>(k)]);
       solve(points[i], hint_vertex(i), hint_face(i), query.nearest_vertex, out[i]);
     }
-  });
+  }, chunks);
 }
 
 void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool want_nearest, Hit& hit) const {

@@ -1,8 +1,11 @@
 #pragma once
 /// @file parallel.h
-/// parallel_for: independent loop iterations on the machine's cores (std::thread, no pool kept).
+/// parallel_for and parallel_chunks: independent loop iterations on the machine's cores (std::thread, no
+/// pool kept).
 #include <algorithm>
+#include <atomic>
 #include <exception>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -32,6 +35,55 @@ void parallel_for(int n, const Body& body, int min_per_thread = 2048) {
   };
   for (int t = 1; t < threads; ++t) pool.emplace_back(run, t);
   run(0);  // the calling thread takes the first block
+  for (std::thread& th : pool) th.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+/// Options of parallel_chunks.
+struct ChunkOptions {
+  int max_threads = 0;        ///< 0 = the hardware threads (at most 8); 1 = the calling thread only
+  int chunk = 256;            ///< iterations handed out at a time, >= 1
+  int min_per_thread = 1024;  ///< fewer iterations than this per thread: fewer threads
+};
+
+/// Runs body(begin, end) over [0, n) in chunks handed out one at a time through an atomic counter, so
+/// that iterations of uneven cost (queries that search more or less) keep every thread busy; the
+/// calling thread works too. When no more threads can be started, those running share the work. The
+/// iterations must be independent. The first exception thrown by a chunk is rethrown on the calling
+/// thread after all threads have joined (the chunks not yet started are then skipped).
+template <class Body>
+void parallel_chunks(int n, const Body& body, const ChunkOptions& options = {}) {
+  const int hw = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  int threads = options.max_threads > 0 ? options.max_threads : std::min(hw, 8);
+  threads = std::clamp(std::min(threads, n / std::max(options.min_per_thread, 1)), 1, 64);
+  if (threads == 1) {
+    if (n > 0) body(0, n);
+    return;
+  }
+  const int chunk = std::max(options.chunk, 1);
+  std::atomic<int> next{0};
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(threads));
+  auto work = [&](int t) {
+    try {
+      for (;;) {
+        const int b = next.fetch_add(chunk, std::memory_order_relaxed);
+        if (b >= n) break;
+        body(b, std::min(n, b + chunk));
+      }
+    } catch (...) {
+      errors[static_cast<size_t>(t)] = std::current_exception();
+      next.store(n, std::memory_order_relaxed);  // the others stop after their chunk
+    }
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<size_t>(threads - 1));
+  try {
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+  } catch (const std::system_error&) {
+    // No more threads available: the ones started and the calling thread share the work.
+  }
+  work(0);
   for (std::thread& th : pool) th.join();
   for (const std::exception_ptr& e : errors)
     if (e) std::rethrow_exception(e);
