@@ -739,7 +739,7 @@ const TriMesh& DesignSession::abutment() const { return impl_->abutment; }
 TriMesh DesignSession::closed_abutment() const {
   impl_->require_abutment();
   if (impl_->margin.empty()) return impl_->abutment;
-  return close_loop(impl_->abutment, impl_->margin, impl_->tooth_frame.frame.z);
+  return close_loop_without_crossings(impl_->abutment, impl_->margin, impl_->tooth_frame.frame.z);
 }
 
 TriMesh DesignSession::inner_crown() const {

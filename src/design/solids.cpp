@@ -1,11 +1,13 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/solids.h>
+#include <crownlink/mesh/self_intersection.h>
 
 #include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <sstream>
 #include <unordered_map>
 
@@ -113,6 +115,38 @@ TriMesh close_loop(const TriMesh& open, const std::vector<int>& loop, const Vec3
     else closed.faces.push_back({a, b, c});
   }
   return closed;
+}
+
+TriMesh close_loop_without_crossings(const TriMesh& open, const std::vector<int>& loop, const Vec3& axis,
+                                     const CapOptions& options) {
+  if (!(options.skirt_depth > 0.0)) throw InputError("the skirt depth must be > 0 mm");
+  TriMesh capped = close_loop(open, loop, axis);
+  const size_t before = find_self_intersections(open).pairs.size();
+  const size_t with_cap = find_self_intersections(capped).pairs.size();
+  if (with_cap <= before) return capped;
+  // The skirt: loop vertex a gets a copy a' on the plane skirt_depth below the lowest loop vertex; the
+  // wall quad of loop edge a→b (which the surface's faces run along) uses b→a, as the cap would, and
+  // leaves a'→b' for the flat cap, which close_loop then adds to the new boundary loop.
+  const Vec3 z = axis.normalized();
+  double lowest = std::numeric_limits<double>::infinity();
+  for (int v : loop) lowest = std::min(lowest, open.vertices[v].dot(z));
+  const double base = lowest - options.skirt_depth;
+  TriMesh walled = open;
+  const int n = static_cast<int>(loop.size());
+  std::vector<int> bottom(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    const Vec3& x = open.vertices[loop[k]];
+    walled.vertices.push_back(x - (x.dot(z) - base) * z);
+    bottom[static_cast<size_t>(k)] = walled.num_vertices() - 1;
+  }
+  for (int k = 0; k < n; ++k) {
+    const int a = loop[k], b = loop[(k + 1) % n];
+    const int a2 = bottom[static_cast<size_t>(k)], b2 = bottom[static_cast<size_t>((k + 1) % n)];
+    walled.faces.push_back({b, a, a2});
+    walled.faces.push_back({b, a2, b2});
+  }
+  TriMesh skirted = close_loop(walled, bottom, axis);
+  return find_self_intersections(skirted).pairs.size() < with_cap ? skirted : capped;
 }
 
 TriMesh crown_solid(const TriMesh& outer, const TriMesh& inner, const std::vector<int>& margin) {

@@ -252,3 +252,25 @@ TEST(DesignSession, LargePressWarnsAndKeepsTheMinimumAwayFromIt) {
   }
   EXPECT_LE(thin_far, before.axial.below + before.occlusal.below);
 }
+
+TEST(DesignSession, LargePressOnTheIncisorLeavesAClosedAbutmentThatDoesNotCrossItself) {
+  // On the incisor B (the cingulum) lies near the scalloped margin: the 1.5 mm press pulls the lingual
+  // wall in under the margin's proximal peaks, where the ear-clipped cap spans (97 crossing pairs before
+  // the skirt). The exported abutment must stay valid all the same.
+  const std::string incisor = test::asset_dir() + "/teeth/incisor-11.stl";
+  if (!std::filesystem::exists(incisor)) GTEST_SKIP() << "assets/teeth/incisor-11.stl not generated yet";
+  DesignSession s;
+  s.load_tooth(incisor);
+  s.auto_landmarks();
+  s.generate_abutment();
+  Edit press;
+  press.anchor = Edit::Anchor::Landmark;
+  press.landmark = 'B';
+  press.normal = -1.5;
+  s.apply_edit(press);
+  ASSERT_TRUE(find_self_intersections(s.abutment()).none());
+  const TriMesh closed = s.closed_abutment();
+  EXPECT_TRUE(check_watertight(closed).ok()) << check_watertight(closed).describe();
+  const SelfIntersections crossings = find_self_intersections(closed);
+  EXPECT_TRUE(crossings.none()) << crossings.pairs.size() << " crossing face pairs";
+}

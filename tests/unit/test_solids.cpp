@@ -1,4 +1,6 @@
+#include <crownlink/core/exceptions.h>
 #include <crownlink/design/solids.h>
+#include <crownlink/mesh/self_intersection.h>
 #include <crownlink/mesh/mesh_topology.h>
 #include <gtest/gtest.h>
 
@@ -71,4 +73,71 @@ TEST(Solids, CapNeverReusesAnEdgeTheSurfaceHasBetweenTwoLoopVertices) {
   const WatertightReport r = check_watertight(closed);
   EXPECT_EQ(r.non_manifold_edges, 0) << r.describe();
   EXPECT_TRUE(r.watertight) << r.describe();
+}
+
+namespace {
+
+// A tube of radius 5 mm from a scalloped margin z_m(θ) = 2 cos²θ up to z = 6, faces outward, with the
+// wall at θ = -90° (where the margin is lowest) pressed inward by up to `press` mm just above the margin.
+TriMesh scalloped_tube(double press) {
+  const int na = 72, nt = 12;
+  const double pi = std::acos(-1.0);
+  TriMesh m;
+  for (int j = 0; j <= nt; ++j)
+    for (int i = 0; i < na; ++i) {
+      const double th = 2.0 * pi * i / na, t = static_cast<double>(j) / nt;
+      const double zm = 2.0 * std::cos(th) * std::cos(th);
+      double dth = std::remainder(th + 0.5 * pi, 2.0 * pi);
+      const double r = 5.0 - press * std::max(0.0, 1.0 - std::abs(dth) / 0.8) * (t <= 0.4 ? std::sin(pi * t / 0.4) : 0.0);
+      m.vertices.emplace_back(r * std::cos(th), r * std::sin(th), zm + t * (6.0 - zm));
+    }
+  for (int j = 0; j < nt; ++j)
+    for (int i = 0; i < na; ++i) {
+      const int a = j * na + i, b = j * na + (i + 1) % na, c = a + na, d = b + na;
+      m.faces.push_back({a, b, d});
+      m.faces.push_back({a, d, c});
+    }
+  return m;
+}
+
+}  // namespace
+
+TEST(Solids, ASkirtClosesAScallopedMarginWhoseCapWouldCrossAPressedWall) {
+  TriMesh tube = scalloped_tube(3.0);
+  {
+    const MeshTopology t(tube);
+    ASSERT_EQ(t.boundary_loops().size(), 2u);
+    for (const auto& loop : t.boundary_loops())
+      if (tube.vertices[loop.front()].z() > 5.0) tube = close_loop(tube, loop, Vec3::UnitZ());  // the top
+  }
+  const MeshTopology t(tube);
+  ASSERT_EQ(t.boundary_loops().size(), 1u);
+  const std::vector<int> margin = t.boundary_loops().front();
+  ASSERT_TRUE(find_self_intersections(tube).none());
+  // The premise: the ear-clipped cap spans under the pressed wall and crosses it.
+  const TriMesh capped = close_loop(tube, margin, Vec3::UnitZ());
+  ASSERT_FALSE(find_self_intersections(capped).none());
+  const TriMesh closed = close_loop_without_crossings(tube, margin, Vec3::UnitZ());
+  EXPECT_TRUE(find_self_intersections(closed).none());
+  const WatertightReport r = check_watertight(closed);
+  EXPECT_TRUE(r.watertight) << r.describe();
+  EXPECT_TRUE(r.outward) << r.describe();
+  EXPECT_EQ(r.degenerate_faces, 0);
+  // The skirt's base lies 0.2 mm below the lowest margin vertex, and nothing lies lower.
+  double lowest = 1e9;
+  for (const Vec3& v : closed.vertices) lowest = std::min(lowest, v.z());
+  EXPECT_NEAR(lowest, -0.2, 1e-12);
+}
+
+TEST(Solids, WithoutACrossingTheCapIsThePlainOne) {
+  TriMesh tube = scalloped_tube(0.0);
+  const MeshTopology t(tube);
+  std::vector<int> margin;
+  for (const auto& loop : t.boundary_loops())
+    if (tube.vertices[loop.front()].z() < 5.0) margin = loop;
+  const TriMesh plain = close_loop(tube, margin, Vec3::UnitZ());
+  const TriMesh closed = close_loop_without_crossings(tube, margin, Vec3::UnitZ());
+  EXPECT_EQ(closed.faces, plain.faces);
+  EXPECT_EQ(closed.vertices, plain.vertices);
+  EXPECT_THROW((void)close_loop_without_crossings(tube, margin, Vec3::UnitZ(), CapOptions{0.0}), InputError);
 }

@@ -16,6 +16,20 @@ namespace crownlink {
 /// orientation. @throws InputError when the loop is not simple seen along `axis`.
 TriMesh close_loop(const TriMesh& open, const std::vector<int>& loop, const Vec3& axis);
 
+/// Options of close_loop_without_crossings.
+struct CapOptions {
+  /// How far below the lowest loop vertex (along -axis) the skirt's flat base lies, mm; > 0.
+  double skirt_depth = 0.2;
+};
+
+/// close_loop(), unless its cap passes through the surface (a scalloped margin whose cap spans under a
+/// wall pressed inward): then the loop is closed by a skirt instead, straight walls from each loop vertex
+/// along -axis down to a plane `skirt_depth` below the lowest loop vertex, and a flat cap there. The
+/// skirt cannot cross a surface that lies on the +axis side of its loop. Of the two, the one with fewer
+/// crossing face pairs is returned (the cap on a tie). @throws InputError as close_loop.
+TriMesh close_loop_without_crossings(const TriMesh& open, const std::vector<int>& loop, const Vec3& axis,
+                                     const CapOptions& options = {});
+
 /// Outer crown + inner crown (reversed, so its normals face the abutment) + the margin band.
 /// `outer` and `inner` share connectivity; `margin` is their common margin loop.
 TriMesh crown_solid(const TriMesh& outer, const TriMesh& inner, const std::vector<int>& margin);
