@@ -1,7 +1,8 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/solids.h>
-#include <crownlink/mesh/self_intersection.h>
 #include <crownlink/mesh/mesh_topology.h>
+#include <crownlink/mesh/self_intersection.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -88,7 +89,8 @@ TriMesh scalloped_tube(double press) {
       const double th = 2.0 * pi * i / na, t = static_cast<double>(j) / nt;
       const double zm = 2.0 * std::cos(th) * std::cos(th);
       double dth = std::remainder(th + 0.5 * pi, 2.0 * pi);
-      const double r = 5.0 - press * std::max(0.0, 1.0 - std::abs(dth) / 0.8) * (t <= 0.4 ? std::sin(pi * t / 0.4) : 0.0);
+      const double r =
+          5.0 - press * std::max(0.0, 1.0 - std::abs(dth) / 0.8) * (t <= 0.4 ? std::sin(pi * t / 0.4) : 0.0);
       m.vertices.emplace_back(r * std::cos(th), r * std::sin(th), zm + t * (6.0 - zm));
     }
   for (int j = 0; j < nt; ++j)
