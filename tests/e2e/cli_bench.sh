@@ -24,6 +24,15 @@ import json, math, struct, sys
 png = open(sys.argv[2], "rb").read()
 assert png[:8] == b"\x89PNG\r\n\x1a\n" and png[12:16] == b"IHDR", "the scaling plot is not a PNG"
 assert struct.unpack(">II", png[16:24]) == (960, 600), struct.unpack(">II", png[16:24])
+import zlib
+at, idat = 8, b""
+while at < len(png):  # every chunk's CRC, then the pixels inflate to 600 rows of 1 + 960 x 3 bytes
+    n, = struct.unpack(">I", png[at:at + 4])
+    assert zlib.crc32(png[at + 4:at + 8 + n]) == struct.unpack(">I", png[at + 8 + n:at + 12 + n])[0], "bad CRC"
+    if png[at + 4:at + 8] == b"IDAT":
+        idat += png[at + 8:at + 8 + n]
+    at += 12 + n
+assert len(zlib.decompress(idat)) == 600 * (1 + 960 * 3), "the plot's pixels do not inflate"
 j = json.load(open(sys.argv[1]))
 for k in ("machine", "teeth", "scaling"):
     assert k in j, f"missing {k}"

@@ -1,5 +1,5 @@
-// The PNG encoder: the file decodes back to the pixels (stored deflate blocks read by hand here), every
-// chunk's CRC checks, bad images are InputErrors, writing is atomic.
+// The PNG encoder: the file decodes back to the pixels (inflated by hand here, stored and fixed-Huffman
+// blocks), every chunk's CRC checks, runs compress, bad images are InputErrors, writing is atomic.
 #include <crownlink/core/exceptions.h>
 #include <crownlink/core/png.h>
 
@@ -54,22 +54,77 @@ Decoded decode(const std::string& png) {
     }
     at += 12 + len;
   }
-  // zlib header, stored blocks, Adler-32.
+  // zlib header, then deflate (stored or fixed-Huffman blocks, RFC 1951), then Adler-32.
   EXPECT_EQ(static_cast<std::uint8_t>(z[0]), 0x78);
   std::string raw;
-  size_t at = 2;
-  for (;;) {
-    const bool last = z[at] & 1;
-    EXPECT_EQ(z[at] & 6, 0);  // stored
-    const size_t n =
-        static_cast<std::uint8_t>(z[at + 1]) | (static_cast<size_t>(static_cast<std::uint8_t>(z[at + 2])) << 8);
-    const size_t nn =
-        static_cast<std::uint8_t>(z[at + 3]) | (static_cast<size_t>(static_cast<std::uint8_t>(z[at + 4])) << 8);
-    EXPECT_EQ(n ^ 0xFFFFu, nn);
-    raw += z.substr(at + 5, n);
-    at += 5 + n;
-    if (last) break;
+  size_t bitpos = 16;  // after the two header bytes
+  auto bit = [&]() {
+    const int v = (static_cast<std::uint8_t>(z[bitpos / 8]) >> (bitpos % 8)) & 1;
+    ++bitpos;
+    return v;
+  };
+  auto bits = [&](int n) {  // an integer, least significant bit first
+    int v = 0;
+    for (int i = 0; i < n; ++i) v |= bit() << i;
+    return v;
+  };
+  auto code = [&](int n, int start_value) {  // n more Huffman bits, most significant first
+    int v = start_value;
+    for (int i = 0; i < n; ++i) v = (v << 1) | bit();
+    return v;
+  };
+  static const int lbase[29] = {3,  4,  5,  6,  7,  8,  9,  10, 11,  13,  15,  17,  19,  23, 27,
+                                31, 35, 43, 51, 59, 67, 83, 99, 115, 131, 163, 195, 227, 258};
+  static const int lextra[29] = {0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0};
+  static const int dbase[30] = {1,   2,   3,   4,   5,   7,    9,    13,   17,   25,   33,   49,   65,    97,    129,
+                                193, 257, 385, 513, 769, 1025, 1537, 2049, 3073, 4097, 6145, 8193, 12289, 16385, 24577};
+  static const int dextra[30] = {0, 0, 0, 0, 1, 1, 2, 2,  3,  3,  4,  4,  5,  5,  6,
+                                 6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12, 13, 13};
+  for (bool last = false; !last;) {
+    last = bit() == 1;
+    const int type = bits(2);
+    if (type == 0) {
+      bitpos = (bitpos + 7) / 8 * 8;
+      const size_t at = bitpos / 8;
+      const size_t n =
+          static_cast<std::uint8_t>(z[at]) | (static_cast<size_t>(static_cast<std::uint8_t>(z[at + 1])) << 8);
+      const size_t nn =
+          static_cast<std::uint8_t>(z[at + 2]) | (static_cast<size_t>(static_cast<std::uint8_t>(z[at + 3])) << 8);
+      EXPECT_EQ(n ^ 0xFFFFu, nn);
+      raw += z.substr(at + 4, n);
+      bitpos = 8 * (at + 4 + n);
+      continue;
+    }
+    EXPECT_EQ(type, 1) << "only stored and fixed-Huffman blocks are expected";
+    if (type != 1) break;
+    for (;;) {
+      int sym = code(7, 0);  // 7-bit codes: 256-279
+      if (sym <= 23) {
+        sym += 256;
+      } else {
+        sym = code(1, sym);  // 8 bits
+        if (sym >= 0x30 && sym <= 0xBF)
+          sym -= 0x30;
+        else if (sym >= 0xC0 && sym <= 0xC7)
+          sym = sym - 0xC0 + 280;
+        else
+          sym = code(1, sym) - 0x190 + 144;  // 9 bits
+      }
+      if (sym < 256) {
+        raw.push_back(static_cast<char>(sym));
+      } else if (sym == 256) {
+        break;
+      } else {
+        const int l = sym - 257;
+        const int len = lbase[l] + bits(lextra[l]);
+        const int d = code(5, 0);
+        const size_t dist = static_cast<size_t>(dbase[d] + bits(dextra[d]));
+        EXPECT_LE(dist, raw.size());
+        for (int k = 0; k < len; ++k) raw.push_back(raw[raw.size() - dist]);
+      }
+    }
   }
+  size_t at = (bitpos + 7) / 8;
   std::uint32_t a = 1, b = 0;
   for (char c : raw) {
     a = (a + static_cast<std::uint8_t>(c)) % 65521u;
@@ -96,12 +151,19 @@ TEST(Png, DecodesBackToThePixels) {
   EXPECT_EQ(d.pixels, std::string(img.rgb.begin(), img.rgb.end()));
 }
 
-TEST(Png, LargeImagesSpanSeveralStoredBlocks) {
-  RgbImage img(300, 200);  // 180,200 bytes of scanlines: three blocks
+TEST(Png, LargeImagesRoundTripAndRunsCompress) {
+  RgbImage img(300, 200);  // 180,200 bytes of scanlines
   for (int y = 0; y < 200; ++y)
     for (int x = 0; x < 300; ++x) img.set(x, y, static_cast<std::uint8_t>(x), static_cast<std::uint8_t>(y), 7);
   const Decoded d = decode(encode_png(img));
   EXPECT_EQ(d.pixels, std::string(img.rgb.begin(), img.rgb.end()));
+  // A white image with a few lines (what a plot is): the matches of the pixel left and above shrink it.
+  RgbImage plot(300, 200);
+  for (int x = 0; x < 300; ++x) plot.set(x, 100, 30, 120, 180);
+  for (int y = 0; y < 200; ++y) plot.set(150, y, 230, 110, 20);
+  const std::string png = encode_png(plot);
+  EXPECT_LT(png.size(), plot.rgb.size() / 50);
+  EXPECT_EQ(decode(png).pixels, std::string(plot.rgb.begin(), plot.rgb.end()));
 }
 
 TEST(Png, BadImagesAreInputErrorsAndWritesAreAtomic) {

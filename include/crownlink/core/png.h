@@ -1,7 +1,8 @@
 #pragma once
 /// @file png.h
-/// A minimal PNG encoder (8-bit RGB, zlib stored blocks: no compression library needed) for the images
-/// the core makes without a GPU, such as the benchmark's scaling plot.
+/// A minimal PNG encoder (8-bit RGB; deflate with the fixed Huffman codes and a simple LZ77, so no
+/// compression library is needed) for the images the core makes without a GPU, such as the
+/// benchmark's scaling plot.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -20,7 +21,7 @@ struct RgbImage {
   void set(int x, int y, std::uint8_t r, std::uint8_t g, std::uint8_t b);
 };
 
-/// The PNG file of `image` (signature, IHDR, one IDAT of stored deflate blocks, IEND).
+/// The PNG file of `image` (signature, IHDR, one IDAT holding one fixed-Huffman deflate block, IEND).
 /// @throws InputError when the image is empty or its pixel buffer does not match its size.
 [[nodiscard]] std::string encode_png(const RgbImage& image);
 
