@@ -1,5 +1,5 @@
 // crownlink-cli bench [--json] [--quick] [--plot PNG]: measures the rows of the paper's Table 1 on the bundled teeth
-// (and the crowns in CROWNLINK_SHARED_DIR/teeth when present) plus the scaling rows on the subdivided molar, and prints
+// (and the crowns in CROWNLINK_SHARED_DIR/teeth when present) plus the scaling rows on the refined molar, and prints
 // them as a table or as the JSON of DESIGN.md. Progress goes to stderr. See docs/performance.md.
 #include <crownlink/core/exceptions.h>
 #include <crownlink/core/json.h>
@@ -42,9 +42,13 @@ void print_human(const bench::BenchReport& r, std::ostream& out) {
         << " iterations)\n\n";
   }
   if (!r.scaling.empty()) {
-    out << "scaling (subdivided molar): vertices, crown DMFFD ms, exact thickness ms\n";
+    auto value = [](double ms, const char* f) { return ms >= 0 ? fmt(ms, f) : std::string("n/a"); };
+    out << "scaling (refined molar): vertices, crown DMFFD ms, exact thickness ms, abutment generation ms, "
+           "L-FFD update ms (iterations)\n";
     for (const bench::ScalingRow& s : r.scaling)
-      out << "  " << s.vertices << "  " << fmt(s.dmffd_crown_ms) << "  " << (s.thickness_ms >= 0 ? fmt(s.thickness_ms) : std::string("n/a")) << "\n";
+      out << "  " << s.vertices << "  " << fmt(s.dmffd_crown_ms) << "  " << value(s.thickness_ms, "%.3f") << "  "
+          << value(s.generate_ms, "%.0f") << "  " << value(s.lffd_update_ms, "%.1f")
+          << (s.lffd_update_ms >= 0 ? " (" + std::to_string(s.iterations) + ")" : std::string()) << "\n";
   }
   for (const std::string& n : r.notes) out << "note: " << n << "\n";
 }

@@ -1,4 +1,4 @@
-// The benchmark's scaling plot: log-log axes, two series with their linear-growth references, a 5x7
+// The benchmark's scaling plot: log-log axes, three series with their linear-growth references, a 5x7
 // bitmap font for the labels (no font library in the core).
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/bench_plot.h>
@@ -17,7 +17,9 @@ struct Colour {
   std::uint8_t r, g, b;
 };
 constexpr Colour kInk{40, 40, 40}, kGrid{225, 225, 225}, kReference{150, 150, 150};
-constexpr Colour kDmffd{31, 119, 180}, kThickness{230, 110, 20};
+constexpr Colour kDmffd{31, 119, 180}, kThickness{230, 110, 20}, kUpdate{44, 160, 44}, kTarget{214, 39, 40};
+// The performance issue's target for the whole update at 250k vertices.
+constexpr double kUpdateTargetVertices = 250000, kUpdateTargetMs = 300;
 
 /// 5x7 glyphs, one byte per row, bit 4 = leftmost column.
 const std::array<std::uint8_t, 7>* glyph(char c) {
@@ -112,15 +114,18 @@ RgbImage scaling_plot(const BenchReport& report, const ScalingPlotOptions& optio
     Colour colour;
     std::vector<std::pair<double, double>> points;  // (vertices, ms)
   };
-  Series series[2] = {{"crown DMFFD, one vertex dragged", kDmffd, {}},
-                      {"exact thickness, every crown vertex", kThickness, {}}};
+  Series series[3] = {{"crown DMFFD, one vertex dragged", kDmffd, {}},
+                      {"exact thickness, every crown vertex", kThickness, {}},
+                      {"whole L-FFD update after one drag", kUpdate, {}}};
   for (const ScalingRow& r : report.scaling) {
     if (r.vertices <= 0) continue;
     if (r.dmffd_crown_ms > 0) series[0].points.push_back({r.vertices, r.dmffd_crown_ms});
     if (r.thickness_ms > 0) series[1].points.push_back({r.vertices, r.thickness_ms});
+    if (r.lffd_update_ms > 0) series[2].points.push_back({r.vertices, r.lffd_update_ms});
   }
-  if (series[0].points.size() < 2 && series[1].points.size() < 2)
+  if (std::none_of(std::begin(series), std::end(series), [](const Series& s) { return s.points.size() >= 2; }))
     throw InputError("scaling plot: the report has fewer than two measured scaling rows");
+  const bool show_target = !series[2].points.empty();
 
   double vmin = 1e300, vmax = 0, tmin = 1e300, tmax = 0;
   for (const Series& s : series)
@@ -130,6 +135,10 @@ RgbImage scaling_plot(const BenchReport& report, const ScalingPlotOptions& optio
       tmin = std::min(tmin, t);
       tmax = std::max(tmax, t);
     }
+  if (show_target) {
+    vmax = std::max(vmax, kUpdateTargetVertices);
+    tmin = std::min(tmin, kUpdateTargetMs);
+  }
   // Linear references reach (vmax, t0 * vmax / v0): include them in the range.
   for (const Series& s : series)
     if (!s.points.empty()) tmax = std::max(tmax, s.points.front().second * vmax / s.points.front().first);
@@ -162,7 +171,7 @@ RgbImage scaling_plot(const BenchReport& report, const ScalingPlotOptions& optio
   }
   cv.line(left, bottom, right, bottom, kInk, 2);
   cv.line(left, top, left, bottom, kInk, 2);
-  cv.text(left, 20, "scaling: the bundled molar subdivided 1 to 4", kInk);
+  cv.text(left, 20, "scaling: the bundled molar refined by longest-edge bisection", kInk);
   std::string machine = std::to_string(report.nproc) + " cpus, " + report.cpu_model + ", median wall time";
   cv.text(left, 48, machine, kInk);
   cv.text((left + right) / 2 - Canvas::text_width("vertices") / 2, options.height - 38, "vertices", kInk);
@@ -181,14 +190,27 @@ RgbImage scaling_plot(const BenchReport& report, const ScalingPlotOptions& optio
       cv.box(x - 5, y - 5, x + 5, y + 5, s.colour);
     }
   }
+  if (show_target) {  // a hollow square: where the update should be at 250k
+    const int x = static_cast<int>(px(kUpdateTargetVertices)), y = static_cast<int>(py(kUpdateTargetMs));
+    cv.box(x - 8, y - 8, x + 8, y - 5, kTarget);
+    cv.box(x - 8, y + 5, x + 8, y + 8, kTarget);
+    cv.box(x - 8, y - 8, x - 5, y + 8, kTarget);
+    cv.box(x + 5, y - 8, x + 8, y + 8, kTarget);
+  }
   int ly = top + 14;
   for (const Series& s : series) {
+    if (s.points.empty()) continue;
     cv.box(left + 20, ly, left + 40, ly + 12, s.colour);
     cv.text(left + 52, ly - 1, s.name, kInk);
     ly += 26;
   }
   cv.line(left + 20, ly + 6, left + 40, ly + 6, kReference, 2, true);
   cv.text(left + 52, ly - 1, "linear growth from the smallest level", kInk);
+  if (show_target) {
+    ly += 26;
+    cv.box(left + 24, ly + 2, left + 36, ly + 10, kTarget);
+    cv.text(left + 52, ly - 1, "target: the update at 250k vertices in 300 ms", kInk);
+  }
   return img;
 }
 

@@ -1,14 +1,14 @@
 // The Table 1 rows (see bench_rows.h and docs/performance.md).
-#include <crownlink/design/bench_rows.h>
-
 #include <crownlink/deform/bernstein_lattice.h>
 #include <crownlink/deform/dmffd.h>
 #include <crownlink/deform/dmffd_reference.h>
+#include <crownlink/design/bench_rows.h>
 #include <crownlink/design/thickness.h>
 #include <crownlink/geometry/closest_point.h>
 #include <crownlink/geometry/smoothing.h>
 #include <crownlink/geometry/vertex_normals.h>
 #include <crownlink/mesh/mesh_topology.h>
+#include <crownlink/mesh/refinement.h>
 
 #include <algorithm>
 #include <chrono>
@@ -16,7 +16,6 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <map>
 #include <numeric>
 #include <thread>
 #include <utility>
@@ -75,7 +74,9 @@ std::unique_ptr<BenchTooth> prepare_tooth(const std::string& path, const std::st
   t->name = name;
   t->session.load_tooth(path);
   t->session.auto_landmarks();
+  const auto t0 = std::chrono::steady_clock::now();
   t->session.generate_abutment();
+  t->generate_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   t->crown = t->session.crown();
   t->abutment = t->session.abutment();
   Edit e;
@@ -86,28 +87,19 @@ std::unique_ptr<BenchTooth> prepare_tooth(const std::string& path, const std::st
   return t;
 }
 
-TriMesh subdivide_midpoint(const TriMesh& mesh) {
-  TriMesh out;
-  out.vertices = mesh.vertices;
-  out.faces.reserve(mesh.faces.size() * 4);
-  std::map<std::pair<int, int>, int> mid;
-  auto midpoint = [&](int a, int b) {
-    const std::pair<int, int> key{std::min(a, b), std::max(a, b)};
-    auto it = mid.find(key);
-    if (it != mid.end()) return it->second;
-    const int id = static_cast<int>(out.vertices.size());
-    out.vertices.push_back(0.5 * (mesh.vertices[static_cast<size_t>(a)] + mesh.vertices[static_cast<size_t>(b)]));
-    mid.emplace(key, id);
-    return id;
-  };
-  for (const Triangle& f : mesh.faces) {
-    const int ab = midpoint(f[0], f[1]), bc = midpoint(f[1], f[2]), ca = midpoint(f[2], f[0]);
-    out.faces.push_back({f[0], ab, ca});
-    out.faces.push_back({ab, f[1], bc});
-    out.faces.push_back({ca, bc, f[2]});
-    out.faces.push_back({ab, bc, ca});
-  }
-  return out;
+std::unique_ptr<BenchTooth> prepare_refined_tooth(const BenchTooth& base, int target_vertices) {
+  auto t = std::make_unique<BenchTooth>();
+  t->name = base.name + "-" + std::to_string(target_vertices);
+  t->session.set_tooth(refine_longest_edges(base.crown, target_vertices).mesh, t->name);
+  for (const char id : {'A', 'B', 'C', 'D'}) t->session.set_landmark(id, base.session.landmark(id)->seed);
+  const auto t0 = std::chrono::steady_clock::now();
+  t->session.generate_abutment();
+  t->generate_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  t->crown = t->session.crown();
+  t->abutment = t->session.abutment();
+  t->landmark_a = t->session.landmark('A')->vertex;
+  t->normal_a = vertex_normals(t->crown)[static_cast<size_t>(t->landmark_a)];
+  return t;
 }
 
 RowOp op_dmffd_crown(const TriMesh& crown, const LocalFrame& frame, const Vec3& at) {
@@ -187,7 +179,8 @@ RowOp op_dmffd_abutment(const BenchTooth& t, int* handles_out) {
   std::iota(order.begin(), order.end(), 0);
   const size_t k = std::min<size_t>(kAbutmentHandles, order.size());
   std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(k), order.end(), [&](int a, int b) {
-    return (s->points[static_cast<size_t>(a)] - c).squaredNorm() < (s->points[static_cast<size_t>(b)] - c).squaredNorm();
+    return (s->points[static_cast<size_t>(a)] - c).squaredNorm() <
+           (s->points[static_cast<size_t>(b)] - c).squaredNorm();
   });
   const std::vector<Vec3> normals = vertex_normals(t.abutment);
   for (size_t i = 0; i < k; ++i) {
@@ -396,32 +389,71 @@ BenchReport run_bench(const BenchOptions& options) {
   }
 
   const double budget = options.quick ? 1500.0 : 4000.0;
-  auto run_scaling = [&](const BenchTooth& m) {
-    TriMesh crown = m.crown, abutment = m.abutment;
+  auto run_scaling = [&](const BenchTooth& m, const ToothRow& row) {
+    ScalingRow base;  // the molar itself: its tooth row's figures
+    base.vertices = row.vertices;
+    base.triangles = row.triangles;
+    base.dmffd_crown_ms = row.dmffd_crown_ms;
+    base.thickness_ms = row.thickness_ms;
+    base.generate_ms = m.generate_ms;
+    base.lffd_update_ms = row.lffd_update_ms;
+    base.iterations = row.iterations;
+    report.scaling.push_back(base);
     const Vec3 at = m.crown.vertices[static_cast<size_t>(m.landmark_a)];
-    double previous_thickness = 0;
-    const int levels = options.quick ? 1 : 2;
-    for (int level = 0; level <= levels; ++level) {
-      if (level > 0) {
-        crown = subdivide_midpoint(crown);
-        abutment = subdivide_midpoint(abutment);
-      }
+    const ScalingRow* previous = &report.scaling.back();
+    double previous_design_ms = m.generate_ms + row.lffd_update_ms;
+    int previous_design_vertices = row.vertices;
+    const std::vector<int>& sizes = options.scaling_vertices;
+    const size_t levels = options.quick ? std::min<size_t>(1, sizes.size()) : sizes.size();
+    for (size_t level = 0; level < levels; ++level) {
+      const int target = sizes[level];
+      // The crown refined, the molar's abutment refined alike (vertex i stays under vertex i).
+      const Refinement refined = refine_longest_edges(m.crown, target);
+      const TriMesh& crown = refined.mesh;
+      const TriMesh abutment = apply_refinement(m.abutment, refined);
       say("scaling: " + std::to_string(crown.num_vertices()) + " vertices");
       ScalingRow s;
       s.vertices = crown.num_vertices();
-      const int r = level == 0 ? repeats : std::max(3, repeats / (2 * level));
+      s.triangles = crown.num_faces();
+      const int r = std::max(3, repeats / (2 * static_cast<int>(level + 1)));
       s.dmffd_crown_ms = median_ms(op_dmffd_crown(crown, m.session.frame(), at), r, budget);
-      const double predicted = previous_thickness * 8.0;  // 4x the queries, a deeper tree; generous
-      if (level > 0 && predicted > options.max_scaling_thickness_ms) {
+      const double growth = static_cast<double>(s.vertices) / previous->vertices;
+      const double predicted = previous->thickness_ms * 2.0 * growth;  // a deeper tree, cache misses: generous
+      if (previous->thickness_ms < 0 || predicted > options.max_scaling_thickness_ms) {
         s.thickness_ms = -1;
-        report.notes.push_back("scaling: exact thickness at " + std::to_string(s.vertices) +
-                               " vertices not measured (predicted " + std::to_string(static_cast<int>(predicted / 1000)) +
-                               " s per run from the previous level)");
+        report.notes.push_back(
+            "scaling: exact thickness at " + std::to_string(s.vertices) + " vertices not measured (predicted " +
+            std::to_string(static_cast<int>(predicted / 1000)) + " s per run from the previous level)");
       } else {
         s.thickness_ms = median_ms(op_thickness(crown, abutment, ThicknessMethod::PointToSurface), r, budget);
-        previous_thickness = s.thickness_ms;
+      }
+      if (options.scaling_update && !options.quick) {
+        const double predicted_design_ms =
+            previous_design_ms * std::pow(static_cast<double>(s.vertices) / previous_design_vertices, 1.5);
+        if (previous_design_ms < 0 || predicted_design_ms > 1000.0 * options.max_scaling_design_s) {
+          report.notes.push_back("scaling: the design at " + std::to_string(s.vertices) +
+                                 " vertices not measured (predicted " +
+                                 std::to_string(static_cast<int>(predicted_design_ms / 1000)) + " s, limit " +
+                                 std::to_string(static_cast<int>(options.max_scaling_design_s)) + " s)");
+          previous_design_ms = -1;
+        } else {
+          say("scaling: designing the molar at " + std::to_string(s.vertices) + " vertices");
+          try {
+            auto t = prepare_refined_tooth(m, target);
+            s.generate_ms = t->generate_ms;
+            say("scaling: L-FFD update at " + std::to_string(s.vertices) + " vertices");
+            s.lffd_update_ms = median_ms(op_lffd_update(*t, &s.iterations), 3, budget);
+            previous_design_ms = s.generate_ms + s.lffd_update_ms;
+            previous_design_vertices = s.vertices;
+          } catch (const std::exception& e) {
+            report.notes.push_back("scaling: the design at " + std::to_string(s.vertices) +
+                                   " vertices failed: " + e.what());
+            previous_design_ms = -1;
+          }
+        }
       }
       report.scaling.push_back(s);
+      previous = &report.scaling.back();
     }
   };
   const auto start = std::chrono::steady_clock::now();
@@ -454,7 +486,8 @@ BenchReport run_bench(const BenchOptions& options) {
     row.speedup = row.dmffd_crown_ms > 0 ? row.baseline_dmffd_crown_ms / row.dmffd_crown_ms : 0.0;
     say("  " + name + ": thickness and smoothing");
     row.thickness_ms = median_ms(op_thickness(t->crown, t->abutment, ThicknessMethod::PointToSurface), repeats, budget);
-    row.thickness_nearest_ms = median_ms(op_thickness(t->crown, t->abutment, ThicknessMethod::NearestVertex), repeats, budget);
+    row.thickness_nearest_ms =
+        median_ms(op_thickness(t->crown, t->abutment, ThicknessMethod::NearestVertex), repeats, budget);
     row.thickness_queries_ms = median_ms(op_thickness_queries(t->crown, t->abutment), repeats, budget);
     row.thickness_refit_ms = median_ms(op_thickness_refit(t->abutment), repeats * 3, budget);
     row.thickness_index_ms = median_ms(op_thickness_index(t->abutment), repeats);
@@ -462,7 +495,7 @@ BenchReport run_bench(const BenchOptions& options) {
     say("  " + name + ": L-FFD update");
     row.lffd_update_ms = median_ms(op_lffd_update(*t, &row.iterations), std::max(3, repeats / 2), budget);
     report.teeth.push_back(row);
-    if (name == "molar-16") run_scaling(*t);
+    if (name == "molar-16") run_scaling(*t, row);
   }
 
   return report;
@@ -502,13 +535,14 @@ json::Value to_json(const BenchReport& report) {
   json::Value scaling = json::Value::array();
   for (const ScalingRow& s : report.scaling) {
     json::Value o = json::Value::object();
+    auto measured = [](double ms) { return ms >= 0 ? json::Value(ms) : json::Value(nullptr); };  // null: see notes
     o["vertices"] = s.vertices;
+    o["triangles"] = s.triangles;
     o["dmffd_crown_ms"] = s.dmffd_crown_ms;
-    if (s.thickness_ms >= 0) {
-      o["thickness_ms"] = s.thickness_ms;
-    } else {
-      o["thickness_ms"] = nullptr;  // not measured (see notes)
-    }
+    o["thickness_ms"] = measured(s.thickness_ms);
+    o["generate_ms"] = measured(s.generate_ms);
+    o["lffd_update_ms"] = measured(s.lffd_update_ms);
+    if (s.lffd_update_ms >= 0) o["iterations"] = s.iterations;
     scaling.push_back(std::move(o));
   }
   j["scaling"] = std::move(scaling);

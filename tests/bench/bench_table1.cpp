@@ -3,6 +3,7 @@
 //   build/tests/crownlink-bench --benchmark_min_time=0.2
 // RowOp::setup is untimed (PauseTiming/ResumeTiming).
 #include <crownlink/design/bench_rows.h>
+#include <crownlink/mesh/refinement.h>
 
 #include <benchmark/benchmark.h>
 
@@ -21,8 +22,9 @@ BenchTooth& tooth(const std::string& name) {
   static std::map<std::string, std::unique_ptr<BenchTooth>> cache;
   auto it = cache.find(name);
   if (it == cache.end())
-    it = cache.emplace(name, crownlink::bench::prepare_tooth(std::string(CROWNLINK_ASSET_DIR) + "/teeth/" + name + ".stl",
-                                                             name))
+    it = cache
+             .emplace(name, crownlink::bench::prepare_tooth(
+                                std::string(CROWNLINK_ASSET_DIR) + "/teeth/" + name + ".stl", name))
              .first;
   return *it->second;
 }
@@ -38,7 +40,9 @@ void run(benchmark::State& state, const RowOp& op) {
   }
 }
 
-void BM_DmffdCrown(benchmark::State& s, const std::string& name) { run(s, crownlink::bench::op_dmffd_crown(tooth(name))); }
+void BM_DmffdCrown(benchmark::State& s, const std::string& name) {
+  run(s, crownlink::bench::op_dmffd_crown(tooth(name)));
+}
 void BM_DmffdCrownBaseline(benchmark::State& s, const std::string& name) {
   run(s, crownlink::bench::op_dmffd_crown_baseline(tooth(name)));
 }
@@ -62,18 +66,15 @@ void BM_ThicknessRefit(benchmark::State& s, const std::string& name) {
 void BM_ThicknessIndexBuild(benchmark::State& s, const std::string& name) {
   run(s, crownlink::bench::op_thickness_index(tooth(name).abutment));
 }
-/// Exact thickness (abutment moved + all crown queries) on the molar subdivided `levels` times (1-to-4).
-void BM_ThicknessExactSubdivided(benchmark::State& s, int levels) {
+/// Exact thickness (abutment moved + all crown queries) on the molar refined to `vertices` by longest-edge
+/// bisection, its abutment refined alike (the scaling rows of crownlink-cli bench).
+void BM_ThicknessExactRefined(benchmark::State& s, int vertices) {
   static std::map<int, std::pair<crownlink::TriMesh, crownlink::TriMesh>> cache;
-  auto it = cache.find(levels);
+  auto it = cache.find(vertices);
   if (it == cache.end()) {
     BenchTooth& t = tooth("molar-16");
-    crownlink::TriMesh crown = t.crown, abutment = t.abutment;
-    for (int l = 0; l < levels; ++l) {
-      crown = crownlink::bench::subdivide_midpoint(crown);
-      abutment = crownlink::bench::subdivide_midpoint(abutment);
-    }
-    it = cache.emplace(levels, std::make_pair(std::move(crown), std::move(abutment))).first;
+    const crownlink::Refinement r = crownlink::refine_longest_edges(t.crown, vertices);
+    it = cache.emplace(vertices, std::make_pair(r.mesh, crownlink::apply_refinement(t.abutment, r))).first;
   }
   s.counters["vertices"] = it->second.first.num_vertices();
   run(s, crownlink::bench::op_thickness(it->second.first, it->second.second, ThicknessMethod::PointToSurface));
@@ -103,8 +104,9 @@ CROWNLINK_TOOTH_BENCH(BM_ThicknessExact);
 CROWNLINK_TOOTH_BENCH(BM_ThicknessQueries);
 CROWNLINK_TOOTH_BENCH(BM_ThicknessRefit);
 CROWNLINK_TOOTH_BENCH(BM_ThicknessIndexBuild);
-BENCHMARK_CAPTURE(BM_ThicknessExactSubdivided, molar_16_x4, 1)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_ThicknessExactSubdivided, molar_16_x16, 2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_ThicknessExactRefined, molar_16_50k, 50000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_ThicknessExactRefined, molar_16_100k, 100000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_ThicknessExactRefined, molar_16_250k, 250000)->Unit(benchmark::kMillisecond)->UseRealTime();
 CROWNLINK_TOOTH_BENCH(BM_ThicknessNearest);
 CROWNLINK_TOOTH_BENCH(BM_Smoothing);
 CROWNLINK_TOOTH_BENCH(BM_LffdUpdate);

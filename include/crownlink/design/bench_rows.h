@@ -18,16 +18,19 @@ namespace crownlink::bench {
 struct BenchTooth {
   std::string name;
   DesignSession session;
-  TriMesh crown, abutment;    ///< copies of session.crown() / abutment() after generation
-  int landmark_a = -1;        ///< crown vertex of landmark A
+  TriMesh crown, abutment;        ///< copies of session.crown() / abutment() after generation
+  int landmark_a = -1;            ///< crown vertex of landmark A
   Vec3 normal_a = Vec3::UnitZ();  ///< outward unit normal of the crown at landmark A
+  double generate_ms = 0;         ///< wall time of generate_abutment (once, not a median)
 };
 
 /// Loads and designs a tooth. @throws whatever the session throws.
 std::unique_ptr<BenchTooth> prepare_tooth(const std::string& path, const std::string& name);
 
-/// Midpoint 1-to-4 subdivision (shared edge midpoints, so a closed or open manifold stays one).
-TriMesh subdivide_midpoint(const TriMesh& mesh);
+/// The crown of `base` refined by longest-edge bisection (mesh/refinement.h) to `target_vertices`, its
+/// landmarks picked from base's seeds (SEF on the refined crown), the abutment generated on it: the
+/// scaling rows' design at that size. @throws whatever the session throws.
+std::unique_ptr<BenchTooth> prepare_refined_tooth(const BenchTooth& base, int target_vertices);
 
 /// One repeatable operation of a row: run() does the measured work once; setup() (untimed) restores
 /// its inputs before each run.
@@ -81,9 +84,16 @@ struct ToothRow {
   int brush_handles = 0, abutment_handles = 0;
 };
 
+/// One size of the scaling rows: the molar refined to about 50k, 100k, 250k vertices. A value < 0 is not
+/// measured (see the notes).
 struct ScalingRow {
-  int vertices = 0;
+  int vertices = 0, triangles = 0;
+  /// crown DMFFD and exact thickness on the refined crown and the molar's abutment refined alike
   double dmffd_crown_ms = 0, thickness_ms = 0;
+  /// the design at this size (prepare_refined_tooth): generating its abutment (once) and the whole
+  /// L-FFD update after one drag (op_lffd_update)
+  double generate_ms = -1, lffd_update_ms = -1;
+  int iterations = 0;
 };
 
 struct BenchReport {
@@ -100,8 +110,15 @@ struct BenchOptions {
   bool shared_teeth = true;  ///< also the crowns in CROWNLINK_SHARED_DIR/teeth when present
   /// a shared tooth is skipped (with a note) once the run has taken longer than this (s)
   double shared_budget_s = 130.0;
-  /// the exact thickness of a scaling level is skipped when predicted (16x the previous level) above this
+  /// scaling sizes (vertices) beyond the molar's own; quick: the first only
+  std::vector<int> scaling_vertices{50000, 100000, 250000};
+  /// the exact thickness of a scaling level is skipped when predicted (8x per 4x vertices) above this
   double max_scaling_thickness_ms = 20000.0;
+  /// design the refined molars and measure their L-FFD update (minutes at 250k; off in quick runs)
+  bool scaling_update = true;
+  /// a level's design (generation + one update) is skipped when predicted above this, from the previous
+  /// level growing as vertices^1.5 (what 13k -> 50k measured)
+  double max_scaling_design_s = 900.0;
   /// progress lines (to stderr in the CLI); may be empty
   std::function<void(const std::string&)> progress;
 };
