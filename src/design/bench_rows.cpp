@@ -457,6 +457,7 @@ BenchReport run_bench(const BenchOptions& options) {
     }
   };
   const auto start = std::chrono::steady_clock::now();
+  std::unique_ptr<BenchTooth> molar;
   for (size_t ti = 0; ti < teeth.size(); ++ti) {
     const auto& [name, path] = teeth[ti];
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -495,9 +496,14 @@ BenchReport run_bench(const BenchOptions& options) {
     say("  " + name + ": L-FFD update");
     row.lffd_update_ms = median_ms(op_lffd_update(*t, &row.iterations), std::max(3, repeats / 2), budget);
     report.teeth.push_back(row);
-    if (name == "molar-16") run_scaling(*t, row);
+    if (name == "molar-16") molar = std::move(t);  // its scaling rows come last: the shared teeth's time budget
   }
 
+  if (molar) {
+    const auto it = std::find_if(report.teeth.begin(), report.teeth.end(),
+                                 [](const ToothRow& r) { return r.name == "molar-16"; });
+    run_scaling(*molar, *it);
+  }
   return report;
 }
 
