@@ -78,6 +78,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/generate_teeth/generate_teeth.cpp)
   target_link_libraries(crownlink-generate-teeth PRIVATE crownlink_core)
   target_compile_options(crownlink-generate-teeth PRIVATE ${CROWNLINK_WARNINGS})
 endif()
+# Can the thickness requirement be met at all on a crown, per classification rule (docs/algorithms/lffd.md)
+add_executable(crownlink-requirement-feasibility tools/requirement_feasibility/requirement_feasibility.cpp)
+target_link_libraries(crownlink-requirement-feasibility PRIVATE crownlink_core)
+target_compile_options(crownlink-requirement-feasibility PRIVATE ${CROWNLINK_WARNINGS})
 
 # ---- tests, benchmarks, fuzzers ------------------------------------------------------------------------
 if(CROWNLINK_BUILD_TESTS)

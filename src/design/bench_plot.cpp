@@ -114,9 +114,9 @@ RgbImage scaling_plot(const BenchReport& report, const ScalingPlotOptions& optio
     Colour colour;
     std::vector<std::pair<double, double>> points;  // (vertices, ms)
   };
-  Series series[3] = {{"crown DMFFD, one vertex dragged", kDmffd, {}},
-                      {"exact thickness, every crown vertex", kThickness, {}},
-                      {"whole L-FFD update after one drag", kUpdate, {}}};
+  Series series[3] = {{"crown DMFFD, one vertex", kDmffd, {}},
+                      {"exact thickness, all vertices", kThickness, {}},
+                      {"L-FFD update after one drag", kUpdate, {}}};
   for (const ScalingRow& r : report.scaling) {
     if (r.vertices <= 0) continue;
     if (r.dmffd_crown_ms > 0) series[0].points.push_back({r.vertices, r.dmffd_crown_ms});
@@ -147,7 +147,13 @@ RgbImage scaling_plot(const BenchReport& report, const ScalingPlotOptions& optio
 
   RgbImage img(options.width, options.height);
   Canvas cv{img};
-  const int left = 110, right = options.width - 30, top = 90, bottom = options.height - 80;
+  // The legend: two columns between the title and the plot, so that it never covers a series.
+  const int legend_top = 78, legend_row = 24;
+  const int legend_items = static_cast<int>(std::count_if(std::begin(series), std::end(series),
+                                                          [](const Series& s) { return !s.points.empty(); })) +
+                           1 + (show_target ? 1 : 0);
+  const int left = 110, right = options.width - 30, bottom = options.height - 80;
+  const int top = legend_top + (legend_items + 1) / 2 * legend_row + 16;
   auto px = [&](double v) { return left + (std::log10(v) - lx0) / (lx1 - lx0) * (right - left); };
   auto py = [&](double t) { return bottom - (std::log10(t) - ly0) / std::max(ly1 - ly0, 1.0) * (bottom - top); };
 
@@ -166,7 +172,7 @@ RgbImage scaling_plot(const BenchReport& report, const ScalingPlotOptions& optio
     const double y = py(t);
     cv.line(left, y, right, y, kGrid);
     char buf[32];
-    std::snprintf(buf, sizeof buf, "%g", t);
+    std::snprintf(buf, sizeof buf, t >= 1.0 ? "%.0f" : "%g", t);  // 1000000, not 1e+06
     cv.text(left - 10 - Canvas::text_width(buf), static_cast<int>(y) - 7, buf, kInk);
   }
   cv.line(left, bottom, right, bottom, kInk, 2);
@@ -197,19 +203,26 @@ RgbImage scaling_plot(const BenchReport& report, const ScalingPlotOptions& optio
     cv.box(x - 8, y - 8, x - 5, y + 8, kTarget);
     cv.box(x + 5, y - 8, x + 8, y + 8, kTarget);
   }
-  int ly = top + 14;
+  int item = 0;
+  auto legend_at = [&](int& x, int& y) {
+    x = left + 20 + (item % 2) * ((right - left) / 2);
+    y = legend_top + (item / 2) * legend_row;
+    ++item;
+  };
+  int x = 0, y = 0;
   for (const Series& s : series) {
     if (s.points.empty()) continue;
-    cv.box(left + 20, ly, left + 40, ly + 12, s.colour);
-    cv.text(left + 52, ly - 1, s.name, kInk);
-    ly += 26;
+    legend_at(x, y);
+    cv.box(x, y, x + 20, y + 12, s.colour);
+    cv.text(x + 32, y - 1, s.name, kInk);
   }
-  cv.line(left + 20, ly + 6, left + 40, ly + 6, kReference, 2, true);
-  cv.text(left + 52, ly - 1, "linear growth from the smallest level", kInk);
+  legend_at(x, y);
+  cv.line(x, y + 6, x + 20, y + 6, kReference, 2, true);
+  cv.text(x + 32, y - 1, "linear growth", kInk);
   if (show_target) {
-    ly += 26;
-    cv.box(left + 24, ly + 2, left + 36, ly + 10, kTarget);
-    cv.text(left + 52, ly - 1, "target: the update at 250k vertices in 300 ms", kInk);
+    legend_at(x, y);
+    cv.box(x + 4, y + 2, x + 16, y + 10, kTarget);
+    cv.text(x + 32, y - 1, "target: 300 ms at 250k", kInk);
   }
   return img;
 }

@@ -1,0 +1,113 @@
+// crownlink-requirement-feasibility FILE...: can the design engine's thickness requirement be met at all
+// on these crowns, under the paper's occlusal/axial classification and under alternatives?
+//
+// For every judged crown vertex (outside the margin band) it computes the least thickness any abutment
+// keeping every region minimum could give it (thickness_bound.h: the nearest point inside the crown
+// outside every ball B(c_k, lo_k)), and counts the vertices whose least thickness is above their region's
+// maximum: too thick whatever the solver does ("forced"). When a region has more than 1 % forced, the
+// requirement (at least 99 % in range) cannot be met there. Rules compared (docs/algorithms/lffd.md,
+// "Can the requirement be met"):
+//   box       the paper's classification (DESIGN.md step 4), what the product uses;
+//   box+n60   box-occlusal vertices whose outward normal is more than 60 degrees from Z become axial
+//             (the labial and lingual faces of an incisor's incisal third);
+//   box+n45   the same at 45 degrees;
+// each also with the vertices within 0.5 or 1.0 mm (Euclidean) of a vertex of the other region judged
+// apart, as the margin band is (their lower bounds still count). Landmarks automatic, as `design --auto`.
+#include <crownlink/design/design_session.h>
+#include <crownlink/design/thickness_bound.h>
+#include <crownlink/geometry/direction_field.h>
+#include <crownlink/geometry/spatial_index.h>
+#include <crownlink/geometry/vertex_normals.h>
+#include <crownlink/mesh/mesh_topology.h>
+
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <limits>
+#include <string>
+#include <vector>
+
+using namespace crownlink;
+
+namespace {
+
+struct Rule {
+  const char* name;
+  double max_angle_deg;  // box-occlusal vertices whose normal is farther from Z than this become axial
+};
+
+void report(const std::string& path) {
+  DesignSession session;
+  session.load_tooth(path);
+  session.auto_landmarks();
+  const TriMesh& crown = session.crown();
+  const MeshTopology topology(crown);
+  const ThicknessRanges ranges = session.params().ranges;
+  const std::vector<Vec3> normals = vertex_normals(crown);
+  const std::vector<Vec3> field = smoothed_normal_field(crown, topology);  // the rays' directions, as the loop
+  std::vector<Vec3> inward(field.size());
+  for (size_t i = 0; i < field.size(); ++i) inward[i] = -field[i];
+  const Vec3 z = session.frame().dir_to_world(Vec3::UnitZ());
+
+  std::printf("%s (%d vertices)\n", path.c_str(), crown.num_vertices());
+  std::printf("  %-8s %-13s %16s %16s\n", "rule", "judged", "axial forced", "occlusal forced");
+  for (const Rule rule : {Rule{"box", 180.0}, Rule{"box+n60", 60.0}, Rule{"box+n45", 45.0}}) {
+    RegionLabels labels = session.labels();
+    const double cos_max = std::cos(rule.max_angle_deg * M_PI / 180.0);
+    for (size_t i = 0; i < labels.region.size(); ++i)
+      if (labels.region[i] == Region::Occlusal && normals[i].dot(z) < cos_max) labels.region[i] = Region::Axial;
+    std::vector<double> lower(crown.vertices.size(), std::numeric_limits<double>::infinity());
+    std::vector<int> judged;
+    for (size_t i = 0; i < lower.size(); ++i) {
+      if (labels.in_margin_band[i]) continue;
+      lower[i] = ranges.of(labels.region[i]).lo;
+      judged.push_back(static_cast<int>(i));
+    }
+    const std::vector<double> least = least_possible_thickness(crown, topology, lower, inward, judged);
+    // Distance of each judged vertex to the nearest judged vertex of the other region.
+    std::vector<Vec3> points[2];
+    for (const int i : judged)
+      points[labels.region[static_cast<size_t>(i)] == Region::Occlusal].push_back(
+          crown.vertices[static_cast<size_t>(i)]);
+    const PointIndex index[2] = {PointIndex(points[0]), PointIndex(points[1])};
+    for (const double band : {0.0, 0.5, 1.0}) {
+      int count[2] = {0, 0}, forced[2] = {0, 0};
+      for (size_t k = 0; k < judged.size(); ++k) {
+        const size_t i = static_cast<size_t>(judged[k]);
+        const int r = labels.region[i] == Region::Occlusal;
+        if (band > 0 && index[1 - r].nearest(crown.vertices[i]).distance <= band) continue;
+        ++count[r];
+        if (std::isfinite(least[k]) && least[k] > ranges.of(labels.region[i]).hi + 0.005) ++forced[r];
+      }
+      char judged_label[32];
+      std::snprintf(judged_label, sizeof judged_label, band > 0 ? "band %.1f apart" : "all", band);
+      auto cell = [](int f, int n) {
+        char buf[40];
+        std::snprintf(buf, sizeof buf, "%5.1f %% of %5d", n > 0 ? 100.0 * f / n : 0.0, n);
+        return std::string(buf);
+      };
+      std::printf("  %-8s %-13s %16s %16s\n", rule.name, judged_label, cell(forced[0], count[0]).c_str(),
+                  cell(forced[1], count[1]).c_str());
+    }
+  }
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: crownlink-requirement-feasibility FILE... (STL/PLY/OBJ crowns, mm)\n");
+    return 2;
+  }
+  int status = 0;
+  for (int a = 1; a < argc; ++a) {
+    try {
+      report(argv[a]);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: %s\n", argv[a], e.what());
+      status = 2;
+    }
+  }
+  return status;
+}
