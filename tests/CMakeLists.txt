@@ -59,6 +59,11 @@ if(CROWNLINK_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench)
     add_executable(crownlink-bench ${CROWNLINK_BENCH_SOURCES})
     target_link_libraries(crownlink-bench PRIVATE crownlink_core benchmark::benchmark)
     target_compile_options(crownlink-bench PRIVATE ${CROWNLINK_WARNINGS})
+    # The suite runs (rows register, the molar designs): two rows, briefly. Timings are not checked.
+    add_test(NAME bench.google_smoke
+             COMMAND crownlink-bench "--benchmark_filter=^(DmffdCrown|ThicknessExact)/molar_16/"
+                     --benchmark_min_time=0.01)
+    set_tests_properties(bench.google_smoke PROPERTIES TIMEOUT 600)
   endif()
 endif()
 

@@ -1,16 +1,24 @@
-// Google Benchmark suite of the paper's Table 1 rows (DESIGN.md "Performance"), on the bundled teeth; the
-// same operations as `crownlink-cli bench` (crownlink/design/bench_rows.h). Run:
+// Google Benchmark suite of the paper's Table 1 rows (DESIGN.md "Performance"): every row on the bundled
+// incisor and molar and on the crowns in CROWNLINK_SHARED_DIR/teeth when present, plus the scaling rows on
+// the refined molar; the same operations as `crownlink-cli bench` (crownlink/design/bench_rows.h). Run:
 //   build/tests/crownlink-bench --benchmark_min_time=0.2
-// RowOp::setup is untimed (PauseTiming/ResumeTiming).
+//   build/tests/crownlink-bench --benchmark_filter='molar_16$'      # one tooth
+// Benchmark names are <row>/<tooth> (tooth names with '-' as '_'). RowOp::setup is untimed
+// (PauseTiming/ResumeTiming). A tooth is designed the first time one of its rows runs.
 #include <crownlink/design/bench_rows.h>
 #include <crownlink/mesh/refinement.h>
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace {
 
@@ -18,14 +26,16 @@ using crownlink::ThicknessMethod;
 using crownlink::bench::BenchTooth;
 using crownlink::bench::RowOp;
 
+/// Tooth name -> file, filled in main() before the benchmarks run.
+std::map<std::string, std::string>& tooth_files() {
+  static std::map<std::string, std::string> files;
+  return files;
+}
+
 BenchTooth& tooth(const std::string& name) {
   static std::map<std::string, std::unique_ptr<BenchTooth>> cache;
   auto it = cache.find(name);
-  if (it == cache.end())
-    it = cache
-             .emplace(name, crownlink::bench::prepare_tooth(
-                                std::string(CROWNLINK_ASSET_DIR) + "/teeth/" + name + ".stl", name))
-             .first;
+  if (it == cache.end()) it = cache.emplace(name, crownlink::bench::prepare_tooth(tooth_files().at(name), name)).first;
   return *it->second;
 }
 
@@ -40,35 +50,8 @@ void run(benchmark::State& state, const RowOp& op) {
   }
 }
 
-void BM_DmffdCrown(benchmark::State& s, const std::string& name) {
-  run(s, crownlink::bench::op_dmffd_crown(tooth(name)));
-}
-void BM_DmffdCrownBaseline(benchmark::State& s, const std::string& name) {
-  run(s, crownlink::bench::op_dmffd_crown_baseline(tooth(name)));
-}
-void BM_DmffdCrownBrush(benchmark::State& s, const std::string& name) {
-  run(s, crownlink::bench::op_dmffd_crown_brush(tooth(name)));
-}
-void BM_DmffdAbutment(benchmark::State& s, const std::string& name) {
-  run(s, crownlink::bench::op_dmffd_abutment(tooth(name)));
-}
-void BM_ThicknessExact(benchmark::State& s, const std::string& name) {
-  BenchTooth& t = tooth(name);
-  run(s, crownlink::bench::op_thickness(t.crown, t.abutment, ThicknessMethod::PointToSurface));
-}
-void BM_ThicknessQueries(benchmark::State& s, const std::string& name) {
-  BenchTooth& t = tooth(name);
-  run(s, crownlink::bench::op_thickness_queries(t.crown, t.abutment));
-}
-void BM_ThicknessRefit(benchmark::State& s, const std::string& name) {
-  run(s, crownlink::bench::op_thickness_refit(tooth(name).abutment));
-}
-void BM_ThicknessIndexBuild(benchmark::State& s, const std::string& name) {
-  run(s, crownlink::bench::op_thickness_index(tooth(name).abutment));
-}
-/// Exact thickness (abutment moved + all crown queries) on the molar refined to `vertices` by longest-edge
-/// bisection, its abutment refined alike (the scaling rows of crownlink-cli bench).
-void BM_ThicknessExactRefined(benchmark::State& s, int vertices) {
+/// The molar refined to `vertices` (longest-edge bisection) and its abutment refined alike, cached.
+const std::pair<crownlink::TriMesh, crownlink::TriMesh>& refined_molar(int vertices) {
   static std::map<int, std::pair<crownlink::TriMesh, crownlink::TriMesh>> cache;
   auto it = cache.find(vertices);
   if (it == cache.end()) {
@@ -76,41 +59,121 @@ void BM_ThicknessExactRefined(benchmark::State& s, int vertices) {
     const crownlink::Refinement r = crownlink::refine_longest_edges(t.crown, vertices);
     it = cache.emplace(vertices, std::make_pair(r.mesh, crownlink::apply_refinement(t.abutment, r))).first;
   }
-  s.counters["vertices"] = it->second.first.num_vertices();
-  run(s, crownlink::bench::op_thickness(it->second.first, it->second.second, ThicknessMethod::PointToSurface));
-}
-void BM_ThicknessNearest(benchmark::State& s, const std::string& name) {
-  BenchTooth& t = tooth(name);
-  run(s, crownlink::bench::op_thickness(t.crown, t.abutment, ThicknessMethod::NearestVertex));
-}
-void BM_Smoothing(benchmark::State& s, const std::string& name) {
-  run(s, crownlink::bench::op_smoothing(tooth(name).abutment));
-}
-void BM_LffdUpdate(benchmark::State& s, const std::string& name) {
-  int iterations = 0;
-  run(s, crownlink::bench::op_lffd_update(tooth(name), &iterations));
-  s.counters["iterations"] = iterations;
+  return it->second;
 }
 
-#define CROWNLINK_TOOTH_BENCH(fn)                                                              \
-  BENCHMARK_CAPTURE(fn, incisor_11, std::string("incisor-11"))->Unit(benchmark::kMillisecond); \
-  BENCHMARK_CAPTURE(fn, molar_16, std::string("molar-16"))->Unit(benchmark::kMillisecond)
+/// The rows measured on every tooth (the Table 1 rows and the baseline).
+const std::vector<std::pair<std::string, std::function<void(benchmark::State&, BenchTooth&)>>>& tooth_rows() {
+  namespace b = crownlink::bench;
+  static const std::vector<std::pair<std::string, std::function<void(benchmark::State&, BenchTooth&)>>> rows{
+      {"DmffdCrown", [](benchmark::State& s, BenchTooth& t) { run(s, b::op_dmffd_crown(t)); }},
+      {"DmffdCrownBaseline", [](benchmark::State& s, BenchTooth& t) { run(s, b::op_dmffd_crown_baseline(t)); }},
+      {"DmffdCrownBrush",
+       [](benchmark::State& s, BenchTooth& t) {
+         int handles = 0;
+         run(s, b::op_dmffd_crown_brush(t, &handles));
+         s.counters["handles"] = handles;
+       }},
+      {"DmffdAbutment",
+       [](benchmark::State& s, BenchTooth& t) {
+         int handles = 0;
+         run(s, b::op_dmffd_abutment(t, &handles));
+         s.counters["handles"] = handles;
+       }},
+      {"ThicknessExact",
+       [](benchmark::State& s, BenchTooth& t) {
+         run(s, b::op_thickness(t.crown, t.abutment, ThicknessMethod::PointToSurface));
+       }},
+      {"ThicknessQueries",
+       [](benchmark::State& s, BenchTooth& t) { run(s, b::op_thickness_queries(t.crown, t.abutment)); }},
+      {"ThicknessRefit", [](benchmark::State& s, BenchTooth& t) { run(s, b::op_thickness_refit(t.abutment)); }},
+      {"ThicknessIndexBuild", [](benchmark::State& s, BenchTooth& t) { run(s, b::op_thickness_index(t.abutment)); }},
+      {"ThicknessNearest",
+       [](benchmark::State& s, BenchTooth& t) {
+         run(s, b::op_thickness(t.crown, t.abutment, ThicknessMethod::NearestVertex));
+       }},
+      {"Smoothing", [](benchmark::State& s, BenchTooth& t) { run(s, b::op_smoothing(t.abutment)); }},
+      {"LffdUpdate",
+       [](benchmark::State& s, BenchTooth& t) {
+         int iterations = 0;
+         run(s, b::op_lffd_update(t, &iterations));
+         s.counters["iterations"] = iterations;
+       }},
+  };
+  return rows;
+}
 
-CROWNLINK_TOOTH_BENCH(BM_DmffdCrown);
-CROWNLINK_TOOTH_BENCH(BM_DmffdCrownBaseline);
-CROWNLINK_TOOTH_BENCH(BM_DmffdCrownBrush);
-CROWNLINK_TOOTH_BENCH(BM_DmffdAbutment);
-CROWNLINK_TOOTH_BENCH(BM_ThicknessExact);
-CROWNLINK_TOOTH_BENCH(BM_ThicknessQueries);
-CROWNLINK_TOOTH_BENCH(BM_ThicknessRefit);
-CROWNLINK_TOOTH_BENCH(BM_ThicknessIndexBuild);
-BENCHMARK_CAPTURE(BM_ThicknessExactRefined, molar_16_50k, 50000)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_ThicknessExactRefined, molar_16_100k, 100000)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_ThicknessExactRefined, molar_16_250k, 250000)->Unit(benchmark::kMillisecond)->UseRealTime();
-CROWNLINK_TOOTH_BENCH(BM_ThicknessNearest);
-CROWNLINK_TOOTH_BENCH(BM_Smoothing);
-CROWNLINK_TOOTH_BENCH(BM_LffdUpdate);
+std::string benchmark_name(std::string tooth_name) {
+  std::replace(tooth_name.begin(), tooth_name.end(), '-', '_');
+  return tooth_name;
+}
+
+void register_benchmarks() {
+  namespace fs = std::filesystem;
+  auto& files = tooth_files();
+  std::vector<std::string> order;
+  for (const char* name : {"incisor-11", "molar-16"}) {
+    files[name] = std::string(CROWNLINK_ASSET_DIR) + "/teeth/" + name + ".stl";
+    order.emplace_back(name);
+  }
+  std::error_code ec;
+  const fs::path shared = fs::path(CROWNLINK_SHARED_DIR) / "teeth";
+  std::vector<fs::path> found;
+  if (fs::is_directory(shared, ec))
+    for (const auto& e : fs::directory_iterator(shared, ec)) {
+      const std::string ext = e.path().extension().string();
+      if (e.is_regular_file() && (ext == ".stl" || ext == ".ply" || ext == ".obj")) found.push_back(e.path());
+    }
+  std::sort(found.begin(), found.end());
+  for (const fs::path& f : found) {
+    files[f.stem().string()] = f.string();
+    order.push_back(f.stem().string());
+  }
+  // Each row: every tooth, the row's benchmarks together.
+  for (const auto& [row, body] : tooth_rows())
+    for (const std::string& name : order)
+      benchmark::RegisterBenchmark((row + "/" + benchmark_name(name)).c_str(),
+                                   [body = body, name](benchmark::State& s) { body(s, tooth(name)); })
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+  // Scaling: the molar refined to about 50k, 100k and 250k vertices (the whole update at these sizes
+  // takes minutes: crownlink-cli bench measures it once per size).
+  for (const int vertices : {50000, 100000, 250000}) {
+    const std::string size = std::to_string(vertices / 1000) + "k";
+    benchmark::RegisterBenchmark(
+        ("DmffdCrownRefined/molar_16_" + size).c_str(),
+        [vertices](benchmark::State& s) {
+          const auto& [crown, abutment] = refined_molar(vertices);
+          BenchTooth& t = tooth("molar-16");
+          s.counters["vertices"] = crown.num_vertices();
+          run(s, crownlink::bench::op_dmffd_crown(crown, t.session.frame(),
+                                                  t.crown.vertices[static_cast<size_t>(t.landmark_a)]));
+        })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark(
+        ("ThicknessExactRefined/molar_16_" + size).c_str(),
+        [vertices](benchmark::State& s) {
+          const auto& [crown, abutment] = refined_molar(vertices);
+          s.counters["vertices"] = crown.num_vertices();
+          run(s, crownlink::bench::op_thickness(crown, abutment, ThicknessMethod::PointToSurface));
+        })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
+}
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  register_benchmarks();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  const size_t ran = benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  if (ran == 0) {
+    std::fprintf(stderr, "crownlink-bench: no benchmark matches the filter\n");
+    return 1;  // so a smoke test with a stale filter fails instead of passing empty
+  }
+  return 0;
+}
