@@ -2,8 +2,6 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/deform/dmffd.h>
 #include <crownlink/design/design_session.h>
-#include <crownlink/mesh/self_intersection.h>
-#include <crownlink/geometry/direction_field.h>
 #include <crownlink/design/initial_abutment.h>
 #include <crownlink/design/linkage.h>
 #include <crownlink/design/solids.h>
@@ -15,25 +13,29 @@
 #include <crownlink/frame/sef.h>
 #include <crownlink/frame/tooth_frame.h>
 #include <crownlink/geometry/curvature.h>
+#include <crownlink/geometry/direction_field.h>
 #include <crownlink/geometry/offset.h>
 #include <crownlink/geometry/vertex_normals.h>
 #include <crownlink/mesh/mesh_io.h>
-#include <crownlink/mesh/plausibility.h>
 #include <crownlink/mesh/mesh_topology.h>
+#include <crownlink/mesh/plausibility.h>
+#include <crownlink/mesh/self_intersection.h>
 
 #include <algorithm>
-#include <optional>
-#include <limits>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
+#include <optional>
 #include <sstream>
 
 namespace crownlink {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 int landmark_index(char id) {
   if (id < 'A' || id > 'D') throw InputError(std::string("unknown landmark '") + id + "' (use A, B, C or D)");
@@ -109,8 +111,8 @@ struct DesignSession::Impl {
   std::string name, path;
   std::vector<std::string> load_warnings;
   MeshTopology topology;
-  std::vector<int> margin;   // the margin loop (longest boundary loop), may be empty
-  std::vector<char> fixed;   // abutment vertices that never move: the margin loop
+  std::vector<int> margin;       // the margin loop (longest boundary loop), may be empty
+  std::vector<char> fixed;       // abutment vertices that never move: the margin loop
   std::vector<Vec3> directions;  // #V: the smoothed normal field of the tooth, along which the loop moves the abutment
   std::optional<GaussianCurvature> curvature;
 
@@ -234,8 +236,7 @@ struct DesignSession::Impl {
     abutment_dmffd.reset();
     local_dmffd.reset();
     thickness = {};
-    if (!std::all_of(doc.landmarks.begin(), doc.landmarks.end(), [](const auto& l) { return l.has_value(); }))
-      return;
+    if (!std::all_of(doc.landmarks.begin(), doc.landmarks.end(), [](const auto& l) { return l.has_value(); })) return;
     Landmarks pts;
     for (int i = 0; i < 4; ++i) pts[i] = doc.landmarks[i]->point;
     FrameOptions fo;
@@ -317,9 +318,8 @@ struct DesignSession::Impl {
     require_frame();
     const auto t0 = Clock::now();
     Document d = doc;
-    d.description = "generate abutment (D_axial " + mm(d.params.d_axial) + ", D_occlusion " +
-                    mm(d.params.d_occlusion) + ", " + std::to_string(d.params.abutment_smoothing_iterations) +
-                    " smoothing passes)";
+    d.description = "generate abutment (D_axial " + mm(d.params.d_axial) + ", D_occlusion " + mm(d.params.d_occlusion) +
+                    ", " + std::to_string(d.params.abutment_smoothing_iterations) + " smoothing passes)";
     const TriMesh current_crown{d.crown, tooth.faces};
     const TriMesh initial = initial_abutment(current_crown, topology, tooth_frame.frame, tooth_frame.box, d.params);
     d.has_abutment = true;
@@ -378,8 +378,8 @@ struct DesignSession::Impl {
     const SelfIntersections c = find_self_intersections(abutment);
     if (c.none()) return std::nullopt;
     std::ostringstream s;
-    s << what << ": the abutment passes through itself at " << c.faces.size() << " faces ("
-      << c.pairs.size() << " crossing face pairs): it cannot be milled as it is; undo the last edit or "
+    s << what << ": the abutment passes through itself at " << c.faces.size() << " faces (" << c.pairs.size()
+      << " crossing face pairs): it cannot be milled as it is; undo the last edit or "
       << "regenerate the abutment";
     return s.str();
   }
@@ -387,10 +387,10 @@ struct DesignSession::Impl {
   std::string out_of_range_warning(const std::string& what) const {
     const ThicknessReport r = thickness_report();
     std::ostringstream s;
-    s << what << ": thickness still out of range after " << timings.iterations << " iterations (axial "
-      << r.axial.below << " too thin, " << r.axial.above << " too thick; occlusal " << r.occlusal.below
-      << " too thin, " << r.occlusal.above << " too thick; min axial " << mm(r.axial.min) << " mm, min occlusal "
-      << mm(r.occlusal.min) << " mm)";
+    s << what << ": thickness still out of range after " << timings.iterations << " iterations (axial " << r.axial.below
+      << " too thin, " << r.axial.above << " too thick; occlusal " << r.occlusal.below << " too thin, "
+      << r.occlusal.above << " too thick; min axial " << mm(r.axial.min) << " mm, min occlusal " << mm(r.occlusal.min)
+      << " mm)";
     return s.str();
   }
 
@@ -467,8 +467,8 @@ struct DesignSession::Impl {
   }
 
   void loop(int max_iterations, StageTimings& t) {
-    const LoopResult r = run_thickness_loop(crown.vertices, abutment.vertices, *local_dmffd, loop_context(),
-                                            max_iterations);
+    const LoopResult r =
+        run_thickness_loop(crown.vertices, abutment.vertices, *local_dmffd, loop_context(), max_iterations);
     t.iterations += r.iterations;
     t.thickness_ms += r.thickness_ms;
     t.dmffd_abutment_ms += r.dmffd_ms;
@@ -486,9 +486,11 @@ struct DesignSession::Impl {
     const int q = drag.vertex;  // the linkage limit is judged on what the linkage asked, before it is held
     drag.needed_depth = (doc.abutment_reference[q] - abutment.vertices[q]).dot(reference_normals[q]);
     limit_reduction(abutment.vertices, doc.abutment_reference, reference_normals, doc.params.max_abutment_reduction);
-    loop(live_iterations, t);
+    // A scripted edit (no live iterations) goes straight on to finish(), whose loop places the abutment
+    // afresh: a loop here would be thrown away.
+    if (live_iterations > 0) loop(live_iterations, t);
     t.total_ms = ms_since(t0);
-    t.converged = thickness_report().all_in_range;
+    t.converged = live_iterations > 0 && thickness_report().all_in_range;
     timings = t;
   }
 
@@ -513,8 +515,8 @@ struct DesignSession::Impl {
       const double t_here = thickness.inside[q] ? -thickness.value[q] : thickness.value[q];
       const ThicknessRange& range = doc.params.ranges.of(drag.region);
       std::ostringstream s;
-      s << "drag " << description << " is beyond the linkage limit: the abutment would have to retreat "
-        << mm(depth) << " mm inside the initial abutment (limit " << mm(doc.params.max_abutment_reduction)
+      s << "drag " << description << " is beyond the linkage limit: the abutment would have to retreat " << mm(depth)
+        << " mm inside the initial abutment (limit " << mm(doc.params.max_abutment_reduction)
         << " mm, max_abutment_reduction); the thickness there is " << mm(t_here) << " mm";
       if (t_here < range.lo) s << ", below the " << mm(range.lo) << " mm minimum";
       s << ". Consider a smaller edit or another treatment";
@@ -541,7 +543,8 @@ struct DesignSession::Impl {
   int resolve(const Edit& e) const {
     require_abutment();
     switch (e.anchor) {
-      case Edit::Anchor::Landmark: return doc.landmarks[landmark_index(e.landmark)]->vertex;
+      case Edit::Anchor::Landmark:
+        return doc.landmarks[landmark_index(e.landmark)]->vertex;
       case Edit::Anchor::Occlusal: {
         int best = -1;
         double best_z = -1e300;
@@ -585,8 +588,7 @@ void DesignSession::load_tooth(const std::string& path) {
   ReadResult r = read_mesh(path);  // throws InputError before anything changes
   if (r.mesh.num_faces() < 4) throw InputError(path + ": too few faces for a tooth");
   require_plausible_tooth(r.mesh, path);  // one tooth crown in mm with one margin loop, or a clear refusal
-  impl_->start_tooth(std::move(r.mesh), std::filesystem::path(path).filename().string(), path,
-                     std::move(r.warnings));
+  impl_->start_tooth(std::move(r.mesh), std::filesystem::path(path).filename().string(), path, std::move(r.warnings));
 }
 
 void DesignSession::set_tooth(TriMesh mesh, const std::string& name, std::vector<std::string> load_warnings) {
@@ -594,9 +596,15 @@ void DesignSession::set_tooth(TriMesh mesh, const std::string& name, std::vector
   impl_->start_tooth(std::move(mesh), name, "", std::move(load_warnings));
 }
 
-bool DesignSession::has_tooth() const { return !impl_->tooth.empty(); }
-const std::string& DesignSession::tooth_name() const { return impl_->name; }
-const TriMesh& DesignSession::tooth() const { return impl_->tooth; }
+bool DesignSession::has_tooth() const {
+  return !impl_->tooth.empty();
+}
+const std::string& DesignSession::tooth_name() const {
+  return impl_->name;
+}
+const TriMesh& DesignSession::tooth() const {
+  return impl_->tooth;
+}
 
 void DesignSession::set_landmark(char id, const Vec3& seed) {
   Impl& m = *impl_;
@@ -620,8 +628,7 @@ void DesignSession::auto_landmarks() {
   Document d = m.doc;
   d.description = "auto landmarks";
   std::vector<std::string> notes;
-  const std::optional<Landmarks> sidecar =
-      m.path.empty() ? std::nullopt : read_sidecar_landmarks(m.path);
+  const std::optional<Landmarks> sidecar = m.path.empty() ? std::nullopt : read_sidecar_landmarks(m.path);
   if (sidecar) {
     // The bundled teeth carry approximate seeds; SEF refines each.
     for (int i = 0; i < 4; ++i) {
@@ -654,18 +661,32 @@ void DesignSession::flip_frame_z() {
   m.commit_landmarks(std::move(d), std::move(notes));
 }
 
-bool DesignSession::frame_z_flipped() const { return impl_->doc.flip_z; }
+bool DesignSession::frame_z_flipped() const {
+  return impl_->doc.flip_z;
+}
 
-std::optional<LandmarkPick> DesignSession::landmark(char id) const { return impl_->doc.landmarks[landmark_index(id)]; }
+std::optional<LandmarkPick> DesignSession::landmark(char id) const {
+  return impl_->doc.landmarks[landmark_index(id)];
+}
 bool DesignSession::has_landmarks() const {
   const auto& l = impl_->doc.landmarks;
   return std::all_of(l.begin(), l.end(), [](const auto& p) { return p.has_value(); });
 }
-bool DesignSession::has_frame() const { return impl_->frame_valid; }
-const LocalFrame& DesignSession::frame() const { return impl_->tooth_frame.frame; }
-const LocalBox& DesignSession::box() const { return impl_->tooth_frame.box; }
-const RegionLabels& DesignSession::labels() const { return impl_->labels; }
-const std::vector<std::string>& DesignSession::frame_notes() const { return impl_->frame_notes; }
+bool DesignSession::has_frame() const {
+  return impl_->frame_valid;
+}
+const LocalFrame& DesignSession::frame() const {
+  return impl_->tooth_frame.frame;
+}
+const LocalBox& DesignSession::box() const {
+  return impl_->tooth_frame.box;
+}
+const RegionLabels& DesignSession::labels() const {
+  return impl_->labels;
+}
+const std::vector<std::string>& DesignSession::frame_notes() const {
+  return impl_->frame_notes;
+}
 
 void DesignSession::set_params(const DesignParams& params) {
   Impl& m = *impl_;
@@ -689,17 +710,25 @@ void DesignSession::set_params(const DesignParams& params) {
   if (regenerate) m.generate();
 }
 
-const DesignParams& DesignSession::params() const { return impl_->doc.params; }
+const DesignParams& DesignSession::params() const {
+  return impl_->doc.params;
+}
 
 void DesignSession::generate_abutment() {
   if (impl_->drag.active) throw InputError("finish the drag before regenerating the abutment");
   impl_->generate();
   impl_->rebuild_derived();
 }
-bool DesignSession::has_abutment() const { return impl_->doc.has_abutment; }
+bool DesignSession::has_abutment() const {
+  return impl_->doc.has_abutment;
+}
 
-void DesignSession::begin_drag(int vertex, double brush_radius) { impl_->begin(vertex, brush_radius); }
-void DesignSession::update_drag(const Vec3& displacement) { impl_->update(displacement, 2); }
+void DesignSession::begin_drag(int vertex, double brush_radius) {
+  impl_->begin(vertex, brush_radius);
+}
+void DesignSession::update_drag(const Vec3& displacement) {
+  impl_->update(displacement, 2);
+}
 void DesignSession::end_drag() {
   Impl& m = *impl_;
   std::ostringstream s;
@@ -707,8 +736,12 @@ void DesignSession::end_drag() {
   if (m.drag.radius > 0) s << " (brush " << mm(m.drag.radius, 1) << " mm)";
   m.finish(s.str());
 }
-void DesignSession::cancel_drag() { impl_->cancel(); }
-bool DesignSession::dragging() const { return impl_->drag.active; }
+void DesignSession::cancel_drag() {
+  impl_->cancel();
+}
+bool DesignSession::dragging() const {
+  return impl_->drag.active;
+}
 
 void DesignSession::apply_edit(const Edit& edit) {
   Impl& m = *impl_;
@@ -731,10 +764,16 @@ void DesignSession::apply_edit(const Edit& edit) {
   }
 }
 
-int DesignSession::resolve_anchor(const Edit& edit) const { return impl_->resolve(edit); }
+int DesignSession::resolve_anchor(const Edit& edit) const {
+  return impl_->resolve(edit);
+}
 
-const TriMesh& DesignSession::crown() const { return impl_->crown; }
-const TriMesh& DesignSession::abutment() const { return impl_->abutment; }
+const TriMesh& DesignSession::crown() const {
+  return impl_->crown;
+}
+const TriMesh& DesignSession::abutment() const {
+  return impl_->abutment;
+}
 
 TriMesh DesignSession::closed_abutment() const {
   impl_->require_abutment();
@@ -755,20 +794,36 @@ TriMesh DesignSession::crown_solid() const {
   return crownlink::crown_solid(impl_->crown, inner_crown(), impl_->margin);
 }
 
-const ThicknessField& DesignSession::thickness() const { return impl_->thickness; }
-ThicknessReport DesignSession::thickness_report() const { return impl_->thickness_report(); }
-ForcedTooThick DesignSession::forced_too_thick() const { return impl_->forced(); }
-const StageTimings& DesignSession::last_timings() const { return impl_->timings; }
-const std::vector<std::string>& DesignSession::warnings() const { return impl_->warnings; }
-const std::vector<std::string>& DesignSession::all_warnings() const { return impl_->all_warnings; }
+const ThicknessField& DesignSession::thickness() const {
+  return impl_->thickness;
+}
+ThicknessReport DesignSession::thickness_report() const {
+  return impl_->thickness_report();
+}
+ForcedTooThick DesignSession::forced_too_thick() const {
+  return impl_->forced();
+}
+const StageTimings& DesignSession::last_timings() const {
+  return impl_->timings;
+}
+const std::vector<std::string>& DesignSession::warnings() const {
+  return impl_->warnings;
+}
+const std::vector<std::string>& DesignSession::all_warnings() const {
+  return impl_->all_warnings;
+}
 
 const std::vector<Vec3>& DesignSession::crown_lattice_points() const {
   static const std::vector<Vec3> none;
   return impl_->crown_dmffd ? impl_->crown_dmffd->lattice().control_points() : none;
 }
-std::array<int, 3> DesignSession::crown_lattice_cells() const { return impl_->doc.params.crown_lattice; }
+std::array<int, 3> DesignSession::crown_lattice_cells() const {
+  return impl_->doc.params.crown_lattice;
+}
 
-bool DesignSession::can_undo() const { return impl_->position > 1 && !impl_->drag.active; }
+bool DesignSession::can_undo() const {
+  return impl_->position > 1 && !impl_->drag.active;
+}
 bool DesignSession::can_redo() const {
   return impl_->position < static_cast<int>(impl_->history.size()) && !impl_->drag.active;
 }
@@ -795,9 +850,15 @@ std::vector<std::string> DesignSession::history() const {
   for (const auto& d : impl_->history) h.push_back(d.description);
   return h;
 }
-int DesignSession::history_position() const { return impl_->position; }
-bool DesignSession::modified() const { return impl_->revision != impl_->saved_revision; }
-long long DesignSession::revision() const { return impl_->revision; }
+int DesignSession::history_position() const {
+  return impl_->position;
+}
+bool DesignSession::modified() const {
+  return impl_->revision != impl_->saved_revision;
+}
+long long DesignSession::revision() const {
+  return impl_->revision;
+}
 
 // ---- session files ---------------------------------------------------------------------------------------
 void DesignSession::save(const std::string& path) {
@@ -805,7 +866,9 @@ void DesignSession::save(const std::string& path) {
   impl_->saved_revision = impl_->revision;
 }
 
-void DesignSession::mark_unsaved() { impl_->saved_revision = -1; }
+void DesignSession::mark_unsaved() {
+  impl_->saved_revision = -1;
+}
 
 void DesignSession::save_copy(const std::string& path) const {
   const Impl& m = *impl_;
