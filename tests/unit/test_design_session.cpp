@@ -2,9 +2,10 @@
 // exports. Real crowns are in test_lffd_real.cpp.
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/design_session.h>
-#include <crownlink/mesh/self_intersection.h>
 #include <crownlink/design/solids.h>
 #include <crownlink/mesh/mesh_io.h>
+#include <crownlink/mesh/self_intersection.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,8 +18,12 @@ using namespace crownlink;
 
 namespace {
 
-std::string molar() { return test::asset_dir() + "/teeth/molar-16.stl"; }
-bool have_molar() { return std::filesystem::exists(molar()); }
+std::string molar() {
+  return test::asset_dir() + "/teeth/molar-16.stl";
+}
+bool have_molar() {
+  return std::filesystem::exists(molar());
+}
 
 DesignSession designed_molar() {
   DesignSession s;
@@ -86,6 +91,31 @@ TEST(DesignSession, DraggedVertexReachesItsTargetAndUndoRedoRoundTrip) {
   s.redo();
   EXPECT_LT(max_difference(s.crown().vertices, after_crown), 1e-12);
   EXPECT_LT(max_difference(s.abutment().vertices, after_abutment), 1e-12);
+}
+
+TEST(DesignSession, AScriptedEditEndsWhereTheSameLiveDragEnds) {
+  // apply_edit skips the live loop (end_drag places the abutment afresh): the result must be the drag's.
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession scripted = designed_molar(), live = designed_molar();
+  Edit e;
+  e.anchor = Edit::Anchor::Landmark;
+  e.landmark = 'A';
+  e.kind = Edit::Kind::Normal;
+  e.normal = 0.5;
+  const int v = scripted.resolve_anchor(e);
+  scripted.apply_edit(e);
+  live.begin_drag(v);
+  live.update_drag(scripted.crown().vertices[static_cast<size_t>(v)] - live.crown().vertices[static_cast<size_t>(v)]);
+  live.end_drag();
+  EXPECT_LT(max_difference(live.crown().vertices, scripted.crown().vertices), 1e-9);
+  // The loop's projections start where the abutment is, so the live loop's state shows in the last
+  // digits (measured 4.3e-6 mm), far below the solver's 0.002 mm bisection tolerance.
+  EXPECT_LT(max_difference(live.abutment().vertices, scripted.abutment().vertices), 1e-4);
+  const ThicknessReport a = scripted.thickness_report(), b = live.thickness_report();
+  EXPECT_EQ(a.all_in_range, b.all_in_range);
+  EXPECT_NEAR(a.axial.min, b.axial.min, 1e-6);
+  EXPECT_NEAR(a.occlusal.in_range_fraction, b.occlusal.in_range_fraction, 1e-9);
+  EXPECT_EQ(scripted.history().size(), live.history().size());
 }
 
 TEST(DesignSession, SaveAndLoadReopensTheSameDesign) {
@@ -169,9 +199,9 @@ TEST(DesignSession, FlipFrameZReversesZAndYIsUndoableAndSaved) {
   EXPECT_TRUE(s.frame_z_flipped());
   EXPECT_EQ(s.history_position(), steps + 1);
   const LocalFrame& f = s.frame();
-  EXPECT_LT((f.z + before.z).norm(), 1e-12);  // Z reversed
-  EXPECT_LT((f.y + before.y).norm(), 1e-12);  // Y follows
-  EXPECT_LT((f.x - before.x).norm(), 1e-12);  // X stays along AB
+  EXPECT_LT((f.z + before.z).norm(), 1e-12);         // Z reversed
+  EXPECT_LT((f.y + before.y).norm(), 1e-12);         // Y follows
+  EXPECT_LT((f.x - before.x).norm(), 1e-12);         // X stays along AB
   EXPECT_NEAR(f.x.cross(f.y).dot(f.z), 1.0, 1e-12);  // still right-handed
   // The classes follow the new top face: the former gingival side is now "occlusal".
   const long long occlusal_after = std::count(s.labels().region.begin(), s.labels().region.end(), Region::Occlusal);
