@@ -4,10 +4,10 @@
 #include <crownlink/core/parallel.h>
 #include <crownlink/design/thickness_bound.h>
 #include <crownlink/design/thickness_solve.h>
-#include <crownlink/geometry/closest_point.h>
-#include <crownlink/geometry/spatial_index.h>
-#include <crownlink/geometry/edge_geodesic.h>
 #include <crownlink/geometry/ball_field.h>
+#include <crownlink/geometry/closest_point.h>
+#include <crownlink/geometry/edge_geodesic.h>
+#include <crownlink/geometry/spatial_index.h>
 #include <crownlink/geometry/vertex_normals.h>
 #include <crownlink/mesh/self_intersection.h>
 
@@ -21,7 +21,9 @@ namespace crownlink {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -91,15 +93,14 @@ std::vector<double> thickness_targets(const TriMesh& crown, const MeshTopology& 
   const ThicknessRange& ax = ranges.axial;
   const ThicknessRange& oc = ranges.occlusal;
   auto capped = [&](double c, const ThicknessRange& r) { return std::clamp(c, 0.0, 0.25 * (r.hi - r.lo)); };
-  std::vector<double> t = ramped_region_field(
-      crown, topology, labels, ax.lo + capped(options.clearance, ax), oc.lo + capped(options.clearance, oc),
-      ax.lo + capped(options.boundary_clearance, ax), oc.lo + capped(options.boundary_clearance, oc),
-      options.boundary_ramp);
+  std::vector<double> t =
+      ramped_region_field(crown, topology, labels, ax.lo + capped(options.clearance, ax),
+                          oc.lo + capped(options.clearance, oc), ax.lo + capped(options.boundary_clearance, ax),
+                          oc.lo + capped(options.boundary_clearance, oc), options.boundary_ramp);
   for (size_t v = 0; v < t.size(); ++v)
     if (labels.in_margin_band[v]) t[v] = kNaN;
   return t;
 }
-
 
 ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment,
                                      const ThicknessSolveInput& in, int max_iterations,
@@ -128,7 +129,8 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     }
   BallField phi(std::move(centres), std::move(radii));  // ball k is crown vertex judged[k]
   Vec3 centre = Vec3::Zero();
-  if (in.center) centre = *in.center;
+  if (in.center)
+    centre = *in.center;
   else {
     for (const Vec3& c : crown) centre += c;
     if (nv > 0) centre /= static_cast<double>(nv);
@@ -239,8 +241,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       // it thickens, to the first point clear of every ball.
       const Vec3 to_centre = centre - abutment[i];
       if (to_centre.norm() > 1e-9 &&
-          to_boundary(abutment[i], to_centre.normalized(), reach, x, /*stop_at_medial=*/false) &&
-          inside_crown(x, i)) {
+          to_boundary(abutment[i], to_centre.normalized(), reach, x, /*stop_at_medial=*/false) && inside_crown(x, i)) {
         abutment[i] = x;
         inward[i] = to_centre.normalized();
       } else if (phi.project(x = abutment[i], 0.5, tol)) {
@@ -299,8 +300,10 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
         Vec3 x = abutment[i] + options.relax_weight * (avg - abutment[i]);
         // Untangling keeps a centroid that lies in E (no ball entered; deeper, so thicker, never
         // thinner); the plain relaxation puts every vertex back on ∂E.
-        if (keep_in_e && phi(x) >= 0) next[i] = x;
-        else if (phi.project(x, 0.5, tol) && inside_crown(x, i)) next[i] = x;
+        if (keep_in_e && phi(x) >= 0)
+          next[i] = x;
+        else if (phi.project(x, 0.5, tol) && inside_crown(x, i))
+          next[i] = x;
       });
       for (int i : list) abutment[i] = next[i];
       result.projected += static_cast<int>(list.size());
@@ -428,8 +431,10 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       // those as too thin made the rounds trade them for real thin vertices.
       t[k] = hits[k].distance;
       const ThicknessRange& range = in.ranges->of(in.labels->region[j]);
-      if (t[k] < range.lo) ++sc.below;
-      else if (t[k] > range.hi) ++sc.above;
+      if (t[k] < range.lo)
+        ++sc.below;
+      else if (t[k] > range.hi)
+        ++sc.above;
       const double e = t[k] - in.targets[j];
       sq += e * e;
     }
@@ -521,16 +526,36 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       const PointIndex abutment_index(abutment);
       std::vector<double> claim(nv, std::numeric_limits<double>::infinity());
       std::vector<Vec3> claimed(nv);
+      std::vector<std::vector<size_t>> claims(nv);  // the snaps that want each abutment vertex
       for (size_t idx = 0; idx < snap.size(); ++idx) {
         const int k = snap[idx];
         const ClearPoint& p = targets_of[idx];
         if (!(p.distance < hits[k].distance - 0.005)) continue;
         const Neighbor n = abutment_index.nearest(p.point);
-        if (n.index < 0 || (!in.fixed.empty() && in.fixed[n.index]) || refused[n.index] ||
-            n.distance >= claim[n.index])
-          continue;
+        if (n.index < 0 || (!in.fixed.empty() && in.fixed[n.index]) || refused[n.index]) continue;
+        claims[static_cast<size_t>(n.index)].push_back(idx);
+        if (n.distance >= claim[n.index]) continue;
         claim[n.index] = n.distance;
         claimed[n.index] = p.point;
+      }
+      // Under a fissure every crown vertex around it wants the vertex at its bottom: of the points they
+      // ask for, the vertex takes the one that leaves the worst of them least above its maximum.
+      for (int i = 0; i < nv; ++i) {
+        const std::vector<size_t>& list = claims[static_cast<size_t>(i)];
+        if (list.size() < 2 || !options.snap_compromise) continue;
+        double best_worst = std::numeric_limits<double>::infinity();
+        for (const size_t a : list) {
+          double worst = 0;
+          for (const size_t b : list) {
+            const int jb = judged[static_cast<size_t>(snap[b])];
+            const double hi = in.ranges->of(in.labels->region[jb]).hi;
+            worst = std::max(worst, (crown[jb] - targets_of[a].point).norm() - hi);
+          }
+          if (worst < best_worst - 1e-12) {
+            best_worst = worst;
+            claimed[static_cast<size_t>(i)] = targets_of[a].point;
+          }
+        }
       }
       for (int i = 0; i < nv; ++i) {
         if (!std::isfinite(claim[i])) continue;
@@ -568,8 +593,10 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     const std::vector<Vec3> kept = abutment;
     repair_crossings(options.crossing_repair_rounds);
     const Score repaired = evaluate();
-    if (repaired.better_than(current)) current = repaired;
-    else abutment = kept;
+    if (repaired.better_than(current))
+      current = repaired;
+    else
+      abutment = kept;
   }
   result.crossing_faces = current.crossing;
   result.below = current.below;

@@ -40,15 +40,18 @@ struct ThicknessSolveOptions {
   /// Width of the ramp from `boundary_clearance` to `clearance`, mm of edge-path distance to the other
   /// region (also the ramp of the initial abutment's depth field).
   double boundary_ramp = 0.8;
-  double tolerance = 0.002;     ///< mm: bisection tolerance of a projection onto ∂E
-  int relax_passes = 4;         ///< relaxations of the abutment along ∂E after the first projection
-  int untangle_passes = 30;     ///< at most this many more, on faces turned over against their crown face
-  double relax_weight = 0.5;    ///< how far a relaxation moves a vertex toward its 1-ring centroid
-  int fill_passes = 500;        ///< 1-ring averaging passes filling vertices no ray placed
-  int patience = 3;             ///< correction rounds without a better state before stopping
+  double tolerance = 0.002;   ///< mm: bisection tolerance of a projection onto ∂E
+  int relax_passes = 4;       ///< relaxations of the abutment along ∂E after the first projection
+  int untangle_passes = 30;   ///< at most this many more, on faces turned over against their crown face
+  double relax_weight = 0.5;  ///< how far a relaxation moves a vertex toward its 1-ring centroid
+  int fill_passes = 500;      ///< 1-ring averaging passes filling vertices no ray placed
+  int patience = 3;           ///< correction rounds without a better state before stopping
   /// Rounds in which a too-thick crown vertex may pull the abutment vertex nearest to its nearest point
   /// of ∂E there (thickness_bound.h); several crown vertices often want the same abutment vertex.
   int snap_attempts = 1;
+  /// Where several snaps want the same abutment vertex, it takes the asked-for point that leaves the
+  /// worst of those crown vertices least above its maximum (false: the nearest claim's point).
+  bool snap_compromise = true;
   /// Rounds of re-filling the faces where the abutment passes through itself (and 2 + round/2 rings
   /// around them) from the vertices around them, after the first placement and after relaxing (half as
   /// many after each correction round); 0 = never (the abutment may then cross itself under cusps).
@@ -82,9 +85,9 @@ struct ThicknessSolveInput {
   const std::vector<Triangle>* faces = nullptr;
   const RegionLabels* labels = nullptr;
   const ThicknessRanges* ranges = nullptr;
-  std::span<const char> fixed;       ///< abutment vertices that never move (the margin loop)
-  std::span<const Vec3> rays;        ///< unit u_i, outward: abutment vertex i lies on c_i − h·u_i, h > 0
-  std::span<const double> targets;   ///< t*_j = r_j (thickness_targets); NaN = not judged
+  std::span<const char> fixed;      ///< abutment vertices that never move (the margin loop)
+  std::span<const Vec3> rays;       ///< unit u_i, outward: abutment vertex i lies on c_i − h·u_i, h > 0
+  std::span<const double> targets;  ///< t*_j = r_j (thickness_targets); NaN = not judged
   /// A point inside the tooth (the frame origin O): vertices whose own ray leaves the crown before it
   /// reaches ∂E (a wall thinner than 2 r) try the ray toward it. Unset: the crown's vertex centroid.
   std::optional<Vec3> center;
@@ -93,15 +96,15 @@ struct ThicknessSolveInput {
 /// What one solve did.
 struct ThicknessSolveResult {
   int iterations = 0;
-  bool all_in_range = false;   ///< every judged crown vertex is within its region's range
-  int below = 0, above = 0;    ///< judged crown vertices under / over their range at the end
-  double rms_error = 0.0;      ///< mm, RMS of t − t* over the judged vertices at the end
-  double thickness_ms = 0.0;   ///< crown-side detection
-  double solve_ms = 0.0;       ///< projecting abutment vertices onto ∂E and relaxing them
-  int projected = 0;           ///< vertex projections done (all iterations)
-  int unplaced = 0;            ///< free vertices no ray placed on ∂E (filled from their neighbours)
-  int refilled = 0;            ///< vertex re-fills around faces that crossed other faces (all rounds)
-  int crossing_faces = 0;      ///< abutment faces still crossing other abutment faces at the end
+  bool all_in_range = false;  ///< every judged crown vertex is within its region's range
+  int below = 0, above = 0;   ///< judged crown vertices under / over their range at the end
+  double rms_error = 0.0;     ///< mm, RMS of t − t* over the judged vertices at the end
+  double thickness_ms = 0.0;  ///< crown-side detection
+  double solve_ms = 0.0;      ///< projecting abutment vertices onto ∂E and relaxing them
+  int projected = 0;          ///< vertex projections done (all iterations)
+  int unplaced = 0;           ///< free vertices no ray placed on ∂E (filled from their neighbours)
+  int refilled = 0;           ///< vertex re-fills around faces that crossed other faces (all rounds)
+  int crossing_faces = 0;     ///< abutment faces still crossing other abutment faces at the end
 };
 
 /// Places `abutment` (modified in place) on ∂E and relaxes it there, then runs up to `max_iterations`
