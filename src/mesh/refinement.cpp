@@ -106,29 +106,23 @@ Refinement refine_longest_edges(const TriMesh& mesh, int target_vertices) {
     const int m = out.num_vertices();
     result.parents.push_back({a, b});
     out.vertices.push_back(0.5 * (out.vertices[static_cast<size_t>(a)] + out.vertices[static_cast<size_t>(b)]));
-    // f1 = (a, b, c) -> (a, m, c) and g1 = (m, b, c).
-    const int g1 = out.num_faces();
-    out.faces[static_cast<size_t>(f1)] = {a, m, c};
-    out.faces.push_back({m, b, c});
-    edges[edge_key(b, c)].replace(f1, g1);
-    EdgeFaces mc;
-    mc.face[0] = f1;
-    mc.face[1] = g1;
-    edges[edge_key(m, c)] = mc;
+    // Face f = (x, y, z) with m on its edge x -> y becomes (x, m, z), and a new face g = (m, y, z).
+    auto split_face = [&](int f, int x, int y, int z) {
+      const int g = out.num_faces();
+      out.faces[static_cast<size_t>(f)] = {x, m, z};
+      out.faces.push_back({m, y, z});
+      edges[edge_key(y, z)].replace(f, g);
+      EdgeFaces mz;
+      mz.face[0] = f;
+      mz.face[1] = g;
+      edges[edge_key(m, z)] = mz;
+      return g;
+    };
     EdgeFaces am, mb;
     am.face[0] = f1;
-    mb.face[0] = g1;
+    mb.face[0] = split_face(f1, a, b, c);
     if (f2 >= 0) {
-      // f2 = (b, a, d) -> (b, m, d) and g2 = (m, a, d).
-      const int g2 = out.num_faces();
-      out.faces[static_cast<size_t>(f2)] = {b, m, d};
-      out.faces.push_back({m, a, d});
-      edges[edge_key(a, d)].replace(f2, g2);
-      EdgeFaces md;
-      md.face[0] = f2;
-      md.face[1] = g2;
-      edges[edge_key(m, d)] = md;
-      am.face[1] = g2;
+      am.face[1] = split_face(f2, b, a, d);
       mb.face[1] = f2;
       push(m, d);
     }
