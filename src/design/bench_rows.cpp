@@ -87,10 +87,10 @@ std::unique_ptr<BenchTooth> prepare_tooth(const std::string& path, const std::st
   return t;
 }
 
-std::unique_ptr<BenchTooth> prepare_refined_tooth(const BenchTooth& base, int target_vertices) {
+std::unique_ptr<BenchTooth> prepare_refined_tooth(const BenchTooth& base, TriMesh refined_crown) {
   auto t = std::make_unique<BenchTooth>();
-  t->name = base.name + "-" + std::to_string(target_vertices);
-  t->session.set_tooth(refine_longest_edges(base.crown, target_vertices).mesh, t->name);
+  t->name = base.name + "-" + std::to_string(refined_crown.num_vertices());
+  t->session.set_tooth(std::move(refined_crown), t->name);
   for (const char id : {'A', 'B', 'C', 'D'}) t->session.set_landmark(id, base.session.landmark(id)->seed);
   const auto t0 = std::chrono::steady_clock::now();
   t->session.generate_abutment();
@@ -439,7 +439,7 @@ BenchReport run_bench(const BenchOptions& options) {
         } else {
           say("scaling: designing the molar at " + std::to_string(s.vertices) + " vertices");
           try {
-            auto t = prepare_refined_tooth(m, target);
+            auto t = prepare_refined_tooth(m, crown);
             s.generate_ms = t->generate_ms;
             say("scaling: L-FFD update at " + std::to_string(s.vertices) + " vertices");
             s.lffd_update_ms = median_ms(op_lffd_update(*t, &s.iterations), 3, budget);

@@ -27,10 +27,10 @@ struct BenchTooth {
 /// Loads and designs a tooth. @throws whatever the session throws.
 std::unique_ptr<BenchTooth> prepare_tooth(const std::string& path, const std::string& name);
 
-/// The crown of `base` refined by longest-edge bisection (mesh/refinement.h) to `target_vertices`, its
-/// landmarks picked from base's seeds (SEF on the refined crown), the abutment generated on it: the
-/// scaling rows' design at that size. @throws whatever the session throws.
-std::unique_ptr<BenchTooth> prepare_refined_tooth(const BenchTooth& base, int target_vertices);
+/// A design of `refined_crown`, a refinement of base's crown (mesh/refinement.h, so base's landmark seeds
+/// lie on it): landmarks picked from base's seeds (SEF on the refined crown), the abutment generated.
+/// The scaling rows' design at that size. @throws whatever the session throws.
+std::unique_ptr<BenchTooth> prepare_refined_tooth(const BenchTooth& base, TriMesh refined_crown);
 
 /// One repeatable operation of a row: run() does the measured work once; setup() (untimed) restores
 /// its inputs before each run.

@@ -1,0 +1,42 @@
+// The benchmark rows (design/bench_rows.h): a run measures every row of both bundled teeth and, at a
+// scaling size, designs the refined molar and measures its whole update; the JSON has every key.
+#include <crownlink/design/bench_rows.h>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "test_helpers.h"
+
+using namespace crownlink;
+
+TEST(BenchRows, ARunMeasuresEveryRowAndTheUpdateAtAScalingSize) {
+  if (!std::filesystem::exists(test::asset_dir() + "/teeth/molar-16.stl")) GTEST_SKIP() << "no bundled molar";
+  bench::BenchOptions o;
+  o.repeats = 1;
+  o.shared_teeth = false;
+  o.scaling_vertices = {16000};  // small, so the test stays short; the CLI uses 50k-250k
+  const bench::BenchReport r = bench::run_bench(o);
+  ASSERT_EQ(r.teeth.size(), 2u);
+  for (const bench::ToothRow& t : r.teeth) {
+    EXPECT_GT(t.dmffd_crown_ms, 0) << t.name;
+    EXPECT_GT(t.baseline_dmffd_crown_ms, 0) << t.name;
+    EXPECT_GT(t.thickness_ms, 0) << t.name;
+    EXPECT_GT(t.lffd_update_ms, 0) << t.name;
+  }
+  ASSERT_EQ(r.scaling.size(), 2u);  // the molar itself, then the refined one
+  EXPECT_EQ(r.scaling[0].vertices, r.teeth[1].vertices);
+  const bench::ScalingRow& s = r.scaling[1];
+  EXPECT_EQ(s.vertices, 16000);
+  EXPECT_GT(s.triangles, r.scaling[0].triangles);
+  EXPECT_GT(s.dmffd_crown_ms, 0);
+  EXPECT_GT(s.thickness_ms, 0);
+  EXPECT_GT(s.generate_ms, 0);  // designed at this size
+  EXPECT_GT(s.lffd_update_ms, 0);
+  EXPECT_GE(s.iterations, 0);
+  const json::Value j = bench::to_json(r);
+  const json::Value& row = j.at("scaling").as_array()[1];
+  for (const char* key : {"vertices", "triangles", "dmffd_crown_ms", "thickness_ms", "generate_ms", "lffd_update_ms"})
+    EXPECT_TRUE(row.at(key).is_number()) << key;
+  EXPECT_TRUE(r.notes.empty()) << r.notes.front();
+}
