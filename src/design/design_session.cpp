@@ -784,7 +784,11 @@ TriMesh DesignSession::closed_abutment() const {
 TriMesh DesignSession::inner_crown() const {
   impl_->require_abutment();
   // Where a crease of the abutment is sharper than the gap the plain offset would cross itself.
-  return offset_without_crossings(impl_->abutment, impl_->doc.params.cement_gap).mesh;
+  // The margin line's offset directions smoothed along it, as the abutment's margin line (the crown
+  // solid's band joins the offset line to the crown's margin).
+  return offset_without_crossings(impl_->abutment, impl_->doc.params.cement_gap, 8, NormalWeighting::Angle,
+                                  kMarginLineSmoothing)
+      .mesh;
 }
 
 TriMesh DesignSession::crown_solid() const {

@@ -56,6 +56,27 @@ std::vector<Vec3> scale_about_origin(const std::vector<Vec3>& crown, const Local
   return out;
 }
 
+namespace {
+
+/// The abutment's margin line (the crown's longest boundary loop, held fixed by the loop): each vertex
+/// margin_line_depth() in from the crown's margin along the direction field (no 1 / cos: the crown ends
+/// there, so its margin vertex is the nearest crown point), then smoothed along the loop: an inward
+/// offset of a curve folds into swallowtails where the curve turns tighter than the depth.
+void place_margin_line(const TriMesh& crown, const MeshTopology& topology, const std::vector<Vec3>& directions,
+                       const DesignParams& params, std::vector<Vec3>& out) {
+  const std::vector<int>& loop = topology.boundary_loops().front();
+  const double depth = margin_line_depth(params.ranges);
+  std::vector<Vec3> crown_line(loop.size()), line(loop.size());
+  for (size_t k = 0; k < loop.size(); ++k) {
+    crown_line[k] = crown.vertices[loop[k]];
+    line[k] = crown_line[k] - depth * directions[loop[k]];
+  }
+  smooth_along_closed_polyline(crown_line, line, kMarginLineSmoothing);
+  for (size_t k = 0; k < loop.size(); ++k) out[loop[k]] = line[k];
+}
+
+}  // namespace
+
 std::vector<Vec3> offset_abutment(const TriMesh& crown, const MeshTopology& topology, const LocalFrame& frame,
                                   const LocalBox& box, const DesignParams& params) {
   ClassifyOptions co;
@@ -86,6 +107,7 @@ std::vector<Vec3> offset_abutment(const TriMesh& crown, const MeshTopology& topo
   }
   std::vector<Vec3> out(crown.vertices.size());
   for (int v = 0; v < nv; ++v) out[v] = crown.vertices[v] - depth[v] * directions[v];
+  if (!topology.boundary_loops().empty()) place_margin_line(crown, topology, directions, params, out);
   return out;
 }
 

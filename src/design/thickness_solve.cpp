@@ -85,6 +85,13 @@ std::vector<double> ramped_region_field(const TriMesh& crown, const MeshTopology
   return f;
 }
 
+namespace {
+/// A clearance above a range's minimum, at most a quarter of the range.
+double capped_clearance(double clearance, const ThicknessRange& r) {
+  return std::clamp(clearance, 0.0, 0.25 * (r.hi - r.lo));
+}
+}  // namespace
+
 std::vector<double> thickness_targets(const TriMesh& crown, const MeshTopology& topology, const RegionLabels& labels,
                                       const ThicknessRanges& ranges, const ThicknessSolveOptions& options) {
   if (labels.region.size() != crown.vertices.size() || labels.in_margin_band.size() != crown.vertices.size())
@@ -92,14 +99,19 @@ std::vector<double> thickness_targets(const TriMesh& crown, const MeshTopology& 
   ranges.validate();
   const ThicknessRange& ax = ranges.axial;
   const ThicknessRange& oc = ranges.occlusal;
-  auto capped = [&](double c, const ThicknessRange& r) { return std::clamp(c, 0.0, 0.25 * (r.hi - r.lo)); };
-  std::vector<double> t =
-      ramped_region_field(crown, topology, labels, ax.lo + capped(options.clearance, ax),
-                          oc.lo + capped(options.clearance, oc), ax.lo + capped(options.boundary_clearance, ax),
-                          oc.lo + capped(options.boundary_clearance, oc), options.boundary_ramp);
+  std::vector<double> t = ramped_region_field(
+      crown, topology, labels, ax.lo + capped_clearance(options.clearance, ax),
+      oc.lo + capped_clearance(options.clearance, oc), ax.lo + capped_clearance(options.boundary_clearance, ax),
+      oc.lo + capped_clearance(options.boundary_clearance, oc), options.boundary_ramp);
   for (size_t v = 0; v < t.size(); ++v)
-    if (labels.in_margin_band[v]) t[v] = kNaN;
+    if (topology.is_boundary_vertex(static_cast<int>(v)) || (labels.in_margin_band[v] && !options.margin_band_targets))
+      t[v] = kNaN;
   return t;
+}
+
+double margin_line_depth(const ThicknessRanges& ranges, const ThicknessSolveOptions& options) {
+  ranges.validate();
+  return ranges.axial.lo + capped_clearance(options.clearance, ranges.axial);
 }
 
 ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment,
@@ -121,13 +133,17 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     if (in.fixed.empty() || !in.fixed[i]) free_vertices.push_back(i);
   std::vector<Vec3> centres;
   std::vector<double> radii;
-  for (int j = 0; j < nv; ++j)
-    if (std::isfinite(in.targets[j])) {
-      judged.push_back(j);
-      centres.push_back(crown[j]);
-      radii.push_back(in.targets[j]);
-    }
-  BallField phi(std::move(centres), std::move(radii));  // ball k is crown vertex judged[k]
+  // Judged: a target outside the margin band. The band's targets only place the abutment there (the
+  // fixed margin line may hold it thinner; the report judges the band apart): balls after the judged ones.
+  auto in_band = [&](int j) { return !in.labels->in_margin_band.empty() && in.labels->in_margin_band[j]; };
+  for (int pass = 0; pass < 2; ++pass)
+    for (int j = 0; j < nv; ++j)
+      if (std::isfinite(in.targets[j]) && in_band(j) == (pass == 1)) {
+        if (pass == 0) judged.push_back(j);
+        centres.push_back(crown[j]);
+        radii.push_back(in.targets[j]);
+      }
+  BallField phi(std::move(centres), std::move(radii));  // ball k < #judged is crown vertex judged[k]
   Vec3 centre = Vec3::Zero();
   if (in.center)
     centre = *in.center;

@@ -1,5 +1,6 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/geometry/offset.h>
+#include <crownlink/geometry/smoothing.h>
 #include <crownlink/mesh/mesh_topology.h>
 #include <crownlink/mesh/self_intersection.h>
 
@@ -27,16 +28,33 @@ TriMesh offset_along_normals(const TriMesh& mesh, double distance, NormalWeighti
   return out;
 }
 
-CrossingFreeOffset offset_without_crossings(const TriMesh& mesh, double distance, int passes,
-                                            NormalWeighting weighting) {
+CrossingFreeOffset offset_without_crossings(const TriMesh& mesh, double distance, int passes, NormalWeighting weighting,
+                                            double boundary_smoothing) {
+  if (!(boundary_smoothing >= 0.0) || !std::isfinite(boundary_smoothing))
+    throw InputError("offset: the boundary smoothing must be a non-negative number of mm");
   CrossingFreeOffset result;
   result.mesh = offset_along_normals(mesh, distance, weighting);
-  SelfIntersections crossings = find_self_intersections(result.mesh);
-  if (crossings.none()) return result;
   const MeshTopology topology(mesh);
   std::vector<Vec3> direction =
       vertex_normals(std::span<const Vec3>(mesh.vertices), std::span<const Triangle>(mesh.faces), weighting);
   const int nv = mesh.num_vertices();
+  if (boundary_smoothing > 0.0) {
+    for (const std::vector<int>& loop : topology.boundary_loops()) {
+      std::vector<Vec3> points(loop.size()), values(loop.size());
+      for (size_t k = 0; k < loop.size(); ++k) {
+        points[k] = mesh.vertices[loop[k]];
+        values[k] = direction[loop[k]];
+      }
+      smooth_along_closed_polyline(points, values, boundary_smoothing);
+      for (size_t k = 0; k < loop.size(); ++k)
+        if (values[k].norm() > 1e-12) {
+          direction[loop[k]] = values[k].normalized();
+          result.mesh.vertices[loop[k]] = mesh.vertices[loop[k]] + distance * direction[loop[k]];
+        }
+    }
+  }
+  SelfIntersections crossings = find_self_intersections(result.mesh);
+  if (crossings.none()) return result;
   std::vector<char> redirected(nv, 0);
   for (int pass = 0; pass < passes && !crossings.none(); ++pass) {
     std::vector<char> patch(nv, 0);

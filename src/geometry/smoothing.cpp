@@ -86,4 +86,32 @@ void smooth(std::vector<Vec3>& positions, const MeshTopology& topology, const Sm
     }
 }
 
+void smooth_along_closed_polyline(std::span<const Vec3> points, std::vector<Vec3>& values, double sigma) {
+  if (!(sigma >= 0.0) || !std::isfinite(sigma))
+    throw InputError("polyline smoothing: sigma must be a non-negative number of mm, not " + std::to_string(sigma));
+  if (values.size() != points.size())
+    throw InputError("polyline smoothing: " + std::to_string(values.size()) + " values for " +
+                     std::to_string(points.size()) + " points");
+  const size_t n = points.size();
+  if (n < 3 || sigma == 0.0) return;
+  std::vector<double> segment(n);  // segment[i] = |points[i + 1] - points[i]|
+  double length = 0.0;
+  for (size_t i = 0; i < n; ++i) length += segment[i] = (points[(i + 1) % n] - points[i]).norm();
+  const double h = length / static_cast<double>(n);
+  if (!(h > 0.0)) return;
+  // A half step of the umbrella adds about h^2 / 2 of variance (mm^2 of arc length).
+  const int passes = static_cast<int>(std::ceil(2.0 * sigma * sigma / (h * h)));
+  std::vector<Vec3> next(values);
+  for (int pass = 0; pass < passes; ++pass) {
+    for (size_t i = 0; i < n; ++i) {
+      const size_t before = (i + n - 1) % n, after = (i + 1) % n;
+      const double lb = segment[before], la = segment[i];
+      // Inverse-length weights 1/lb, 1/la (scaled by lb la); a repeated point takes the plain average.
+      const double wb = lb > 0.0 && la > 0.0 ? la : 1.0, wa = lb > 0.0 && la > 0.0 ? lb : 1.0;
+      next[i] = 0.5 * values[i] + 0.5 * (wb * values[before] + wa * values[after]) / (wb + wa);
+    }
+    values.swap(next);
+  }
+}
+
 }  // namespace crownlink

@@ -63,6 +63,12 @@ TriMesh hemisphere(double r, int rings, int segments) {
   return m;
 }
 
+TriMesh jagged_rim_hemisphere(double r, int rings, int segments, double amplitude) {
+  TriMesh m = hemisphere(r, rings, segments);
+  for (int j = 0; j < segments; ++j) m.vertices[1 + (rings - 1) * segments + j].z() = j % 2 == 0 ? amplitude : -amplitude;
+  return m;
+}
+
 TriMesh box(const Vec3& mn, const Vec3& mx, int n) {
   TriMesh m;
   std::map<std::tuple<long, long, long>, int> index;

@@ -15,6 +15,9 @@ TriMesh icosphere(double r, int subdivisions, const Vec3& c = Vec3::Zero());
 /// Open upper hemisphere (z >= 0) of radius r: `rings` latitude rings, `segments` around. One boundary
 /// loop of `segments` edges on z = 0. Outward oriented.
 TriMesh hemisphere(double r, int rings, int segments);
+/// hemisphere() whose rim (its boundary loop, z = 0) zigzags: rim vertex j at z = +amplitude for even j,
+/// -amplitude for odd j (a scan's ragged gum line). `segments` even.
+TriMesh jagged_rim_hemisphere(double r, int rings, int segments, double amplitude);
 /// Closed axis-aligned box [min, max] split into `n` x `n` quads per face (2 triangles each). Outward.
 TriMesh box(const Vec3& min, const Vec3& max, int n = 1);
 /// Flat grid in z = 0 over [0, size]^2 with n x n quads; one boundary loop. Normals +z.

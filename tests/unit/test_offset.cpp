@@ -1,10 +1,12 @@
 // Offset along vertex normals (the inner crown: abutment + cement gap).
 #include <crownlink/core/exceptions.h>
 #include <crownlink/geometry/offset.h>
+#include <crownlink/mesh/mesh_topology.h>
 #include <crownlink/mesh/self_intersection.h>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "test_helpers.h"
@@ -89,6 +91,44 @@ TEST(Offset, WithoutCrossingsKeepsTheDistanceAndDoesNotFold) {
   const CrossingFreeOffset same = offset_without_crossings(sphere, d);
   EXPECT_EQ(same.redirected, 0);
   EXPECT_EQ(same.mesh.vertices, offset_along_normals(sphere, d).vertices);
+}
+
+/// Mean change (mm) of the vertical part of the offset between consecutive vertices of the boundary loop
+/// (z-up rim): how the offset rim zigzags up and down on top of the rim's own zigzag.
+double rim_offset_zigzag(const TriMesh& mesh, const TriMesh& offset) {
+  const MeshTopology topology(mesh);
+  const std::vector<int>& loop = topology.boundary_loops().front();
+  double sum = 0.0;
+  for (size_t k = 0; k < loop.size(); ++k) {
+    const int a = loop[k], b = loop[(k + 1) % loop.size()];
+    sum += std::abs((offset.vertices[a] - mesh.vertices[a]).z() - (offset.vertices[b] - mesh.vertices[b]).z());
+  }
+  return sum / static_cast<double>(loop.size());
+}
+
+TEST(Offset, BoundarySmoothingStraightensTheOffsetOfARaggedRim) {
+  // The ring above the rim pushed in and out by 0.15 mm in turn: the rim vertices' normals, from the
+  // faces on one side only, tilt up and down in turn (as on a scanned crown's irregular margin row).
+  const int rings = 16, segments = 96;
+  TriMesh m = test::hemisphere(5.0, rings, segments);
+  for (int j = 0; j < segments; ++j) {
+    Vec3& p = m.vertices[1 + (rings - 2) * segments + j];
+    const Vec3 radial(p.x(), p.y(), 0.0);
+    p += (j % 2 == 0 ? 0.15 : -0.15) * radial.normalized();
+  }
+  const double d = 0.05;
+  const CrossingFreeOffset plain = offset_without_crossings(m, d);
+  const CrossingFreeOffset smooth = offset_without_crossings(m, d, 8, NormalWeighting::Angle, 0.3);
+  const double before = rim_offset_zigzag(m, plain.mesh), after = rim_offset_zigzag(m, smooth.mesh);
+  EXPECT_GT(before, 0.2 * d);
+  EXPECT_LT(after, 0.2 * before) << before << " -> " << after;
+  for (int v = 0; v < m.num_vertices(); ++v) EXPECT_NEAR((smooth.mesh.vertices[v] - m.vertices[v]).norm(), d, 1e-12);
+  // Away from the rim the offset is the plain one.
+  const MeshTopology topology(m);
+  for (int v = 0; v < m.num_vertices(); ++v) {
+    if (!topology.is_boundary_vertex(v)) EXPECT_EQ(smooth.mesh.vertices[v], plain.mesh.vertices[v]);
+  }
+  EXPECT_THROW((void)offset_without_crossings(m, d, 8, NormalWeighting::Angle, -0.1), InputError);
 }
 
 TEST(Offset, InputErrors) {

@@ -139,5 +139,56 @@ TEST(Smoothing, InputErrors) {
   EXPECT_EQ(p, s.vertices);
 }
 
+std::vector<Vec3> circle(double r, int n, double zigzag = 0.0) {
+  std::vector<Vec3> p;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2.0 * M_PI * i / n, ri = r + (i % 2 == 0 ? zigzag : -zigzag);
+    p.emplace_back(ri * std::cos(a), ri * std::sin(a), 0.0);
+  }
+  return p;
+}
+
+TEST(PolylineSmoothing, ACircleShrinksBySigmaSquaredOverTwoR) {
+  const double r = 5.0, sigma = 0.5;
+  const std::vector<Vec3> points = circle(r, 400);
+  std::vector<Vec3> line = points;
+  smooth_along_closed_polyline(points, line, sigma);
+  for (const Vec3& p : line) EXPECT_NEAR(p.norm(), r - sigma * sigma / (2.0 * r), 0.004);  // 0.025 mm
+}
+
+TEST(PolylineSmoothing, AZigzagIsDampedAndTheLoopKept) {
+  // A ragged line (0.1 mm each way, every 0.08 mm) around a circle of 5 mm: gone; the circle stays.
+  const std::vector<Vec3> points = circle(5.0, 400, 0.1);
+  std::vector<Vec3> line = points;
+  smooth_along_closed_polyline(points, line, 0.3);
+  double lo = 1e9, hi = 0.0;
+  for (const Vec3& p : line) {
+    lo = std::min(lo, p.norm());
+    hi = std::max(hi, p.norm());
+  }
+  EXPECT_LT(hi - lo, 0.002);          // was 0.2
+  EXPECT_NEAR(0.5 * (lo + hi), 5.0, 0.01);
+}
+
+TEST(PolylineSmoothing, ValuesOtherThanThePointsAreAveragedAlongTheLine) {
+  // Constant values stay constant (the weights sum to one); sigma 0 changes nothing.
+  std::vector<Vec3> points = circle(5.0, 200);
+  std::vector<Vec3> constant(points.size(), Vec3(0.3, -1.0, 2.0));
+  smooth_along_closed_polyline(points, constant, 0.4);
+  for (const Vec3& v : constant) EXPECT_LT((v - Vec3(0.3, -1.0, 2.0)).norm(), 1e-12);
+  std::vector<Vec3> same = points;
+  smooth_along_closed_polyline(points, same, 0.0);
+  EXPECT_EQ(same, points);
+}
+
+TEST(PolylineSmoothing, InputErrors) {
+  const std::vector<Vec3> points = circle(1.0, 10);
+  std::vector<Vec3> values = points;
+  EXPECT_THROW(smooth_along_closed_polyline(points, values, -0.1), InputError);
+  EXPECT_THROW(smooth_along_closed_polyline(points, values, std::nan("")), InputError);
+  std::vector<Vec3> fewer(9);
+  EXPECT_THROW(smooth_along_closed_polyline(points, fewer, 0.1), InputError);
+}
+
 }  // namespace
 }  // namespace crownlink

@@ -40,7 +40,8 @@ ThicknessSolveInput input(const Shells& s, const std::vector<double>& targets) {
   return in;
 }
 
-/// Crown-side exact thickness at every judged vertex: (min, max, largest |t - target|).
+/// Crown-side exact thickness at every judged vertex (a target, outside the margin band): (min, max,
+/// largest |t - target|).
 struct Measured {
   double min = 1e9, max = -1e9, worst_error = 0;
 };
@@ -48,7 +49,7 @@ Measured measure(const Shells& s, const std::vector<Vec3>& abutment, const std::
   const SurfaceDistance surface(TriMesh{abutment, s.crown.faces});
   Measured m;
   for (size_t i = 0; i < abutment.size(); ++i) {
-    if (!std::isfinite(targets[i])) continue;
+    if (!std::isfinite(targets[i]) || s.labels.in_margin_band[i]) continue;  // the band is judged apart
     const double t = surface.closest(s.crown.vertices[i]).signed_distance();
     m.min = std::min(m.min, t);
     m.max = std::max(m.max, t);
@@ -65,7 +66,9 @@ TEST(ThicknessTargets, TheMinimumPlusTheClearanceRampingToTheBoundaryClearance) 
   ThicknessSolveOptions o;
   int far_occlusal = 0, far_axial = 0;
   for (size_t i = 0; i < t.size(); ++i) {
-    if (s.labels.in_margin_band[i]) {
+    // The margin line has none (it is held fixed); the band's vertices have their region's (they
+    // place the abutment there; the band is judged apart).
+    if (s.topology.is_boundary_vertex(static_cast<int>(i))) {
       EXPECT_TRUE(std::isnan(t[i]));
       continue;
     }
@@ -94,6 +97,26 @@ TEST(ThicknessTargets, TheMinimumPlusTheClearanceRampingToTheBoundaryClearance) 
                 (o.clearance - o.boundary_clearance) * d / o.boundary_ramp + 1e-12);
     }
   }
+}
+
+TEST(ThicknessTargets, WithoutMarginBandTargetsTheBandHasNone) {
+  const Shells s = shells(5.0, 3.0, 3.5);
+  ThicknessSolveOptions o;
+  o.margin_band_targets = false;
+  const std::vector<double> t = thickness_targets(s.crown, s.topology, s.labels, s.ranges, o);
+  int band = 0;
+  for (size_t i = 0; i < t.size(); ++i) {
+    EXPECT_EQ(std::isnan(t[i]), s.labels.in_margin_band[i] != 0);
+    band += s.labels.in_margin_band[i];
+  }
+  EXPECT_GT(band, 50);
+}
+
+TEST(ThicknessTargets, TheMarginLineLiesAtTheAxialTarget) {
+  ThicknessRanges r;
+  EXPECT_DOUBLE_EQ(margin_line_depth(r), r.axial.lo + ThicknessSolveOptions{}.clearance);
+  r.axial = {1.0, 1.08};
+  EXPECT_DOUBLE_EQ(margin_line_depth(r), 1.0 + 0.25 * 0.08);  // capped as the targets
 }
 
 TEST(ThicknessTargets, TheClearanceStaysInTheLowerQuarterOfANarrowRange) {

@@ -28,10 +28,17 @@ AbutmentScale abutment_scale(const LocalBox& box, double d_axial, double d_occlu
 std::vector<Vec3> scale_about_origin(const std::vector<Vec3>& crown, const LocalFrame& frame,
                                      const AbutmentScale& scale);
 
+/// Standard deviation (mm of arc length) of the smoothing of the abutment's margin line along the loop
+/// (offset_abutment): removes the swallowtails of the inward offset where the crown's margin turns
+/// tighter than the depth.
+inline constexpr double kMarginLineSmoothing = 0.3;
+
 /// InitialScaling::Offset: every crown vertex moved in along the smoothed normal field
 /// (smoothed_normal_field) by D_axial or D_occlusion (ramping to the shared bound of the two ranges where
 /// the regions meet) divided by the cosine between the field and the vertex normal, the depths smoothed
-/// by `params.abutment_smoothing_iterations` passes of Eq. 3.3. #V positions, mm.
+/// by `params.abutment_smoothing_iterations` passes of Eq. 3.3. The margin line (the longest boundary
+/// loop) lies margin_line_depth() in along the field instead, smoothed along the loop by
+/// kMarginLineSmoothing, at the depth the thickness solve gives the band above it. #V positions, mm.
 std::vector<Vec3> offset_abutment(const TriMesh& crown, const MeshTopology& topology, const LocalFrame& frame,
                                   const LocalBox& box, const DesignParams& params);
 

@@ -62,6 +62,12 @@ struct ThicknessSolveOptions {
   /// Where a re-fill does not lower the number of crossing faces: this many relaxation passes of the
   /// patch along ∂E instead, each keeping a centroid that lies in E (library molar: 289 -> 0 pairs).
   int repair_untangle_passes = 10;
+  /// Give the margin band's vertices (all but the margin line, which is fixed) their region's target
+  /// too, so the abutment keeps the crown at its minimum down to the margin line. The report still
+  /// judges the band apart. false: no balls there, and the crown thins to 0.2-0.5 mm next to the margin
+  /// while the margin line sits deeper, so the abutment's first rows fold outward (crown solids crossing
+  /// themselves on the technician's crown; docs/algorithms/lffd.md).
+  bool margin_band_targets = true;
 };
 
 /// Per-vertex values by region (#V): `axial` and `occlusal` deep inside each region, `axial_edge` and
@@ -73,11 +79,17 @@ struct ThicknessSolveOptions {
 
 /// The thickness every crown vertex is given, t*_j = r_j (#V, mm): its region's minimum plus the
 /// clearance (ThicknessSolveOptions::clearance, ramping to boundary_clearance at the occlusal/axial
-/// boundary), never more than a quarter of the range above the minimum; NaN in the margin band (not judged).
+/// boundary), never more than a quarter of the range above the minimum; NaN on the crown's boundary (the
+/// margin line, held fixed) and, unless ThicknessSolveOptions::margin_band_targets, in the margin band.
 /// `crown` gives the edge lengths of the ramp (distances along edges).
 [[nodiscard]] std::vector<double> thickness_targets(const TriMesh& crown, const MeshTopology& topology,
                                                     const RegionLabels& labels, const ThicknessRanges& ranges,
                                                     const ThicknessSolveOptions& options = {});
+
+/// How deep the abutment's margin line lies under the crown's margin, mm: the axial target of
+/// thickness_targets (the axial minimum plus the clearance, capped alike), so that the margin line and
+/// the band above it, which the solve places at that target, are at one depth.
+[[nodiscard]] double margin_line_depth(const ThicknessRanges& ranges, const ThicknessSolveOptions& options = {});
 
 /// What the solve needs besides the two surfaces (all #V, crown vertex i ↔ abutment vertex i).
 struct ThicknessSolveInput {
@@ -87,7 +99,9 @@ struct ThicknessSolveInput {
   const ThicknessRanges* ranges = nullptr;
   std::span<const char> fixed;      ///< abutment vertices that never move (the margin loop)
   std::span<const Vec3> rays;       ///< unit u_i, outward: abutment vertex i lies on c_i − h·u_i, h > 0
-  std::span<const double> targets;  ///< t*_j = r_j (thickness_targets); NaN = not judged
+  /// t*_j = r_j (thickness_targets); NaN = no ball. Vertices in the labels' margin band only place the
+  /// abutment (their balls hold it off them): the result's counts judge the others.
+  std::span<const double> targets;
   /// A point inside the tooth (the frame origin O): vertices whose own ray leaves the crown before it
   /// reaches ∂E (a wall thinner than 2 r) try the ray toward it. Unset: the crown's vertex centroid.
   std::optional<Vec3> center;

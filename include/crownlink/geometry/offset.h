@@ -39,8 +39,13 @@ struct CrossingFreeOffset {
 /// directions of the crossing faces' vertices, a ring wider each pass, are replaced by the mean of
 /// their 1-ring's directions and those vertices offset again. Every vertex still moves exactly
 /// |distance| (mm), along a unit direction within its faces' normals. At most `passes` passes.
-/// @throws InputError as offset_along_normals.
+/// `boundary_smoothing` > 0 (mm): the directions of boundary vertices are first smoothed along their
+/// loops (smooth_along_closed_polyline, that standard deviation): a boundary vertex's normal comes from
+/// one side only and scatters from vertex to vertex, so the offset loop zigzags, which a crown solid's
+/// band joining it to the outer margin cannot follow without crossing the inner surface.
+/// @throws InputError as offset_along_normals, or for a negative boundary_smoothing.
 [[nodiscard]] CrossingFreeOffset offset_without_crossings(const TriMesh& mesh, double distance, int passes = 8,
-                                                          NormalWeighting weighting = NormalWeighting::Angle);
+                                                          NormalWeighting weighting = NormalWeighting::Angle,
+                                                          double boundary_smoothing = 0.0);
 
 }  // namespace crownlink

@@ -38,4 +38,13 @@ void smooth(std::vector<Vec3>& positions, const MeshTopology& topology, const Sm
 void smooth(std::vector<Vec3>& positions, const MeshTopology& topology, const SmoothOptions& options,
             std::span<const int> active);
 
+/// Smooths per-point values along a closed polyline like a Gaussian of standard deviation `sigma` mm of
+/// arc length: passes of the umbrella operator on `values`, neighbours weighted by the inverse lengths of
+/// the polyline's segments (a discrete curve Laplacian), 2 (sigma / mean segment)^2 passes at half step.
+/// `points` (#P, mm; the last connects to the first) give the weights; `values` (#P) may be a copy of
+/// them (the polyline itself smoothed: a circle of radius R shrinks by about sigma^2 / (2 R)) or, e.g.,
+/// directions. sigma = 0 or fewer than 3 points leave the values unchanged.
+/// @throws InputError when sigma is negative or not finite, or the sizes differ.
+void smooth_along_closed_polyline(std::span<const Vec3> points, std::vector<Vec3>& values, double sigma);
+
 }  // namespace crownlink
