@@ -645,6 +645,7 @@ void App::handle_key(int key, bool ctrl, bool shift) {
   if (pressed(GLFW_KEY_5)) set_standard_view(viewer::StandardView::Distal);
   if (pressed(GLFW_KEY_A) && d.has_tooth) auto_landmarks();
   if (pressed(GLFW_KEY_G) && d.has_landmarks) generate_abutment();
+  if (pressed(GLFW_KEY_U) && d.has_abutment && !d.dragging && !d.report.all_in_range && !d.forced) find_unavoidable();
   if (pressed(GLFW_KEY_D) && d.has_abutment) state_.tool = state_.tool == Tool::Design ? Tool::Navigate : Tool::Design;
   if (pressed(GLFW_KEY_N)) state_.tool = Tool::Navigate;
   if (pressed(GLFW_KEY_LEFT_BRACKET)) state_.brush_radius = std::max(0.0f, state_.brush_radius - 0.25f);
@@ -1020,6 +1021,11 @@ void App::auto_landmarks() {
   if (state_.tool == Tool::PickLandmark) state_.tool = Tool::Navigate;
 }
 
+void App::find_unavoidable() {
+  worker_.submit(
+      "find unavoidable too-thick vertices", [](DesignSession& s) { (void)s.forced_too_thick(); }, false, true, true);
+}
+
 void App::generate_abutment() {
   const DesignParams p = state_.param_edit;
   worker_.submit(
@@ -1107,6 +1113,8 @@ void App::write_status_file() {
     << rb[2] << "," << rb[3] << " scale=" << state_.ui_scale << " vertices=" << d.crown_positions.size()
     << " quit_confirm=" << (state_.quit_confirm_open ? 1 : 0) << " dialog=" << (state_.browser.is_open() ? state_.browser.purpose : 0)
     << " cancelling=" << (worker_.cancelling() ? 1 : 0) << " flipped=" << d.frame_z_flipped
+    << " unavoidable_known=" << (d.forced ? 1 : 0) << " unavoidable=" << (d.forced ? d.forced->axial : -1) << ","
+    << (d.forced ? d.forced->occlusal : -1)
     << " flip_button=" << state_.flip_button[0] << "," << state_.flip_button[1] << "," << state_.flip_button[2] << ","
     << state_.flip_button[3] << "\n";
   // Rewritten only when something in it changed (the line is cheap to build, the atomic write is not).

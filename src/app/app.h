@@ -183,6 +183,8 @@ class App {
   void request_screenshot(const std::string& path);
   void auto_landmarks();
   void generate_abutment();
+  /// Asks the engine which too-thick vertices no abutment keeping the minima could fix (U).
+  void find_unavoidable();
   void undo();
   void redo();
   void undo_to(int position);

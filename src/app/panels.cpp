@@ -635,6 +635,24 @@ void App::draw_thickness_panel() {
     }
     ImGui::EndTable();
   }
+  if (d.has_abutment && !rep.all_in_range) {
+    const int thick = rep.axial.above + rep.occlusal.above;
+    if (d.forced) {
+      // Too thick where no abutment keeping every minimum reaches the range: the crown's shape, not
+      // the solver (docs/algorithms/lffd.md, "Can the requirement be met at all?").
+      ImGui::TextColored(kDim, "Too thick whatever the abutment does:");
+      ImGui::TextColored(kDim, "  axial %d of %d, occlusal %d of %d", d.forced->axial, rep.axial.above,
+                         d.forced->occlusal, rep.occlusal.above);
+      if (ImGui::IsItemHovered())
+        ImGui::SetTooltip("No abutment that keeps every minimum can bring these vertices into range:\n"
+                          "the crown is too thick there whatever the abutment does.");
+    } else if (thick > 0 && !d.dragging) {
+      if (ImGui::SmallButton("Which are unavoidable? (U)")) find_unavoidable();
+      if (ImGui::IsItemHovered())
+        ImGui::SetTooltip("Counts the too-thick vertices no abutment keeping the minima could fix\n"
+                          "(about a second on a molar).");
+    }
+  }
 
   // Timings like the paper's Table 1.
   ImGui::Separator();
@@ -945,6 +963,7 @@ void App::draw_modals() {
         {"P", "perspective / orthographic"},
         {"A", "automatic landmarks"},
         {"G", "generate / regenerate the abutment"},
+        {"U", "which too-thick vertices no abutment could fix"},
         {"D", "drag tool on/off"},
         {"N / Esc", "navigate (Esc also cancels a drag)"},
         {"[ ]", "brush radius -/+ 0.25 mm"},

@@ -273,6 +273,7 @@ void SessionWorker::publish(bool topology) {
         snap->thickness[i] = static_cast<float>(t.value[i]);
       }
       snap->report = s.thickness_report();
+      snap->forced = s.forced_too_thick_if_known();
       snap->timings = s.last_timings();
     }
     for (int i = 0; i < 4; ++i) snap->landmarks[static_cast<std::size_t>(i)] = s.landmark(static_cast<char>('A' + i));

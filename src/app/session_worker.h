@@ -46,6 +46,8 @@ struct DesignSnapshot {
   std::vector<std::string> frame_notes;
   DesignParams params;
   ThicknessReport report;
+  /// The too-thick vertices no abutment keeping the minima could fix, once asked for (App::find_unavoidable).
+  std::optional<ForcedTooThick> forced;
   StageTimings timings;
   std::vector<std::string> warnings;      ///< of the last operation
   std::vector<std::string> all_warnings;  ///< since the tooth was loaded

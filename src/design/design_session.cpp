@@ -121,6 +121,9 @@ struct DesignSession::Impl {
   std::vector<Document> history;  // history[position - 1] is the current document
   int position = 0;
   long long revision = 0, saved_revision = 0;
+  long long thickness_serial = 0;  // changes with every new thickness field (forced_cache's key)
+  mutable std::optional<ForcedTooThick> forced_cache;
+  mutable long long forced_serial = -1;
 
   // ---- derived from the document ----
   bool frame_valid = false;
@@ -236,6 +239,7 @@ struct DesignSession::Impl {
     abutment_dmffd.reset();
     local_dmffd.reset();
     thickness = {};
+    ++thickness_serial;
     if (!std::all_of(doc.landmarks.begin(), doc.landmarks.end(), [](const auto& l) { return l.has_value(); })) return;
     Landmarks pts;
     for (int i = 0; i < 4; ++i) pts[i] = doc.landmarks[i]->point;
@@ -273,6 +277,7 @@ struct DesignSession::Impl {
     local_dmffd = std::make_unique<Dmffd>(BernsteinLattice(tooth_frame.frame, abox, local), doc.abutment_reference,
                                           drag_solve_options());
     thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
+    ++thickness_serial;
   }
 
   /// Commits a document whose landmarks changed. A new frame invalidates the design built on the old
@@ -368,9 +373,16 @@ struct DesignSession::Impl {
 
   ForcedTooThick forced() const {
     if (!doc.has_abutment) return {};
+    if (forced_cache && forced_serial == thickness_serial) return *forced_cache;
     std::vector<Vec3> inward(directions.size());
     for (size_t i = 0; i < directions.size(); ++i) inward[i] = -directions[i];
-    return crownlink::forced_too_thick(crown, topology, labels, doc.params.ranges, thickness, inward);
+    forced_cache = crownlink::forced_too_thick(crown, topology, labels, doc.params.ranges, thickness, inward);
+    forced_serial = thickness_serial;
+    return *forced_cache;
+  }
+  std::optional<ForcedTooThick> forced_if_known() const {
+    if (!doc.has_abutment || !forced_cache || forced_serial != thickness_serial) return std::nullopt;
+    return forced_cache;
   }
 
   /// A warning when the abutment passes through itself (it could not be milled), else nothing.
@@ -475,6 +487,7 @@ struct DesignSession::Impl {
     t.smoothing_ms += r.smoothing_ms;
     const auto t0 = Clock::now();
     thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
+    ++thickness_serial;
     t.thickness_ms += ms_since(t0);
   }
 
@@ -806,6 +819,9 @@ ThicknessReport DesignSession::thickness_report() const {
 }
 ForcedTooThick DesignSession::forced_too_thick() const {
   return impl_->forced();
+}
+std::optional<ForcedTooThick> DesignSession::forced_too_thick_if_known() const {
+  return impl_->forced_if_known();
 }
 const StageTimings& DesignSession::last_timings() const {
   return impl_->timings;

@@ -95,6 +95,13 @@ key ctrl+y
 wait_status 120 busy=0 "history=$history_after"
 echo "undo/redo: $(cat "$status")"
 
+# U: which too-thick vertices no abutment keeping the minima could fix (the thickness panel lists them;
+# checked below against report.json's forced_too_thick).
+key u
+wait_status 300 busy=0 unavoidable_known=1
+unavoidable=$(status_value unavoidable)
+echo "unavoidable too thick (axial,occlusal): $unavoidable"
+
 # An orbit with the engine idle: the render cost alone, for comparison with the drag.
 xdotool mousemove --window "$wid" $((vx + 20)) $((vy + vh - 20)); sleep 0.3
 xdotool mousedown 1
@@ -121,9 +128,9 @@ pid=""
 [ $rc = 0 ] || fail "the program exited with $rc"
 
 # ---- the exported design ---------------------------------------------------------------------------------
-python3 - "$tooth" "$out" "$work/stats.json" "$drag_at" "$drag_to" <<'PY' || fail "checks of the exported design failed"
+python3 - "$tooth" "$out" "$work/stats.json" "$drag_at" "$drag_to" "$unavoidable" <<'PY' || fail "checks of the exported design failed"
 import json, math, struct, sys
-tooth, out, stats_path, drag_at_text, drag_to_text = sys.argv[1:6]
+tooth, out, stats_path, drag_at_text, drag_to_text, unavoidable_text = sys.argv[1:7]
 
 def read_stl(path):
     data = open(path, 'rb').read()
@@ -191,6 +198,10 @@ for region in ('axial', 'occlusal'):
     print(f"{region}: n={r['count']} min={r['min']:.3f} max={r['max']:.3f} mean={r['mean']:.3f} in range {100*r['in_range_fraction']:.1f}%")
 print("all_in_range:", rep['all_in_range'], "iterations:", rep.get('iterations'), "warnings:", rep.get('warnings'))
 assert len(rep['history']) >= 4, "history misses steps"
+forced = th['forced_too_thick']
+ua, uo = (int(x) for x in unavoidable_text.split(','))
+print(f"unavoidable too thick: panel {ua} / {uo}, report.json {forced['axial']} / {forced['occlusal']} (axial / occlusal)")
+assert (forced['axial'], forced['occlusal']) == (ua, uo), "the panel's unavoidable counts are not report.json's"
 for part in ('abutment', 'inner_crown', 'crown_solid'):  # a surface that crosses itself cannot be milled
     c = rep['self_intersections'][part]
     print(f"{part}: {c['crossing_face_pairs']} crossing face pairs, {c['folded_edges']} folded edges")

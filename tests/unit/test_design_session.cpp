@@ -68,6 +68,16 @@ TEST(DesignSession, GeneratedAbutmentIsInRangeAndWatertight) {
   EXPECT_TRUE(find_self_intersections(s.crown_solid()).none());
   EXPECT_TRUE(check_watertight(s.closed_abutment()).ok()) << check_watertight(s.closed_abutment()).describe();
   EXPECT_TRUE(check_watertight(s.crown_solid()).ok()) << check_watertight(s.crown_solid()).describe();
+  // The unavoidable too-thick vertices: computed on request (the GUI's U), then remembered.
+  EXPECT_FALSE(s.forced_too_thick_if_known().has_value());
+  const ForcedTooThick f = s.forced_too_thick();
+  ASSERT_TRUE(s.forced_too_thick_if_known().has_value());
+  EXPECT_EQ(s.forced_too_thick_if_known()->axial, f.axial);
+  EXPECT_EQ(s.forced_too_thick_if_known()->occlusal, f.occlusal);
+  EXPECT_EQ(f.axial_checked, r.axial.above);
+  EXPECT_EQ(f.occlusal_checked, r.occlusal.above);
+  EXPECT_LE(f.axial, f.axial_checked);
+  EXPECT_GT(f.axial, 0);  // the molar's convex boundary forces some (lffd.md)
 }
 
 TEST(DesignSession, DraggedVertexReachesItsTargetAndUndoRedoRoundTrip) {
@@ -77,8 +87,10 @@ TEST(DesignSession, DraggedVertexReachesItsTargetAndUndoRedoRoundTrip) {
   const auto before_abutment = s.abutment().vertices;
   const int v = s.landmark('A')->vertex;
   const Vec3 target = s.crown().vertices[v] + s.frame().x * 0.4;
+  (void)s.forced_too_thick();
   s.begin_drag(v);
   s.update_drag(s.frame().x * 0.2);
+  EXPECT_FALSE(s.forced_too_thick_if_known().has_value());  // the thickness changed: forgotten
   s.update_drag(s.frame().x * 0.4);
   s.end_drag();
   EXPECT_LT((s.crown().vertices[v] - target).norm(), 1e-9);

@@ -127,8 +127,11 @@ class DesignSession {
   [[nodiscard]] const ThicknessField& thickness() const;
   [[nodiscard]] ThicknessReport thickness_report() const;
   /// The too-thick vertices no abutment meeting the minima could put in range (thickness_bound.h); about
-  /// a second on a molar, so reports call it, the drag loop does not.
+  /// a second on a molar, so reports call it, the drag loop does not. Remembered until the thickness
+  /// changes (a second call costs nothing).
   [[nodiscard]] ForcedTooThick forced_too_thick() const;
+  /// forced_too_thick() when it was computed for the current thickness, else nothing; never computes.
+  [[nodiscard]] std::optional<ForcedTooThick> forced_too_thick_if_known() const;
   [[nodiscard]] const StageTimings& last_timings() const;
   /// Warnings of the last operation (e.g. a drag beyond the linkage limit), cleared by the next one.
   [[nodiscard]] const std::vector<std::string>& warnings() const;
