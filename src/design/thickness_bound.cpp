@@ -12,6 +12,8 @@
 namespace crownlink {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kOnSphere = 1e-9;  // mm: a point this far inside a ball counts as on its sphere
+constexpr int kMaxExits = 256;      // ball exits along one ray before giving up (a ray crosses a few)
 }  // namespace
 
 std::vector<Vec3> sphere_directions(int n) {
@@ -29,25 +31,27 @@ std::vector<Vec3> sphere_directions(int n) {
 ClearPoint nearest_clear_point(const BallField& phi, const SurfaceDistance& surface, const Vec3& c, int hint_vertex,
                                const Vec3& inward, const std::vector<Vec3>& directions,
                                const ThicknessBoundOptions& options) {
-  const double tol = std::max(options.tolerance, 1e-6);
   // Distance along d to the first point in no ball, if it is inside the crown and nearer than `limit`.
+  // Exact, from ball exit to ball exit: the segment from a point inside a ball to where the ray leaves that
+  // ball lies in it, so the first exit that no other ball holds is the first clear point (a few steps
+  // where sphere tracing and bisection to a tolerance took a dozen or two queries).
   auto trace = [&](const Vec3& d, double limit) {
-    double f = phi(c);
-    if (f >= 0) return 0.0;
-    double lo = 0.0, h = 0.0;
-    while (f < 0) {
-      lo = h;
-      h += std::max(-f, 4.0 * tol);
+    double h = 0.0;
+    for (int step = 0; step < kMaxExits; ++step) {
+      const Vec3 p = c + h * d;
+      const BallField::Nearest ball = phi.nearest(p, 0.0);
+      if (!ball.found || ball.phi >= -kOnSphere) {  // p is in no ball (on a sphere within rounding)
+        if (step == 0) return 0.0;
+        if (surface.closest_from_hint(p, hint_vertex).signed_distance() >= 0.0) return kInf;  // beyond a wall
+        return h;
+      }
+      const Vec3 e = p - ball.centre;
+      const double r = e.norm() - ball.phi;  // the ball's radius (phi = |e| - r)
+      const double b = e.dot(d);
+      h += -b + std::sqrt(std::max(b * b - (e.squaredNorm() - r * r), 0.0)) + kOnSphere;  // its exit
       if (h >= limit) return kInf;
-      f = phi(c + h * d);
     }
-    double hi = h;
-    while (hi - lo > tol) {
-      const double mid = 0.5 * (lo + hi);
-      (phi(c + mid * d) >= 0 ? hi : lo) = mid;
-    }
-    if (surface.closest_from_hint(c + hi * d, hint_vertex).signed_distance() >= 0.0) return kInf;  // beyond a wall
-    return hi;
+    return kInf;
   };
   const Vec3 n = inward.norm() > 1e-12 ? Vec3(inward.normalized()) : Vec3::UnitZ();
   ClearPoint best;

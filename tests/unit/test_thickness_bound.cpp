@@ -2,6 +2,8 @@
 // corner with a known answer, and the forced count.
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/thickness_bound.h>
+#include <crownlink/geometry/ball_field.h>
+#include <crownlink/geometry/closest_point.h>
 #include <crownlink/mesh/mesh_topology.h>
 #include <gtest/gtest.h>
 
@@ -30,6 +32,26 @@ TEST(ThicknessBound, OnAHemisphereItIsTheMinimum) {
   const std::vector<int> vertices = {0, nearest_vertex(crown, Vec3(3, 0, 4)), nearest_vertex(crown, Vec3(0, -4, 3))};
   const std::vector<double> least = least_possible_thickness(crown, topology, lower, inward, vertices);
   for (double t : least) EXPECT_NEAR(t, 1.0, 0.005);
+}
+
+TEST(ThicknessBound, AlongARayTheFirstClearPointIsExact) {
+  // Balls on the x axis at 0, 1, 2 with radii 0.8, 0.7, 0.9 (each overlapping the next), inside a large
+  // sphere: along +x from the origin the first point in no ball is the last ball's exit, 2.9 mm; along
+  // +y it is the first ball's, 0.8 mm. Exact up to rounding, not to a bisection tolerance.
+  const BallField balls({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(2, 0, 0)}, {0.8, 0.7, 0.9});
+  const TriMesh sphere = test::icosphere(20.0, 3);
+  const SurfaceDistance inside(sphere);
+  ThicknessBoundOptions o;
+  o.refine_levels = 0;  // the ray itself, no local search
+  const ClearPoint x = nearest_clear_point(balls, inside, Vec3::Zero(), 0, Vec3::UnitX(), {Vec3::UnitX()}, o);
+  EXPECT_NEAR(x.distance, 2.9, 1e-8);
+  EXPECT_NEAR((x.point - Vec3(2.9, 0, 0)).norm(), 0.0, 1e-8);
+  const ClearPoint y = nearest_clear_point(balls, inside, Vec3::Zero(), 0, Vec3::UnitY(), {Vec3::UnitY()}, o);
+  EXPECT_NEAR(y.distance, 0.8, 1e-8);
+  // A ray that leaves the crown before it clears the balls finds nothing.
+  const TriMesh small = test::icosphere(2.0, 3);
+  const SurfaceDistance tight(small);
+  EXPECT_FALSE(std::isfinite(nearest_clear_point(balls, tight, Vec3::Zero(), 0, Vec3::UnitX(), {Vec3::UnitX()}, o).distance));
 }
 
 TEST(ThicknessBound, AtAConvexCornerTheAxialVertexBelowTheEdgeIsForcedThick) {

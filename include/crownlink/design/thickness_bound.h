@@ -24,7 +24,6 @@ struct ThicknessBoundOptions {
   int refine_levels = 6;     ///< halvings of the angular step of the local search around the best ray
   double initial_step = 0.0; ///< rad, first step of that search; 0 = twice the spacing of `directions`
   int rounds_per_level = 4;  ///< moves per step size while they improve
-  double tolerance = 0.002;  ///< mm, bisection tolerance along a ray
 };
 
 /// `n` unit directions spread evenly over the sphere (a Fibonacci lattice).
@@ -32,7 +31,8 @@ struct ThicknessBoundOptions {
 
 /// The nearest point to c inside the crown (`crown_surface`, negative signed distance) that lies in no
 /// ball of `balls`, searched along `directions` (those within about 107° of `inward`) and refined
-/// locally; `hint_vertex` is c's vertex on the crown (a warm start for the inside test).
+/// locally; `hint_vertex` is c's vertex on the crown (a warm start for the inside test). Along each ray
+/// the first clear point is exact (from one ball's exit to the next, to 1e-9 mm).
 struct ClearPoint {
   double distance = std::numeric_limits<double>::infinity();  ///< mm; +inf when no ray found one
   Vec3 point = Vec3::Zero();
@@ -44,7 +44,7 @@ struct ClearPoint {
 
 /// For each vertex j in `vertices`: the distance from c_j to the nearest point inside the crown outside
 /// every ball B(c_k, lower[k]) (k with a finite lower bound), mm; +inf when no ray finds one. It is found
-/// by sphere tracing along `directions` rays from c_j plus a local search around the best, so it is an
+/// along `directions` rays from c_j (each exact, nearest_clear_point) plus a local search around the best, so it is an
 /// upper bound of the true least thickness that is tight when the search finds the nearest point (a few
 /// 0.01 mm on the teeth we measured; docs/algorithms/lffd.md). `inward` (#V, unit) is the
 /// inward direction the rays are spread about. Throws InputError on sizes that do not match.
