@@ -521,14 +521,14 @@ void App::update_colors() {
   const bool have_labels = d.occlusal.size() == n && d.margin.size() == n;
   if (state_.view.color == ColorMode::Regions && have_labels) {
     for (std::size_t i = 0; i < n; ++i) {
-      crown_colors_[i] = d.margin[i] ? kMarginColor : (d.occlusal[i] ? kOcclusalColor : kAxialColor);
+      crown_colors_[i] = d.margin[i] == 1 ? kMarginColor : (d.occlusal[i] ? kOcclusalColor : kAxialColor);
     }
   } else if (state_.view.color == ColorMode::Thickness && have_labels && d.thickness.size() == n) {
     const ThicknessRanges& r = d.params.ranges;
     for (std::size_t i = 0; i < n; ++i) {
       const ThicknessRange& range = d.occlusal[i] ? r.occlusal : r.axial;
       glm::vec3 c = viewer::range_color(d.thickness[i], static_cast<float>(range.lo), static_cast<float>(range.hi));
-      if (d.margin[i]) c = glm::mix(c, glm::vec3(kMarginColor), 0.65f);  // not held to the range
+      if (d.margin[i]) c = glm::mix(c, glm::vec3(kMarginColor), 0.65f);  // a band, not held to the range
       crown_colors_[i] = glm::vec4(c, 1.0f);
     }
   }

@@ -343,10 +343,15 @@ void App::draw_workflow_panel() {
     } else {
       const Vec3 e = d.box.extent();
       ImGui::Text("box %.2f x %.2f x %.2f mm", e.x(), e.y(), e.z());
-      int occ = 0, margin = 0;
+      int occ = 0, margin = 0, transition = 0;
       for (auto v : d.occlusal) occ += v;
-      for (auto v : d.margin) margin += v;
+      for (auto v : d.margin) {
+        margin += v == 1 ? 1 : 0;
+        transition += v == 2 ? 1 : 0;
+      }
       ImGui::Text("occlusal %d, axial %d, margin band %d", occ, static_cast<int>(d.occlusal.size()) - occ, margin);
+      if (d.params.transition_band > 0)
+        ImGui::Text("transition band %d (within %.1f mm of the other region)", transition, d.params.transition_band);
       for (const auto& n : d.frame_notes) ImGui::TextWrapped("%s", n.c_str());
       const char* names[] = {"Occl", "Bucc", "Ling", "Mes", "Dist"};
       const viewer::StandardView views[] = {viewer::StandardView::Occlusal, viewer::StandardView::Buccal,
@@ -403,6 +408,19 @@ void App::draw_workflow_panel() {
       float mb = static_cast<float>(p.margin_band), cg = static_cast<float>(p.cement_gap);
       if (ImGui::DragFloat("margin band (mm)", &mb, 0.01f, 0.0f, 3.0f, "%.2f")) p.margin_band = mb;
       if (ImGui::DragFloat("cement gap (mm)", &cg, 0.005f, 0.0f, 0.3f, "%.3f")) p.cement_gap = cg;
+      // Beyond the paper, off by default (docs/algorithms/lffd.md, "Can the requirement be met at all?").
+      float tb = static_cast<float>(p.transition_band), sa = static_cast<float>(p.steep_occlusal_angle);
+      if (ImGui::DragFloat("transition band (mm, 0 = off)", &tb, 0.01f, 0.0f, 3.0f, "%.2f")) p.transition_band = tb;
+      if (ImGui::IsItemHovered())
+        ImGui::SetTooltip(
+            "Vertices this close to the other region are reported apart: never thinner than the\n"
+            "minimum, but allowed above the maximum (the line angle).");
+      if (ImGui::DragFloat("steep occlusal as axial (deg, 180 = off)", &sa, 0.5f, 1.0f, 180.0f, "%.0f"))
+        p.steep_occlusal_angle = sa;
+      if (ImGui::IsItemHovered())
+        ImGui::SetTooltip(
+            "Occlusal-box vertices whose normal is farther than this from Z are judged axial\n"
+            "(an incisor's labial and lingual incisal third).");
       ImGui::SliderInt("max loop iterations", &p.max_iterations, 1, 100);
       int mode = static_cast<int>(p.linkage);
       ImGui::Combo("linkage", &mode, "none (Fig. 8b)\0proportional (Fig. 8c)\0limited (Fig. 8d)\0");
@@ -532,22 +550,28 @@ void App::draw_thickness_panel() {
   const float bar_w = ImGui::GetContentRegionAvail().x - 8.0f * s;
   legend_bar("Axial", d.params.ranges.axial, bar_w);
   legend_bar("Occlusal", d.params.ranges.occlusal, bar_w);
-  ImGui::TextColored(kDim, "Crown outer surface to abutment (point-to-surface);\nthe ceramic is %.2f mm thinner (cement gap).\nGrey: margin band, not held to the range.",
-                     d.params.cement_gap);
+  ImGui::TextColored(kDim,
+                     "Crown outer surface to abutment (point-to-surface);\nthe ceramic is %.2f mm thinner (cement "
+                     "gap).\nGrey: margin%s band, not held to the range.",
+                     d.params.cement_gap, d.params.transition_band > 0 ? " and transition" : "");
   ImGui::Separator();
 
   // Under the cursor.
   if (state_.hover_valid && state_.hover) {
     const int v = state_.hover->nearest_vertex;
     const bool occ = v >= 0 && static_cast<std::size_t>(v) < d.occlusal.size() && d.occlusal[static_cast<std::size_t>(v)];
-    const bool margin = v >= 0 && static_cast<std::size_t>(v) < d.margin.size() && d.margin[static_cast<std::size_t>(v)];
+    const int band =
+        v >= 0 && static_cast<std::size_t>(v) < d.margin.size() ? d.margin[static_cast<std::size_t>(v)] : 0;
     const ThicknessRange& r = occ ? d.params.ranges.occlusal : d.params.ranges.axial;
     const float t = state_.hover_thickness;
     const char* verdict = t < r.lo ? "too thin" : t > r.hi ? "too thick" : "in range";
     const ImVec4 col = t < r.lo ? kBad : t > r.hi ? ImVec4(0.45f, 0.6f, 1.0f, 1.0f) : kDone;
     ImGui::Text("Under the cursor:");
     ImGui::SameLine();
-    ImGui::TextColored(col, "%.3f mm  %s %s%s", t, occ ? "occlusal" : "axial", verdict, margin ? " (margin band)" : "");
+    ImGui::TextColored(col, "%.3f mm  %s %s%s", t, occ ? "occlusal" : "axial", verdict,
+                       band == 1   ? " (margin band)"
+                       : band == 2 ? " (transition band)"
+                                   : "");
   } else {
     ImGui::TextColored(kDim, "Under the cursor: -");
   }
@@ -568,7 +592,8 @@ void App::draw_thickness_panel() {
       ++counted;
     }
     // Bars in the heatmap's colours, the range bounds as white lines.
-    ImGui::Text("%s: %d vertices (margin band apart)", region == 1 ? "Occlusal" : "Axial", counted);
+    ImGui::Text("%s: %d vertices (margin%s band apart)", region == 1 ? "Occlusal" : "Axial", counted,
+                d.params.transition_band > 0 ? " and transition" : "");
     ImDrawList* dl = ImGui::GetWindowDrawList();
     const ImVec2 p0 = ImGui::GetCursorScreenPos();
     const float hw = ImGui::GetContentRegionAvail().x - 8.0f * s, hh = 52.0f * s;
@@ -606,8 +631,10 @@ void App::draw_thickness_panel() {
     const struct {
       const char* name;
       const RegionStats* st;
-    } rows[] = {{"axial", &rep.axial}, {"occlusal", &rep.occlusal}, {"margin", &rep.margin}};
+    } rows[] = {
+        {"axial", &rep.axial}, {"occlusal", &rep.occlusal}, {"margin", &rep.margin}, {"transition", &rep.transition}};
     for (const auto& row : rows) {
+      if (row.st == &rep.transition && d.params.transition_band <= 0) continue;
       ImGui::TableNextRow();
       ImGui::TableNextColumn();
       ImGui::TextUnformatted(row.name);
@@ -858,7 +885,7 @@ void App::draw_figure_legend() {
   if (state_.view.color == ColorMode::Regions && d.has_frame) {
     int occ = 0, margin = 0;
     for (auto v : d.occlusal) occ += v;
-    for (auto v : d.margin) margin += v;
+    for (auto v : d.margin) margin += v == 1 ? 1 : 0;
     char b[96];
     std::snprintf(b, sizeof b, "occlusal (ray leaves the top face): %d", occ);
     swatch({0.97f, 0.78f, 0.45f}, b);

@@ -287,8 +287,9 @@ void SessionWorker::publish(bool topology) {
         snap->occlusal[i] = labels.region[i] == Region::Occlusal ? 1 : 0;
       }
       snap->margin.assign(labels.region.size(), 0);
-      for (std::size_t i = 0; i < labels.in_margin_band.size() && i < snap->margin.size(); ++i) {
-        snap->margin[i] = labels.in_margin_band[i] != 0 ? 1 : 0;
+      for (std::size_t i = 0; i < labels.region.size(); ++i) {
+        const bool band = i < labels.in_margin_band.size() && labels.in_margin_band[i] != 0;
+        snap->margin[i] = band ? 1 : labels.judged_apart(i) ? 2 : 0;
       }
       snap->lattice_points = to_glm_points(s.crown_lattice_points());
       snap->lattice_cells = s.crown_lattice_cells();

@@ -38,7 +38,7 @@ struct DesignSnapshot {
   std::vector<glm::vec3> abutment_positions, abutment_normals;
   std::vector<float> thickness;       ///< per crown vertex, mm (NaN: not measured)
   std::vector<std::uint8_t> occlusal; ///< per crown vertex: 1 occlusal, 0 axial (empty without frame)
-  std::vector<std::uint8_t> margin;   ///< per crown vertex: 1 in the margin band
+  std::vector<std::uint8_t> margin;   ///< per crown vertex: 1 in the margin band, 2 in the transition band, else 0
 
   std::array<std::optional<LandmarkPick>, 4> landmarks;
   LocalFrame frame;

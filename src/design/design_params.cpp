@@ -70,6 +70,10 @@ void DesignParams::validate() const {
   check_range(ranges.occlusal, "occlusal_range");
   require(std::isfinite(margin_band) && margin_band >= 0 && margin_band <= 5,
           "margin_band must be between 0 and 5 mm, not " + num(margin_band));
+  require(std::isfinite(steep_occlusal_angle) && steep_occlusal_angle > 0 && steep_occlusal_angle <= 180,
+          "steep_occlusal_angle must be above 0 and at most 180 degrees (180 = off), not " + num(steep_occlusal_angle));
+  require(std::isfinite(transition_band) && transition_band >= 0 && transition_band <= 5,
+          "transition_band must be between 0 and 5 mm (0 = off), not " + num(transition_band));
   require(std::isfinite(cement_gap) && cement_gap >= 0 && cement_gap <= 0.5,
           "cement_gap must be between 0 and 0.5 mm, not " + num(cement_gap));
   require(std::isfinite(d_axial) && d_axial > 0 && d_axial <= 4,
@@ -93,6 +97,8 @@ json::Value params_to_json(const DesignParams& p) {
   o["axial_range"] = json::Value(json::Value::Array{p.ranges.axial.lo, p.ranges.axial.hi});
   o["occlusal_range"] = json::Value(json::Value::Array{p.ranges.occlusal.lo, p.ranges.occlusal.hi});
   o["margin_band"] = p.margin_band;
+  o["steep_occlusal_angle"] = p.steep_occlusal_angle;
+  o["transition_band"] = p.transition_band;
   o["cement_gap"] = p.cement_gap;
   o["d_axial"] = p.d_axial;
   o["d_occlusion"] = p.d_occlusion;
@@ -116,6 +122,10 @@ DesignParams params_from_json(const json::Value& v, const DesignParams& base, co
     if (key == "axial_range") p.ranges.axial = range_from(value, what);
     else if (key == "occlusal_range") p.ranges.occlusal = range_from(value, what);
     else if (key == "margin_band") p.margin_band = value.as_number(what);
+    else if (key == "steep_occlusal_angle")
+      p.steep_occlusal_angle = value.as_number(what);
+    else if (key == "transition_band")
+      p.transition_band = value.as_number(what);
     else if (key == "cement_gap") p.cement_gap = value.as_number(what);
     else if (key == "d_axial") p.d_axial = value.as_number(what);
     else if (key == "d_occlusion") p.d_occlusion = value.as_number(what);
@@ -144,7 +154,8 @@ DesignParams params_from_json(const json::Value& v, const DesignParams& base, co
       else throw InputError(what + " must be \"paper\", \"per-side\" or \"offset\", not \"" + s + "\"");
     } else {
       throw InputError(source + ": unknown parameter \"" + key +
-                       "\" (known: axial_range, occlusal_range, margin_band, cement_gap, d_axial, d_occlusion, "
+                       "\" (known: axial_range, occlusal_range, margin_band, steep_occlusal_angle, transition_band, "
+                       "cement_gap, d_axial, d_occlusion, "
                        "smoothing_iterations, crown_lattice, local_lattice, linkage, loop, initial_scaling, "
                        "max_iterations, max_abutment_reduction, brush_falloff_exponent)");
     }
@@ -155,6 +166,14 @@ DesignParams params_from_json(const json::Value& v, const DesignParams& base, co
     throw InputError(source + ": " + e.what());
   }
   return p;
+}
+
+ClassifyOptions classify_options(const DesignParams& params) {
+  ClassifyOptions co;
+  co.margin_band = params.margin_band;
+  co.steep_occlusal_angle = params.steep_occlusal_angle;
+  co.transition_band = params.transition_band;
+  return co;
 }
 
 DesignParams read_params_file(const std::string& path) { return params_from_json(json::parse_file(path), {}, path); }

@@ -44,16 +44,12 @@ json::Value design_report(const DesignSession& s, const ExportPaths& outputs) {
     fr["bbox_min"] = json::Value(s.box().min);
     fr["bbox_max"] = json::Value(s.box().max);
     r["frame"] = std::move(fr);
-    int occ = 0, ax = 0, margin = 0;
-    const RegionLabels& lab = s.labels();
-    for (std::size_t i = 0; i < lab.region.size(); ++i) {
-      (lab.region[i] == Region::Occlusal ? occ : ax) += 1;
-      if (i < lab.in_margin_band.size() && lab.in_margin_band[i] != 0) ++margin;
-    }
+    const RegionCounts counts = count_regions(s.labels());
     json::Value reg = json::Value::object();
-    reg["occlusal"] = occ;
-    reg["axial"] = ax;
-    reg["margin"] = margin;
+    reg["occlusal"] = counts.occlusal;
+    reg["axial"] = counts.axial;
+    reg["margin"] = counts.margin;
+    if (s.params().transition_band > 0) reg["transition"] = counts.transition;
     r["regions"] = std::move(reg);
   }
   r["params"] = params_to_json(s.params());
@@ -66,6 +62,7 @@ json::Value design_report(const DesignSession& s, const ExportPaths& outputs) {
     th["axial"] = stats_to_json(t.axial);
     th["occlusal"] = stats_to_json(t.occlusal);
     th["margin"] = stats_to_json(t.margin);
+    if (s.params().transition_band > 0) th["transition"] = stats_to_json(t.transition);
     th["forced_too_thick"] = forced_to_json(s.forced_too_thick());
     r["thickness"] = std::move(th);
     r["all_in_range"] = t.all_in_range;

@@ -246,9 +246,7 @@ struct DesignSession::Impl {
     FrameOptions fo;
     fo.flip_z = doc.flip_z;
     tooth_frame = build_frame(tooth, topology, pts, fo);
-    ClassifyOptions co;
-    co.margin_band = doc.params.margin_band;
-    labels = classify_regions(tooth, topology, tooth_frame.frame, tooth_frame.box, co);
+    labels = classify_regions(tooth, topology, tooth_frame.frame, tooth_frame.box, classify_options(doc.params));
     // The abutment's shoulder (the margin band) keeps its initial shape: moving it next to the fixed
     // margin line folds triangles.
     fixed.assign(tooth.vertices.size(), 0);

@@ -79,9 +79,7 @@ void place_margin_line(const TriMesh& crown, const MeshTopology& topology, const
 
 std::vector<Vec3> offset_abutment(const TriMesh& crown, const MeshTopology& topology, const LocalFrame& frame,
                                   const LocalBox& box, const DesignParams& params) {
-  ClassifyOptions co;
-  co.margin_band = params.margin_band;
-  const RegionLabels labels = classify_regions(crown, topology, frame, box, co);
+  const RegionLabels labels = classify_regions(crown, topology, frame, box, classify_options(params));
   // Depth D_axial / D_occlusion, meeting at the bound the two ranges share where the regions meet.
   const double edge = 0.5 * (params.ranges.axial.hi + params.ranges.occlusal.lo);
   std::vector<double> depth = ramped_region_field(crown, topology, labels, params.d_axial, params.d_occlusion,

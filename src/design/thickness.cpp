@@ -281,7 +281,11 @@ ThicknessReport summarize(const ThicknessField& field, const RegionLabels& label
     throw InputError("summarize: " + std::to_string(labels.in_margin_band.size()) + " margin-band flags for " +
                      std::to_string(n) + " thickness values");
 
-  Accumulator axial, occlusal, margin;
+  if (!labels.in_transition_band.empty() && labels.in_transition_band.size() != n)
+    throw InputError("summarize: " + std::to_string(labels.in_transition_band.size()) + " transition-band flags for " +
+                     std::to_string(n) + " thickness values");
+
+  Accumulator axial, occlusal, margin, transition;
   for (size_t i = 0; i < n; ++i) {
     const double t = field.value[i];
     if (std::isnan(t)) continue;  // not measured
@@ -290,6 +294,8 @@ ThicknessReport summarize(const ThicknessField& field, const RegionLabels& label
     const int v = static_cast<int>(i);
     if (!labels.in_margin_band.empty() && labels.in_margin_band[i])
       margin.add(v, t, range);
+    else if (!labels.in_transition_band.empty() && labels.in_transition_band[i])
+      transition.add(v, t, range);
     else if (region == Region::Occlusal)
       occlusal.add(v, t, range);
     else
@@ -301,7 +307,11 @@ ThicknessReport summarize(const ThicknessField& field, const RegionLabels& label
   report.occlusal = occlusal.finish(worst_count);
   report.margin = margin.finish(worst_count);
   report.margin_excluded = report.margin.count;
-  report.all_in_range = report.axial.below + report.axial.above + report.occlusal.below + report.occlusal.above == 0;
+  report.transition = transition.finish(worst_count);
+  // The transition band is exempt from the maximum only: no vertex outside the margin band may be thin.
+  report.all_in_range = report.axial.below + report.axial.above + report.occlusal.below + report.occlusal.above +
+                            report.transition.below ==
+                        0;
   report.method = field.method;
   return report;
 }

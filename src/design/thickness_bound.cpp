@@ -131,8 +131,9 @@ ForcedTooThick forced_too_thick(const TriMesh& crown, const MeshTopology& topolo
   for (int v = 0; v < nv; ++v) {
     if (banded(v)) continue;
     const ThicknessRange& r = ranges.of(labels.region[v]);
-    lower[v] = r.lo;
-    if (std::isfinite(field.value[v]) && field.value[v] > r.hi) thick.push_back(v);
+    lower[v] = r.lo;  // a transition-band vertex keeps its minimum but is judged apart
+    const bool judged = labels.in_transition_band.empty() || !labels.in_transition_band[v];
+    if (judged && std::isfinite(field.value[v]) && field.value[v] > r.hi) thick.push_back(v);
   }
   ForcedTooThick result;
   const std::vector<double> least = least_possible_thickness(crown, topology, lower, inward, thick, options);

@@ -1,5 +1,7 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/frame/classification.h>
+#include <crownlink/geometry/spatial_index.h>
+#include <crownlink/geometry/vertex_normals.h>
 
 #include <Eigen/Geometry>
 
@@ -52,6 +54,10 @@ RegionLabels classify_regions(const TriMesh& mesh, const MeshTopology& topology,
                      " vertices but the mesh " + std::to_string(mesh.num_vertices()));
   if (!(options.margin_band >= 0) || !std::isfinite(options.margin_band))
     throw InputError("margin_band must be a non-negative number of mm");
+  if (!(options.transition_band >= 0) || !std::isfinite(options.transition_band))
+    throw InputError("transition_band must be a non-negative number of mm");
+  if (!(options.steep_occlusal_angle > 0 && options.steep_occlusal_angle <= 180))
+    throw InputError("steep_occlusal_angle must be in (0, 180] degrees");
   static const char* axis_names[3] = {"x", "y", "z"};
   for (int i = 0; i < 3; ++i)
     if (!(box.max[i] - box.min[i] >= 1e-6) || !std::isfinite(box.max[i] - box.min[i]))
@@ -66,6 +72,28 @@ RegionLabels classify_regions(const TriMesh& mesh, const MeshTopology& topology,
     const auto dist = distance_to_margin(mesh, topology);
     for (int v = 0; v < nv; ++v) labels.in_margin_band[v] = dist[v] <= options.margin_band ? 1 : 0;
   }
+  if (options.steep_occlusal_angle < 180) {
+    const std::vector<Vec3> normals = vertex_normals(mesh);
+    const Vec3 z = frame.dir_to_world(Vec3::UnitZ());
+    const double cos_max = std::cos(options.steep_occlusal_angle * M_PI / 180.0);
+    for (int v = 0; v < nv; ++v)
+      if (labels.region[v] == Region::Occlusal && normals[v].dot(z) < cos_max) labels.region[v] = Region::Axial;
+  }
+  if (options.transition_band > 0) {
+    // Judged vertices (outside the margin band) of each region, and for each the nearest of the other's.
+    std::vector<Vec3> points[2];
+    for (int v = 0; v < nv; ++v)
+      if (!labels.in_margin_band[v]) points[labels.region[v] == Region::Occlusal].push_back(mesh.vertices[v]);
+    labels.in_transition_band.assign(static_cast<size_t>(nv), 0);
+    if (!points[0].empty() && !points[1].empty()) {
+      const PointIndex index[2] = {PointIndex(points[0]), PointIndex(points[1])};
+      for (int v = 0; v < nv; ++v) {
+        if (labels.in_margin_band[v]) continue;
+        const int other = labels.region[v] == Region::Occlusal ? 0 : 1;
+        labels.in_transition_band[v] = index[other].nearest(mesh.vertices[v]).distance <= options.transition_band;
+      }
+    }
+  }
   return labels;
 }
 
@@ -73,6 +101,7 @@ RegionCounts count_regions(const RegionLabels& labels) {
   RegionCounts c;
   for (Region r : labels.region) (r == Region::Occlusal ? c.occlusal : c.axial)++;
   for (char m : labels.in_margin_band) c.margin += m ? 1 : 0;
+  for (char m : labels.in_transition_band) c.transition += m ? 1 : 0;
   return c;
 }
 

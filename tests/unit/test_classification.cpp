@@ -1,9 +1,11 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/frame/classification.h>
+#include <crownlink/geometry/vertex_normals.h>
 #include <crownlink/mesh/mesh_topology.h>
-#include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
 #include <cmath>
 
 #include "test_helpers.h"
@@ -116,4 +118,75 @@ TEST(Classification, DistanceToMarginPolylineIsExact) {
   const double rc = 2.0 * std::cos(M_PI / 64);
   EXPECT_NEAR(d[0], std::sqrt(rc * rc + 4.0), 1e-12);
   for (int v : t.boundary_loops().front()) EXPECT_EQ(d[v], 0.0);
+}
+
+TEST(Classification, SteepOcclusalVerticesBecomeAxial) {
+  // On a dome over O the box calls occlusal the vertices up to 45-55° from the pole. With a 30° limit a
+  // box-occlusal vertex stays occlusal exactly when its normal is within 30° of Z; axial ones stay axial;
+  // 180° is the box.
+  const TriMesh m = test::hemisphere(1.0, 24, 64);
+  const MeshTopology t(m);
+  LocalFrame f;
+  const LocalBox b = box_of(m, f);
+  const RegionLabels box = classify_regions(m, t, f, b);
+  ClassifyOptions o;
+  o.steep_occlusal_angle = 30.0;
+  const RegionLabels steep = classify_regions(m, t, f, b, o);
+  const std::vector<Vec3> normals = vertex_normals(m);
+  int moved = 0;
+  for (int v = 0; v < m.num_vertices(); ++v) {
+    const bool within = normals[v].z() >= std::cos(M_PI / 6.0);
+    EXPECT_EQ(steep.region[v] == Region::Occlusal, box.region[v] == Region::Occlusal && within) << v;
+    moved += box.region[v] != steep.region[v];
+  }
+  EXPECT_GT(moved, 0);  // the ring between 30° and the box's rim
+  o.steep_occlusal_angle = 180.0;
+  EXPECT_EQ(classify_regions(m, t, f, b, o).region, box.region);
+  EXPECT_TRUE(box.in_transition_band.empty());
+}
+
+TEST(Classification, TransitionBandIsTheVerticesNearTheOtherRegion) {
+  // Flagged exactly when outside the margin band and within b of a vertex of the other region that is
+  // outside the margin band too (brute force); regions themselves unchanged.
+  const TriMesh m = test::hemisphere(1.0, 24, 64);
+  const MeshTopology t(m);
+  LocalFrame f;
+  const LocalBox b = box_of(m, f);
+  ClassifyOptions o;
+  o.margin_band = 0.2;
+  o.transition_band = 0.15;
+  const RegionLabels l = classify_regions(m, t, f, b, o);
+  ClassifyOptions plain;
+  plain.margin_band = 0.2;
+  EXPECT_EQ(l.region, classify_regions(m, t, f, b, plain).region);
+  ASSERT_EQ(l.in_transition_band.size(), static_cast<size_t>(m.num_vertices()));
+  int flagged = 0;
+  for (int v = 0; v < m.num_vertices(); ++v) {
+    double nearest = 1e300;
+    for (int w = 0; w < m.num_vertices(); ++w)
+      if (!l.in_margin_band[w] && l.region[w] != l.region[v])
+        nearest = std::min(nearest, (m.vertices[v] - m.vertices[w]).norm());
+    const bool expect = !l.in_margin_band[v] && nearest <= o.transition_band;
+    EXPECT_EQ(l.in_transition_band[v] != 0, expect) << v;
+    EXPECT_EQ(l.judged_apart(v), l.in_margin_band[v] || expect) << v;
+    flagged += expect;
+  }
+  EXPECT_GT(flagged, 0);
+  EXPECT_EQ(count_regions(l).transition, flagged);
+}
+
+TEST(Classification, BadBandAndAngleOptionsAreInputErrors) {
+  const TriMesh s = test::hemisphere(1.0, 4, 8);
+  const MeshTopology t(s);
+  LocalFrame f;
+  for (double band : {-0.1, std::nan(""), HUGE_VAL}) {
+    ClassifyOptions o;
+    o.transition_band = band;
+    EXPECT_THROW((void)classify_regions(s, t, f, box_of(s, f), o), InputError) << band;
+  }
+  for (double angle : {0.0, -5.0, 180.5, std::nan("")}) {
+    ClassifyOptions o;
+    o.steep_occlusal_angle = angle;
+    EXPECT_THROW((void)classify_regions(s, t, f, box_of(s, f), o), InputError) << angle;
+  }
 }

@@ -28,6 +28,8 @@ TEST(DesignParams, DefaultsAreThePapers) {
   EXPECT_DOUBLE_EQ(p.d_occlusion, 1.75);
   EXPECT_EQ(p.crown_lattice, (std::array<int, 3>{10, 10, 10}));
   EXPECT_EQ(p.local_lattice, (std::array<int, 3>{5, 5, 5}));
+  EXPECT_DOUBLE_EQ(p.steep_occlusal_angle, 180.0);  // the paper's box classification alone
+  EXPECT_DOUBLE_EQ(p.transition_band, 0.0);         // no boundary band judged apart
   EXPECT_NO_THROW(p.validate());
 }
 
@@ -37,7 +39,15 @@ TEST(DesignParams, JsonRoundTrip) {
   p.linkage = LinkageMode::Proportional;
   p.loop = LoopVariant::Paper;
   p.local_lattice = {6, 7, 8};
+  p.steep_occlusal_angle = 60.0;
+  p.transition_band = 1.0;
   const DesignParams q = params_from_json(params_to_json(p));
+  EXPECT_DOUBLE_EQ(q.steep_occlusal_angle, 60.0);
+  EXPECT_DOUBLE_EQ(q.transition_band, 1.0);
+  const ClassifyOptions co = classify_options(q);
+  EXPECT_DOUBLE_EQ(co.steep_occlusal_angle, 60.0);
+  EXPECT_DOUBLE_EQ(co.transition_band, 1.0);
+  EXPECT_DOUBLE_EQ(co.margin_band, q.margin_band);
   EXPECT_EQ(json::dump(params_to_json(p)), json::dump(params_to_json(q)));
 }
 
@@ -49,6 +59,16 @@ TEST(DesignParams, BadValuesNameTheParameter) {
   EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"dx": 1})")); }).find("unknown parameter \"dx\""), std::string::npos);
   EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"linkage": "rigid"})")); }).find("\"none\", \"proportional\" or \"limited\""), std::string::npos);
   EXPECT_NE(error_of([] { params_from_json(json::parse(R"([1])")); }).find("JSON object"), std::string::npos);
+  EXPECT_NE(error_of([] {
+              params_from_json(json::parse(R"({"transition_band": -1})"));
+            }).find("transition_band must be between 0 and 5"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              params_from_json(json::parse(R"({"steep_occlusal_angle": 0})"));
+            }).find("steep_occlusal_angle must be above 0"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"steep_occlusal_angle": 270})")); }).find("at most 180"),
+            std::string::npos);
 }
 
 TEST(Edits, StandardEditsParse) {

@@ -80,6 +80,30 @@ TEST(DesignSession, GeneratedAbutmentIsInRangeAndWatertight) {
   EXPECT_GT(f.axial, 0);  // the molar's convex boundary forces some (lffd.md)
 }
 
+TEST(DesignSession, ATransitionBandIsReportedApartAndNeverThin) {
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s;
+  s.load_tooth(molar());
+  s.auto_landmarks();
+  DesignParams p = s.params();
+  p.transition_band = 1.0;
+  s.set_params(p);
+  s.generate_abutment();
+  const RegionLabels& labels = s.labels();
+  const RegionCounts counts = count_regions(labels);
+  ASSERT_GT(counts.transition, 0);
+  const ThicknessReport r = s.thickness_report();
+  EXPECT_EQ(r.transition.count, counts.transition);
+  EXPECT_EQ(r.axial.count + r.occlusal.count + r.transition.count + r.margin.count, s.crown().num_vertices());
+  // The band keeps its minimum (balls) like every judged vertex; only its maximum is waived.
+  EXPECT_EQ(r.axial.below + r.occlusal.below + r.transition.below, 0) << r.transition.min;
+  // The unavoidable count looks at the judged regions only.
+  const ForcedTooThick f = s.forced_too_thick();
+  EXPECT_EQ(f.axial_checked, r.axial.above);
+  EXPECT_EQ(f.occlusal_checked, r.occlusal.above);
+  EXPECT_TRUE(find_self_intersections(s.closed_abutment()).none());
+}
+
 TEST(DesignSession, DraggedVertexReachesItsTargetAndUndoRedoRoundTrip) {
   if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
   DesignSession s = designed_molar();

@@ -126,7 +126,9 @@ TEST(Offset, BoundarySmoothingStraightensTheOffsetOfARaggedRim) {
   // Away from the rim the offset is the plain one.
   const MeshTopology topology(m);
   for (int v = 0; v < m.num_vertices(); ++v) {
-    if (!topology.is_boundary_vertex(v)) EXPECT_EQ(smooth.mesh.vertices[v], plain.mesh.vertices[v]);
+    if (!topology.is_boundary_vertex(v)) {
+      EXPECT_EQ(smooth.mesh.vertices[v], plain.mesh.vertices[v]);
+    }
   }
   EXPECT_THROW((void)offset_without_crossings(m, d, 8, NormalWeighting::Angle, -0.1), InputError);
 }

@@ -247,6 +247,37 @@ TEST(Thickness, SummaryByRegionWithTheMarginBandApart) {
   EXPECT_EQ(nb.axial.count + nb.occlusal.count, 9);
 }
 
+TEST(Thickness, TheTransitionBandIsJudgedApart) {
+  // Vertex 2 (axial, too thin) and 4 (occlusal, too thick) in the transition band: reported there, not in
+  // their regions; a margin-band vertex stays in the margin row. The band may be too thick, never too thin.
+  ThicknessField f;
+  f.value = {1.2, 1.4, 0.7, 1.8, 2.4, 0.5};
+  RegionLabels labels;
+  using R = Region;
+  labels.region = {R::Axial, R::Axial, R::Axial, R::Occlusal, R::Occlusal, R::Axial};
+  labels.in_margin_band = {0, 0, 0, 0, 0, 1};
+  labels.in_transition_band = {0, 0, 1, 0, 1, 0};
+  const ThicknessReport r = summarize(f, labels);
+  EXPECT_EQ(r.axial.count, 2);
+  EXPECT_EQ(r.occlusal.count, 1);
+  EXPECT_EQ(r.margin.count, 1);
+  EXPECT_EQ(r.transition.count, 2);
+  EXPECT_EQ(r.transition.below, 1);
+  EXPECT_EQ(r.transition.above, 1);
+  EXPECT_DOUBLE_EQ(r.transition.min, 0.7);
+  EXPECT_DOUBLE_EQ(r.transition.max, 2.4);
+  EXPECT_EQ(r.transition.worst, (std::vector<int>{4, 2}));  // 0.4 above before 0.3 below
+  EXPECT_FALSE(r.all_in_range);                             // vertex 2 is thin
+  ThicknessField thick_only = f;
+  thick_only.value[2] = 1.1;
+  EXPECT_TRUE(summarize(thick_only, labels).all_in_range);  // vertex 4 (too thick) is allowed in the band
+  RegionLabels without = labels;
+  without.in_transition_band.clear();
+  const ThicknessReport w = summarize(thick_only, without);
+  EXPECT_EQ(w.transition.count, 0);
+  EXPECT_FALSE(w.all_in_range);  // judged by its region, vertex 4 is too thick
+}
+
 TEST(Thickness, RangesAndBadInput) {
   const ThicknessRanges d;
   EXPECT_DOUBLE_EQ(d.of(Region::Axial).lo, 1.0);
@@ -260,7 +291,7 @@ TEST(Thickness, RangesAndBadInput) {
 
   ThicknessField f;
   f.value = {1.2};
-  RegionLabels labels{{Region::Axial}, {0}};
+  RegionLabels labels{{Region::Axial}, {0}, {}};
   auto bad = [&](ThicknessRange axial, ThicknessRange occlusal) {
     ThicknessRanges r;
     r.axial = axial;
@@ -276,8 +307,9 @@ TEST(Thickness, RangesAndBadInput) {
   bad({-0.5, 1.5}, {1.5, 2.0});
   bad({1.0, 1.5}, {-2.0, -1.0});
 
-  EXPECT_THROW((void)summarize(f, RegionLabels{{Region::Axial, Region::Axial}, {}}, {}), InputError);
-  EXPECT_THROW((void)summarize(f, RegionLabels{{Region::Axial}, {0, 1}}, {}), InputError);
+  EXPECT_THROW((void)summarize(f, RegionLabels{{Region::Axial, Region::Axial}, {}, {}}, {}), InputError);
+  EXPECT_THROW((void)summarize(f, RegionLabels{{Region::Axial}, {0, 1}, {}}, {}), InputError);
+  EXPECT_THROW((void)summarize(f, RegionLabels{{Region::Axial}, {0}, {0, 1}}, {}), InputError);
   EXPECT_THROW((void)summarize(f, labels, {}, -1), InputError);
   EXPECT_STREQ(to_string(ThicknessMethod::PointToSurface), "point-to-surface");
   EXPECT_STREQ(to_string(ThicknessMethod::NearestVertex), "nearest-vertex");

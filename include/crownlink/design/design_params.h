@@ -4,6 +4,7 @@
 /// `crownlink-cli design --params`, the "params" of report.json and of session files).
 #include <crownlink/core/json.h>
 #include <crownlink/design/thickness.h>
+#include <crownlink/frame/classification.h>
 
 #include <array>
 #include <string>
@@ -34,6 +35,12 @@ enum class InitialScaling {
 struct DesignParams {
   ThicknessRanges ranges;                 ///< axial [1.0, 1.5], occlusal [1.5, 2.0]
   double margin_band = 1.0;               ///< vertices this close to the margin loop are reported apart
+  /// Box-occlusal vertices whose normal is more than this from Z are axial (degrees; 180 = the paper's box
+  /// alone, the default). Beyond the paper: see classification.h.
+  double steep_occlusal_angle = 180.0;
+  /// Vertices this close to the other region are reported apart, as the margin band is (mm; 0 = none,
+  /// the default). Beyond the paper: see classification.h.
+  double transition_band = 0.0;
   double cement_gap = 0.05;               ///< inner crown = abutment offset outward by this
   double d_axial = 1.25;                  ///< Eq. 3.1, in (1.2, 1.3) in the paper
   double d_occlusion = 1.75;              ///< Eq. 3.1, in (1.7, 1.8) in the paper
@@ -51,7 +58,8 @@ struct DesignParams {
   void validate() const;
 };
 
-/// JSON form: {"axial_range": [lo, hi], "occlusal_range": [...], "margin_band": .., "cement_gap": ..,
+/// JSON form: {"axial_range": [lo, hi], "occlusal_range": [...], "margin_band": .., "steep_occlusal_angle": ..,
+/// "transition_band": .., "cement_gap": ..,
 /// "d_axial": .., "d_occlusion": .., "smoothing_iterations": .., "crown_lattice": [l,m,n],
 /// "local_lattice": [..], "linkage": "none"|"proportional"|"limited", "loop": "paper"|"crownlink",
 /// "initial_scaling": "paper"|"per-side", "max_iterations": .., "max_abutment_reduction": ..}.
@@ -61,6 +69,9 @@ DesignParams params_from_json(const json::Value& v, const DesignParams& base = {
                               const std::string& source = "params");
 /// Reads a params file. @throws InputError.
 DesignParams read_params_file(const std::string& path);
+
+/// The classification options these parameters ask for (margin band, steep occlusal angle, transition band).
+ClassifyOptions classify_options(const DesignParams& params);
 
 const char* to_string(LinkageMode m);
 const char* to_string(LoopVariant v);

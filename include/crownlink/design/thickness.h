@@ -150,11 +150,18 @@ struct ThicknessReport {
   /// fraction, below/above and worst; not part of all_in_range.
   RegionStats margin;
   int margin_excluded = 0;  ///< = margin.count
-  bool all_in_range = true; ///< every measured axial and occlusal vertex outside the band is in range
+  /// Transition-band vertices (RegionLabels::in_transition_band, outside the margin band), reported apart:
+  /// they must not be thinner than their region's minimum but may be thicker than its maximum (the line
+  /// angle between the occlusal and axial walls); count 0 when the labels have no transition band.
+  RegionStats transition;
+  /// Every measured axial and occlusal vertex outside both bands is in range, and no transition-band
+  /// vertex is below its minimum.
+  bool all_in_range = true;
   ThicknessMethod method = ThicknessMethod::PointToSurface;
 };
 
-/// Summarizes a field by region. `labels` must have #V entries (in_margin_band may be empty = no band);
+/// Summarizes a field by region. `labels` must have #V entries (in_margin_band and in_transition_band may
+/// be empty = no band);
 /// throws InputError on a size mismatch, a bad range (ranges.validate()) or worst_count < 0.
 [[nodiscard]] ThicknessReport summarize(const ThicknessField& field, const RegionLabels& labels,
                                         const ThicknessRanges& ranges = {}, int worst_count = 10);

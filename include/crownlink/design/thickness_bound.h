@@ -61,7 +61,8 @@ struct ForcedTooThick {
   int axial_checked = 0, occlusal_checked = 0;  ///< too-thick vertices examined
 };
 
-/// Counts ForcedTooThick for the vertices of `field` above their range (margin band excluded).
+/// Counts ForcedTooThick for the vertices of `field` above their range (margin band excluded; a
+/// transition-band vertex keeps its minimum as a ball but is not counted).
 /// `inward` as above (#V).
 [[nodiscard]] ForcedTooThick forced_too_thick(const TriMesh& crown, const MeshTopology& topology,
                                               const RegionLabels& labels, const ThicknessRanges& ranges,

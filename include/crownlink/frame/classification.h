@@ -15,6 +15,15 @@
 ///  - a box thinner than 1e-6 mm along an axis is an InputError (a flat mesh has no occlusal side).
 /// Margin band: a vertex whose Euclidean distance to the margin polyline (the longest boundary loop) is at
 /// most margin_band; a closed mesh has no margin and no band.
+///
+/// Two options beyond the paper, both off by default (docs/algorithms/lffd.md, "Can the requirement be
+/// met at all?", says why they exist and what they change):
+///  - steep_occlusal_angle: a box-occlusal vertex whose outward (angle-weighted) normal is more than this
+///    many degrees from Z becomes axial (an incisor's labial and lingual incisal third, whose reduction a
+///    technician measures as axial reduction). 180 = the box alone.
+///  - transition_band: a vertex outside the margin band within this Euclidean distance (mm) of a vertex
+///    of the other region (also outside the margin band) is flagged in_transition_band and judged apart,
+///    as the margin band is: the rounded line angle between the occlusal and axial walls. 0 = none.
 #include <crownlink/frame/local_frame.h>
 #include <crownlink/frame/regions.h>
 #include <crownlink/mesh/mesh_topology.h>
@@ -26,11 +35,14 @@ namespace crownlink {
 
 /// Options of classify_regions.
 struct ClassifyOptions {
-  double margin_band = 1.0;  ///< mm from the margin loop (0 keeps only the loop's own vertices)
+  double margin_band = 1.0;             ///< mm from the margin loop (0 keeps only the loop's own vertices)
+  double steep_occlusal_angle = 180.0;  ///< degrees in (0, 180]; 180 = the paper's box classification alone
+  double transition_band = 0.0;         ///< mm, >= 0; 0 = no vertex judged apart at the region boundary
 };
 
-/// Region of every vertex and the margin band. @throws InputError for a box of (near) zero extent, a
-/// negative or non-finite margin_band, or a topology of another mesh
+/// Region of every vertex, the margin band and the transition band. @throws InputError for a box of (near)
+/// zero extent, a negative or non-finite margin_band or transition_band, a steep_occlusal_angle outside
+/// (0, 180], or a topology of another mesh
 [[nodiscard]] RegionLabels classify_regions(const TriMesh& mesh, const MeshTopology& topology,
                                             const LocalFrame& frame, const LocalBox& box,
                                             const ClassifyOptions& options = {});
@@ -42,9 +54,9 @@ struct ClassifyOptions {
 /// +inf for all vertices of a closed mesh. #V
 [[nodiscard]] std::vector<double> distance_to_margin(const TriMesh& mesh, const MeshTopology& topology);
 
-/// Counts of a labelling: occlusal, axial (they sum to #V) and margin-band vertices.
+/// Counts of a labelling: occlusal, axial (they sum to #V), margin-band and transition-band vertices.
 struct RegionCounts {
-  int occlusal = 0, axial = 0, margin = 0;
+  int occlusal = 0, axial = 0, margin = 0, transition = 0;
 };
 [[nodiscard]] RegionCounts count_regions(const RegionLabels& labels);
 
