@@ -7,17 +7,18 @@
 // maximum: too thick whatever the solver does ("forced"). When a region has more than 1 % forced, the
 // requirement (at least 99 % in range) cannot be met there. Rules compared (docs/algorithms/lffd.md,
 // "Can the requirement be met"):
-//   box       the paper's classification (DESIGN.md step 4), what the product uses;
+//   box       the paper's classification (DESIGN.md step 4), what the product uses by default;
 //   box+n60   box-occlusal vertices whose outward normal is more than 60 degrees from Z become axial
-//             (the labial and lingual faces of an incisor's incisal third);
+//             (the labial and lingual faces of an incisor's incisal third; params steep_occlusal_angle);
 //   box+n45   the same at 45 degrees;
 // each also with the vertices within 0.5 or 1.0 mm (Euclidean) of a vertex of the other region judged
-// apart, as the margin band is (their lower bounds still count). Landmarks automatic, as `design --auto`.
+// apart (params transition_band; their lower bounds still count). The labels are the product's own
+// (classify_regions with classify_options). Landmarks automatic, as `design --auto`.
+#include <crownlink/design/design_params.h>
 #include <crownlink/design/design_session.h>
 #include <crownlink/design/thickness_bound.h>
 #include <crownlink/geometry/direction_field.h>
-#include <crownlink/geometry/spatial_index.h>
-#include <crownlink/geometry/vertex_normals.h>
+#include <crownlink/frame/classification.h>
 #include <crownlink/mesh/mesh_topology.h>
 
 #include <cmath>
@@ -43,19 +44,18 @@ void report(const std::string& path) {
   const TriMesh& crown = session.crown();
   const MeshTopology topology(crown);
   const ThicknessRanges ranges = session.params().ranges;
-  const std::vector<Vec3> normals = vertex_normals(crown);
   const std::vector<Vec3> field = smoothed_normal_field(crown, topology);  // the rays' directions, as the loop
   std::vector<Vec3> inward(field.size());
   for (size_t i = 0; i < field.size(); ++i) inward[i] = -field[i];
-  const Vec3 z = session.frame().dir_to_world(Vec3::UnitZ());
 
   std::printf("%s (%d vertices)\n", path.c_str(), crown.num_vertices());
   std::printf("  %-8s %-13s %16s %16s\n", "rule", "judged", "axial forced", "occlusal forced");
   for (const Rule rule : {Rule{"box", 180.0}, Rule{"box+n60", 60.0}, Rule{"box+n45", 45.0}}) {
-    RegionLabels labels = session.labels();
-    const double cos_max = std::cos(rule.max_angle_deg * M_PI / 180.0);
-    for (size_t i = 0; i < labels.region.size(); ++i)
-      if (labels.region[i] == Region::Occlusal && normals[i].dot(z) < cos_max) labels.region[i] = Region::Axial;
+    // The product's classification with this rule (design params steep_occlusal_angle, transition_band).
+    DesignParams params = session.params();
+    params.steep_occlusal_angle = rule.max_angle_deg;
+    const RegionLabels labels =
+        classify_regions(crown, topology, session.frame(), session.box(), classify_options(params));
     std::vector<double> lower(crown.vertices.size(), std::numeric_limits<double>::infinity());
     std::vector<int> judged;
     for (size_t i = 0; i < lower.size(); ++i) {
@@ -63,19 +63,17 @@ void report(const std::string& path) {
       lower[i] = ranges.of(labels.region[i]).lo;
       judged.push_back(static_cast<int>(i));
     }
+    // The balls do not depend on the band (its vertices keep their minima): one bound per rule.
     const std::vector<double> least = least_possible_thickness(crown, topology, lower, inward, judged);
-    // Distance of each judged vertex to the nearest judged vertex of the other region.
-    std::vector<Vec3> points[2];
-    for (const int i : judged)
-      points[labels.region[static_cast<size_t>(i)] == Region::Occlusal].push_back(
-          crown.vertices[static_cast<size_t>(i)]);
-    const PointIndex index[2] = {PointIndex(points[0]), PointIndex(points[1])};
     for (const double band : {0.0, 0.5, 1.0}) {
+      params.transition_band = band;
+      const RegionLabels banded =
+          classify_regions(crown, topology, session.frame(), session.box(), classify_options(params));
       int count[2] = {0, 0}, forced[2] = {0, 0};
       for (size_t k = 0; k < judged.size(); ++k) {
         const size_t i = static_cast<size_t>(judged[k]);
         const int r = labels.region[i] == Region::Occlusal;
-        if (band > 0 && index[1 - r].nearest(crown.vertices[i]).distance <= band) continue;
+        if (banded.judged_apart(i)) continue;
         ++count[r];
         if (std::isfinite(least[k]) && least[k] > ranges.of(labels.region[i]).hi + 0.005) ++forced[r];
       }
