@@ -17,8 +17,8 @@
 #include <crownlink/design/design_params.h>
 #include <crownlink/design/design_session.h>
 #include <crownlink/design/thickness_bound.h>
-#include <crownlink/geometry/direction_field.h>
 #include <crownlink/frame/classification.h>
+#include <crownlink/geometry/direction_field.h>
 #include <crownlink/mesh/mesh_topology.h>
 
 #include <cmath>
