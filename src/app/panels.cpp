@@ -552,8 +552,9 @@ void App::draw_thickness_panel() {
   legend_bar("Occlusal", d.params.ranges.occlusal, bar_w);
   ImGui::TextColored(kDim,
                      "Crown outer surface to abutment (point-to-surface);\nthe ceramic is %.2f mm thinner (cement "
-                     "gap).\nGrey: margin%s band, not held to the range.",
-                     d.params.cement_gap, d.params.transition_band > 0 ? " and transition" : "");
+                     "gap).\nGrey: margin band, not held to the range%s",
+                     d.params.cement_gap,
+                     d.params.transition_band > 0 ? ";\ntransition band, held to the minimum only." : ".");
   ImGui::Separator();
 
   // Under the cursor.
@@ -592,8 +593,8 @@ void App::draw_thickness_panel() {
       ++counted;
     }
     // Bars in the heatmap's colours, the range bounds as white lines.
-    ImGui::Text("%s: %d vertices (margin%s band apart)", region == 1 ? "Occlusal" : "Axial", counted,
-                d.params.transition_band > 0 ? " and transition" : "");
+    ImGui::Text("%s: %d vertices (%s apart)", region == 1 ? "Occlusal" : "Axial", counted,
+                d.params.transition_band > 0 ? "both bands" : "margin band");
     ImDrawList* dl = ImGui::GetWindowDrawList();
     const ImVec2 p0 = ImGui::GetCursorScreenPos();
     const float hw = ImGui::GetContentRegionAvail().x - 8.0f * s, hh = 52.0f * s;
