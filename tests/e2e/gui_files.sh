@@ -20,31 +20,12 @@
 # Exit 77 (skip) only when no X server can be started or a tool is missing.
 set -u
 
-build=$(cd "${CROWNLINK_BUILD_DIR:-build}" 2>/dev/null && pwd) || { echo "FAIL: no build folder"; exit 1; }
-src=$(cd "${CROWNLINK_SOURCE_DIR:-.}" && pwd)
-app="$build/crownlink"
+# shellcheck source=lib/gui_test.sh
+. "$(dirname "$0")/lib/gui_test.sh"
+gui_test_init gui-files Xvfb xdotool xprop import  # paths, work folder, cleanup, fail, an X server
 molar="$src/assets/teeth/molar-16.stl"
 incisor="$src/assets/teeth/incisor-11.stl"
-work=$(mktemp -d "${TMPDIR:-/tmp}/crownlink-gui-files.XXXXXX")
-pid=""
-# shellcheck source=lib/xvfb.sh
-. "$src/tests/e2e/lib/xvfb.sh"
-
-cleanup() {
-  [ -n "$pid" ] && kill "$pid" 2>/dev/null
-  xvfb_stop
-  if [ "${GUI_TEST_KEEP:-0}" = 1 ]; then echo "work folder kept: $work"; else rm -rf "$work"; fi
-}
-trap cleanup EXIT
-
-fail() { echo "FAIL: $*" >&2; [ -f "$work/app.log" ] && sed 's/^/  app: /' "$work/app.log" >&2; exit 1; }
-
-[ -x "$app" ] || fail "no program at $app"
 [ -f "$molar" ] && [ -f "$incisor" ] || fail "the bundled teeth are missing"
-for tool in Xvfb xdotool xprop import; do
-  command -v "$tool" >/dev/null || { echo "SKIP: $tool is not installed"; exit 77; }
-done
-xvfb_start "$work" || { echo "SKIP: no X server could be started"; exit 77; }
 
 key() { xdotool key --clearmodifiers "$@"; sleep 0.5; }
 # A key that ImGui itself must see (in a dialog's text field): held for a while, because ImGui 1.86 loses a

@@ -13,37 +13,14 @@
 # Exit 77 (skip) only when no X server can be started.
 set -u
 
-build=${CROWNLINK_BUILD_DIR:-build}
-src=${CROWNLINK_SOURCE_DIR:-.}
-app="$build/crownlink"
+# shellcheck source=lib/gui_test.sh
+. "$(dirname "$0")/lib/gui_test.sh"
+GUI_TEST_KILL_SIGNAL=KILL  # the cleanup kills the program as a crash would
+# Paths, work folder, cleanup, fail, an X server (xvfb.sh also points CROWNLINK_STATE_DIR at $work/state,
+# the recovery folder of this test alone).
+gui_test_init gui-recovery Xvfb xdotool import convert python3
 tooth="$src/assets/teeth/molar-16.stl"
-work=$(mktemp -d "${TMPDIR:-/tmp}/crownlink-gui-recovery.XXXXXX")
-pid=""
-# shellcheck source=lib/xvfb.sh
-. "$src/tests/e2e/lib/xvfb.sh"
-
-cleanup() {
-  [ -n "$pid" ] && kill -9 "$pid" 2>/dev/null
-  xvfb_stop
-  if [ "${GUI_TEST_KEEP:-0}" = 1 ]; then echo "work folder kept: $work"; else rm -rf "$work"; fi
-}
-trap cleanup EXIT
-
-fail() {
-  echo "FAIL: $*" >&2
-  for log in "$work"/app*.log; do [ -f "$log" ] && sed "s|^|  $(basename "$log"): |" "$log" >&2; done
-  exit 1
-}
-
-[ -x "$app" ] || fail "no program at $app"
 [ -f "$tooth" ] || fail "the bundled tooth $tooth is missing"
-for tool in Xvfb xdotool import convert python3; do
-  command -v "$tool" >/dev/null || { echo "SKIP: $tool is not installed"; exit 77; }
-done
-
-# ---- an X server of our own: tests/e2e/lib/xvfb.sh (it also points CROWNLINK_STATE_DIR at $work/state,
-# the recovery folder of this test alone) ---------------------------------------------------------------
-xvfb_start "$work" || { echo "SKIP: no X server could be started"; exit 77; }
 
 status="$work/status.txt"
 # start N EXPORT_DIR [FILE...]: starts the program (log app-N.log)

@@ -8,33 +8,11 @@
 # GUI_TEST_KEEP=1 keeps the work folder. Exit 77 (skip) only when no X server can be started.
 set -u
 
-build=${CROWNLINK_BUILD_DIR:-build}
-src=${CROWNLINK_SOURCE_DIR:-.}
-app="$build/crownlink"
+# shellcheck source=lib/gui_test.sh
+. "$(dirname "$0")/lib/gui_test.sh"
+gui_test_init gui-shots Xvfb xdotool convert python3  # paths, work folder, cleanup, fail, an X server
 tooth=${GUI_TEST_TOOTH:-"$src/assets/teeth/molar-16.stl"}
-work=$(mktemp -d "${TMPDIR:-/tmp}/crownlink-gui-shots.XXXXXX")
-pid=""
-# shellcheck source=lib/xvfb.sh
-. "$src/tests/e2e/lib/xvfb.sh"
-
-cleanup() {
-  [ -n "$pid" ] && kill "$pid" 2>/dev/null
-  xvfb_stop
-  if [ "${GUI_TEST_KEEP:-0}" = 1 ]; then echo "work folder kept: $work"; else rm -rf "$work"; fi
-}
-trap cleanup EXIT
-
-fail() { echo "FAIL: $*" >&2; [ -f "$work/app.log" ] && sed 's/^/  app: /' "$work/app.log" >&2; exit 1; }
-
-[ -x "$app" ] || fail "no program at $app"
 [ -f "$tooth" ] || fail "the bundled tooth $tooth is missing"
-for tool in Xvfb xdotool convert python3; do
-  command -v "$tool" >/dev/null || { echo "SKIP: $tool is not installed"; exit 77; }
-done
-
-# ---- an X server of our own (so no other window steals the pointer): tests/e2e/lib/xvfb.sh ---------------
-xvfb_start "$work" || { echo "SKIP: no X server could be started"; exit 77; }
-export CROWNLINK_STATE_DIR="$work/state"   # autosave/recovery files of this run only (src/app/recovery.h)
 
 status="$work/status.txt"
 out="$work/export"
