@@ -108,7 +108,14 @@ key g
 wait_status 30 busy=1
 sleep 0.5
 key Escape
-wait_status 10 cancelling=1
+# The status line shows cancelling=1 until the worker's step ends; on a loaded machine that can fall
+# between two polls, so the program's own "cancelled" message counts as having seen it.
+seen=0
+for _ in $(seq 100); do
+  if [ "$(status_value cancelling)" = 1 ] || grep -q "cancelled" "$work/app.log"; then seen=1; break; fi
+  sleep 0.1
+done
+[ $seen = 1 ] || fail "Esc did not cancel the running job; status: $(cat "$status")"
 wait_status 600 busy=0 cancelling=0
 [ "$(status_value abutment)" = 0 ] || fail "the abutment exists after Cancel"
 [ "$(status_value history)" = "$history" ] || fail "the history moved from $history to $(status_value history) after Cancel"
