@@ -569,40 +569,17 @@ void App::handle_key(int key, bool ctrl, bool shift) {
   }
   if (ctrl && pressed(GLFW_KEY_Z) && !shift) undo();
   if ((ctrl && shift && pressed(GLFW_KEY_Z)) || (ctrl && pressed(GLFW_KEY_Y))) redo();
-  if (ctrl && shift && pressed(GLFW_KEY_O)) {
-    state_.browser.purpose = static_cast<int>(DialogPurpose::OpenSession);
-    state_.browser.set_pinned("", {});
-    state_.browser.open("Open session", viewer::FileBrowser::Mode::OpenFile, {".json"},
-                        state_.session_path.empty() ? fs::current_path() : fs::path(state_.session_path).parent_path());
-  } else if (ctrl && pressed(GLFW_KEY_O)) {
-    state_.browser.purpose = static_cast<int>(DialogPurpose::OpenTooth);
-    std::vector<fs::path> pinned;
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator(asset_teeth_dir(), ec)) {
-      if (is_mesh_file(e.path().string())) pinned.push_back(e.path());
-    }
-    std::sort(pinned.begin(), pinned.end());
-    state_.browser.set_pinned("Bundled tooth library", pinned);
-    state_.browser.open("Open tooth", viewer::FileBrowser::Mode::OpenFile, {".stl", ".ply", ".obj"},
-                        asset_teeth_dir());
-  }
+  if (ctrl && shift && pressed(GLFW_KEY_O))
+    ask_open_session();
+  else if (ctrl && pressed(GLFW_KEY_O))
+    ask_open_tooth();
   if (ctrl && pressed(GLFW_KEY_S)) {
-    if (!state_.session_path.empty() && !shift) {
-      save_session(state_.session_path);
-    } else {
-      state_.browser.purpose = static_cast<int>(DialogPurpose::SaveSession);
-      state_.browser.open("Save session", viewer::FileBrowser::Mode::SaveFile, {".json"}, fs::current_path(),
-                          "design.session.json");
-    }
+    if (shift)
+      ask_save_session();
+    else
+      save_session_or_ask();
   }
-  if (ctrl && pressed(GLFW_KEY_E)) {
-    if (!state_.export_dir.empty()) {
-      export_design(state_.export_dir);
-    } else {
-      state_.browser.purpose = static_cast<int>(DialogPurpose::ExportDir);
-      state_.browser.open("Export to folder", viewer::FileBrowser::Mode::SelectFolder, {}, fs::current_path());
-    }
-  }
+  if (ctrl && pressed(GLFW_KEY_E)) export_or_ask();
   if (ctrl && pressed(GLFW_KEY_Q)) state_.quit_requested = true;
   if (pressed(GLFW_KEY_F12)) {
     const std::string dir = state_.export_dir.empty() ? std::string(".") : state_.export_dir;
@@ -961,6 +938,50 @@ void App::frame_vertex(int vertex) {
 }
 
 // ---- actions ---------------------------------------------------------------------------------------------
+
+void App::ask_open_tooth() {
+  std::vector<fs::path> pinned;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(asset_teeth_dir(), ec)) {
+    if (is_mesh_file(e.path().string())) pinned.push_back(e.path());
+  }
+  std::sort(pinned.begin(), pinned.end());
+  state_.browser.set_pinned("Bundled tooth library", pinned);
+  state_.browser.purpose = static_cast<int>(DialogPurpose::OpenTooth);
+  state_.browser.open("Open tooth", viewer::FileBrowser::Mode::OpenFile, {".stl", ".ply", ".obj"}, asset_teeth_dir());
+}
+
+void App::ask_open_session() {
+  state_.browser.set_pinned("", {});
+  state_.browser.purpose = static_cast<int>(DialogPurpose::OpenSession);
+  state_.browser.open("Open session", viewer::FileBrowser::Mode::OpenFile, {".json"},
+                      state_.session_path.empty() ? fs::current_path() : fs::path(state_.session_path).parent_path());
+}
+
+void App::ask_save_session() {
+  state_.browser.purpose = static_cast<int>(DialogPurpose::SaveSession);
+  state_.browser.open("Save session", viewer::FileBrowser::Mode::SaveFile, {".json"}, fs::current_path(),
+                      "design.session.json");
+}
+
+void App::ask_export_folder() {
+  state_.browser.purpose = static_cast<int>(DialogPurpose::ExportDir);
+  state_.browser.open("Export to folder", viewer::FileBrowser::Mode::SelectFolder, {}, fs::current_path());
+}
+
+void App::save_session_or_ask() {
+  if (!state_.session_path.empty())
+    save_session(state_.session_path);
+  else
+    ask_save_session();
+}
+
+void App::export_or_ask() {
+  if (!state_.export_dir.empty())
+    export_design(state_.export_dir);
+  else
+    ask_export_folder();
+}
 
 void App::open_tooth(const std::string& path) {
   worker_.submit("open " + path, [path](DesignSession& s) { s.load_tooth(path); }, true, true);

@@ -175,6 +175,14 @@ class App {
   void write_stats_file();
   void apply_recovery(RecoveryChoice choice);  ///< the restore dialog's answer (recovery.h)
 
+  // File dialogs (the ImGui file browser; its answer is handled where the dialog is drawn).
+  void ask_open_tooth();    ///< the bundled tooth library pinned on top
+  void ask_open_session();  ///< starts in the last session's folder
+  void ask_save_session();  ///< "Save session as"
+  void ask_export_folder();
+  void save_session_or_ask();  ///< to the current session file, or ask for one
+  void export_or_ask();        ///< to --export-dir / the last folder, or ask for one
+
   // Actions (submitted to the worker).
   void open_tooth(const std::string& path);
   void open_session(const std::string& path);

@@ -123,18 +123,7 @@ void App::draw_menu() {
   const DesignSnapshot& d = *state_.design;
   if (!ImGui::BeginMainMenuBar()) return;
   if (ImGui::BeginMenu("File")) {
-    if (ImGui::MenuItem("Open tooth...", "Ctrl+O")) {
-      std::vector<fs::path> pinned;
-      std::error_code ec;
-      for (const auto& e : fs::directory_iterator(asset_teeth_dir(), ec)) {
-        if (viewer::FileBrowser::matches(e.path(), {".stl", ".ply", ".obj"})) pinned.push_back(e.path());
-      }
-      std::sort(pinned.begin(), pinned.end());
-      state_.browser.set_pinned("Bundled tooth library", pinned);
-      state_.browser.purpose = static_cast<int>(DialogPurpose::OpenTooth);
-      state_.browser.open("Open tooth", viewer::FileBrowser::Mode::OpenFile, {".stl", ".ply", ".obj"},
-                          asset_teeth_dir());
-    }
+    if (ImGui::MenuItem("Open tooth...", "Ctrl+O")) ask_open_tooth();
     if (ImGui::BeginMenu("Bundled teeth")) {
       std::vector<fs::path> files;
       std::error_code ec;
@@ -163,43 +152,17 @@ void App::draw_menu() {
       ImGui::EndMenu();
     }
     ImGui::Separator();
-    if (ImGui::MenuItem("Open session...", "Ctrl+Shift+O")) {
-      state_.browser.set_pinned("", {});
-      state_.browser.purpose = static_cast<int>(DialogPurpose::OpenSession);
-      state_.browser.open("Open session", viewer::FileBrowser::Mode::OpenFile, {".json"}, fs::current_path());
-    }
-    if (ImGui::MenuItem("Save session", "Ctrl+S", false, d.has_tooth)) {
-      if (!state_.session_path.empty()) {
-        save_session(state_.session_path);
-      } else {
-        state_.browser.purpose = static_cast<int>(DialogPurpose::SaveSession);
-        state_.browser.open("Save session", viewer::FileBrowser::Mode::SaveFile, {".json"}, fs::current_path(),
-                            "design.session.json");
-      }
-    }
-    if (ImGui::MenuItem("Save session as...", "Ctrl+Shift+S", false, d.has_tooth)) {
-      state_.browser.purpose = static_cast<int>(DialogPurpose::SaveSession);
-      state_.browser.open("Save session", viewer::FileBrowser::Mode::SaveFile, {".json"}, fs::current_path(),
-                          "design.session.json");
-    }
+    if (ImGui::MenuItem("Open session...", "Ctrl+Shift+O")) ask_open_session();
+    if (ImGui::MenuItem("Save session", "Ctrl+S", false, d.has_tooth)) save_session_or_ask();
+    if (ImGui::MenuItem("Save session as...", "Ctrl+Shift+S", false, d.has_tooth)) ask_save_session();
     ImGui::Separator();
     if (ImGui::MenuItem("Landmarks from file...", nullptr, false, d.has_tooth)) {
       state_.browser.set_pinned("", {});
       state_.browser.purpose = static_cast<int>(DialogPurpose::OpenLandmarks);
       state_.browser.open("Landmarks file", viewer::FileBrowser::Mode::OpenFile, {".json"}, fs::current_path());
     }
-    if (ImGui::MenuItem("Export...", "Ctrl+E", false, d.has_abutment)) {
-      if (!state_.export_dir.empty()) {
-        export_design(state_.export_dir);
-      } else {
-        state_.browser.purpose = static_cast<int>(DialogPurpose::ExportDir);
-        state_.browser.open("Export to folder", viewer::FileBrowser::Mode::SelectFolder, {}, fs::current_path());
-      }
-    }
-    if (ImGui::MenuItem("Export to another folder...", nullptr, false, d.has_abutment)) {
-      state_.browser.purpose = static_cast<int>(DialogPurpose::ExportDir);
-      state_.browser.open("Export to folder", viewer::FileBrowser::Mode::SelectFolder, {}, fs::current_path());
-    }
+    if (ImGui::MenuItem("Export...", "Ctrl+E", false, d.has_abutment)) export_or_ask();
+    if (ImGui::MenuItem("Export to another folder...", nullptr, false, d.has_abutment)) ask_export_folder();
     if (ImGui::MenuItem("Screenshot...", "F12")) {
       state_.browser.purpose = static_cast<int>(DialogPurpose::Screenshot);
       state_.browser.open("Save screenshot", viewer::FileBrowser::Mode::SaveFile, {".png"}, fs::current_path(),
@@ -279,18 +242,7 @@ void App::draw_workflow_panel() {
     } else {
       ImGui::TextWrapped("Open a standard tooth (STL, PLY or OBJ in mm): File > Open, or drop a file here.");
     }
-    if (ImGui::Button("Open tooth...")) {
-      std::vector<fs::path> pinned;
-      std::error_code ec;
-      for (const auto& e : fs::directory_iterator(asset_teeth_dir(), ec)) {
-        if (viewer::FileBrowser::matches(e.path(), {".stl", ".ply", ".obj"})) pinned.push_back(e.path());
-      }
-      std::sort(pinned.begin(), pinned.end());
-      state_.browser.set_pinned("Bundled tooth library", pinned);
-      state_.browser.purpose = static_cast<int>(DialogPurpose::OpenTooth);
-      state_.browser.open("Open tooth", viewer::FileBrowser::Mode::OpenFile, {".stl", ".ply", ".obj"},
-                          asset_teeth_dir());
-    }
+    if (ImGui::Button("Open tooth...")) ask_open_tooth();
     ImGui::SameLine();
     if (ImGui::Button("Bundled molar")) open_tooth(default_tooth_path());
   }
@@ -456,25 +408,11 @@ void App::draw_workflow_panel() {
   if (step_header(6, "Export", !state_.last_exports.empty(), d.has_abutment)) {
     ImGui::BeginDisabled(!d.has_abutment);
     ImGui::TextColored(kDim, "folder: %s", state_.export_dir.empty() ? "(ask)" : state_.export_dir.c_str());
-    if (ImGui::Button("Export (Ctrl+E)")) {
-      if (!state_.export_dir.empty()) {
-        export_design(state_.export_dir);
-      } else {
-        state_.browser.purpose = static_cast<int>(DialogPurpose::ExportDir);
-        state_.browser.open("Export to folder", viewer::FileBrowser::Mode::SelectFolder, {}, fs::current_path());
-      }
-    }
+    if (ImGui::Button("Export (Ctrl+E)")) export_or_ask();
     ImGui::SameLine();
-    if (ImGui::Button("Choose folder...")) {
-      state_.browser.purpose = static_cast<int>(DialogPurpose::ExportDir);
-      state_.browser.open("Export to folder", viewer::FileBrowser::Mode::SelectFolder, {}, fs::current_path());
-    }
+    if (ImGui::Button("Choose folder...")) ask_export_folder();
     ImGui::SameLine();
-    if (ImGui::Button("Save session")) {
-      state_.browser.purpose = static_cast<int>(DialogPurpose::SaveSession);
-      state_.browser.open("Save session", viewer::FileBrowser::Mode::SaveFile, {".json"}, fs::current_path(),
-                          "design.session.json");
-    }
+    if (ImGui::Button("Save session")) ask_save_session();
     for (const auto& e : state_.last_exports) ImGui::TextColored(kDim, "%s", fs::path(e).filename().string().c_str());
     ImGui::EndDisabled();
   }
