@@ -67,6 +67,26 @@ BernsteinLattice crown_lattice(const std::vector<Vec3>& points, const LocalFrame
   return BernsteinLattice(frame, local_box(points, frame), lo);
 }
 
+/// A row that drags `drag` back and forth through a DMFFD of type D (Dmffd or the dense DmffdReference)
+/// over `points` (#V, mm) with a lattice of `cells` over their box in `frame`: one run = one drag.
+template <class D>
+RowOp alternating_drag(std::vector<Vec3> points, const LocalFrame& frame, std::array<int, 3> cells,
+                       AlternatingDrag drag) {
+  struct State {
+    std::vector<Vec3> points;
+    std::unique_ptr<D> dmffd;
+    AlternatingDrag drag;
+  };
+  auto s = std::make_shared<State>();
+  s->points = std::move(points);
+  s->dmffd = std::make_unique<D>(crown_lattice(s->points, frame, cells), s->points);
+  s->drag = std::move(drag);
+  return {{}, [s] {
+            s->dmffd->drag(s->drag.handles, s->drag.displacements, s->points);
+            s->drag.flip();
+          }};
+}
+
 }  // namespace
 
 std::unique_ptr<BenchTooth> prepare_tooth(const std::string& path, const std::string& name) {
@@ -103,21 +123,11 @@ std::unique_ptr<BenchTooth> prepare_refined_tooth(const BenchTooth& base, TriMes
 }
 
 RowOp op_dmffd_crown(const TriMesh& crown, const LocalFrame& frame, const Vec3& at) {
-  struct State {
-    std::vector<Vec3> points;
-    std::unique_ptr<Dmffd> dmffd;
-    AlternatingDrag drag;
-  };
-  auto s = std::make_shared<State>();
-  s->points = crown.vertices;
-  s->dmffd = std::make_unique<Dmffd>(crown_lattice(s->points, frame, {10, 10, 10}), s->points);
-  const int h = nearest_vertex(s->points, at);
-  s->drag.handles = {h};
-  s->drag.displacements = {kDragMm * vertex_normals(crown)[static_cast<size_t>(h)]};
-  return {{}, [s] {
-            s->dmffd->drag(s->drag.handles, s->drag.displacements, s->points);
-            s->drag.flip();
-          }};
+  AlternatingDrag drag;
+  const int h = nearest_vertex(crown.vertices, at);
+  drag.handles = {h};
+  drag.displacements = {kDragMm * vertex_normals(crown)[static_cast<size_t>(h)]};
+  return alternating_drag<Dmffd>(crown.vertices, frame, {10, 10, 10}, std::move(drag));
 }
 
 RowOp op_dmffd_crown(const BenchTooth& t) {
@@ -125,73 +135,44 @@ RowOp op_dmffd_crown(const BenchTooth& t) {
 }
 
 RowOp op_dmffd_crown_baseline(const BenchTooth& t) {
-  struct State {
-    std::vector<Vec3> points;
-    std::unique_ptr<DmffdReference> dmffd;
-    AlternatingDrag drag;
-  };
-  auto s = std::make_shared<State>();
-  s->points = t.crown.vertices;
-  s->dmffd = std::make_unique<DmffdReference>(crown_lattice(s->points, t.session.frame(), {10, 10, 10}), s->points);
-  s->drag.handles = {t.landmark_a};
-  s->drag.displacements = {kDragMm * t.normal_a};
-  return {{}, [s] {
-            s->dmffd->drag(s->drag.handles, s->drag.displacements, s->points);
-            s->drag.flip();
-          }};
+  AlternatingDrag drag;
+  drag.handles = {t.landmark_a};
+  drag.displacements = {kDragMm * t.normal_a};
+  return alternating_drag<DmffdReference>(t.crown.vertices, t.session.frame(), {10, 10, 10}, std::move(drag));
 }
 
 RowOp op_dmffd_crown_brush(const BenchTooth& t, int* handles_out) {
-  struct State {
-    std::vector<Vec3> points;
-    std::unique_ptr<Dmffd> dmffd;
-    AlternatingDrag drag;
-  };
-  auto s = std::make_shared<State>();
-  s->points = t.crown.vertices;
-  s->dmffd = std::make_unique<Dmffd>(crown_lattice(s->points, t.session.frame(), {10, 10, 10}), s->points);
-  const Vec3& c = t.crown.vertices[static_cast<size_t>(t.landmark_a)];
-  for (size_t i = 0; i < s->points.size(); ++i) {
-    const double d = (s->points[i] - c).norm();
+  AlternatingDrag drag;
+  const std::vector<Vec3>& points = t.crown.vertices;
+  const Vec3& c = points[static_cast<size_t>(t.landmark_a)];
+  for (size_t i = 0; i < points.size(); ++i) {
+    const double d = (points[i] - c).norm();
     if (d > kBrushMm) continue;
     const double w = 1.0 - (d / kBrushMm) * (d / kBrushMm);
-    s->drag.handles.push_back(static_cast<int>(i));
-    s->drag.displacements.push_back(kDragMm * w * w * t.normal_a);
+    drag.handles.push_back(static_cast<int>(i));
+    drag.displacements.push_back(kDragMm * w * w * t.normal_a);
   }
-  if (handles_out) *handles_out = static_cast<int>(s->drag.handles.size());
-  return {{}, [s] {
-            s->dmffd->drag(s->drag.handles, s->drag.displacements, s->points);
-            s->drag.flip();
-          }};
+  if (handles_out) *handles_out = static_cast<int>(drag.handles.size());
+  return alternating_drag<Dmffd>(points, t.session.frame(), {10, 10, 10}, std::move(drag));
 }
 
 RowOp op_dmffd_abutment(const BenchTooth& t, int* handles_out) {
-  struct State {
-    std::vector<Vec3> points;
-    std::unique_ptr<Dmffd> dmffd;
-    AlternatingDrag drag;
-  };
-  auto s = std::make_shared<State>();
-  s->points = t.abutment.vertices;
-  s->dmffd = std::make_unique<Dmffd>(crown_lattice(s->points, t.session.frame(), {5, 5, 5}), s->points);
+  const std::vector<Vec3>& points = t.abutment.vertices;
   const Vec3& c = t.crown.vertices[static_cast<size_t>(t.landmark_a)];
-  std::vector<int> order(s->points.size());
+  std::vector<int> order(points.size());
   std::iota(order.begin(), order.end(), 0);
   const size_t k = std::min<size_t>(kAbutmentHandles, order.size());
   std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(k), order.end(), [&](int a, int b) {
-    return (s->points[static_cast<size_t>(a)] - c).squaredNorm() <
-           (s->points[static_cast<size_t>(b)] - c).squaredNorm();
+    return (points[static_cast<size_t>(a)] - c).squaredNorm() < (points[static_cast<size_t>(b)] - c).squaredNorm();
   });
   const std::vector<Vec3> normals = vertex_normals(t.abutment);
+  AlternatingDrag drag;
   for (size_t i = 0; i < k; ++i) {
-    s->drag.handles.push_back(order[i]);
-    s->drag.displacements.push_back(0.1 * normals[static_cast<size_t>(order[i])]);
+    drag.handles.push_back(order[i]);
+    drag.displacements.push_back(0.1 * normals[static_cast<size_t>(order[i])]);
   }
   if (handles_out) *handles_out = static_cast<int>(k);
-  return {{}, [s] {
-            s->dmffd->drag(s->drag.handles, s->drag.displacements, s->points);
-            s->drag.flip();
-          }};
+  return alternating_drag<Dmffd>(points, t.session.frame(), {5, 5, 5}, std::move(drag));
 }
 
 namespace {
