@@ -38,15 +38,10 @@ hold() {
   sleep 0.4
 }
 alive() { kill -0 "$pid" 2>/dev/null; }
-status="$work/status.txt"
 cd "$work" || fail "no work folder"
 
-"$app" "$molar" --status-file "$status" --size 1280x800 >"$work/app.log" 2>&1 &
-pid=$!
+gui_launch app.log "$molar"
 wait_status 120 busy=0 tooth=1
-wid=$(find_window '^CrownLink$')
-[ -n "$wid" ] || fail "no CrownLink window appeared"
-xdotool windowfocus "$wid" 2>/dev/null
 IFS=, read -r vx vy vw vh <<<"$(status_value view)"
 xdotool mousemove "$((vx + vw - 30))" "$((vy + 30))"; sleep 0.3
 

@@ -22,16 +22,11 @@ gui_test_init gui-recovery Xvfb xdotool import convert python3
 tooth="$src/assets/teeth/molar-16.stl"
 [ -f "$tooth" ] || fail "the bundled tooth $tooth is missing"
 
-status="$work/status.txt"
 # start N EXPORT_DIR [FILE...]: starts the program (log app-N.log)
 start() {
   local n=$1 out=$2; shift 2
   rm -f "$status"
-  "$app" "$@" --export-dir "$out" --status-file "$status" --size 1280x800 >"$work/app-$n.log" 2>&1 &
-  pid=$!
-  wid=$(find_window '^CrownLink$')
-  [ -n "$wid" ] || fail "no CrownLink window appeared (start $n)"
-  xdotool windowfocus "$wid" 2>/dev/null
+  gui_launch "app-$n.log" "$@" --export-dir "$out"
 }
 kill9() {
   kill -9 "$pid" 2>/dev/null

@@ -14,16 +14,10 @@ gui_test_init gui-shots Xvfb xdotool convert python3  # paths, work folder, clea
 tooth=${GUI_TEST_TOOTH:-"$src/assets/teeth/molar-16.stl"}
 [ -f "$tooth" ] || fail "the bundled tooth $tooth is missing"
 
-status="$work/status.txt"
 out="$work/export"
-"$app" "$tooth" --export-dir "$out" --status-file "$status" --size 1280x800 >"$work/app.log" 2>&1 &
-pid=$!
-
+gui_launch app.log "$tooth" --export-dir "$out"
 wait_status 120 busy=0 tooth=1
 echo "loaded: $(cat "$status")"
-wid=$(find_window '^CrownLink$')
-[ -n "$wid" ] || fail "no CrownLink window appeared"
-xdotool windowfocus "$wid" 2>/dev/null
 
 key() { xdotool key --clearmodifiers "$@"; sleep 0.4; }
 view=$(status_value view)
