@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 namespace crownlink {
 namespace {
@@ -75,6 +76,11 @@ ThicknessField measure_crown_thickness(const std::vector<Vec3>& crown, const std
                                        const LoopContext& c) {
   SurfaceDistance surface(abutment, *c.faces, *c.topology);
   const int nv = static_cast<int>(crown.size());
+  // Crown vertex v lies near abutment vertex v (shared connectivity): the hints. One batch, on every core.
+  std::vector<int> hints(crown.size());
+  std::iota(hints.begin(), hints.end(), 0);
+  std::vector<SurfaceHit> hits;
+  surface.closest_all(crown, hints, hits);
   ThicknessField f;
   f.method = ThicknessMethod::PointToSurface;
   f.value.resize(nv);
@@ -82,7 +88,7 @@ ThicknessField measure_crown_thickness(const std::vector<Vec3>& crown, const std
   f.closest_vertex.resize(nv);
   f.inside.resize(nv);
   for (int v = 0; v < nv; ++v) {
-    const SurfaceHit hit = surface.closest_from_hint(crown[v], v);
+    const SurfaceHit& hit = hits[static_cast<size_t>(v)];
     f.value[v] = hit.distance;
     f.closest[v] = hit.point;
     f.closest_vertex[v] = hit.nearest_vertex;
