@@ -124,6 +124,19 @@ struct DesignSession::Impl {
   long long thickness_serial = 0;  // changes with every new thickness field (forced_cache's key)
   mutable std::optional<ForcedTooThick> forced_cache;
   mutable long long forced_serial = -1;
+  // The export meshes of the current crown and abutment (each a crossing search or more to build): an
+  // export and its report ask for them several times. Keyed by the document revision and the thickness
+  // serial, one of which changes whenever the crown, the abutment or the parameters do.
+  struct ExportMeshes {
+    long long revision = -1, serial = -1;
+    std::optional<TriMesh> closed_abutment, inner_crown, crown_solid;
+  };
+  mutable ExportMeshes export_cache;
+  ExportMeshes& export_meshes_of_now() const {
+    if (export_cache.revision != revision || export_cache.serial != thickness_serial)
+      export_cache = ExportMeshes{revision, thickness_serial, {}, {}, {}};
+    return export_cache;
+  }
 
   // ---- derived from the document ----
   bool frame_valid = false;
@@ -789,24 +802,31 @@ const TriMesh& DesignSession::abutment() const {
 TriMesh DesignSession::closed_abutment() const {
   impl_->require_abutment();
   if (impl_->margin.empty()) return impl_->abutment;
-  return close_loop_without_crossings(impl_->abutment, impl_->margin, impl_->tooth_frame.frame.z);
+  auto& cached = impl_->export_meshes_of_now().closed_abutment;
+  if (!cached) cached = close_loop_without_crossings(impl_->abutment, impl_->margin, impl_->tooth_frame.frame.z);
+  return *cached;
 }
 
 TriMesh DesignSession::inner_crown() const {
   impl_->require_abutment();
+  auto& cached = impl_->export_meshes_of_now().inner_crown;
   // Where a crease of the abutment is sharper than the gap the plain offset would cross itself.
   // The margin line's offset directions smoothed along it, as the abutment's margin line (the crown
   // solid's band joins the offset line to the crown's margin).
-  return offset_without_crossings(impl_->abutment, impl_->doc.params.cement_gap, 8, NormalWeighting::Angle,
-                                  kMarginLineSmoothing)
-      .mesh;
+  if (!cached)
+    cached = offset_without_crossings(impl_->abutment, impl_->doc.params.cement_gap, 8, NormalWeighting::Angle,
+                                      kMarginLineSmoothing)
+                 .mesh;
+  return *cached;
 }
 
 TriMesh DesignSession::crown_solid() const {
   impl_->require_abutment();
   if (impl_->margin.empty())
     throw InputError("the tooth has no margin loop (a closed mesh): a crown solid needs an open crown");
-  return crownlink::crown_solid(impl_->crown, inner_crown(), impl_->margin);
+  auto& cached = impl_->export_meshes_of_now().crown_solid;
+  if (!cached) cached = crownlink::crown_solid(impl_->crown, inner_crown(), impl_->margin);
+  return *cached;
 }
 
 const ThicknessField& DesignSession::thickness() const {

@@ -201,6 +201,39 @@ TEST(DesignSession, ExportsAreWatertightAndTheOffsetIsTheCementGap) {
     EXPECT_NEAR((inner.vertices[v] - s.abutment().vertices[v]).norm(), s.params().cement_gap, 1e-9);
 }
 
+TEST(DesignSession, ExportMeshesFollowEveryChangeOfTheDesign) {
+  // The export meshes are built once per state (an export and its report ask for them several times):
+  // after an edit, an undo and a redo each must describe the abutment as it is then.
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  auto expect_current = [&](const char* when) {
+    const TriMesh inner = s.inner_crown(), closed = s.closed_abutment(), solid = s.crown_solid();
+    const std::vector<Vec3>& a = s.abutment().vertices;
+    ASSERT_EQ(inner.num_vertices(), static_cast<int>(a.size())) << when;
+    double off = 0, closed_off = 0;
+    for (size_t v = 0; v < a.size(); ++v) {
+      off = std::max(off, std::abs((inner.vertices[v] - a[v]).norm() - s.params().cement_gap));
+      closed_off = std::max(closed_off, (closed.vertices[v] - a[v]).norm());  // the open surface's vertices come first
+    }
+    EXPECT_LT(off, 1e-9) << when;
+    EXPECT_EQ(closed_off, 0.0) << when;
+    EXPECT_EQ(solid.vertices.front(), s.crown().vertices.front()) << when;  // the outer surface first
+  };
+  expect_current("after generation");
+  const std::vector<Vec3> before = s.abutment().vertices;
+  Edit e;
+  e.anchor = Edit::Anchor::Landmark;
+  e.landmark = 'A';
+  e.normal = 0.4;
+  s.apply_edit(e);
+  ASSERT_GT(max_difference(before, s.abutment().vertices), 1e-3);
+  expect_current("after an edit");
+  s.undo();
+  expect_current("after undo");
+  s.redo();
+  expect_current("after redo");
+}
+
 TEST(DesignSession, EditFarFromTheToothIsRejectedAndChangesNothing) {
   if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
   DesignSession s = designed_molar();
