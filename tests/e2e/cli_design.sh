@@ -22,6 +22,7 @@ expect_bad() {  # expect exit 2, one stderr line, and no output folder
 echo '{"cement_gap": -0.05}' > "$tmp/neg.json"
 echo '{"axial_range": [1.5, 1.0]}' > "$tmp/range.json"
 echo '{"local_lattice": 200}' > "$tmp/lattice.json"
+echo '{"transition_band": -1}' > "$tmp/band.json"
 echo '[{"at": "E", "normal": 0.5}]' > "$tmp/edit.json"
 echo '[{"at": "A", "normal": ' > "$tmp/broken.json"
 expect_bad "missing file" /nonexistent.stl --auto --out "$tmp/never"
@@ -30,6 +31,7 @@ expect_bad "no --out" "$molar" --auto
 expect_bad "negative cement gap" "$molar" --auto --params "$tmp/neg.json" --out "$tmp/never"
 expect_bad "range lo > hi" "$molar" --auto --params "$tmp/range.json" --out "$tmp/never"
 expect_bad "lattice 200" "$molar" --auto --params "$tmp/lattice.json" --out "$tmp/never"
+expect_bad "negative transition band" "$molar" --auto --params "$tmp/band.json" --out "$tmp/never"
 expect_bad "unknown landmark in edits" "$molar" --auto --edits "$tmp/edit.json" --out "$tmp/never"
 expect_bad "malformed edits JSON" "$molar" --auto --edits "$tmp/broken.json" --out "$tmp/never"
 
@@ -80,6 +82,29 @@ assert s["crossing_face_pairs"] == 0 and s["folded_edges"] == 0, s'
 no_thin "$tmp/design/report.json" molar || fail "thickness below the minimum after the standard edits"
 no_crossings "$tmp/design" molar || fail "an exported surface passes through itself"
 echo "ok: design exit $rc with four STL files and report.json"
+
+# A transition band (beyond the paper, off by default) changes the report only: the same four files, its
+# vertices in a row of their own, none of them thin.
+echo '{"transition_band": 1.0}' > "$tmp/band1.json"
+"$cli" design "$molar" --auto --edits "$src/assets/edits/standard.json" --params "$tmp/band1.json" \
+  --out "$tmp/banded" > "$tmp/banded.txt" 2>&1
+rc=$?
+[[ $rc -eq 0 || $rc -eq 3 ]] || { cat "$tmp/banded.txt"; fail "banded design exit $rc"; }
+for f in crown abutment inner_crown crown_solid; do
+  cmp -s "$tmp/design/$f.stl" "$tmp/banded/$f.stl" || fail "the transition band changed $f.stl"
+done
+python3 - "$tmp/design/report.json" "$tmp/banded/report.json" <<'PY2' || fail "the banded report is wrong"
+import json, sys
+plain, banded = (json.load(open(f)) for f in sys.argv[1:3])
+t, regions = banded["thickness"], banded["regions"]
+assert banded["params"]["transition_band"] == 1.0 and "transition" not in plain["thickness"]
+assert t["transition"]["count"] == regions["transition"] > 0, (t["transition"]["count"], regions)
+assert t["transition"]["below"] == 0
+assert t["axial"]["count"] + t["occlusal"]["count"] + t["transition"]["count"] == \
+    plain["thickness"]["axial"]["count"] + plain["thickness"]["occlusal"]["count"]
+print(f"ok: transition band 1.0 mm: {regions['transition']} vertices apart, axial "
+      f"{100 * plain['thickness']['axial']['in_range_fraction']:.1f} -> {100 * t['axial']['in_range_fraction']:.1f} % in range, same files")
+PY2
 
 # The same on a real crown (an intraoral scan), when ../shared is beside the source tree.
 scan="$src/../shared/teeth/scan-molar-26.ply"
