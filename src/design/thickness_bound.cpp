@@ -42,7 +42,7 @@ ClearPoint nearest_clear_point(const BallField& phi, const SurfaceDistance& surf
       const BallField::Nearest ball = phi.nearest(p, 0.0);
       if (!ball.found || ball.phi >= -kOnSphere) {  // p is in no ball (on a sphere within rounding)
         if (step == 0) return 0.0;
-        if (surface.closest_from_hint(p, hint_vertex).signed_distance() >= 0.0) return kInf;  // beyond a wall
+        if (surface.signed_distance_from_hint(p, hint_vertex) >= 0.0) return kInf;  // beyond a wall
         return h;
       }
       const Vec3 e = p - ball.centre;

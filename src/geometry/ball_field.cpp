@@ -61,7 +61,80 @@ BallField::BallField(std::vector<Vec3> centres, std::vector<double> radii)
   slot_xyzr_.resize(4 * centres_.size());
   for (size_t s = 0; s < slot_ball_.size(); ++s)
     for (int k = 0; k < 3; ++k) slot_xyzr_[4 * s + k] = centres_[slot_ball_[s]][k];
+  for (const Vec3& c : centres_) magnitude_ = std::max(magnitude_, c.cwiseAbs().maxCoeff());
+  build_wide();
   update_max();
+}
+
+void BallField::build_wide() {
+  wide_.clear();
+  wide_source_.clear();
+  if (nodes_.empty() || nodes_[0].count > 0) return;  // one leaf: the balls are tested one by one
+  // Each wide node takes its binary node's grandchildren (a child that is a leaf stays one child).
+  struct Builder {
+    BallField& f;
+    int make(int b) {
+      const int w = static_cast<int>(f.wide_.size());
+      f.wide_.emplace_back();
+      f.wide_source_.resize(4 * f.wide_.size(), -1);
+      int kids[4], k = 0;
+      for (int c : {b + 1, f.nodes_[static_cast<size_t>(b)].right}) {
+        const Node& n = f.nodes_[static_cast<size_t>(c)];
+        if (n.count > 0) {
+          kids[k++] = c;
+        } else {
+          kids[k++] = c + 1;
+          kids[k++] = n.right;
+        }
+      }
+      for (int i = 0; i < 4; ++i) {
+        WideNode& wn = f.wide_[static_cast<size_t>(w)];
+        wn.child[i] = -1;
+        wn.first[i] = wn.count[i] = 0;
+        for (int a = 0; a < 3; ++a) wn.lo[a][i] = wn.hi[a][i] = std::numeric_limits<float>::infinity();
+        wn.r_max[i] = 0.0f;
+      }
+      for (int i = 0; i < k; ++i) {
+        f.wide_source_[4 * static_cast<size_t>(w) + static_cast<size_t>(i)] = kids[i];
+        const Node& n = f.nodes_[static_cast<size_t>(kids[i])];
+        if (n.count > 0) {
+          f.wide_[static_cast<size_t>(w)].first[i] = n.first;
+          f.wide_[static_cast<size_t>(w)].count[i] = n.count;
+        } else {
+          const int cw = make(kids[i]);
+          f.wide_[static_cast<size_t>(w)].child[i] = cw;
+        }
+      }
+      return w;
+    }
+  };
+  Builder{*this}.make(0);
+}
+
+namespace {
+// The nearest float at most (at least) x: moved by more than half a float ulp, no branch.
+inline float round_down(double x) {
+  return static_cast<float>(std::min(x - (std::abs(x) * 0x1p-22 + 1e-30), double{std::numeric_limits<float>::max()}));
+}
+inline float round_up(double x) {
+  return static_cast<float>(std::max(x + (std::abs(x) * 0x1p-22 + 1e-30), -double{std::numeric_limits<float>::max()}));
+}
+}  // namespace
+
+void BallField::update_wide() {
+  for (size_t w = 0; w < wide_.size(); ++w) {
+    WideNode& wn = wide_[w];
+    for (int i = 0; i < 4; ++i) {
+      const int b = wide_source_[4 * w + static_cast<size_t>(i)];
+      if (b < 0) continue;
+      const Node& n = nodes_[static_cast<size_t>(b)];
+      for (int k = 0; k < 3; ++k) {
+        wn.lo[k][i] = round_down(n.lo[k]);
+        wn.hi[k][i] = round_up(n.hi[k]);
+      }
+      wn.r_max[i] = round_up(n.r_max);
+    }
+  }
 }
 
 void BallField::update_max() {
@@ -76,65 +149,80 @@ void BallField::update_max() {
       n.r_max = std::max(nodes_[i + 1].r_max, nodes_[n.right].r_max);
     }
   }
+  update_wide();
 }
 
 BallField::Nearest BallField::nearest(const Vec3& x, double slack) const {
   Nearest best;
   best.phi = slack;
   int best_slot = -1;
-  // Squared distance from x to a node's box (0 inside).
-  auto box_d2 = [&](const Node& n) {
-    double d2 = 0.0;
-    for (int k = 0; k < 3; ++k) {
-      const double below = n.lo[k] - x[k], above = x[k] - n.hi[k];
-      if (below > 0.0)
-        d2 += below * below;
-      else if (above > 0.0)
-        d2 += above * above;
+  // Exact test of the balls in slots [first, first + count) (double).
+  auto test_slot = [&](int s) {
+    const double* c = &slot_xyzr_[4 * static_cast<size_t>(s)];
+    const double reach = best.phi + c[3];
+    if (reach < 0.0) return;
+    const double dx = x[0] - c[0], dy = x[1] - c[1], dz = x[2] - c[2];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    if (d2 > reach * reach) return;
+    const double f = std::sqrt(d2) - c[3];
+    // Ties go to the lower ball index: the answer does not depend on the tree's order.
+    if (f < best.phi || (f == best.phi && best_slot >= 0 && slot_ball_[s] < slot_ball_[best_slot])) {
+      best.phi = f;
+      best_slot = s;
     }
-    return d2;
   };
-  // A node can hold a ball with φ < best only if |x − box| − r_max < best (squared, without a root).
-  auto may_beat = [&](const Node& n, double d2) {
-    const double reach = best.phi + n.r_max;
-    return reach > 0.0 && d2 < reach * reach;
-  };
-  struct Entry {
-    int node;
-    double d2;
-  };
-  Entry stack[kMaxDepth + 2];
-  int top = 0;
-  if (!nodes_.empty()) stack[top++] = {0, box_d2(nodes_[0])};
-  while (top > 0) {
-    const Entry e = stack[--top];
-    const Node& n = nodes_[static_cast<size_t>(e.node)];
-    if (!may_beat(n, e.d2)) continue;
-    if (n.count > 0) {
-      for (int s = n.first; s < n.first + n.count; ++s) {
-        const double* c = &slot_xyzr_[4 * static_cast<size_t>(s)];
-        const double reach = best.phi + c[3];
-        if (reach < 0.0) continue;
-        const double dx = x[0] - c[0], dy = x[1] - c[1], dz = x[2] - c[2];
-        const double d2 = dx * dx + dy * dy + dz * dz;
-        if (d2 > reach * reach) continue;
-        const double f = std::sqrt(d2) - c[3];
-        // Ties go to the lower ball index: the answer does not depend on the tree's order.
-        if (f < best.phi || (f == best.phi && best_slot >= 0 && slot_ball_[s] < slot_ball_[best_slot])) {
-          best.phi = f;
-          best_slot = s;
-        }
+  if (wide_.empty()) {
+    for (int s = 0; s < static_cast<int>(slot_ball_.size()); ++s) test_slot(s);
+  } else {
+    // A child may hold a ball with φ < best only if |x − box| − r_max < best. The float bound is a
+    // lower bound less `allowance` (the rounding of the float arithmetic and of x), so a child is
+    // skipped only when it provably cannot beat best.
+    const double allowance = 4e-6 * (1.0 + magnitude_ + x.cwiseAbs().maxCoeff());
+    const float px = static_cast<float>(x[0]), py = static_cast<float>(x[1]), pz = static_cast<float>(x[2]);
+    auto limit = [&] { return static_cast<float>(best.phi + allowance); };
+    auto test_leaf = [&](int first, int count) {
+      for (int s = first; s < first + count; ++s) test_slot(s);
+    };
+    struct Entry {
+      int id;     // a wide node (count 0) or the first slot of a leaf
+      int count;  // balls of a leaf; 0 for a wide node
+      float lb;   // lower bound of φ in it (less the allowance)
+    };
+    Entry stack[4 * kMaxDepth + 8];
+    int top = 0;
+    stack[top++] = {0, 0, -std::numeric_limits<float>::infinity()};
+    float keep_below = limit();
+    while (top > 0) {
+      const Entry e = stack[--top];
+      if (!(e.lb < keep_below)) continue;
+      if (e.count > 0) {
+        test_leaf(e.id, e.count);
+        keep_below = limit();
+        continue;
       }
-      continue;
-    }
-    const int l = e.node + 1, r = n.right;
-    const double dl = box_d2(nodes_[static_cast<size_t>(l)]), dr = box_d2(nodes_[static_cast<size_t>(r)]);
-    if (dl <= dr) {  // the nearer child is pushed last, so visited first
-      stack[top++] = {r, dr};
-      stack[top++] = {l, dl};
-    } else {
-      stack[top++] = {l, dl};
-      stack[top++] = {r, dr};
+      const WideNode& w = wide_[static_cast<size_t>(e.id)];
+      float lb[4];
+      for (int i = 0; i < 4; ++i) {  // four children at once (the loop vectorizes)
+        const float bx = std::max(std::max(w.lo[0][i] - px, px - w.hi[0][i]), 0.0f);
+        const float by = std::max(std::max(w.lo[1][i] - py, py - w.hi[1][i]), 0.0f);
+        const float bz = std::max(std::max(w.lo[2][i] - pz, pz - w.hi[2][i]), 0.0f);
+        lb[i] = std::sqrt(bx * bx + by * by + bz * bz) - w.r_max[i];
+      }
+      // Push the kept children farthest first, so that the nearest is visited next.
+      Entry kept[4];
+      int k = 0;
+      for (int i = 0; i < 4; ++i) {
+        if (!(lb[i] < keep_below)) continue;
+        const Entry c = w.child[i] >= 0 ? Entry{w.child[i], 0, lb[i]} : Entry{w.first[i], w.count[i], lb[i]};
+        if (c.count == 0 && w.child[i] < 0) continue;  // an empty slot
+        int j = k++;
+        while (j > 0 && kept[j - 1].lb < c.lb) {
+          kept[j] = kept[j - 1];
+          --j;
+        }
+        kept[j] = c;
+      }
+      for (int j = 0; j < k; ++j) stack[top++] = kept[j];
     }
   }
   if (best_slot >= 0) {

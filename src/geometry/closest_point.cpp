@@ -734,6 +734,16 @@ SurfaceDistance::Hit SurfaceDistance::closest_from_hint(const Vec3& p, int hint_
   return hit;
 }
 
+double SurfaceDistance::signed_distance_from_hint(const Vec3& p, int hint_vertex) const {
+  if (empty()) throw InputError("SurfaceDistance::signed_distance_from_hint on an empty surface");
+  if (hint_vertex < 0 || hint_vertex >= num_vertices())
+    throw InputError("SurfaceDistance: hint vertex " + std::to_string(hint_vertex) + " out of range [0, " +
+                     std::to_string(num_vertices()) + ")");
+  Hit hit;
+  solve(p, hint_vertex, -1, false, hit);
+  return hit.signed_distance();
+}
+
 Neighbor SurfaceDistance::nearest_vertex(const Vec3& p) const {
   if (empty()) return vertex_index().nearest(p);  // vertices without faces: the kd-tree
   Hit hit;

@@ -93,3 +93,66 @@ TEST(BallField, EqualBallsTieToTheLowerIndex) {
   const BallField f({Vec3(1, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0)}, {0.5, 0.5, 0.2});
   EXPECT_EQ(f.nearest(Vec3(0, 0, 0), 1.0).centre, Vec3(1, 0, 0));
 }
+
+TEST(BallField, FloatBoundsNeverSkipTheAnswerFarFromTheOrigin) {
+  // The tree prunes with float bounds (rounded outward, less an allowance); the balls are tested in
+  // double. Far from the origin (a scan in machine coordinates) float rounding is about 1e-4 mm, so
+  // queries on and within 1e-9 mm of the spheres are where a bound that is not a lower bound would
+  // skip the attaining ball.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), ur(0.5, 1.8);
+  const Vec3 offset(1500.0, -2500.0, 800.0);
+  std::vector<Vec3> centres;
+  std::vector<double> radii;
+  for (int k = 0; k < 1500; ++k) {
+    centres.push_back(offset + 4.0 * Vec3(u(rng), u(rng), 0.3 * u(rng)));
+    radii.push_back(ur(rng));
+  }
+  const BallField f(centres, radii);
+  // The case where a bound is tight: the ball extreme along a direction, with the largest radius of
+  // its leaf, queried just inside its sphere beyond it, where |x - box| - r_max equals its φ.
+  for (int trial = 0; trial < 400; ++trial) {
+    std::vector<Vec3> c;
+    std::vector<double> r;
+    for (int k = 0; k < 12; ++k) {
+      c.push_back(offset + Vec3(u(rng), u(rng), u(rng)));
+      r.push_back(0.5 + 0.1 * ur(rng));
+    }
+    Vec3 dir(u(rng), u(rng), u(rng));
+    if (dir.norm() < 1e-3) dir = Vec3(1, 0, 0);
+    dir.normalize();
+    int k = 0;
+    for (int j = 1; j < 12; ++j)
+      if (c[j].dot(dir) > c[k].dot(dir)) k = j;
+    r[k] = 1.0;
+    const BallField g(c, r);
+    const Vec3 x = c[k] + (r[k] - 1e-9) * dir;
+    const BallField::Nearest n = g.nearest(x, 0.0);
+    ASSERT_TRUE(n.found) << "trial " << trial;
+    double best = 0.0;
+    for (int j = 0; j < 12; ++j) best = std::min(best, (x - c[j]).norm() - r[j]);
+    EXPECT_EQ(n.phi, best) << "trial " << trial;
+  }
+  for (int q = 0; q < 2000; ++q) {
+    const int k = q % 1500;
+    Vec3 dir(u(rng), u(rng), u(rng));
+    if (dir.norm() < 1e-3) dir = Vec3(0, 0, 1);
+    const double nudge = (q % 3 - 1) * 1e-9;
+    const Vec3 x = centres[k] + (radii[k] + nudge) * dir.normalized();
+    double best = 0.0;
+    int arg = -1;
+    for (int j = 0; j < 1500; ++j) {
+      const double phi = (x - centres[j]).norm() - radii[j];
+      if (phi < best || (phi == best && arg >= 0 && j < arg)) {
+        best = phi;
+        arg = j;
+      }
+    }
+    const BallField::Nearest n = f.nearest(x, 0.0);
+    ASSERT_EQ(n.found, arg >= 0) << "query " << q;
+    if (arg >= 0) {
+      EXPECT_EQ(n.phi, best) << "query " << q;
+      EXPECT_EQ(n.centre, centres[arg]) << "query " << q;
+    }
+  }
+}

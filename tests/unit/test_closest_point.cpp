@@ -230,6 +230,25 @@ TEST(SurfaceDistance, HintGivesTheSameAnswerFromAnywhere) {
   EXPECT_GT(h.point.x(), 3.0);
 }
 
+TEST(SurfaceDistance, SignedDistanceFromAHintIsTheHitsSignedDistance) {
+  // The side test used by the thickness solve skips the nearest vertex; its value and sign must be
+  // those of the full query (points inside and outside a bumpy sphere, hints anywhere).
+  const TriMesh m = bumpy_sphere(5);
+  const SurfaceDistance sd(m);
+  std::mt19937 rng(37);
+  std::uniform_int_distribution<int> vertex(0, m.num_vertices() - 1);
+  int inside = 0;
+  for (const Vec3& q : random_points(300, 41, 7.0)) {
+    const int hint = vertex(rng);
+    const double s = sd.signed_distance_from_hint(q, hint);
+    EXPECT_EQ(s, sd.closest_from_hint(q, hint).signed_distance());
+    inside += s < 0.0;
+  }
+  EXPECT_GT(inside, 0);
+  EXPECT_LT(inside, 300);
+  EXPECT_THROW((void)sd.signed_distance_from_hint(Vec3::Zero(), m.num_vertices()), InputError);
+}
+
 TEST(SurfaceDistance, SideOfASphereAndOfABox) {
   for (const TriMesh& m : {test::icosphere(2.0, 3), test::box({-1, -1, -1}, {1, 1, 1}, 2)}) {
     const SurfaceDistance sd(m);

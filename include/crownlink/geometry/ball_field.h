@@ -53,11 +53,25 @@ class BallField {
     int first, count;     // leaf: slots [first, first + count); internal: count = 0, children below
     int right;            // internal: index of the right child (the left one follows the node)
   };
+  /// The query layout: the binary tree collapsed into 4-wide nodes holding their children's boxes and
+  /// largest radii in float (rounded outward), so one visit bounds four children in a few vector
+  /// instructions. The balls themselves are tested in double.
+  struct WideNode {
+    float lo[3][4], hi[3][4], r_max[4];
+    int child[4];  // >= 0: a wide node; -1: a leaf [first, first + count) or an empty slot (count 0)
+    int first[4], count[4];
+  };
+  void build_wide();
+  void update_wide();
+
   std::vector<double> radii_;        // per ball (the caller's order)
   std::vector<Vec3> centres_;        // per ball
   std::vector<int> slot_ball_;       // leaf order -> ball
   std::vector<double> slot_xyzr_;    // leaf order: x, y, z, r (kept in step with radii_ by update_max)
   std::vector<Node> nodes_;          // preorder
+  std::vector<WideNode> wide_;       // empty when the tree is one leaf
+  std::vector<int> wide_source_;     // 4 per wide node: the binary node behind each child (-1: empty)
+  double magnitude_ = 0.0;           // largest |coordinate| of a centre, mm (the float allowance)
 };
 
 }  // namespace crownlink

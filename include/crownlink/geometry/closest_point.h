@@ -123,6 +123,9 @@ class SurfaceDistance {
   /// faces around `hint_vertex`: a good hint gives a tight bound at once, so the hierarchy prunes almost
   /// everything; a bad one only costs time. Throws InputError on a hint out of range.
   [[nodiscard]] Hit closest_from_hint(const Vec3& p, int hint_vertex) const;
+  /// closest_from_hint(p, hint_vertex).signed_distance() without the nearest vertex (which widens the
+  /// search): what a side test ("is p inside?") needs, mm. Throws as closest_from_hint.
+  [[nodiscard]] double signed_distance_from_hint(const Vec3& p, int hint_vertex) const;
   /// closest() for many points at once, on up to query.max_threads threads: out[i] = the exact closest
   /// point of points[i] (out is resized to #points; no allocation when it already has that size).
   /// Throws InputError on an empty surface, a hint span of the wrong size, a hint out of range or a
