@@ -184,9 +184,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     return true;
   };
   // Inside the crown: a ray through a wall thinner than 2 r reaches φ ≥ 0 only beyond the far side.
-  auto inside_crown = [&](const Vec3& x, int hint) {
-    return crown_surface.signed_distance_from_hint(x, hint) < 0.0;
-  };
+  auto inside_crown = [&](const Vec3& x, int hint) { return crown_surface.signed_distance_from_hint(x, hint) < 0.0; };
   const double reach = 4.0 * 2.0 + 2.0;  // mm: well past any wall a ball of a clinical radius fits in
 
   // Every free abutment vertex on ∂E: along its own ray from the crown, else toward the centre.
