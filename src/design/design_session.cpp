@@ -165,6 +165,10 @@ struct DesignSession::Impl {
     Region region = Region::Axial;
     LinkageResult last;
     double needed_depth = 0;  // mm: how far the linkage wanted q inside the reference abutment (before the limit)
+    /// The last update() ran the loop on the crown as it is now and the loop ended before its iteration
+    /// cap (converged, or no round could improve): the loop finish() would run, from the same crown and
+    /// parameters, ends in the same place, so finish() keeps this abutment instead of solving again.
+    bool solved = false;
     std::vector<Vec3> scratch;
   } drag;
 
@@ -489,7 +493,9 @@ struct DesignSession::Impl {
     t.dmffd_abutment_ms += ms_since(t0);
   }
 
-  void loop(int max_iterations, StageTimings& t) {
+  /// The thickness loop on the current crown, then the crown's thickness measured again. Returns the
+  /// loop's iterations.
+  int loop(int max_iterations, StageTimings& t) {
     const LoopResult r =
         run_thickness_loop(crown.vertices, abutment.vertices, *local_dmffd, loop_context(), max_iterations);
     t.iterations += r.iterations;
@@ -500,6 +506,7 @@ struct DesignSession::Impl {
     thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
     ++thickness_serial;
     t.thickness_ms += ms_since(t0);
+    return r.iterations;
   }
 
   void update(const Vec3& D, int live_iterations) {
@@ -512,7 +519,11 @@ struct DesignSession::Impl {
     limit_reduction(abutment.vertices, doc.abutment_reference, reference_normals, doc.params.max_abutment_reduction);
     // A scripted edit (no live iterations) goes straight on to finish(), whose loop places the abutment
     // afresh: a loop here would be thrown away.
-    if (live_iterations > 0) loop(live_iterations, t);
+    drag.solved = false;
+    if (live_iterations > 0) {
+      const int done = loop(live_iterations, t);
+      drag.solved = done < std::min(live_iterations, doc.params.max_iterations);
+    }
     t.total_ms = ms_since(t0);
     t.converged = live_iterations > 0 && thickness_report().all_in_range;
     timings = t;
@@ -526,15 +537,16 @@ struct DesignSession::Impl {
     const int q = drag.vertex;
     const double depth =
         std::max(drag.needed_depth, (doc.abutment_reference[q] - abutment.vertices[q]).dot(reference_normals[q]));
-    const int held = limit_reduction(abutment.vertices, doc.abutment_reference, reference_normals,
-                                     doc.params.max_abutment_reduction);
-    loop(doc.params.max_iterations, t);
+    if (!drag.solved) {
+      (void)limit_reduction(abutment.vertices, doc.abutment_reference, reference_normals,
+                            doc.params.max_abutment_reduction);
+      loop(doc.params.max_iterations, t);
+    }
     t.total_ms += ms_since(t0);
     const ThicknessReport report = thickness_report();
     t.converged = report.all_in_range;
     timings = t;
     std::vector<std::string> w;
-    (void)held;
     if (depth > doc.params.max_abutment_reduction) {
       const double t_here = thickness.inside[q] ? -thickness.value[q] : thickness.value[q];
       const ThicknessRange& range = doc.params.ranges.of(drag.region);

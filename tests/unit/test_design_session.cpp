@@ -154,6 +154,36 @@ TEST(DesignSession, AScriptedEditEndsWhereTheSameLiveDragEnds) {
   EXPECT_EQ(scripted.history().size(), live.history().size());
 }
 
+TEST(DesignSession, EndDragKeepsALiveLoopThatFinishedAndItIsTheScriptedEditsAbutment) {
+  // When the last update_drag's loop ended before its cap, end_drag does not solve again: the abutment
+  // it keeps must be the one a full solve of the same crown gives (the scripted edit's).
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession scripted = designed_molar(), live = designed_molar();
+  const int v = live.landmark('A')->vertex;
+  const Vec3 D = 0.3 * live.frame().x;
+  Edit e;
+  e.anchor = Edit::Anchor::Landmark;
+  e.landmark = 'A';
+  e.kind = Edit::Kind::Move;
+  e.move = D;
+  scripted.apply_edit(e);
+  live.begin_drag(v);
+  live.update_drag(D);
+  ASSERT_LT(live.last_timings().iterations, 2) << "the live loop hit its cap: this case does not test the reuse";
+  const std::vector<Vec3> solved = live.abutment().vertices;
+  live.end_drag();
+  EXPECT_EQ(max_difference(live.abutment().vertices, solved), 0.0);  // kept, not solved again
+  EXPECT_EQ(max_difference(live.crown().vertices, scripted.crown().vertices), 0.0);
+  // The same crown and the same starting abutment (the linkage's): the same solve. (Re-solving from the
+  // live result instead, as end_drag did before, moved it by 1.5e-8 mm.)
+  EXPECT_LT(max_difference(live.abutment().vertices, scripted.abutment().vertices), 1e-12);
+  const ThicknessReport a = scripted.thickness_report(), b = live.thickness_report();
+  EXPECT_EQ(a.all_in_range, b.all_in_range);
+  EXPECT_NEAR(a.axial.min, b.axial.min, 1e-12);
+  EXPECT_EQ(a.occlusal.above, b.occlusal.above);
+  EXPECT_EQ(a.axial.above, b.axial.above);
+}
+
 TEST(DesignSession, SaveAndLoadReopensTheSameDesign) {
   if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
   DesignSession s = designed_molar();

@@ -105,7 +105,9 @@ class DesignSession {
   /// Live update: the dragged vertex is displaced by `displacement` (world mm) from where it was at
   /// begin_drag. Crown DMFFD + linkage + a bounded number of loop iterations (fast, for mouse moves).
   void update_drag(const Vec3& displacement);
-  /// Ends the drag: the thickness loop runs to convergence; the drag becomes one history step.
+  /// Ends the drag: the thickness loop runs to convergence; the drag becomes one history step. When the
+  /// last update_drag's loop already ended before its iteration cap on this crown, its abutment is kept
+  /// (the same solve from the same start would end there) and end_drag costs only the bookkeeping.
   void end_drag();
   /// Abandons the current drag (back to the state at begin_drag).
   void cancel_drag();
