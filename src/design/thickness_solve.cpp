@@ -7,6 +7,7 @@
 #include <crownlink/geometry/ball_field.h>
 #include <crownlink/geometry/closest_point.h>
 #include <crownlink/geometry/edge_geodesic.h>
+#include <crownlink/geometry/side_cache.h>
 #include <crownlink/geometry/spatial_index.h>
 #include <crownlink/geometry/vertex_normals.h>
 #include <crownlink/mesh/self_intersection.h>
@@ -184,7 +185,10 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     return true;
   };
   // Inside the crown: a ray through a wall thinner than 2 r reaches φ ≥ 0 only beyond the far side.
-  auto inside_crown = [&](const Vec3& x, int hint) { return crown_surface.signed_distance_from_hint(x, hint) < 0.0; };
+  // Answers are remembered per abutment vertex (geometry/side_cache.h): the relaxation moves a vertex
+  // by hundredths of a mm 1-2 mm inside the crown, where most tests need no query.
+  SideCache side(crown_surface, nv);  // one thread per vertex at a time in the loops below
+  auto inside_crown = [&](const Vec3& x, int i) { return side.inside(x, i, i); };
   const double reach = 4.0 * 2.0 + 2.0;  // mm: well past any wall a ball of a clinical radius fits in
 
   // Every free abutment vertex on ∂E: along its own ray from the crown, else toward the centre.
