@@ -8,6 +8,8 @@
 #include <numeric>
 #include <string>
 
+#include "wide_tree.h"
+
 namespace crownlink {
 namespace {
 
@@ -77,16 +79,8 @@ void BallField::build_wide() {
       const int w = static_cast<int>(f.wide_.size());
       f.wide_.emplace_back();
       f.wide_source_.resize(4 * f.wide_.size(), -1);
-      int kids[4], k = 0;
-      for (int c : {b + 1, f.nodes_[static_cast<size_t>(b)].right}) {
-        const Node& n = f.nodes_[static_cast<size_t>(c)];
-        if (n.count > 0) {
-          kids[k++] = c;
-        } else {
-          kids[k++] = c + 1;
-          kids[k++] = n.right;
-        }
-      }
+      int kids[4];
+      const int k = wide_tree::wide_children(f.nodes_, b, kids);
       for (int i = 0; i < 4; ++i) {
         WideNode& wn = f.wide_[static_cast<size_t>(w)];
         wn.child[i] = -1;
@@ -111,16 +105,6 @@ void BallField::build_wide() {
   Builder{*this}.make(0);
 }
 
-namespace {
-// The nearest float at most (at least) x: moved by more than half a float ulp, no branch.
-inline float round_down(double x) {
-  return static_cast<float>(std::min(x - (std::abs(x) * 0x1p-22 + 1e-30), double{std::numeric_limits<float>::max()}));
-}
-inline float round_up(double x) {
-  return static_cast<float>(std::max(x + (std::abs(x) * 0x1p-22 + 1e-30), -double{std::numeric_limits<float>::max()}));
-}
-}  // namespace
-
 void BallField::update_wide() {
   for (size_t w = 0; w < wide_.size(); ++w) {
     WideNode& wn = wide_[w];
@@ -129,10 +113,10 @@ void BallField::update_wide() {
       if (b < 0) continue;
       const Node& n = nodes_[static_cast<size_t>(b)];
       for (int k = 0; k < 3; ++k) {
-        wn.lo[k][i] = round_down(n.lo[k]);
-        wn.hi[k][i] = round_up(n.hi[k]);
+        wn.lo[k][i] = wide_tree::round_down(n.lo[k]);
+        wn.hi[k][i] = wide_tree::round_up(n.hi[k]);
       }
-      wn.r_max[i] = round_up(n.r_max);
+      wn.r_max[i] = wide_tree::round_up(n.r_max);
     }
   }
 }
@@ -215,12 +199,7 @@ BallField::Nearest BallField::nearest(const Vec3& x, double slack) const {
         if (!(lb[i] < keep_below)) continue;
         const Entry c = w.child[i] >= 0 ? Entry{w.child[i], 0, lb[i]} : Entry{w.first[i], w.count[i], lb[i]};
         if (c.count == 0 && w.child[i] < 0) continue;  // an empty slot
-        int j = k++;
-        while (j > 0 && kept[j - 1].lb < c.lb) {
-          kept[j] = kept[j - 1];
-          --j;
-        }
-        kept[j] = c;
+        wide_tree::insert_farthest_first(kept, k, c, [](const Entry& y) { return y.lb; });
       }
       for (int j = 0; j < k; ++j) stack[top++] = kept[j];
     }

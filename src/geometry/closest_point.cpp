@@ -6,6 +6,7 @@
 #include <crownlink/geometry/closest_point.h>
 
 #include <Eigen/Geometry>
+
 #include <algorithm>
 #include <atomic>
 #include <cassert>
@@ -16,6 +17,8 @@
 #include <system_error>
 #include <thread>
 #include <utility>
+
+#include "wide_tree.h"
 
 namespace crownlink {
 namespace {
@@ -172,15 +175,8 @@ struct FloatTriBounds {
 /// the mesh and the query): float's unit roundoff is 6e-8, the bounds take a dozen operations.
 constexpr double kFloatMargin = 4e-6;
 
-// The nearest float to x moved down (up) by more than half a float ulp: at most x (at least x). No
-// branch and no nextafter call: the refit converts every bound.
-// Beyond float's range the result is +-FLT_MAX or +-inf, still on the right side of x.
-inline float round_down(double x) {
-  return static_cast<float>(std::min(x - (std::abs(x) * 0x1p-22 + 1e-30), double{std::numeric_limits<float>::max()}));
-}
-inline float round_up(double x) {
-  return static_cast<float>(std::max(x + (std::abs(x) * 0x1p-22 + 1e-30), -double{std::numeric_limits<float>::max()}));
-}
+using wide_tree::round_down;
+using wide_tree::round_up;
 
 /// A cylinder (centre c, unit axis n, half-height tau, radius rho; doubles) as floats that still hold
 /// everything it holds: moving the centre by dc and the axis by dn grows the half-height and the radius
@@ -318,16 +314,8 @@ void build_wide(const std::vector<Node>& nodes, std::vector<WideNode>& wide, std
       const int w = static_cast<int>(wide.size());
       wide.emplace_back();
       source.resize(4 * wide.size(), -1);
-      int kids[4], k = 0;
-      for (int c : {b + 1, nodes[static_cast<size_t>(b)].right}) {
-        const Node& n = nodes[static_cast<size_t>(c)];
-        if (n.count > 0) {
-          kids[k++] = c;
-        } else {
-          kids[k++] = c + 1;
-          kids[k++] = n.right;
-        }
-      }
+      int kids[4];
+      const int k = wide_tree::wide_children(nodes, b, kids);
       for (int i = 0; i < 4; ++i) {
         WideNode& wn = wide[static_cast<size_t>(w)];
         wn.child[i] = -1;
@@ -724,21 +712,24 @@ SurfaceDistance::Hit SurfaceDistance::closest(const Vec3& p) const {
   return hit;
 }
 
-SurfaceDistance::Hit SurfaceDistance::closest_from_hint(const Vec3& p, int hint_vertex) const {
-  if (empty()) throw InputError("SurfaceDistance::closest_from_hint on an empty surface");
-  if (hint_vertex < 0 || hint_vertex >= num_vertices())
+namespace {
+void check_hint(const SurfaceDistance& d, int hint_vertex, const char* what) {
+  if (d.empty()) throw InputError(std::string("SurfaceDistance::") + what + " on an empty surface");
+  if (hint_vertex < 0 || hint_vertex >= d.num_vertices())
     throw InputError("SurfaceDistance: hint vertex " + std::to_string(hint_vertex) + " out of range [0, " +
-                     std::to_string(num_vertices()) + ")");
+                     std::to_string(d.num_vertices()) + ")");
+}
+}  // namespace
+
+SurfaceDistance::Hit SurfaceDistance::closest_from_hint(const Vec3& p, int hint_vertex) const {
+  check_hint(*this, hint_vertex, "closest_from_hint");
   Hit hit;
   solve(p, hint_vertex, -1, true, hit);
   return hit;
 }
 
 double SurfaceDistance::signed_distance_from_hint(const Vec3& p, int hint_vertex) const {
-  if (empty()) throw InputError("SurfaceDistance::signed_distance_from_hint on an empty surface");
-  if (hint_vertex < 0 || hint_vertex >= num_vertices())
-    throw InputError("SurfaceDistance: hint vertex " + std::to_string(hint_vertex) + " out of range [0, " +
-                     std::to_string(num_vertices()) + ")");
+  check_hint(*this, hint_vertex, "signed_distance_from_hint");
   Hit hit;
   solve(p, hint_vertex, -1, false, hit);
   return hit.signed_distance();
@@ -949,12 +940,7 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
         if (!(bound[i] <= node_limit)) continue;
         Entry x = w.child[i] >= 0 ? Entry{w.child[i], 0, bound[i]} : Entry{w.first[i], w.count[i], bound[i]};
         if (x.count == 0 && w.child[i] < 0) continue;  // an empty slot
-        int j = k++;
-        while (j > 0 && kept[j - 1].d2 < x.d2) {
-          kept[j] = kept[j - 1];
-          --j;
-        }
-        kept[j] = x;
+        wide_tree::insert_farthest_first(kept, k, x, [](const Entry& y) { return y.d2; });
       }
       for (int j = 0; j < k; ++j) stack[top++] = kept[j];
     }

@@ -1,0 +1,52 @@
+#pragma once
+// Internal to src/geometry: what the two float-bounded 4-wide query trees (SurfaceDistance's triangle
+// hierarchy, BallField's kd-tree) share. Both are a binary tree in preorder (the left child follows its
+// parent, `right` indexes the right child, leaves have count > 0) collapsed into 4-wide nodes whose
+// children's bounds are floats rounded outward.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace crownlink::wide_tree {
+
+// The nearest float at most (at least) x: moved by more than half a float ulp first, no branch and no
+// nextafter call (a refit converts every bound). Beyond float's range: +-FLT_MAX or +-inf, still on the
+// right side of x.
+inline float round_down(double x) {
+  return static_cast<float>(std::min(x - (std::abs(x) * 0x1p-22 + 1e-30), double{std::numeric_limits<float>::max()}));
+}
+inline float round_up(double x) {
+  return static_cast<float>(std::max(x + (std::abs(x) * 0x1p-22 + 1e-30), -double{std::numeric_limits<float>::max()}));
+}
+
+/// The children of binary node b in its wide node: its grandchildren (a child that is a leaf stays one
+/// child). Writes up to 4 node indices into kids and returns how many.
+template <class Node>
+int wide_children(const std::vector<Node>& nodes, int b, int kids[4]) {
+  int k = 0;
+  for (int c : {b + 1, nodes[static_cast<size_t>(b)].right}) {
+    const Node& n = nodes[static_cast<size_t>(c)];
+    if (n.count > 0) {
+      kids[k++] = c;
+    } else {
+      kids[k++] = c + 1;
+      kids[k++] = n.right;
+    }
+  }
+  return k;
+}
+
+/// Inserts e into kept[0, k) ordered by descending key(e) and increments k: pushed onto a stack in that
+/// order, the nearest child is visited next.
+template <class Entry, class Key>
+void insert_farthest_first(Entry* kept, int& k, const Entry& e, Key key) {
+  int j = k++;
+  while (j > 0 && key(kept[j - 1]) < key(e)) {
+    kept[j] = kept[j - 1];
+    --j;
+  }
+  kept[j] = e;
+}
+
+}  // namespace crownlink::wide_tree
