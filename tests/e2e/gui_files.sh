@@ -101,7 +101,8 @@ echo "ok: the Flip Z button flipped the frame, Ctrl+Z took it back"
 history=$(status_value history)
 key g
 wait_status 30 busy=1
-sleep 0.5
+# At once: generating the molar's abutment takes well under a second on a fast idle machine (0.7 s in
+# the bench of 2026-12-18 evening), and a job that ends before the Esc is not cancelled.
 key Escape
 # The status line shows cancelling=1 until the worker's step ends; on a loaded machine that can fall
 # between two polls, so the program's own "cancelled" message counts as having seen it.
