@@ -12,7 +12,8 @@ namespace crownlink {
 
 SideCache::SideCache(const SurfaceDistance& surface, int slots)
     : surface_(&surface), entries_(static_cast<size_t>(std::max(slots, 0))) {
-  // The boundary: the vertices on edges in one face, and the longest such edge.
+  // The boundary vertices, and the longest edge between two of them (at least the longest boundary
+  // edge: a chord between two boundary vertices only makes the bound below more cautious).
   const MeshTopology& topology = surface.topology();
   const std::vector<Vec3>& x = surface.positions();
   std::vector<char> on_boundary(static_cast<size_t>(surface.num_vertices()), 0);
