@@ -140,7 +140,7 @@ BallField::Nearest BallField::nearest(const Vec3& x, double slack) const {
   Nearest best;
   best.phi = slack;
   int best_slot = -1;
-  // Exact test of the balls in slots [first, first + count) (double).
+  // Exact test of the ball in slot s (double).
   auto test_slot = [&](int s) {
     const double* c = &slot_xyzr_[4 * static_cast<size_t>(s)];
     const double reach = best.phi + c[3];
@@ -163,7 +163,7 @@ BallField::Nearest BallField::nearest(const Vec3& x, double slack) const {
     // skipped only when it provably cannot beat best.
     const double allowance = 4e-6 * (1.0 + magnitude_ + x.cwiseAbs().maxCoeff());
     const float px = static_cast<float>(x[0]), py = static_cast<float>(x[1]), pz = static_cast<float>(x[2]);
-    auto limit = [&] { return static_cast<float>(best.phi + allowance); };
+    auto limit = [&] { return wide_tree::round_up(best.phi + allowance); };
     auto test_leaf = [&](int first, int count) {
       for (int s = first; s < first + count; ++s) test_slot(s);
     };
