@@ -43,8 +43,8 @@ class SideCache {
 
   const SurfaceDistance* surface_;
   std::vector<Entry> entries_;
-  PointIndex boundary_index_;   ///< the boundary edges' end points
-  double boundary_edge_ = 0.0;  ///< the longest boundary edge, mm
+  PointIndex boundary_index_;   ///< the boundary vertices
+  double boundary_edge_ = 0.0;  ///< the longest edge between two boundary vertices, mm
   bool has_boundary_ = false;
 };
 
