@@ -10,7 +10,7 @@
 #include <crownlink/geometry/side_cache.h>
 #include <crownlink/geometry/spatial_index.h>
 #include <crownlink/geometry/vertex_normals.h>
-#include <crownlink/mesh/self_intersection.h>
+#include <crownlink/mesh/crossing_tracker.h>
 
 #include <algorithm>
 #include <chrono>
@@ -267,13 +267,10 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       }
     });
   };
-  // The faces of the abutment that cross other faces of it.
-  auto crossing_faces = [&]() {
-    TriMesh m;
-    m.vertices = abutment;
-    m.faces = *in.faces;
-    return find_self_intersections(m).faces;
-  };
+  // The faces of the abutment that cross other faces of it. Asked about 13 times per solve, mostly
+  // after a repair moved a few hundred vertices or nothing: searched again only where it moved.
+  CrossingTracker crossings(*in.faces, nv);
+  auto crossing_faces = [&]() { return crossings.update(abutment).faces; };
   // Vertices within two rings of a fixed one: a fold held by the margin line (a scan's jagged gum
   // line) cannot be undone by re-filling the free vertices next to it, and a membrane there cuts
   // into the balls of the crown vertices above it; the repair leaves them where their rays put them.

@@ -49,7 +49,10 @@ bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const
   return (s1 > eps && s2 > eps && s3 > eps) || (s1 < -eps && s2 < -eps && s3 < -eps);
 }
 
-SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfIntersectionOptions& options) {
+namespace {
+
+/// find_self_intersections(), or with `only` (#F) the pairs with at least one marked face.
+SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& options, const char* only) {
   if (options.max_pairs < 1) throw InputError("self-intersections: max_pairs must be at least 1");
   const int nf = mesh.num_faces();
   const std::vector<Vec3>& v = mesh.vertices;
@@ -189,10 +192,15 @@ SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfInterse
       cells,
       [&](int c) {
         const size_t b = starts[c], e = starts[c + 1];
+        if (only &&
+            std::none_of(cell_face.begin() + static_cast<std::ptrdiff_t>(b),
+                         cell_face.begin() + static_cast<std::ptrdiff_t>(e), [&](int f) { return only[f] != 0; }))
+          return;
         const CellKey& here = cell_key[static_cast<size_t>(c)];
         for (size_t i = b; i < e; ++i)
           for (size_t j = i + 1; j < e; ++j) {
             int f = cell_face[i], g = cell_face[j];
+            if (only && !only[f] && !only[g]) continue;
             if (f > g) std::swap(f, g);
             if (!box[f].overlaps(box[g])) continue;
             // Each pair once: in the cell holding the low corner of the overlap of their boxes.
@@ -226,6 +234,7 @@ SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfInterse
     for (const auto& [f, g] : folds[c]) {
       faces.push_back(f);
       faces.push_back(g);
+      result.folded_pairs.emplace_back(f, g);
     }
     for (const auto& p : found[c]) {
       if (static_cast<int>(result.pairs.size()) >= options.max_pairs) {
@@ -236,6 +245,7 @@ SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfInterse
     }
   }
   std::sort(result.pairs.begin(), result.pairs.end());
+  std::sort(result.folded_pairs.begin(), result.folded_pairs.end());
   for (const auto& [f, g] : result.pairs) {
     faces.push_back(f);
     faces.push_back(g);
@@ -244,6 +254,20 @@ SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfInterse
   faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
   result.faces = std::move(faces);
   return result;
+}
+
+}  // namespace
+
+SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfIntersectionOptions& options) {
+  return search(mesh, options, nullptr);
+}
+
+SelfIntersections find_self_intersections_touching(const TriMesh& mesh, std::span<const char> only,
+                                                   const SelfIntersectionOptions& options) {
+  if (static_cast<int>(only.size()) != mesh.num_faces())
+    throw InputError("self-intersections: the face marks have " + std::to_string(only.size()) + " entries for " +
+                     std::to_string(mesh.num_faces()) + " faces");
+  return search(mesh, options, only.data());
 }
 
 json::Value self_intersections_to_json(const SelfIntersections& s) {

@@ -6,6 +6,7 @@
 #include <crownlink/core/json.h>
 #include <crownlink/mesh/tri_mesh.h>
 
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -27,6 +28,8 @@ struct SelfIntersections {
   std::vector<std::pair<int, int>> pairs;
   /// Edges whose two faces lie folded flat onto each other (see SelfIntersectionOptions::fold_cosine).
   int folded_edges = 0;
+  /// Their face pairs (f, g), f < g, sorted (folded_edges of them).
+  std::vector<std::pair<int, int>> folded_pairs;
   /// Every face in some pair or folded edge, sorted, each once.
   std::vector<int> faces;
   /// True when max_pairs stopped the listing (pairs.size() is then a lower bound).
@@ -41,6 +44,13 @@ struct SelfIntersections {
 /// overlapping faces that share no vertex are not detected (they do not occur on measured or designed
 /// surfaces except through a flat fold, which `folded_edges` counts where the faces share an edge).
 SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfIntersectionOptions& options = {});
+
+/// find_self_intersections() restricted to the pairs with at least one face f marked (`only[f]` != 0,
+/// #F entries): what can change when the corners of the marked faces move (CrossingTracker). The
+/// grid is built over every face; only the cells holding a marked face are searched.
+/// @throws InputError as find_self_intersections(), or when `only` has not #F entries.
+SelfIntersections find_self_intersections_touching(const TriMesh& mesh, std::span<const char> only,
+                                                   const SelfIntersectionOptions& options = {});
 
 /// {"crossing_face_pairs", "folded_edges", "faces", "truncated"}: the counts, for reports.
 json::Value self_intersections_to_json(const SelfIntersections& s);
