@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 
 namespace crownlink {
@@ -35,11 +36,18 @@ ClearPoint nearest_clear_point(const BallField& phi, const SurfaceDistance& surf
   // Exact, from ball exit to ball exit: the segment from a point inside a ball to where the ray leaves that
   // ball lies in it, so the first exit that no other ball holds is the first clear point (a few steps
   // where sphere tracing and bisection to a tolerance took a dozen or two queries).
+  // Every ray starts at c: its first query is the same. The rays traced one after another are close
+  // (the local search's eight around the best), so the balls the previous ray exited, step by step, are
+  // the hints of this one's queries (BallField::nearest: the same answers, found sooner).
+  const BallField::Nearest at_c = phi.nearest(c, 0.0);
+  int hints[kMaxExits];
+  std::fill(std::begin(hints), std::end(hints), -1);
   auto trace = [&](const Vec3& d, double limit) {
     double h = 0.0;
     for (int step = 0; step < kMaxExits; ++step) {
       const Vec3 p = c + h * d;
-      const BallField::Nearest ball = phi.nearest(p, 0.0);
+      const BallField::Nearest ball = step == 0 ? at_c : phi.nearest(p, 0.0, hints[step]);
+      if (ball.found) hints[step] = ball.ball;
       if (!ball.found || ball.phi >= -kOnSphere) {  // p is in no ball (on a sphere within rounding)
         if (step == 0) return 0.0;
         if (surface.signed_distance_from_hint(p, hint_vertex) >= 0.0) return kInf;  // beyond a wall

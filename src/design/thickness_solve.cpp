@@ -134,6 +134,10 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     if (in.fixed.empty() || !in.fixed[i]) free_vertices.push_back(i);
   std::vector<Vec3> centres;
   std::vector<double> radii;
+  // Per abutment vertex, the ball its queries try first (BallField::nearest's hint): at first its own
+  // crown vertex's ball, then the last ball found holding one of its points. Written only by the
+  // iteration that handles the vertex.
+  std::vector<int> ball_hint(nv, -1);
   // Judged: a target outside the margin band. The band's targets only place the abutment there (the
   // fixed margin line may hold it thinner; the report judges the band apart): balls after the judged ones.
   auto in_band = [&](int j) { return !in.labels->in_margin_band.empty() && in.labels->in_margin_band[j]; };
@@ -141,6 +145,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     for (int j = 0; j < nv; ++j)
       if (std::isfinite(in.targets[j]) && in_band(j) == (pass == 1)) {
         if (pass == 0) judged.push_back(j);
+        ball_hint[j] = static_cast<int>(centres.size());
         centres.push_back(crown[j]);
         radii.push_back(in.targets[j]);
       }
@@ -157,12 +162,17 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   // Along the ray x + h·g: x itself when it is in no ball, else the first h in (0, ahead] where φ
   // turns non-negative (sphere tracing: φ is 1-Lipschitz, so a step of −φ cannot cross ∂E), then
   // bisection. False (out untouched) when there is none.
-  auto to_boundary = [&](const Vec3& x, const Vec3& g, double ahead, Vec3& out, bool stop_at_medial = true) {
-    double f = phi(x);
+  // `hint` (in/out): a ball tried first by each query (BallField::nearest), left at the last ball found
+  // holding a point of the ray; `start` = φ(x) when the caller knows it (the queries are most of the cost).
+  auto to_boundary = [&](const Vec3& x, const Vec3& g, double ahead, Vec3& out, int& hint, bool stop_at_medial = true,
+                         std::optional<BallField::Nearest> start = std::nullopt) {
+    const BallField::Nearest at_x = start ? *start : phi.nearest(x, 0.0, hint);
+    double f = at_x.phi;
     if (f >= 0) {
       out = x;
       return true;
     }
+    hint = at_x.ball;
     // The ray must not pass the medial surface: once the ball that holds it deepest lies ahead of it
     // (the far side of a cusp or a thin wall), its own offset is behind it and it would land on the far
     // side's, folding the abutment.
@@ -171,15 +181,16 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       lo = h;
       h += std::max(-f, 4.0 * tol);
       if (h > ahead) return false;
-      const BallField::Nearest n = phi.nearest(x + h * g, 0.0);
+      const BallField::Nearest n = phi.nearest(x + h * g, 0.0, hint);
       const Vec3 from_centre = x + h * g - n.centre;
       if (stop_at_medial && n.found && from_centre.dot(g) < -0.5 * from_centre.norm()) return false;
       f = n.phi;
+      if (f < 0) hint = n.ball;
     }
     double hi = h;  // φ >= 0 at hi
     while (hi - lo > tol) {
       const double mid = 0.5 * (lo + hi);
-      (phi(x + mid * g) >= 0 ? hi : lo) = mid;
+      (phi.inside(x + mid * g, hint) ? lo : hi) = mid;
     }
     out = x + hi * g;
     return true;
@@ -197,13 +208,15 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   auto place = [&](int i) {
     const Vec3 own = -in.rays[i];
     Vec3 x;
-    if (phi(crown[i]) >= 0) {  // next to the margin, outside every ball: the abutment meets the crown
+    const BallField::Nearest at_crown = phi.nearest(crown[i], 0.0, ball_hint[i]);
+    if (at_crown.phi >= 0) {  // next to the margin, outside every ball: the abutment meets the crown
       abutment[i] = crown[i];
       inward[i] = own;
       placed[i] = 1;
       return;
     }
-    if (to_boundary(crown[i], own, reach, x) && inside_crown(x, i)) {
+    int& hint = ball_hint[i];
+    if (to_boundary(crown[i], own, reach, x, hint, true, at_crown) && inside_crown(x, i)) {
       abutment[i] = x;
       inward[i] = own;
       placed[i] = 1;
@@ -212,7 +225,8 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     const Vec3 to_centre = centre - crown[i];
     if (to_centre.norm() > 1e-9) {
       const Vec3 g = to_centre.normalized();
-      if (to_boundary(crown[i], g, reach, x) && inside_crown(x, i)) {
+      hint = at_crown.ball;
+      if (to_boundary(crown[i], g, reach, x, hint, true, at_crown) && inside_crown(x, i)) {
         abutment[i] = x;
         inward[i] = g;
         placed[i] = 1;
@@ -247,10 +261,13 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     if (along_membrane) membrane_normal = vertex_normals(abutment, *in.faces);
     parallel_for(static_cast<int>(holes.size()), [&](int k) {
       const int i = holes[k];
-      if (phi(abutment[i]) >= 0) return;  // the membrane passes under the balls here already
+      int& hint = ball_hint[i];
+      if (!phi.inside(abutment[i], hint)) return;  // the membrane passes under the balls here already
+      const int at_start = hint;
       Vec3 x;
       if (along_membrane && membrane_normal[i].norm() > 0.5 &&
-          to_boundary(abutment[i], -membrane_normal[i], reach, x, /*stop_at_medial=*/false) && inside_crown(x, i)) {
+          to_boundary(abutment[i], -membrane_normal[i], reach, x, hint, /*stop_at_medial=*/false) &&
+          inside_crown(x, i)) {
         abutment[i] = x;
         inward[i] = -membrane_normal[i];
         return;
@@ -258,11 +275,13 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       // Inside a thin wall the balls of both sides overlap: go down the wall toward the centre, where
       // it thickens, to the first point clear of every ball.
       const Vec3 to_centre = centre - abutment[i];
+      hint = at_start;
       if (to_centre.norm() > 1e-9 &&
-          to_boundary(abutment[i], to_centre.normalized(), reach, x, /*stop_at_medial=*/false) && inside_crown(x, i)) {
+          to_boundary(abutment[i], to_centre.normalized(), reach, x, hint, /*stop_at_medial=*/false) &&
+          inside_crown(x, i)) {
         abutment[i] = x;
         inward[i] = to_centre.normalized();
-      } else if (phi.project(x = abutment[i], 0.5, tol)) {
+      } else if (phi.project(x = abutment[i], 0.5, tol, &hint)) {
         abutment[i] = x;
       }
     });
@@ -315,9 +334,9 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
         Vec3 x = abutment[i] + options.relax_weight * (avg - abutment[i]);
         // Untangling keeps a centroid that lies in E (no ball entered; deeper, so thicker, never
         // thinner); the plain relaxation puts every vertex back on ∂E.
-        if (keep_in_e && phi(x) >= 0)
+        if (keep_in_e && !phi.inside(x, ball_hint[i]))
           next[i] = x;
-        else if (phi.project(x, 0.5, tol) && inside_crown(x, i))
+        else if (phi.project(x, 0.5, tol, &ball_hint[i]) && inside_crown(x, i))
           next[i] = x;
       });
       for (int i : list) abutment[i] = next[i];
@@ -511,7 +530,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       parallel_for(static_cast<int>(free_vertices.size()), [&](int k) {
         const int i = free_vertices[k];
         Vec3 x;
-        if (phi.project(x = abutment[i], 0.5, tol)) abutment[i] = x;
+        if (phi.project(x = abutment[i], 0.5, tol, &ball_hint[i])) abutment[i] = x;
       });
       result.projected += static_cast<int>(free_vertices.size());
     }

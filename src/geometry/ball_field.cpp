@@ -60,6 +60,8 @@ BallField::BallField(std::vector<Vec3> centres, std::vector<double> radii)
     }
   };
   if (!centres_.empty()) Builder{*this}.build(0, static_cast<int>(centres_.size()), 0);
+  ball_slot_.resize(slot_ball_.size());
+  for (size_t s = 0; s < slot_ball_.size(); ++s) ball_slot_[static_cast<size_t>(slot_ball_[s])] = static_cast<int>(s);
   slot_xyzr_.resize(4 * centres_.size());
   for (size_t s = 0; s < slot_ball_.size(); ++s)
     for (int k = 0; k < 3; ++k) slot_xyzr_[4 * s + k] = centres_[slot_ball_[s]][k];
@@ -136,25 +138,45 @@ void BallField::update_max() {
   update_wide();
 }
 
-BallField::Nearest BallField::nearest(const Vec3& x, double slack) const {
+namespace {
+/// φ of the ball c = (x, y, z, r) at p when it is below `best` (else +inf): the one formula every query
+/// uses, so that a hinted test and the tree's decide alike.
+inline double ball_phi_below(const double* c, const Vec3& p, double best) {
+  const double reach = best + c[3];
+  if (reach < 0.0) return std::numeric_limits<double>::infinity();
+  const double dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
+  const double d2 = dx * dx + dy * dy + dz * dz;
+  if (d2 > reach * reach) return std::numeric_limits<double>::infinity();
+  return std::sqrt(d2) - c[3];
+}
+}  // namespace
+
+bool BallField::inside(const Vec3& x, int& hint) const {
+  if (hint >= 0 && hint < size() &&
+      ball_phi_below(&slot_xyzr_[4 * static_cast<size_t>(ball_slot_[static_cast<size_t>(hint)])], x, 0.0) < 0.0)
+    return true;
+  const Nearest n = nearest(x, 0.0, -1);
+  if (!n.found || !(n.phi < 0.0)) return false;
+  hint = n.ball;
+  return true;
+}
+
+BallField::Nearest BallField::nearest(const Vec3& x, double slack, int hint) const {
   Nearest best;
   best.phi = slack;
   int best_slot = -1;
   // Exact test of the ball in slot s (double).
   auto test_slot = [&](int s) {
     const double* c = &slot_xyzr_[4 * static_cast<size_t>(s)];
-    const double reach = best.phi + c[3];
-    if (reach < 0.0) return;
-    const double dx = x[0] - c[0], dy = x[1] - c[1], dz = x[2] - c[2];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    if (d2 > reach * reach) return;
-    const double f = std::sqrt(d2) - c[3];
+    const double f = ball_phi_below(c, x, best.phi);
+    if (!(f <= best.phi)) return;
     // Ties go to the lower ball index: the answer does not depend on the tree's order.
     if (f < best.phi || (f == best.phi && best_slot >= 0 && slot_ball_[s] < slot_ball_[best_slot])) {
       best.phi = f;
       best_slot = s;
     }
   };
+  if (hint >= 0 && hint < size()) test_slot(ball_slot_[static_cast<size_t>(hint)]);
   if (wide_.empty()) {
     for (int s = 0; s < static_cast<int>(slot_ball_.size()); ++s) test_slot(s);
   } else {
@@ -206,17 +228,19 @@ BallField::Nearest BallField::nearest(const Vec3& x, double slack) const {
   }
   if (best_slot >= 0) {
     best.found = true;
-    best.centre = centres_[static_cast<size_t>(slot_ball_[static_cast<size_t>(best_slot)])];
+    best.ball = slot_ball_[static_cast<size_t>(best_slot)];
+    best.centre = centres_[static_cast<size_t>(best.ball)];
   } else {
     best.phi = std::max(slack, 0.0);  // a lower bound: x is in no ball, nor within slack of one
   }
   return best;
 }
 
-bool BallField::project(Vec3& x, double slack, double tol) const {
+bool BallField::project(Vec3& x, double slack, double tol, int* hint) const {
   for (int step = 0; step < 32; ++step) {
-    const Nearest n = nearest(x, slack);
+    const Nearest n = nearest(x, slack, hint ? *hint : -1);
     if (!n.found) return false;
+    if (hint) *hint = n.ball;
     const Vec3 away = x - n.centre;
     const double len = away.norm();
     if (len < 1e-12) return false;

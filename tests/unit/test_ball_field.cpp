@@ -156,3 +156,51 @@ TEST(BallField, FloatBoundsNeverSkipTheAnswerFarFromTheOrigin) {
     }
   }
 }
+
+TEST(BallField, AHintNeverChangesTheAnswer) {
+  // The same random field as above: nearest() with any hint (the attaining ball, a ball far away, a
+  // ball holding the point but not deepest, none, out of range) gives the unhinted answer bit for bit;
+  // inside() decides as operator() does and leaves the hint at a ball holding the point; project()
+  // with a hint lands where it does without one.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), ur(0.0, 2.0);
+  std::vector<Vec3> centres;
+  std::vector<double> radii;
+  for (int k = 0; k < 2000; ++k) {
+    Vec3 d(u(rng), u(rng), u(rng));
+    if (d.norm() < 1e-3) d = Vec3(1, 0, 0);
+    centres.push_back(5.0 * d.normalized() + 0.2 * Vec3(u(rng), u(rng), u(rng)));
+    radii.push_back(ur(rng));
+  }
+  const BallField f(centres, radii);
+  int holding_hints = 0;
+  for (int q = 0; q < 3000; ++q) {
+    const Vec3 x = 6.0 * Vec3(u(rng), u(rng), u(rng));
+    const double slack = q % 3 == 0 ? 0.0 : 0.3;
+    const BallField::Nearest plain = f.nearest(x, slack);
+    int holding = -1;  // some ball holding x that is not the deepest
+    for (int k = 0; k < 2000 && holding < 0; ++k)
+      if (k != plain.ball && (x - centres[k]).norm() < radii[k]) holding = k;
+    holding_hints += holding >= 0;
+    for (int hint : {plain.ball, holding, q % 2000, -1, 5000}) {
+      const BallField::Nearest n = f.nearest(x, slack, hint);
+      ASSERT_EQ(n.found, plain.found) << "query " << q << " hint " << hint;
+      EXPECT_EQ(n.phi, plain.phi) << "query " << q << " hint " << hint;
+      EXPECT_EQ(n.ball, plain.ball) << "query " << q << " hint " << hint;
+      int h = hint;
+      const bool in = f.inside(x, h);
+      EXPECT_EQ(in, f(x) < 0.0) << "query " << q << " hint " << hint;
+      if (in) {
+        EXPECT_LT((x - centres[static_cast<size_t>(h)]).norm(), radii[static_cast<size_t>(h)]);
+      } else {
+        EXPECT_EQ(h, hint);
+      }
+    }
+    Vec3 a = x, b = x;
+    int h = holding;
+    const bool pa = f.project(a, 0.5, 1e-4), pb = f.project(b, 0.5, 1e-4, &h);
+    ASSERT_EQ(pa, pb) << "query " << q;
+    EXPECT_EQ(a, b) << "query " << q;
+  }
+  EXPECT_GT(holding_hints, 300);  // the case where a hint holds x but is not the answer was exercised
+}

@@ -37,14 +37,25 @@ class BallField {
     double phi = 0.0;
     Vec3 centre = Vec3::Zero();
     bool found = false;
+    int ball = -1;  ///< the ball attaining φ when `found`
   };
-  [[nodiscard]] Nearest nearest(const Vec3& x, double slack) const;
+  [[nodiscard]] Nearest nearest(const Vec3& x, double slack) const { return nearest(x, slack, -1); }
+  /// The same answer, with ball `hint` tested first (-1 or an index out of range: none): a hint that
+  /// holds x deeply (the ball found at a nearby point) lets the search skip most of the tree.
+  [[nodiscard]] Nearest nearest(const Vec3& x, double slack, int hint) const;
+
+  /// φ(x) < 0, decided exactly as operator() decides it; `hint` (in/out) names a ball tried first, and
+  /// on return the ball found holding x (unchanged when none does). A hint that holds x answers without
+  /// a search: along a ray or a bisection the points near each other mostly lie in one ball.
+  [[nodiscard]] bool inside(const Vec3& x, int& hint) const;
 
   /// Moves x (within `slack` of the union's boundary) to the boundary: from outside the balls onto the
   /// sphere of the nearest one (exact: every other ball is at least as far); from inside, out of the
   /// deepest ball, one ball at a time (at most 32 steps), until φ > −tol. False when x is more than
   /// `slack` outside every ball or the walk does not settle.
-  bool project(Vec3& x, double slack, double tol) const;
+  /// `hint` (may be null; in/out): a ball tried first by the first query, and on return the last ball
+  /// found (the one x was moved onto): the next projection of a point near x starts from it.
+  bool project(Vec3& x, double slack, double tol, int* hint = nullptr) const;
 
  private:
   struct Node {
@@ -67,6 +78,7 @@ class BallField {
   std::vector<double> radii_;        // per ball (the caller's order)
   std::vector<Vec3> centres_;        // per ball
   std::vector<int> slot_ball_;       // leaf order -> ball
+  std::vector<int> ball_slot_;       // ball -> leaf order
   std::vector<double> slot_xyzr_;    // leaf order: x, y, z, r (kept in step with radii_ by update_max)
   std::vector<Node> nodes_;          // preorder
   std::vector<WideNode> wide_;       // empty when the tree is one leaf
