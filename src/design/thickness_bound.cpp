@@ -119,10 +119,19 @@ std::vector<double> least_possible_thickness(const TriMesh& crown, const MeshTop
   const SurfaceDistance surface(crown.vertices, crown.faces, topology);
   const std::vector<Vec3> directions = sphere_directions(std::max(options.directions, 8));
 
-  parallel_for(static_cast<int>(vertices.size()), [&](int idx) {
-    const int j = vertices[idx];
-    out[idx] = nearest_clear_point(phi, surface, crown.vertices[j], j, inward[j], directions, options).distance;
-  });
+  // A few milliseconds per vertex, a few hundred vertices: handed out a few at a time to every core.
+  ChunkOptions few_at_a_time;
+  few_at_a_time.chunk = 2;
+  few_at_a_time.min_per_thread = 4;
+  parallel_chunks(
+      static_cast<int>(vertices.size()),
+      [&](int begin, int end) {
+        for (int idx = begin; idx < end; ++idx) {
+          const int j = vertices[idx];
+          out[idx] = nearest_clear_point(phi, surface, crown.vertices[j], j, inward[j], directions, options).distance;
+        }
+      },
+      few_at_a_time);
   return out;
 }
 

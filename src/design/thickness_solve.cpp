@@ -544,15 +544,25 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       if (t[k] > in.ranges->of(in.labels->region[j]).hi) snap.push_back(static_cast<int>(k));
     }
     std::vector<ClearPoint> targets_of(snap.size());
-    parallel_for(static_cast<int>(snap.size()), [&](int idx) {
-      const int k = snap[idx];
-      const int j = judged[k];
-      const Vec3 to_hit = hits[k].point - crown[j];
-      const std::vector<Vec3> starts = {to_hit.norm() > 1e-9 ? Vec3(to_hit.normalized()) : Vec3(-in.rays[j]),
-                                        -in.rays[j]};
-      targets_of[idx] = nearest_clear_point(phi, crown_surface, crown[j], j, -in.rays[j], starts, snap_options);
-      ++snapped[j];
-    });
+    // Each search costs about half a millisecond: handed out a few at a time, so that a few hundred of
+    // them keep every core busy (parallel_for's blocks start a thread per 2,048).
+    ChunkOptions few_at_a_time;
+    few_at_a_time.chunk = 4;
+    few_at_a_time.min_per_thread = 8;
+    parallel_chunks(
+        static_cast<int>(snap.size()),
+        [&](int begin, int end) {
+          for (int idx = begin; idx < end; ++idx) {
+            const int k = snap[idx];
+            const int j = judged[k];
+            const Vec3 to_hit = hits[k].point - crown[j];
+            const std::vector<Vec3> starts = {to_hit.norm() > 1e-9 ? Vec3(to_hit.normalized()) : Vec3(-in.rays[j]),
+                                              -in.rays[j]};
+            targets_of[idx] = nearest_clear_point(phi, crown_surface, crown[j], j, -in.rays[j], starts, snap_options);
+            ++snapped[j];
+          }
+        },
+        few_at_a_time);
     if (!snap.empty()) {
       // The abutment vertex nearest to that point moves there: its neighbours are on the same sheet of
       // the abutment, so its triangles stay short (moving crown vertex j's own vertex would stretch them
