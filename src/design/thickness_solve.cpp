@@ -239,6 +239,12 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   parallel_for(static_cast<int>(free_vertices.size()), [&](int k) { place(free_vertices[k]); });
   result.projected += static_cast<int>(free_vertices.size());
 
+  // The repair, untangling and hole lists hold a few hundred to a few thousand vertices at a few
+  // microseconds each: handed out in chunks, so that they too run on every core.
+  ChunkOptions vertex_chunks;
+  vertex_chunks.chunk = 64;
+  vertex_chunks.min_per_thread = 128;
+
   // Vertices no ray placed (under a cusp tip sharper than the balls, along a thin incisal edge) span a
   // membrane between their placed neighbours (1-ring averaging), then go down to ∂E.
   auto fill = [&](const std::vector<int>& holes, bool along_membrane) {
@@ -259,8 +265,7 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
     // fold again (rays toward one centre converge, and fold it where it is wide).
     std::vector<Vec3> membrane_normal;
     if (along_membrane) membrane_normal = vertex_normals(abutment, *in.faces);
-    parallel_for(static_cast<int>(holes.size()), [&](int k) {
-      const int i = holes[k];
+    auto down_to_boundary = [&](int i) {
       int& hint = ball_hint[i];
       if (!phi.inside(abutment[i], hint)) return;  // the membrane passes under the balls here already
       const int at_start = hint;
@@ -284,7 +289,13 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       } else if (phi.project(x = abutment[i], 0.5, tol, &hint)) {
         abutment[i] = x;
       }
-    });
+    };
+    parallel_chunks(
+        static_cast<int>(holes.size()),
+        [&](int begin, int end) {
+          for (int k = begin; k < end; ++k) down_to_boundary(holes[k]);
+        },
+        vertex_chunks);
   };
   // The faces of the abutment that cross other faces of it. Asked about 13 times per solve, mostly
   // after a repair moved a few hundred vertices or nothing: searched again only where it moved.
@@ -320,25 +331,30 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   // them again without leaving ∂E (smoothing the abutment itself would cut into the balls).
   std::vector<Vec3> next(nv);
   std::vector<char> pinned(nv, 0);
+  auto relax_one = [&](int i, bool keep_in_e) {
+    next[i] = abutment[i];
+    if (pinned[i]) return;  // placed at a crown vertex's nearest point of ∂E: stays
+    const auto nb = in.topology->neighbors(i);
+    if (nb.empty()) return;
+    Vec3 avg = Vec3::Zero();
+    for (int w : nb) avg += abutment[w];
+    avg /= static_cast<double>(nb.size());
+    Vec3 x = abutment[i] + options.relax_weight * (avg - abutment[i]);
+    // Untangling keeps a centroid that lies in E (no ball entered; deeper, so thicker, never
+    // thinner); the plain relaxation puts every vertex back on ∂E.
+    if (keep_in_e && !phi.inside(x, ball_hint[i]))
+      next[i] = x;
+    else if (phi.project(x, 0.5, tol, &ball_hint[i]) && inside_crown(x, i))
+      next[i] = x;
+  };
   auto relax_list = [&](const std::vector<int>& list, int passes, bool keep_in_e) {
     for (int pass = 0; pass < passes; ++pass) {
-      parallel_for(static_cast<int>(list.size()), [&](int k) {
-        const int i = list[k];
-        next[i] = abutment[i];
-        if (pinned[i]) return;  // placed at a crown vertex's nearest point of ∂E: stays
-        const auto nb = in.topology->neighbors(i);
-        if (nb.empty()) return;
-        Vec3 avg = Vec3::Zero();
-        for (int w : nb) avg += abutment[w];
-        avg /= static_cast<double>(nb.size());
-        Vec3 x = abutment[i] + options.relax_weight * (avg - abutment[i]);
-        // Untangling keeps a centroid that lies in E (no ball entered; deeper, so thicker, never
-        // thinner); the plain relaxation puts every vertex back on ∂E.
-        if (keep_in_e && !phi.inside(x, ball_hint[i]))
-          next[i] = x;
-        else if (phi.project(x, 0.5, tol, &ball_hint[i]) && inside_crown(x, i))
-          next[i] = x;
-      });
+      parallel_chunks(
+          static_cast<int>(list.size()),
+          [&](int begin, int end) {
+            for (int k = begin; k < end; ++k) relax_one(list[k], keep_in_e);
+          },
+          vertex_chunks);
       for (int i : list) abutment[i] = next[i];
       result.projected += static_cast<int>(list.size());
     }
@@ -346,25 +362,41 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   auto relax = [&](int passes) { relax_list(free_vertices, passes, false); };
   // Faces turned over against their crown face (rays that reach ∂E out of order): relax their
   // vertices and 1-rings again until none is left or `untangle_passes` run out.
+  // A pass moves only the tangled vertices, so only their faces are tested again.
   std::vector<char> mark(nv, 0);
   std::vector<int> tangled;
+  const int nf = static_cast<int>(in.faces->size());
+  std::vector<Vec3> crown_normal(static_cast<size_t>(nf));  // unnormalized; the crown does not move here
+  for (int f = 0; f < nf; ++f) {
+    const Triangle& t = (*in.faces)[f];
+    crown_normal[f] = (crown[t[1]] - crown[t[0]]).cross(crown[t[2]] - crown[t[0]]);
+  }
+  std::vector<char> turned(static_cast<size_t>(nf), 0);
+  auto test_turned = [&](int f) {
+    const Triangle& t = (*in.faces)[f];
+    const Vec3 n = (abutment[t[1]] - abutment[t[0]]).cross(abutment[t[2]] - abutment[t[0]]);
+    turned[f] = !(n.dot(crown_normal[f]) > 0);
+  };
   auto untangle = [&](int passes) {
+    if (passes <= 0) return;
+    for (int f = 0; f < nf; ++f) test_turned(f);
     for (int pass = 0; pass < passes; ++pass) {
       std::fill(mark.begin(), mark.end(), 0);
       tangled.clear();
-      for (const Triangle& f : *in.faces) {
-        const Vec3 n = (abutment[f[1]] - abutment[f[0]]).cross(abutment[f[2]] - abutment[f[0]]);
-        const Vec3 nc = (crown[f[1]] - crown[f[0]]).cross(crown[f[2]] - crown[f[0]]);
-        if (n.dot(nc) > 0) continue;
+      for (int f = 0; f < nf; ++f) {
+        if (!turned[f]) continue;
+        const Triangle& t = (*in.faces)[f];
         for (int c = 0; c < 3; ++c) {
-          mark[f[c]] = 1;
-          for (int w : in.topology->neighbors(f[c])) mark[w] = 1;
+          mark[t[c]] = 1;
+          for (int w : in.topology->neighbors(t[c])) mark[w] = 1;
         }
       }
       for (int i : free_vertices)
         if (mark[i]) tangled.push_back(i);
       if (tangled.empty()) return;
       relax_list(tangled, 1, true);
+      for (int i : tangled)
+        for (int f : in.topology->vertex_faces(i)) test_turned(f);
     }
   };
   // Where the abutment passes through itself (rays from the two flanks of a cusp that crossed before
