@@ -169,6 +169,10 @@ struct DesignSession::Impl {
     /// cap (converged, or no round could improve): the loop finish() would run, from the same crown and
     /// parameters, ends in the same place, so finish() keeps this abutment instead of solving again.
     bool solved = false;
+    /// The last update()'s loop when it paused at its live cap (not solved): finish() runs the same
+    /// loop on to its end instead of starting again, so a long solve is not paid twice and the result
+    /// is the one a scripted edit's loop gives from the same start.
+    std::unique_ptr<ThicknessLoop> paused;
     std::vector<Vec3> scratch;
   } drag;
 
@@ -496,17 +500,24 @@ struct DesignSession::Impl {
   /// The thickness loop on the current crown, then the crown's thickness measured again. Returns the
   /// loop's iterations.
   int loop(int max_iterations, StageTimings& t) {
-    const LoopResult r =
-        run_thickness_loop(crown.vertices, abutment.vertices, *local_dmffd, loop_context(), max_iterations);
-    t.iterations += r.iterations;
-    t.thickness_ms += r.thickness_ms;
-    t.dmffd_abutment_ms += r.dmffd_ms;
-    t.smoothing_ms += r.smoothing_ms;
+    ThicknessLoop l(crown.vertices, abutment.vertices, *local_dmffd, loop_context(), max_iterations);
+    return run_loop(l, std::numeric_limits<int>::max(), t);
+  }
+  /// Runs `l` for up to `iterations` more iterations (its timings added to `t` as they grow), then
+  /// measures the crown's thickness again. Returns the iterations it ran this time.
+  int run_loop(ThicknessLoop& l, int iterations, StageTimings& t) {
+    const LoopResult before = l.result();
+    l.run(iterations);
+    const LoopResult r = l.result();
+    t.iterations += r.iterations - before.iterations;
+    t.thickness_ms += r.thickness_ms - before.thickness_ms;
+    t.dmffd_abutment_ms += r.dmffd_ms - before.dmffd_ms;
+    t.smoothing_ms += r.smoothing_ms - before.smoothing_ms;
     const auto t0 = Clock::now();
     thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
     ++thickness_serial;
     t.thickness_ms += ms_since(t0);
-    return r.iterations;
+    return r.iterations - before.iterations;
   }
 
   void update(const Vec3& D, int live_iterations) {
@@ -520,9 +531,14 @@ struct DesignSession::Impl {
     // A scripted edit (no live iterations) goes straight on to finish(), whose loop places the abutment
     // afresh: a loop here would be thrown away.
     drag.solved = false;
+    drag.paused.reset();
     if (live_iterations > 0) {
-      const int done = loop(live_iterations, t);
-      drag.solved = done < std::min(live_iterations, doc.params.max_iterations);
+      // The loop with finish()'s cap, paused after `live_iterations`: finish() goes on with it.
+      auto l = std::make_unique<ThicknessLoop>(crown.vertices, abutment.vertices, *local_dmffd, loop_context(),
+                                               doc.params.max_iterations);
+      run_loop(*l, live_iterations, t);
+      drag.solved = l->finished();
+      if (!drag.solved) drag.paused = std::move(l);
     }
     t.total_ms = ms_since(t0);
     t.converged = live_iterations > 0 && thickness_report().all_in_range;
@@ -537,7 +553,10 @@ struct DesignSession::Impl {
     const int q = drag.vertex;
     const double depth =
         std::max(drag.needed_depth, (doc.abutment_reference[q] - abutment.vertices[q]).dot(reference_normals[q]));
-    if (!drag.solved) {
+    if (drag.paused) {
+      run_loop(*drag.paused, std::numeric_limits<int>::max(), t);
+      drag.paused.reset();
+    } else if (!drag.solved) {
       (void)limit_reduction(abutment.vertices, doc.abutment_reference, reference_normals,
                             doc.params.max_abutment_reduction);
       loop(doc.params.max_iterations, t);
@@ -573,6 +592,7 @@ struct DesignSession::Impl {
   void cancel() {
     if (!drag.active) return;
     drag.active = false;
+    drag.paused.reset();
     rebuild_derived();
   }
 

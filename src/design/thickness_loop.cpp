@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 
 namespace crownlink {
 namespace {
@@ -110,62 +111,113 @@ int limit_reduction(std::vector<Vec3>& abutment, std::span<const Vec3> reference
   return held;
 }
 
-LoopResult run_thickness_loop(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment, Dmffd& local_dmffd,
-                              const LoopContext& c, int max_iterations) {
-  assert(c.topology && c.faces && c.labels && c.params);
+/// What a ThicknessLoop keeps between run() calls: the solve's inputs (it points into them) and the solve.
+struct ThicknessLoop::State {
+  const std::vector<Vec3>* crown = nullptr;
+  std::vector<Vec3>* abutment = nullptr;
+  Dmffd* local_dmffd = nullptr;
+  LoopContext context;
+  int max_iterations = 0;
+  bool finished = false;
   LoopResult result;
+  // CrownLink variant
+  std::vector<double> targets;
+  std::vector<Vec3> rays;
+  std::vector<char> fixed;
+  ThicknessSolveInput input;
+  int held = 0;  // vertices the last clamp held at the reduction limit
+  std::optional<ThicknessSolve> solve;
+};
+
+ThicknessLoop::ThicknessLoop(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment, Dmffd& local_dmffd,
+                             const LoopContext& c, int max_iterations)
+    : state_(std::make_unique<State>()) {
+  assert(c.topology && c.faces && c.labels && c.params);
+  State& st = *state_;
+  st.crown = &crown;
+  st.abutment = &abutment;
+  st.local_dmffd = &local_dmffd;
+  st.context = c;
+  st.max_iterations = max_iterations;
+  if (c.params->loop == LoopVariant::Paper) return;
+  // CrownLink: the abutment as the crown's weighted erosion (thickness_solve.h).
   const int nv = static_cast<int>(abutment.size());
-  if (c.params->loop == LoopVariant::Paper) {
+  const TriMesh crown_mesh{crown, *c.faces};
+  st.targets = thickness_targets(crown_mesh, *c.topology, *c.labels, c.params->ranges, c.solve_options);
+  st.rays.resize(nv);
+  st.fixed.assign(nv, 0);
+  for (int i = 0; i < nv; ++i) {
+    const Vec3 ray = c.directions.empty() ? Vec3(c.reference[i] - c.origin) : c.directions[i];
+    st.rays[i] = ray.norm() > 1e-9 ? Vec3(ray.normalized()) : Vec3::UnitZ();
+    // Only the margin line is held: the shoulder it defines is where the crown sits.
+    st.fixed[i] = c.topology->is_boundary_vertex(i) || (!c.fixed.empty() && c.fixed[i] && !c.labels->in_margin_band[i]);
+  }
+  st.input.topology = c.topology;
+  st.input.faces = c.faces;
+  st.input.labels = c.labels;
+  st.input.ranges = &c.params->ranges;
+  st.input.fixed = st.fixed;
+  st.input.rays = st.rays;
+  st.input.targets = st.targets;
+  st.input.center = c.origin;
+  State* s = &st;  // the state does not move (held by pointer)
+  st.solve.emplace(crown, abutment, st.input, max_iterations, c.solve_options, [s](std::vector<Vec3>& a) {
+    s->held = limit_reduction(a, s->context.reference, s->context.reference_normals,
+                              s->context.params->max_abutment_reduction);
+  });
+}
+
+ThicknessLoop::~ThicknessLoop() = default;
+ThicknessLoop::ThicknessLoop(ThicknessLoop&&) noexcept = default;
+ThicknessLoop& ThicknessLoop::operator=(ThicknessLoop&&) noexcept = default;
+
+bool ThicknessLoop::run(int iterations) {
+  State& st = *state_;
+  if (st.finished) return true;
+  const LoopContext& c = st.context;
+  if (!st.solve) {  // Paper: every iteration at once
+    LoopResult& result = st.result;
     const auto t0 = Clock::now();
-    const SurfaceDistance crown_surface(crown, *c.faces, *c.topology);
+    const SurfaceDistance crown_surface(*st.crown, *c.faces, *c.topology);
     result.thickness_ms += ms_since(t0);
     std::vector<int> handles;
     std::vector<Vec3> moves;
-    for (int it = 0; it < max_iterations; ++it) {
-      const int found = paper_iteration(crown, crown_surface, abutment, local_dmffd, c, result, handles, moves);
+    for (int it = 0; it < st.max_iterations; ++it) {
+      const int found =
+          paper_iteration(*st.crown, crown_surface, *st.abutment, *st.local_dmffd, c, result, handles, moves);
       if (found == 0) {
         result.converged = true;
         break;
       }
       ++result.iterations;
-      result.limited_vertices = limit_reduction(abutment, c.reference, c.reference_normals,
-                                                c.params->max_abutment_reduction);
+      result.limited_vertices =
+          limit_reduction(*st.abutment, c.reference, c.reference_normals, c.params->max_abutment_reduction);
     }
-    return result;
+    st.finished = true;
+    return true;
   }
-  // CrownLink: the abutment as the crown's weighted erosion (thickness_solve.h).
-  const TriMesh crown_mesh{crown, *c.faces};
-  const std::vector<double> targets =
-      thickness_targets(crown_mesh, *c.topology, *c.labels, c.params->ranges, c.solve_options);
-  std::vector<Vec3> rays(nv);
-  std::vector<char> fixed(nv, 0);
-  for (int i = 0; i < nv; ++i) {
-    const Vec3 ray = c.directions.empty() ? Vec3(c.reference[i] - c.origin) : c.directions[i];
-    rays[i] = ray.norm() > 1e-9 ? Vec3(ray.normalized()) : Vec3::UnitZ();
-    // Only the margin line is held: the shoulder it defines is where the crown sits.
-    fixed[i] = c.topology->is_boundary_vertex(i) || (!c.fixed.empty() && c.fixed[i] && !c.labels->in_margin_band[i]);
-  }
-  ThicknessSolveInput input;
-  input.topology = c.topology;
-  input.faces = c.faces;
-  input.labels = c.labels;
-  input.ranges = &c.params->ranges;
-  input.fixed = fixed;
-  input.rays = rays;
-  input.targets = targets;
-  input.center = c.origin;
-  const double max_reduction = c.params->max_abutment_reduction;
-  int held = 0;
-  const ThicknessSolveResult r = solve_thickness(
-      crown, abutment, input, max_iterations, c.solve_options, [&](std::vector<Vec3>& a) {
-        held = limit_reduction(a, c.reference, c.reference_normals, max_reduction);
-      });
-  result.iterations = r.iterations;
-  result.converged = r.all_in_range;
-  result.limited_vertices = held;
-  result.thickness_ms = r.thickness_ms;
-  result.dmffd_ms = r.solve_ms;
-  return result;
+  st.finished = st.solve->run(iterations);
+  const ThicknessSolveResult& r = st.solve->result();
+  st.result.iterations = r.iterations;
+  st.result.converged = r.all_in_range;
+  st.result.limited_vertices = st.held;
+  st.result.thickness_ms = r.thickness_ms;
+  st.result.dmffd_ms = r.solve_ms;
+  return st.finished;
+}
+
+bool ThicknessLoop::finished() const {
+  return state_->finished;
+}
+LoopResult ThicknessLoop::result() const {
+  return state_->result;
+}
+
+LoopResult run_thickness_loop(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment, Dmffd& local_dmffd,
+                              const LoopContext& context, int max_iterations) {
+  ThicknessLoop loop(crown, abutment, local_dmffd, context, max_iterations);
+  loop.run(std::numeric_limits<int>::max());
+  return loop.result();
 }
 
 }  // namespace crownlink

@@ -15,8 +15,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <coroutine>
+#include <exception>
 #include <iterator>
 #include <limits>
+#include <utility>
 
 namespace crownlink {
 namespace {
@@ -115,17 +118,70 @@ double margin_line_depth(const ThicknessRanges& ranges, const ThicknessSolveOpti
   return ranges.axial.lo + capped_clearance(options.clearance, ranges.axial);
 }
 
-ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment,
-                                     const ThicknessSolveInput& in, int max_iterations,
-                                     const ThicknessSolveOptions& options,
-                                     const std::function<void(std::vector<Vec3>&)>& clamp) {
-  const int nv = static_cast<int>(abutment.size());
-  if (!in.topology || !in.faces || !in.labels || !in.ranges || static_cast<int>(crown.size()) != nv ||
-      static_cast<int>(in.rays.size()) != nv || static_cast<int>(in.targets.size()) != nv ||
-      (!in.fixed.empty() && static_cast<int>(in.fixed.size()) != nv) ||
-      static_cast<int>(in.labels->region.size()) != nv)
-    throw InputError("thickness solve: crown, abutment, rays, targets and labels must all have one entry per vertex");
+namespace {
+
+/// The coroutine a ThicknessSolve resumes: suspended at its start, at each pause and at its end. An
+/// exception inside it is kept and rethrown by resume().
+struct SolveTask {
+  struct promise_type {
+    std::exception_ptr error;
+    SolveTask get_return_object() { return SolveTask{std::coroutine_handle<promise_type>::from_promise(*this)}; }
+    std::suspend_always initial_suspend() noexcept { return {}; }
+    std::suspend_always final_suspend() noexcept { return {}; }
+    std::suspend_always yield_value(int) noexcept { return {}; }
+    void return_void() noexcept {}
+    void unhandled_exception() { error = std::current_exception(); }
+  };
+  std::coroutine_handle<promise_type> handle;
+
+  SolveTask() = default;
+  explicit SolveTask(std::coroutine_handle<promise_type> h) : handle(h) {}
+  SolveTask(SolveTask&& o) noexcept : handle(std::exchange(o.handle, {})) {}
+  SolveTask& operator=(SolveTask&& o) noexcept {
+    if (this != &o) {
+      if (handle) handle.destroy();
+      handle = std::exchange(o.handle, {});
+    }
+    return *this;
+  }
+  SolveTask(const SolveTask&) = delete;
+  SolveTask& operator=(const SolveTask&) = delete;
+  ~SolveTask() {
+    if (handle) handle.destroy();
+  }
+  void resume() {
+    handle.resume();
+    if (std::exception_ptr e = std::exchange(handle.promise().error, nullptr)) std::rethrow_exception(e);
+  }
+};
+
+}  // namespace
+
+/// What the solve's coroutine reads and writes; owned by ThicknessSolve, at a fixed address.
+struct ThicknessSolve::State {
+  const std::vector<Vec3>* crown = nullptr;
+  std::vector<Vec3>* abutment = nullptr;
+  ThicknessSolveInput in;
+  int max_iterations = 0;
+  ThicknessSolveOptions options;
+  std::function<void(std::vector<Vec3>&)> clamp;
+  int pause_at = 0;  ///< pause before the round with this index (rounds started, from 0)
+  bool started = false, finished = false;
   ThicknessSolveResult result;
+  SolveTask task;
+};
+
+namespace {
+
+SolveTask solve_body(ThicknessSolve::State& st) {
+  const std::vector<Vec3>& crown = *st.crown;
+  std::vector<Vec3>& abutment = *st.abutment;
+  const ThicknessSolveInput& in = st.in;
+  const int max_iterations = st.max_iterations;
+  const ThicknessSolveOptions& options = st.options;
+  const std::function<void(std::vector<Vec3>&)>& clamp = st.clamp;
+  const int nv = static_cast<int>(abutment.size());
+  ThicknessSolveResult& result = st.result;
   auto t0 = Clock::now();
   const SurfaceDistance crown_surface(crown, *in.faces, *in.topology);  // the crown does not move here
 
@@ -523,7 +579,52 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
   std::vector<Vec3> before_snap(nv);
   std::vector<int> snap;
   std::vector<Vec3> round_start;
+  // Where the rounds end (or pause): the best state measured, repaired once more (below).
+  auto conclude = [&]() {
+    if (best_score.better_than(current)) {
+      abutment = best;
+      current = best_score;
+    }
+    // The rounds may leave folds the first repair had removed (a kept thin-fix, a snap): one more
+    // repair of the state kept, taken only if it scores better.
+    if (current.crossing > 0 && options.crossing_repair_rounds > 0) {
+      const std::vector<Vec3> kept = abutment;
+      repair_crossings(options.crossing_repair_rounds);
+      const Score repaired = evaluate();
+      if (repaired.better_than(current))
+        current = repaired;
+      else
+        abutment = kept;
+    }
+    result.crossing_faces = current.crossing;
+    result.below = current.below;
+    result.above = current.above;
+    result.all_in_range = current.below + current.above == 0;  // judged on thickness only
+    result.rms_error = current.rms;
+  };
   for (int it = 0; it < max_iterations && current.crossing + current.below + current.above > 0; ++it) {
+    if (it >= st.pause_at) {
+      // Paused: the caller sees what the solve would return if it ended here; everything the rounds
+      // read back comes back on resuming, so the rounds go on exactly as if they had not paused.
+      const std::vector<Vec3> work = abutment, work_inward = inward;
+      const std::vector<double> work_t = t;
+      const std::vector<SurfaceHit> work_hits = hits;
+      const std::vector<int> work_crossing = last_crossing;
+      const Score work_current = current;
+      const ThicknessSolveResult work_result = result;
+      conclude();
+      co_yield 0;
+      const double thickness_ms = result.thickness_ms, solve_ms = result.solve_ms;
+      abutment = work;
+      inward = work_inward;
+      t = work_t;
+      hits = work_hits;
+      last_crossing = work_crossing;
+      current = work_current;
+      result = work_result;
+      result.thickness_ms = thickness_ms;
+      result.solve_ms = solve_ms;
+    }
     t0 = Clock::now();
     round_start = abutment;
     const std::vector<int> crossing_at_start = last_crossing;  // evaluate() measured this state
@@ -659,27 +760,61 @@ ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector
       break;
     }
   }
-  if (best_score.better_than(current)) {
-    abutment = best;
-    current = best_score;
-  }
-  // The rounds may leave folds the first repair had removed (a kept thin-fix, a snap): one more repair
-  // of the state kept, taken only if it scores better.
-  if (current.crossing > 0 && options.crossing_repair_rounds > 0) {
-    const std::vector<Vec3> kept = abutment;
-    repair_crossings(options.crossing_repair_rounds);
-    const Score repaired = evaluate();
-    if (repaired.better_than(current))
-      current = repaired;
-    else
-      abutment = kept;
-  }
-  result.crossing_faces = current.crossing;
-  result.below = current.below;
-  result.above = current.above;
-  result.all_in_range = current.below + current.above == 0;  // judged on thickness only
-  result.rms_error = current.rms;
-  return result;
+  conclude();
+  st.finished = true;
+}
+
+}  // namespace
+
+ThicknessSolve::ThicknessSolve(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment,
+                               const ThicknessSolveInput& in, int max_iterations, const ThicknessSolveOptions& options,
+                               std::function<void(std::vector<Vec3>&)> clamp)
+    : state_(std::make_unique<State>()) {
+  const int nv = static_cast<int>(abutment.size());
+  if (!in.topology || !in.faces || !in.labels || !in.ranges || static_cast<int>(crown.size()) != nv ||
+      static_cast<int>(in.rays.size()) != nv || static_cast<int>(in.targets.size()) != nv ||
+      (!in.fixed.empty() && static_cast<int>(in.fixed.size()) != nv) ||
+      static_cast<int>(in.labels->region.size()) != nv)
+    throw InputError("thickness solve: crown, abutment, rays, targets and labels must all have one entry per vertex");
+  State& st = *state_;
+  st.crown = &crown;
+  st.abutment = &abutment;
+  st.in = in;
+  st.max_iterations = max_iterations;
+  st.options = options;
+  st.clamp = std::move(clamp);
+  st.task = solve_body(st);  // suspended before its first line
+}
+
+ThicknessSolve::~ThicknessSolve() = default;
+ThicknessSolve::ThicknessSolve(ThicknessSolve&&) noexcept = default;
+ThicknessSolve& ThicknessSolve::operator=(ThicknessSolve&&) noexcept = default;
+
+bool ThicknessSolve::run(int rounds) {
+  State& st = *state_;
+  if (st.finished) return true;
+  if (rounds <= 0 && st.started) return false;  // paused before a round: resuming would start it
+  st.started = true;
+  const long long until = static_cast<long long>(st.pause_at) + std::max(rounds, 0);
+  st.pause_at = static_cast<int>(std::min<long long>(until, std::numeric_limits<int>::max()));
+  st.task.resume();
+  return st.finished;
+}
+
+bool ThicknessSolve::finished() const {
+  return state_->finished;
+}
+const ThicknessSolveResult& ThicknessSolve::result() const {
+  return state_->result;
+}
+
+ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment,
+                                     const ThicknessSolveInput& input, int max_iterations,
+                                     const ThicknessSolveOptions& options,
+                                     const std::function<void(std::vector<Vec3>&)>& clamp) {
+  ThicknessSolve solve(crown, abutment, input, max_iterations, options, clamp);
+  solve.run(std::numeric_limits<int>::max());
+  return solve.result();
 }
 
 }  // namespace crownlink

@@ -3,6 +3,7 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/design_session.h>
 #include <crownlink/design/solids.h>
+#include <crownlink/geometry/vertex_normals.h>
 #include <crownlink/mesh/mesh_io.h>
 #include <crownlink/mesh/self_intersection.h>
 
@@ -11,6 +12,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <tuple>
 
 #include "test_helpers.h"
 
@@ -182,6 +184,46 @@ TEST(DesignSession, EndDragKeepsALiveLoopThatFinishedAndItIsTheScriptedEditsAbut
   EXPECT_NEAR(a.axial.min, b.axial.min, 1e-12);
   EXPECT_EQ(a.occlusal.above, b.occlusal.above);
   EXPECT_EQ(a.axial.above, b.axial.above);
+}
+
+TEST(DesignSession, EndDragFinishesALiveLoopThatPausedAtItsCap) {
+  // When the last update_drag's loop paused at its live cap, end_drag runs that same loop on instead of
+  // solving again: the committed abutment is the scripted edit's (the same crown, the same start).
+  // On the bundled incisor 0.8 mm out at A takes four rounds (the live drag shows two); 0.4 mm in at D
+  // ends in exactly two (the loop then ended, nothing is left for end_drag).
+  const std::string incisor = test::asset_dir() + "/teeth/incisor-11.stl";
+  if (!std::filesystem::exists(incisor)) GTEST_SKIP() << incisor << " not generated yet";
+  auto designed = [&] {
+    DesignSession s;
+    s.load_tooth(incisor);
+    s.auto_landmarks();
+    s.generate_abutment();
+    return s;
+  };
+  for (const auto& [landmark, amount, live_rounds, rounds] :
+       std::vector<std::tuple<char, double, int, int>>{{'A', 0.8, 2, 4}, {'D', -0.4, 2, 2}}) {
+    DesignSession scripted = designed(), live = designed();
+    Edit e;
+    e.anchor = Edit::Anchor::Landmark;
+    e.landmark = landmark;
+    e.normal = amount;
+    scripted.apply_edit(e);
+    const int v = live.landmark(landmark)->vertex;
+    live.begin_drag(v);
+    live.update_drag(amount * vertex_normals(live.crown())[static_cast<size_t>(v)]);
+    const std::string where = std::string("edit at ") + landmark;
+    EXPECT_EQ(live.last_timings().iterations, live_rounds) << where;
+    live.end_drag();
+    EXPECT_EQ(live.last_timings().iterations, rounds) << where;  // the live rounds and the rest, once
+    EXPECT_EQ(scripted.last_timings().iterations, rounds) << where;
+    EXPECT_EQ(max_difference(live.crown().vertices, scripted.crown().vertices), 0.0) << where;
+    // (The scripted edit holds the reduction limit once more before its loop: about 1e-16 mm.)
+    EXPECT_LT(max_difference(live.abutment().vertices, scripted.abutment().vertices), 1e-9) << where;
+    const ThicknessReport a = scripted.thickness_report(), b = live.thickness_report();
+    EXPECT_EQ(a.axial.above, b.axial.above) << where;
+    EXPECT_EQ(a.occlusal.above, b.occlusal.above) << where;
+    EXPECT_EQ(a.axial.below + a.occlusal.below, b.axial.below + b.occlusal.below) << where;
+  }
 }
 
 TEST(DesignSession, SaveAndLoadReopensTheSameDesign) {

@@ -238,3 +238,66 @@ TEST(ThicknessSolve, RaysThatCrossUnderACuspDoNotFoldTheAbutment) {
   EXPECT_EQ(r.below, 0);
   EXPECT_GE(measure(on, on.abutment.vertices, targets).min, 1.0);
 }
+
+namespace {
+
+void expect_same_result(const ThicknessSolveResult& a, const ThicknessSolveResult& b, const std::string& where) {
+  EXPECT_EQ(a.iterations, b.iterations) << where;
+  EXPECT_EQ(a.all_in_range, b.all_in_range) << where;
+  EXPECT_EQ(a.below, b.below) << where;
+  EXPECT_EQ(a.above, b.above) << where;
+  EXPECT_EQ(a.rms_error, b.rms_error) << where;
+  EXPECT_EQ(a.projected, b.projected) << where;
+  EXPECT_EQ(a.unplaced, b.unplaced) << where;
+  EXPECT_EQ(a.refilled, b.refilled) << where;
+  EXPECT_EQ(a.crossing_faces, b.crossing_faces) << where;
+}
+
+}  // namespace
+
+TEST(ThicknessSolve, PausingBetweenRoundsChangesNothing) {
+  // A solve run one round at a time ends bit for bit where the uninterrupted solve ends, and each pause
+  // shows what a solve capped at that many rounds returns.
+  // The cusp above with balls of exactly the minimum (no clearance): the abutment's chords leave
+  // vertices too thin, and their balls grow over about ten correction rounds.
+  Shells s = shells(5.0, 3.0, 3.0);
+  for (std::vector<Vec3>* mesh : {&s.crown.vertices, &s.abutment.vertices})
+    for (Vec3& v : *mesh)
+      if (v.z() > 1.0) {
+        const double k = std::max(0.25, 1.0 - 0.8 * (v.z() - 1.0) / 4.0);
+        v = Vec3(k * v.x() + 0.3 * (v.z() - 1.0), k * v.y(), v.z() + 0.6 * (v.z() - 1.0));
+      }
+  s.rays = smoothed_normal_field(s.crown, s.topology);
+  ThicknessSolveOptions options;
+  options.clearance = options.boundary_clearance = 0.0;
+  const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges, options);
+  const ThicknessSolveInput in = input(s, targets);
+  const std::vector<Vec3> start = s.abutment.vertices;
+  std::vector<Vec3> whole = start;
+  const ThicknessSolveResult whole_result = solve_thickness(s.crown.vertices, whole, in, 30, options);
+  ASSERT_GE(whole_result.iterations, 3) << "too few rounds to pause between";
+
+  std::vector<Vec3> paused = start;
+  ThicknessSolve solve(s.crown.vertices, paused, in, 30, options);
+  int runs = 0;
+  while (!solve.run(1)) {
+    ++runs;
+    std::vector<Vec3> capped = start;
+    const ThicknessSolveResult capped_result = solve_thickness(s.crown.vertices, capped, in, runs, options);
+    EXPECT_EQ(paused, capped) << "after " << runs << " rounds";
+    expect_same_result(solve.result(), capped_result, "after " + std::to_string(runs) + " rounds");
+    EXPECT_FALSE(solve.run(0));  // starts no round
+    ASSERT_LT(runs, 40);
+  }
+  EXPECT_GE(runs, 2);
+  EXPECT_TRUE(solve.finished());
+  EXPECT_TRUE(solve.run(5));  // nothing more to do
+  EXPECT_EQ(paused, whole);
+  expect_same_result(solve.result(), whole_result, "at the end");
+}
+
+TEST(ThicknessSolve, ABadPausedSolveThrowsWhenMade) {
+  Shells s = shells(5.0, 3.0);
+  std::vector<double> targets(3, 1.0);
+  EXPECT_THROW(ThicknessSolve(s.crown.vertices, s.abutment.vertices, input(s, targets), 5), InputError);
+}

@@ -19,6 +19,7 @@
 #include <crownlink/frame/regions.h>
 #include <crownlink/mesh/mesh_topology.h>
 
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -55,6 +56,31 @@ double demand_thickness(const ThicknessRange& range);
 /// `local_dmffd` is the abutment's local lattice bound to its vertices (used by the Paper variant).
 LoopResult run_thickness_loop(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment, Dmffd& local_dmffd,
                               const LoopContext& context, int max_iterations);
+
+/// run_thickness_loop() that can pause between iterations and go on later (the live drag shows the
+/// abutment after a few; releasing the mouse finishes the same loop). Run to its end in one or several
+/// run() calls, it ends exactly where run_thickness_loop() ends. The Paper variant does not pause: its
+/// first run() runs every iteration. `crown`, `abutment`, `local_dmffd` and what `context` points to must
+/// outlive it and not be changed by others between run() calls.
+class ThicknessLoop {
+ public:
+  ThicknessLoop(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment, Dmffd& local_dmffd,
+                const LoopContext& context, int max_iterations);
+  ~ThicknessLoop();
+  ThicknessLoop(ThicknessLoop&&) noexcept;
+  ThicknessLoop& operator=(ThicknessLoop&&) noexcept;
+
+  /// Goes on for up to `iterations` more iterations; returns finished(). `abutment` then holds the
+  /// loop's result as it would be had the loop ended here.
+  bool run(int iterations);
+  [[nodiscard]] bool finished() const;
+  /// What the iterations so far did (timings summed over the run() calls).
+  [[nodiscard]] LoopResult result() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 /// Crown-side exact thickness of every crown vertex (point to abutment surface), with the crown vertex i
 /// → abutment vertex i hint (shared connectivity).

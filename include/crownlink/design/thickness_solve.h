@@ -23,6 +23,7 @@
 #include <crownlink/mesh/mesh_topology.h>
 
 #include <functional>
+#include <memory>
 #include <optional>
 #include <span>
 #include <vector>
@@ -119,6 +120,35 @@ struct ThicknessSolveResult {
   int unplaced = 0;           ///< free vertices no ray placed on ∂E (filled from their neighbours)
   int refilled = 0;           ///< vertex re-fills around faces that crossed other faces (all rounds)
   int crossing_faces = 0;     ///< abutment faces still crossing other abutment faces at the end
+};
+
+/// A solve_thickness() that can pause between correction rounds and go on later: the GUI's live drag
+/// shows the state after a few rounds, and releasing the mouse finishes the same solve instead of
+/// starting again. Run to its end in one or several run() calls, it ends exactly where
+/// solve_thickness() ends. `crown`, `abutment` and what `input` points to must outlive it and must not
+/// be changed by others between run() calls (`abutment` is written by each).
+class ThicknessSolve {
+ public:
+  /// Nothing runs yet. Throws InputError on inputs of the wrong size (as solve_thickness()).
+  ThicknessSolve(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment, const ThicknessSolveInput& input,
+                 int max_iterations, const ThicknessSolveOptions& options = {},
+                 std::function<void(std::vector<Vec3>&)> clamp = {});
+  ~ThicknessSolve();
+  ThicknessSolve(ThicknessSolve&&) noexcept;
+  ThicknessSolve& operator=(ThicknessSolve&&) noexcept;
+
+  /// Goes on until the solve ends or `rounds` more correction rounds have started (the first call also
+  /// places and relaxes the abutment). Returns finished(). Either way `abutment` then holds what
+  /// solve_thickness() would return had it ended here (the best state measured, repaired) and result()
+  /// describes it. Rethrows what the solve throws.
+  bool run(int rounds);
+  [[nodiscard]] bool finished() const;
+  [[nodiscard]] const ThicknessSolveResult& result() const;
+
+  struct State;  ///< what the solve's coroutine keeps between run() calls (thickness_solve.cpp)
+
+ private:
+  std::unique_ptr<State> state_;
 };
 
 /// Places `abutment` (modified in place) on ∂E and relaxes it there, then runs up to `max_iterations`
