@@ -103,11 +103,12 @@ class DesignSession {
   /// Starts dragging crown vertex `vertex` (brush radius in mm, 0 = the vertex alone).
   void begin_drag(int vertex, double brush_radius = 0.0);
   /// Live update: the dragged vertex is displaced by `displacement` (world mm) from where it was at
-  /// begin_drag. Crown DMFFD + linkage + a bounded number of loop iterations (fast, for mouse moves).
+  /// begin_drag. Crown DMFFD + linkage + the thickness loop, paused after two iterations when it needs
+  /// more (fast, for mouse moves: the abutment shown is the loop's state there).
   void update_drag(const Vec3& displacement);
-  /// Ends the drag: the thickness loop runs to convergence; the drag becomes one history step. When the
-  /// last update_drag's loop already ended before its iteration cap on this crown, its abutment is kept
-  /// (the same solve from the same start would end there) and end_drag costs only the bookkeeping.
+  /// Ends the drag: the thickness loop runs to convergence; the drag becomes one history step. The last
+  /// update_drag's loop is not run again: one that ended is kept, one that paused goes on from where it
+  /// paused, so the result is the scripted edit's (apply_edit of the same displacement).
   void end_drag();
   /// Abandons the current drag (back to the state at begin_drag).
   void cancel_drag();
