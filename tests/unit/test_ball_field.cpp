@@ -9,6 +9,18 @@ using namespace crownlink;
 
 namespace {
 BallField two_balls() { return BallField({Vec3(0, 0, 0), Vec3(3, 0, 0)}, {1.0, 2.0}); }
+
+/// 2,000 balls on and around a sphere of radius 5 (as the crown's balls are), radii in [0, 2) and, with
+/// `some_large`, every tenth in [0, 6).
+void random_balls(std::mt19937& rng, bool some_large, std::vector<Vec3>& centres, std::vector<double>& radii) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0), ur(0.0, 2.0);
+  for (int k = 0; k < 2000; ++k) {
+    Vec3 d(u(rng), u(rng), u(rng));
+    if (d.norm() < 1e-3) d = Vec3(1, 0, 0);
+    centres.push_back(5.0 * d.normalized() + 0.2 * Vec3(u(rng), u(rng), u(rng)));
+    radii.push_back(some_large && k % 10 == 0 ? 3.0 * ur(rng) : ur(rng));
+  }
+}
 }  // namespace
 
 TEST(BallField, PhiIsTheSignedDistanceToTheUnionInsideIt) {
@@ -53,15 +65,10 @@ TEST(BallField, TreeSearchEqualsTheBruteForceOverEveryBall) {
   // outside and far away with several slacks: the kd-tree's pruning by the node's largest radius must
   // never skip the attaining ball.
   std::mt19937 rng(7);
-  std::uniform_real_distribution<double> u(-1.0, 1.0), ur(0.0, 2.0);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::vector<Vec3> centres;
   std::vector<double> radii;
-  for (int k = 0; k < 2000; ++k) {
-    Vec3 d(u(rng), u(rng), u(rng));
-    if (d.norm() < 1e-3) d = Vec3(1, 0, 0);
-    centres.push_back(5.0 * d.normalized() + 0.2 * Vec3(u(rng), u(rng), u(rng)));
-    radii.push_back(k % 10 == 0 ? 3.0 * ur(rng) : ur(rng));
-  }
+  random_balls(rng, true, centres, radii);
   BallField f(centres, radii);
   f.radius(17) = 4.0;  // a radius changed after construction
   radii[17] = 4.0;
@@ -163,15 +170,10 @@ TEST(BallField, AHintNeverChangesTheAnswer) {
   // inside() decides as operator() does and leaves the hint at a ball holding the point; project()
   // with a hint lands where it does without one.
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> u(-1.0, 1.0), ur(0.0, 2.0);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::vector<Vec3> centres;
   std::vector<double> radii;
-  for (int k = 0; k < 2000; ++k) {
-    Vec3 d(u(rng), u(rng), u(rng));
-    if (d.norm() < 1e-3) d = Vec3(1, 0, 0);
-    centres.push_back(5.0 * d.normalized() + 0.2 * Vec3(u(rng), u(rng), u(rng)));
-    radii.push_back(ur(rng));
-  }
+  random_balls(rng, false, centres, radii);
   const BallField f(centres, radii);
   int holding_hints = 0;
   for (int q = 0; q < 3000; ++q) {

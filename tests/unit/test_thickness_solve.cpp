@@ -58,6 +58,18 @@ Measured measure(const Shells& s, const std::vector<Vec3>& abutment, const std::
   return m;
 }
 
+/// The shells' top drawn out into a cusp narrower than its 1.55 mm balls (the rays from its flanks cross
+/// before they reach ∂E), with rays along the crown's smoothed normals.
+void cusp(Shells& s) {
+  for (std::vector<Vec3>* mesh : {&s.crown.vertices, &s.abutment.vertices})
+    for (Vec3& v : *mesh)
+      if (v.z() > 1.0) {
+        const double k = std::max(0.25, 1.0 - 0.8 * (v.z() - 1.0) / 4.0);
+        v = Vec3(k * v.x() + 0.3 * (v.z() - 1.0), k * v.y(), v.z() + 0.6 * (v.z() - 1.0));
+      }
+  s.rays = smoothed_normal_field(s.crown, s.topology);
+}
+
 }  // namespace
 
 TEST(ThicknessTargets, TheMinimumPlusTheClearanceRampingToTheBoundaryClearance) {
@@ -210,15 +222,6 @@ TEST(ThicknessSolve, RaysThatCrossUnderACuspDoNotFoldTheAbutment) {
   // The crown's top drawn out into a cusp narrower than its 1.55 mm balls: the rays from its flanks
   // cross before they reach ∂E. Without the repair the abutment passes through itself there; with it
   // (the default) it does not, and no vertex is too thin.
-  auto cusp = [](Shells& s) {
-    for (std::vector<Vec3>* mesh : {&s.crown.vertices, &s.abutment.vertices})
-      for (Vec3& v : *mesh)
-        if (v.z() > 1.0) {
-          const double k = std::max(0.25, 1.0 - 0.8 * (v.z() - 1.0) / 4.0);
-          v = Vec3(k * v.x() + 0.3 * (v.z() - 1.0), k * v.y(), v.z() + 0.6 * (v.z() - 1.0));
-        }
-    s.rays = smoothed_normal_field(s.crown, s.topology);
-  };
   auto crossings = [](const Shells& s) {
     return find_self_intersections(TriMesh{s.abutment.vertices, s.crown.faces}).pairs.size();
   };
@@ -258,16 +261,10 @@ void expect_same_result(const ThicknessSolveResult& a, const ThicknessSolveResul
 TEST(ThicknessSolve, PausingBetweenRoundsChangesNothing) {
   // A solve run one round at a time ends bit for bit where the uninterrupted solve ends, and each pause
   // shows what a solve capped at that many rounds returns.
-  // The cusp above with balls of exactly the minimum (no clearance): the abutment's chords leave
+  // The cusp of cusp() with balls of exactly the minimum (no clearance): the abutment's chords leave
   // vertices too thin, and their balls grow over about ten correction rounds.
   Shells s = shells(5.0, 3.0, 3.0);
-  for (std::vector<Vec3>* mesh : {&s.crown.vertices, &s.abutment.vertices})
-    for (Vec3& v : *mesh)
-      if (v.z() > 1.0) {
-        const double k = std::max(0.25, 1.0 - 0.8 * (v.z() - 1.0) / 4.0);
-        v = Vec3(k * v.x() + 0.3 * (v.z() - 1.0), k * v.y(), v.z() + 0.6 * (v.z() - 1.0));
-      }
-  s.rays = smoothed_normal_field(s.crown, s.topology);
+  cusp(s);
   ThicknessSolveOptions options;
   options.clearance = options.boundary_clearance = 0.0;
   const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges, options);
