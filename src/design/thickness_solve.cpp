@@ -150,6 +150,8 @@ struct SolveTask {
     if (handle) handle.destroy();
   }
   void resume() {
+    // Only after a run that threw (a finished solve is not resumed): its state is gone.
+    if (handle.done()) throw SolveError("thickness solve: it stopped with an error and cannot go on; start it again");
     handle.resume();
     if (std::exception_ptr e = std::exchange(handle.promise().error, nullptr)) std::rethrow_exception(e);
   }

@@ -298,3 +298,14 @@ TEST(ThicknessSolve, ABadPausedSolveThrowsWhenMade) {
   std::vector<double> targets(3, 1.0);
   EXPECT_THROW(ThicknessSolve(s.crown.vertices, s.abutment.vertices, input(s, targets), 5), InputError);
 }
+
+TEST(ThicknessSolve, AnErrorInsideARunIsThrownAndTheSolveCannotGoOn) {
+  Shells s = shells(5.0, 3.0);
+  const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
+  std::vector<Vec3> crown = s.crown.vertices;
+  crown[5].x() = std::nan("");  // found by the run (the crown's surface), not by the constructor
+  ThicknessSolve solve(crown, s.abutment.vertices, input(s, targets), 5);
+  EXPECT_THROW(solve.run(1), InputError);
+  EXPECT_THROW(solve.run(1), SolveError);
+  EXPECT_FALSE(solve.finished());
+}
