@@ -554,8 +554,9 @@ struct DesignSession::Impl {
     const double depth =
         std::max(drag.needed_depth, (doc.abutment_reference[q] - abutment.vertices[q]).dot(reference_normals[q]));
     if (drag.paused) {
-      run_loop(*drag.paused, std::numeric_limits<int>::max(), t);
-      drag.paused.reset();
+      // Taken out first: if it throws, a second end_drag solves afresh instead of resuming a failed solve.
+      const std::unique_ptr<ThicknessLoop> paused = std::move(drag.paused);
+      run_loop(*paused, std::numeric_limits<int>::max(), t);
     } else if (!drag.solved) {
       (void)limit_reduction(abutment.vertices, doc.abutment_reference, reference_normals,
                             doc.params.max_abutment_reduction);
