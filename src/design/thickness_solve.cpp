@@ -305,24 +305,63 @@ SolveTask solve_body(ThicknessSolve::State& st) {
 
   // Vertices no ray placed (under a cusp tip sharper than the balls, along a thin incisal edge) span a
   // membrane between their placed neighbours (1-ring averaging), then go down to ∂E.
+  // The averaging runs on a compact copy: the holes' positions, then their neighbours outside them, with
+  // each hole's neighbours as indices into it (in the mesh's order, so the sums are the same). Hundreds of
+  // passes over a few thousand vertices then stay in cache; serial, as the result depends on the order.
+  std::vector<int> slot_of(nv, -1);
+  std::vector<Vec3> membrane_normal(nv, Vec3::Zero());  // valid for the holes of the fill in progress
+  std::vector<Vec3> fill_points;
+  std::vector<int> fill_first, fill_neighbours;
   auto fill = [&](const std::vector<int>& holes, bool along_membrane) {
+    const int m = static_cast<int>(holes.size());
+    fill_points.clear();
+    fill_first.assign(1, 0);
+    fill_neighbours.clear();
+    for (int k = 0; k < m; ++k) {
+      slot_of[holes[k]] = k;
+      fill_points.push_back(abutment[holes[k]]);
+    }
+    for (int k = 0; k < m; ++k) {
+      for (int w : in.topology->neighbors(holes[k])) {
+        if (slot_of[w] < 0) {
+          slot_of[w] = static_cast<int>(fill_points.size());
+          fill_points.push_back(abutment[w]);
+        }
+        fill_neighbours.push_back(slot_of[w]);
+      }
+      fill_first.push_back(static_cast<int>(fill_neighbours.size()));
+    }
     for (int pass = 0; pass < options.fill_passes; ++pass) {
       double moved = 0;
-      for (int i : holes) {
-        const auto nb = in.topology->neighbors(i);
-        if (nb.empty()) continue;
+      for (int k = 0; k < m; ++k) {
+        const int b = fill_first[k], e = fill_first[k + 1];
+        if (b == e) continue;
         Vec3 avg = Vec3::Zero();
-        for (int w : nb) avg += abutment[w];
-        avg /= static_cast<double>(nb.size());
-        moved = std::max(moved, (avg - abutment[i]).norm());
-        abutment[i] = avg;
+        for (int n = b; n < e; ++n) avg += fill_points[fill_neighbours[n]];
+        avg /= static_cast<double>(e - b);
+        moved = std::max(moved, (avg - fill_points[k]).norm());
+        fill_points[k] = avg;
       }
       if (moved < 1e-4) break;
     }
+    for (int k = 0; k < m; ++k) {
+      abutment[holes[k]] = fill_points[k];
+      slot_of[holes[k]] = -1;
+      for (int w : in.topology->neighbors(holes[k])) slot_of[w] = -1;
+    }
     // Down the membrane's own inward normal: neighbours go down nearly parallel, so the patch does not
     // fold again (rays toward one centre converge, and fold it where it is wide).
-    std::vector<Vec3> membrane_normal;
-    if (along_membrane) membrane_normal = vertex_normals(abutment, *in.faces);
+    // Only the holes' normals, each summed over its faces in the order vertex_normals() sums them (the
+    // same values), all before any hole moves.
+    if (along_membrane) {
+      parallel_chunks(
+          m,
+          [&](int begin, int end) {
+            for (int k = begin; k < end; ++k)
+              membrane_normal[holes[k]] = vertex_normal(abutment, *in.faces, *in.topology, holes[k]);
+          },
+          vertex_chunks);
+    }
     auto down_to_boundary = [&](int i) {
       int& hint = ball_hint[i];
       if (!phi.inside(abutment[i], hint)) return;  // the membrane passes under the balls here already
