@@ -165,9 +165,8 @@ struct DesignSession::Impl {
     Region region = Region::Axial;
     LinkageResult last;
     double needed_depth = 0;  // mm: how far the linkage wanted q inside the reference abutment (before the limit)
-    /// The last update() ran the loop on the crown as it is now and the loop ended before its iteration
-    /// cap (converged, or no round could improve): the loop finish() would run, from the same crown and
-    /// parameters, ends in the same place, so finish() keeps this abutment instead of solving again.
+    /// The last update() ran the loop on the crown as it is now and the loop ended within the live
+    /// iterations (converged, or no round could improve): finish() keeps this abutment.
     bool solved = false;
     /// The last update()'s loop when it paused at its live cap (not solved): finish() runs the same
     /// loop on to its end instead of starting again, so a long solve is not paid twice and the result

@@ -127,6 +127,11 @@ struct ThicknessLoop::State {
   ThicknessSolveInput input;
   int held = 0;  // vertices the last clamp held at the reduction limit
   std::optional<ThicknessSolve> solve;
+  // Paper variant: the crown's surface (built by the first run) and the iterations done
+  std::optional<SurfaceDistance> crown_surface;
+  int paper_iterations = 0;
+  std::vector<int> handles;
+  std::vector<Vec3> moves;
 };
 
 ThicknessLoop::ThicknessLoop(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment, Dmffd& local_dmffd,
@@ -175,26 +180,28 @@ bool ThicknessLoop::run(int iterations) {
   State& st = *state_;
   if (st.finished) return true;
   const LoopContext& c = st.context;
-  if (!st.solve) {  // Paper: every iteration at once
+  if (!st.solve) {  // Paper: its state is the abutment and the local lattice, which stay where they are
     LoopResult& result = st.result;
-    const auto t0 = Clock::now();
-    const SurfaceDistance crown_surface(*st.crown, *c.faces, *c.topology);
-    result.thickness_ms += ms_since(t0);
-    std::vector<int> handles;
-    std::vector<Vec3> moves;
-    for (int it = 0; it < st.max_iterations; ++it) {
+    if (!st.crown_surface) {
+      const auto t0 = Clock::now();
+      st.crown_surface.emplace(*st.crown, *c.faces, *c.topology);
+      result.thickness_ms += ms_since(t0);
+    }
+    for (int done = 0; done < iterations && st.paper_iterations < st.max_iterations; ++done) {
+      ++st.paper_iterations;
       const int found =
-          paper_iteration(*st.crown, crown_surface, *st.abutment, *st.local_dmffd, c, result, handles, moves);
+          paper_iteration(*st.crown, *st.crown_surface, *st.abutment, *st.local_dmffd, c, result, st.handles, st.moves);
       if (found == 0) {
         result.converged = true;
-        break;
+        st.finished = true;
+        return true;
       }
       ++result.iterations;
       result.limited_vertices =
           limit_reduction(*st.abutment, c.reference, c.reference_normals, c.params->max_abutment_reduction);
     }
-    st.finished = true;
-    return true;
+    st.finished = st.paper_iterations >= st.max_iterations;
+    return st.finished;
   }
   st.finished = st.solve->run(iterations);
   const ThicknessSolveResult& r = st.solve->result();

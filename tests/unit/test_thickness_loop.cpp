@@ -89,3 +89,26 @@ TEST(ThicknessLoop, PaperVariantMovesTowardTheRange) {
   EXPECT_GE(min, 1.0);
   EXPECT_LE(max, 1.5);
 }
+
+TEST(ThicknessLoop, BothVariantsPausedBetweenIterationsEndWhereTheyEndUninterrupted) {
+  for (LoopVariant variant : {LoopVariant::Paper, LoopVariant::CrownLink}) {
+    const std::string name = variant == LoopVariant::Paper ? "paper" : "crownlink";
+    Shells whole = shells(5.0, 4.6), paused = shells(5.0, 4.6);  // too thin: several iterations
+    whole.params.loop = paused.params.loop = variant;
+    const BernsteinLattice lattice(LocalFrame{}, LocalBox{Vec3(-5, -5, 0), Vec3(5, 5, 5)}, {{5, 5, 5}, 0.5});
+    Dmffd local_whole(lattice, whole.abutment.vertices), local_paused(lattice, paused.abutment.vertices);
+    // Balls of exactly the minimum: the chords of the abutment's triangles leave vertices too thin for a
+    // few correction rounds.
+    LoopContext cw = context(whole), cp = context(paused);
+    cw.solve_options.clearance = cw.solve_options.boundary_clearance = 0.0;
+    cp.solve_options = cw.solve_options;
+    const LoopResult r = run_thickness_loop(whole.crown.vertices, whole.abutment.vertices, local_whole, cw, 6);
+    ThicknessLoop loop(paused.crown.vertices, paused.abutment.vertices, local_paused, cp, 6);
+    int runs = 0;
+    while (!loop.run(1)) ASSERT_LT(++runs, 10) << name;
+    EXPECT_GE(runs, 1) << name << ": the loop never paused";
+    EXPECT_EQ(loop.result().iterations, r.iterations) << name;
+    EXPECT_EQ(loop.result().converged, r.converged) << name;
+    EXPECT_EQ(paused.abutment.vertices, whole.abutment.vertices) << name;
+  }
+}

@@ -59,9 +59,9 @@ LoopResult run_thickness_loop(const std::vector<Vec3>& crown, std::vector<Vec3>&
 
 /// run_thickness_loop() that can pause between iterations and go on later (the live drag shows the
 /// abutment after a few; releasing the mouse finishes the same loop). Run to its end in one or several
-/// run() calls, it ends exactly where run_thickness_loop() ends. The Paper variant does not pause: its
-/// first run() runs every iteration. `crown`, `abutment`, `local_dmffd` and what `context` points to must
-/// outlive it and not be changed by others between run() calls.
+/// run() calls, it ends exactly where run_thickness_loop() ends (both variants). `crown`, `abutment`,
+/// `local_dmffd` and what `context` points to must outlive it and not be changed by others between
+/// run() calls.
 class ThicknessLoop {
  public:
   ThicknessLoop(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment, Dmffd& local_dmffd,
