@@ -10,6 +10,11 @@ set(CROWNLINK_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover
 if(CROWNLINK_BUILD_FUZZ)
   target_compile_options(crownlink_core PRIVATE -fsanitize=fuzzer-no-link ${CROWNLINK_FUZZ_SANITIZERS})
   target_link_options(crownlink_core INTERFACE -fsanitize=address,undefined)
+  # Debian 12's clang 14 cannot compile the thickness solve's coroutine with coverage and UBSan's
+  # function check together ("Cannot represent a difference across sections"): that check (calls
+  # through a function pointer of the wrong type) is left out for this one file.
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/design/thickness_solve.cpp TARGET_DIRECTORY crownlink_core
+                              PROPERTIES COMPILE_OPTIONS -fno-sanitize=function)
 endif()
 
 set(CROWNLINK_FUZZERS fuzz_stl fuzz_ply fuzz_obj fuzz_json fuzz_design_inputs fuzz_session)
