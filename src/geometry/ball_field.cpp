@@ -2,6 +2,8 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/geometry/ball_field.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -33,9 +35,35 @@ BallField::BallField(std::vector<Vec3> centres, std::vector<double> radii)
   std::iota(slot_ball_.begin(), slot_ball_.end(), 0);
   struct Builder {
     BallField& f;
+    // Axis: the centres' direction of least spread (the surface normal of a patch of crown vertices).
+    void fit_cylinder(Node& n, int begin, int end, const Vec3& centre) {
+      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+      for (int s = begin; s < end; ++s) {
+        const Vec3 e = f.centres_[f.slot_ball_[s]] - centre;
+        cov += e * e.transpose();
+      }
+      Vec3 axis = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
+      if (!axis.allFinite() || !(axis.norm() > 0.5)) axis = Vec3::UnitX();  // any unit axis is valid
+      axis.normalize();
+      double tau = 0.0, rho2 = 0.0;
+      for (int s = begin; s < end; ++s) {
+        const Vec3 e = f.centres_[f.slot_ball_[s]] - centre;
+        const double z = e.dot(axis);
+        tau = std::max(tau, std::abs(z));
+        rho2 = std::max(rho2, e.squaredNorm() - z * z);
+      }
+      // A hair of slack against rounding, relative to the coordinates' magnitude (as SurfaceDistance's).
+      const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
+      for (int k = 0; k < 3; ++k) {
+        n.c[k] = centre[k];
+        n.n[k] = axis[k];
+      }
+      n.tau = tau * (1.0 + 1e-9) + pad;
+      n.rho = std::sqrt(std::max(rho2, 0.0)) * (1.0 + 1e-9) + pad;
+    }
     void build(int begin, int end, int depth) {
       const int id = static_cast<int>(f.nodes_.size());
-      f.nodes_.push_back(Node{{0, 0, 0}, {0, 0, 0}, 0.0, begin, 0, -1});
+      f.nodes_.push_back(Node{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, {1, 0, 0}, 0.0, 0.0, 0.0, begin, 0, -1});
       Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
       for (int s = begin; s < end; ++s) {
         lo = lo.cwiseMin(f.centres_[f.slot_ball_[s]]);
@@ -45,6 +73,7 @@ BallField::BallField(std::vector<Vec3> centres, std::vector<double> radii)
         f.nodes_[id].lo[k] = lo[k];
         f.nodes_[id].hi[k] = hi[k];
       }
+      fit_cylinder(f.nodes_[id], begin, end, 0.5 * (lo + hi));
       if (end - begin <= kLeafSize || depth + 1 >= kMaxDepth) {
         f.nodes_[id].count = end - begin;
         return;
@@ -87,12 +116,24 @@ void BallField::build_wide() {
         WideNode& wn = f.wide_[static_cast<size_t>(w)];
         wn.child[i] = -1;
         wn.first[i] = wn.count[i] = 0;
-        for (int a = 0; a < 3; ++a) wn.lo[a][i] = wn.hi[a][i] = std::numeric_limits<float>::infinity();
-        wn.r_max[i] = 0.0f;
+        for (int a = 0; a < 3; ++a) {
+          wn.lo[a][i] = wn.hi[a][i] = std::numeric_limits<float>::infinity();
+          wn.c[a][i] = wn.n[a][i] = 0.0f;
+        }
+        wn.r_max[i] = wn.tau[i] = wn.rho[i] = 0.0f;
       }
       for (int i = 0; i < k; ++i) {
         f.wide_source_[4 * static_cast<size_t>(w) + static_cast<size_t>(i)] = kids[i];
         const Node& n = f.nodes_[static_cast<size_t>(kids[i])];
+        {  // the centres do not move: the cylinders are set once (update_wide() refreshes the radii)
+          WideNode& wn = f.wide_[static_cast<size_t>(w)];
+          float fc[3], fn[3];
+          wide_tree::float_cylinder(n.c, n.n, n.tau, n.rho, fc, fn, wn.tau[i], wn.rho[i]);
+          for (int a = 0; a < 3; ++a) {
+            wn.c[a][i] = fc[a];
+            wn.n[a][i] = fn[a];
+          }
+        }
         if (n.count > 0) {
           f.wide_[static_cast<size_t>(w)].first[i] = n.first;
           f.wide_[static_cast<size_t>(w)].count[i] = n.count;
@@ -180,7 +221,8 @@ BallField::Nearest BallField::nearest(const Vec3& x, double slack, int hint) con
   if (wide_.empty()) {
     for (int s = 0; s < static_cast<int>(slot_ball_.size()); ++s) test_slot(s);
   } else {
-    // A child may hold a ball with φ < best only if |x − box| − r_max < best. The float bound is a
+    // A child may hold a ball with φ < best only if d − r_max < best, d the larger of x's distances to
+    // the child's box and to its cylinder (both hold every centre in it). The float bound is a
     // lower bound less `allowance` (the rounding of the float arithmetic and of x), so a child is
     // skipped only when it provably cannot beat best.
     const double allowance = 4e-6 * (1.0 + magnitude_ + x.cwiseAbs().maxCoeff());
@@ -212,7 +254,13 @@ BallField::Nearest BallField::nearest(const Vec3& x, double slack, int hint) con
         const float bx = std::max(std::max(w.lo[0][i] - px, px - w.hi[0][i]), 0.0f);
         const float by = std::max(std::max(w.lo[1][i] - py, py - w.hi[1][i]), 0.0f);
         const float bz = std::max(std::max(w.lo[2][i] - pz, pz - w.hi[2][i]), 0.0f);
-        lb[i] = std::sqrt(bx * bx + by * by + bz * bz) - w.r_max[i];
+        const float box = bx * bx + by * by + bz * bz;
+        const float ex = px - w.c[0][i], ey = py - w.c[1][i], ez = pz - w.c[2][i];
+        const float z = ex * w.n[0][i] + ey * w.n[1][i] + ez * w.n[2][i];
+        const float dz = std::max(std::abs(z) - w.tau[i], 0.0f);
+        const float lx = ex - z * w.n[0][i], ly = ey - z * w.n[1][i], lz = ez - z * w.n[2][i];
+        const float dr = std::max(std::sqrt(lx * lx + ly * ly + lz * lz) - w.rho[i], 0.0f);
+        lb[i] = std::sqrt(std::max(box, dz * dz + dr * dr)) - w.r_max[i];
       }
       // Push the kept children farthest first, so that the nearest is visited next.
       Entry kept[4];

@@ -175,27 +175,9 @@ struct FloatTriBounds {
 /// the mesh and the query): float's unit roundoff is 6e-8, the bounds take a dozen operations.
 constexpr double kFloatMargin = 4e-6;
 
+using wide_tree::float_cylinder;
 using wide_tree::round_down;
 using wide_tree::round_up;
-
-/// A cylinder (centre c, unit axis n, half-height tau, radius rho; doubles) as floats that still hold
-/// everything it holds: moving the centre by dc and the axis by dn grows the half-height and the radius
-/// by at most dc + 3 R dn, R = sqrt(tau^2 + rho^2) + dc.
-inline void float_cylinder(const double c[3], const double n[3], double tau, double rho, float fc[3], float fn[3],
-                           float& ftau, float& frho) {
-  double dc2 = 0.0, dn2 = 0.0, nn = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    fc[k] = static_cast<float>(c[k]);
-    fn[k] = static_cast<float>(n[k]);
-    dc2 += (c[k] - fc[k]) * (c[k] - fc[k]);
-    dn2 += (n[k] - fn[k]) * (n[k] - fn[k]);
-    nn += static_cast<double>(fn[k]) * fn[k];
-  }
-  const double dc = std::sqrt(dc2), dn = std::sqrt(dn2) + std::abs(std::sqrt(nn) - 1.0);
-  const double grow = dc + 3.0 * (std::sqrt(tau * tau + rho * rho) + dc) * dn;
-  ftau = round_up((tau + grow) * (1.0 + 1e-7));
-  frho = round_up((rho + grow) * (1.0 + 1e-7));
-}
 
 /// Face indices in range (MeshTopology assumes it), else InputError.
 void check_faces(const std::vector<Triangle>& faces, int nv) {

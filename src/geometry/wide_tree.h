@@ -20,6 +20,25 @@ inline float round_up(double x) {
   return static_cast<float>(std::max(x + (std::abs(x) * 0x1p-22 + 1e-30), -double{std::numeric_limits<float>::max()}));
 }
 
+/// A cylinder (centre c, unit axis n, half-height tau, radius rho; doubles) as floats that still hold
+/// everything it holds: moving the centre by dc and the axis by dn grows the half-height and the radius
+/// by at most dc + 3 R dn, R = sqrt(tau^2 + rho^2) + dc.
+inline void float_cylinder(const double c[3], const double n[3], double tau, double rho, float fc[3], float fn[3],
+                           float& ftau, float& frho) {
+  double dc2 = 0.0, dn2 = 0.0, nn = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    fc[k] = static_cast<float>(c[k]);
+    fn[k] = static_cast<float>(n[k]);
+    dc2 += (c[k] - fc[k]) * (c[k] - fc[k]);
+    dn2 += (n[k] - fn[k]) * (n[k] - fn[k]);
+    nn += static_cast<double>(fn[k]) * fn[k];
+  }
+  const double dc = std::sqrt(dc2), dn = std::sqrt(dn2) + std::abs(std::sqrt(nn) - 1.0);
+  const double grow = dc + 3.0 * (std::sqrt(tau * tau + rho * rho) + dc) * dn;
+  ftau = round_up((tau + grow) * (1.0 + 1e-7));
+  frho = round_up((rho + grow) * (1.0 + 1e-7));
+}
+
 /// The children of binary node b in its wide node: its grandchildren (a child that is a leaf stays one
 /// child). Writes up to 4 node indices into kids and returns how many.
 template <class Node>

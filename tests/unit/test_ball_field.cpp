@@ -164,6 +164,53 @@ TEST(BallField, FloatBoundsNeverSkipTheAnswerFarFromTheOrigin) {
   }
 }
 
+TEST(BallField, CylinderBoundsNeverSkipTheAnswerOnATiltedPatch) {
+  // The tree also bounds a node by a cylinder around its centres (axis: their direction of least
+  // spread). Balls on a plane tilted against every axis (as a crown's flank is), 0.05 mm thick, far from
+  // the origin: the tight queries lie just inside the sphere of the ball farthest off the plane, straight
+  // above or below it, where the distance to the cylinder of any node holding it, less r_max, equals its
+  // φ. A cylinder that did not hold every centre (too short, off axis) skips the attaining ball there.
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), ur(1.0, 1.6);
+  const Vec3 offset(-900.0, 1200.0, 400.0);
+  const Vec3 normal = Vec3(1.0, 2.0, 3.0).normalized();
+  const Vec3 e1 = normal.cross(Vec3::UnitX()).normalized(), e2 = normal.cross(e1);
+  std::vector<Vec3> centres;
+  std::vector<double> radii;
+  for (int k = 0; k < 3000; ++k) {
+    centres.push_back(offset + 6.0 * u(rng) * e1 + 6.0 * u(rng) * e2 + 0.05 * u(rng) * normal);
+    radii.push_back(ur(rng));
+  }
+  const BallField f(centres, radii);
+  auto brute = [&](const Vec3& x) {
+    double best = 0.0;
+    int arg = -1;
+    for (int j = 0; j < static_cast<int>(centres.size()); ++j) {
+      const double phi = (x - centres[j]).norm() - radii[j];
+      if (phi < best || (phi == best && arg >= 0 && j < arg)) {
+        best = phi;
+        arg = j;
+      }
+    }
+    return std::pair(best, arg);
+  };
+  std::vector<Vec3> queries;
+  for (int k = 0; k < 3000; k += 7) {  // straight above and below each ball, just inside its sphere
+    for (double side : {1.0, -1.0}) queries.push_back(centres[k] + side * (radii[k] - 1e-9) * normal);
+  }
+  for (int q = 0; q < 1000; ++q)  // anywhere near the patch
+    queries.push_back(offset + 7.0 * u(rng) * e1 + 7.0 * u(rng) * e2 + 2.0 * u(rng) * normal);
+  for (size_t q = 0; q < queries.size(); ++q) {
+    const auto [best, arg] = brute(queries[q]);
+    const BallField::Nearest n = f.nearest(queries[q], 0.0);
+    ASSERT_EQ(n.found, arg >= 0) << "query " << q;
+    if (arg >= 0) {
+      EXPECT_EQ(n.phi, best) << "query " << q;
+      EXPECT_EQ(n.ball, arg) << "query " << q;
+    }
+  }
+}
+
 TEST(BallField, AHintNeverChangesTheAnswer) {
   // The same random field as above: nearest() with any hint (the attaining ball, a ball far away, a
   // ball holding the point but not deepest, none, out of range) gives the unhinted answer bit for bit;

@@ -14,8 +14,9 @@ namespace crownlink {
 /// φ over #K balls (centres in mm, radii in mm >= 0). Const queries may run on several threads at once.
 ///
 /// The balls sit in a kd-tree whose nodes carry their largest radius; a query visits the nodes nearest
-/// first and skips a node when |x − box| − r_max(node) already reaches the best φ found (or the slack):
-/// the exact minimum without collecting every ball within r_max + slack.
+/// first and skips a node when d(x, node) − r_max(node) already reaches the best φ found (or the slack),
+/// d the larger of the distances to the box and to a cylinder around the node's centres: the exact
+/// minimum without collecting every ball within r_max + slack.
 class BallField {
  public:
   /// Throws InputError when the sizes differ or a centre or radius is not finite.
@@ -60,6 +61,9 @@ class BallField {
  private:
   struct Node {
     double lo[3], hi[3];  // box of the node's centres, mm
+    // A cylinder holding the centres too (centre c, unit axis n, half-height tau, radius rho, mm): the
+    // centres lie on the crown's surface, and on a tilted patch the box is much wider than the patch.
+    double c[3], n[3], tau, rho;
     double r_max;         // largest radius in the node, mm
     int first, count;     // leaf: slots [first, first + count); internal: count = 0, children below
     int right;            // internal: index of the right child (the left one follows the node)
@@ -69,6 +73,7 @@ class BallField {
   /// instructions. The balls themselves are tested in double.
   struct WideNode {
     float lo[3][4], hi[3][4], r_max[4];
+    float c[3][4], n[3][4], tau[4], rho[4];  // the children's cylinders (float_cylinder: inflated)
     int child[4];  // >= 0: a wide node; -1: a leaf [first, first + count) or an empty slot (count 0)
     int first[4], count[4];
   };
