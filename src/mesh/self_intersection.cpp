@@ -113,14 +113,29 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
         for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
           for (std::int64_t z = lo[2]; z <= hi[2]; ++z) body(linear(CellKey{x, y, z}));
     };
+    // With `only`, just the cells a marked face touches get their faces (every pair with a marked face
+    // meets in one of them; the other cells would be skipped below): a search after a small move then
+    // buckets a few hundred faces instead of all of them.
+    std::vector<char> wanted;
+    if (only) {
+      wanted.assign(static_cast<size_t>(grid_cells), 0);
+      for (int f = 0; f < nf; ++f)
+        if (!degenerate[f] && only[f]) for_each_cell(f, [&](std::int64_t c) { wanted[static_cast<size_t>(c)] = 1; });
+    }
+    auto bucketed = [&](std::int64_t c) { return !only || wanted[static_cast<size_t>(c)] != 0; };
     for (int f = 0; f < nf; ++f)
-      if (!degenerate[f]) for_each_cell(f, [&](std::int64_t c) { ++count[static_cast<size_t>(c) + 1]; });
+      if (!degenerate[f])
+        for_each_cell(f, [&](std::int64_t c) {
+          if (bucketed(c)) ++count[static_cast<size_t>(c) + 1];
+        });
     for (size_t c = 1; c < count.size(); ++c) count[c] += count[c - 1];
     cell_face.resize(static_cast<size_t>(count.back()));
     std::vector<int> fill(count.begin(), count.end() - 1);
     for (int f = 0; f < nf; ++f)
       if (!degenerate[f])
-        for_each_cell(f, [&](std::int64_t c) { cell_face[static_cast<size_t>(fill[static_cast<size_t>(c)]++)] = f; });
+        for_each_cell(f, [&](std::int64_t c) {
+          if (bucketed(c)) cell_face[static_cast<size_t>(fill[static_cast<size_t>(c)]++)] = f;
+        });
     for (size_t c = 0; c + 1 < count.size(); ++c) {
       if (count[c + 1] == count[c]) continue;
       starts.push_back(static_cast<size_t>(count[c]));
