@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cassert>
 #include <cmath>
+#include <exception>
 #include <mutex>
 #include <numeric>
 #include <string>
@@ -248,30 +249,44 @@ void SurfaceDistance::AccelDeleter::operator()(Accel* a) const { delete a; }
 
 namespace {
 
-/// Top-down median split of the faces by centroid along the widest axis; preorder nodes.
+/// Top-down median split of the faces by centroid along the widest axis; preorder nodes. `items` (#F face
+/// indices) is reordered into leaf order. The centroids travel with their faces (no indirection in the
+/// selection), and below the root the two halves are built on two threads (the right half's nodes
+/// appended after the left's: the same preorder tree as one thread builds).
 void build_tree(std::vector<Node>& nodes, std::vector<int>& items, const std::vector<Vec3>& centroids) {
+  struct Item {
+    Vec3 c;
+    int face;
+  };
+  std::vector<Item> work(items.size());
+  for (size_t i = 0; i < items.size(); ++i) work[i] = {centroids[static_cast<size_t>(items[i])], items[i]};
   struct Builder {
     std::vector<Node>& nodes;
-    std::vector<int>& items;
-    const std::vector<Vec3>& centroids;
-    void build(int begin, int end, int depth) {
-      const int id = static_cast<int>(nodes.size());
-      nodes.emplace_back();
-      if (end - begin <= kLeafSize || depth + 2 >= kMaxDepth) {
-        nodes[id].first = begin;
-        nodes[id].count = end - begin;
-        return;
-      }
+    std::vector<Item>& work;
+    bool leaf(int begin, int end, int depth) const { return end - begin <= kLeafSize || depth + 2 >= kMaxDepth; }
+    // Splits [begin, end) at its median along the widest axis; returns the middle.
+    int split(int begin, int end) {
       Vec3 lo = Vec3::Constant(kInf), hi = Vec3::Constant(-kInf);
       for (int i = begin; i < end; ++i) {
-        lo = lo.cwiseMin(centroids[items[i]]);
-        hi = hi.cwiseMax(centroids[items[i]]);
+        lo = lo.cwiseMin(work[static_cast<size_t>(i)].c);
+        hi = hi.cwiseMax(work[static_cast<size_t>(i)].c);
       }
       int axis = 0;
       (hi - lo).maxCoeff(&axis);
       const int mid = begin + (end - begin) / 2;
-      std::nth_element(items.begin() + begin, items.begin() + mid, items.begin() + end,
-                       [&](int a, int b) { return centroids[a][axis] < centroids[b][axis]; });
+      std::nth_element(work.begin() + begin, work.begin() + mid, work.begin() + end,
+                       [axis](const Item& a, const Item& b) { return a.c[axis] < b.c[axis]; });
+      return mid;
+    }
+    void build(int begin, int end, int depth) {
+      const int id = static_cast<int>(nodes.size());
+      nodes.emplace_back();
+      if (leaf(begin, end, depth)) {
+        nodes[id].first = begin;
+        nodes[id].count = end - begin;
+        return;
+      }
+      const int mid = split(begin, end);
       build(begin, mid, depth + 1);
       nodes[id].right = static_cast<int>(nodes.size());
       build(mid, end, depth + 1);
@@ -279,7 +294,39 @@ void build_tree(std::vector<Node>& nodes, std::vector<int>& items, const std::ve
   };
   nodes.clear();
   nodes.reserve(2 * (items.size() / kLeafSize + 1));
-  Builder{nodes, items, centroids}.build(0, static_cast<int>(items.size()), 0);
+  const int n = static_cast<int>(items.size());
+  Builder root{nodes, work};
+  if (n < 4096 || std::thread::hardware_concurrency() < 2 || root.leaf(0, n, 0)) {
+    root.build(0, n, 0);
+  } else {
+    nodes.emplace_back();
+    const int mid = root.split(0, n);
+    std::vector<Node> right_nodes;
+    right_nodes.reserve(nodes.capacity() / 2 + 1);
+    std::exception_ptr right_error;
+    std::thread right_half([&] {
+      try {
+        Builder{right_nodes, work}.build(mid, n, 1);
+      } catch (...) {
+        right_error = std::current_exception();
+      }
+    });
+    try {
+      root.build(0, mid, 1);
+    } catch (...) {
+      right_half.join();
+      throw;
+    }
+    right_half.join();
+    if (right_error) std::rethrow_exception(right_error);
+    const int base = static_cast<int>(nodes.size());
+    nodes[0].right = base;
+    for (Node& r : right_nodes) {
+      if (r.right >= 0) r.right += base;
+      nodes.push_back(r);
+    }
+  }
+  for (size_t i = 0; i < items.size(); ++i) items[i] = work[i].face;
 }
 
 /// Collapses the binary tree (preorder) into wide nodes: each takes its binary node's grandchildren

@@ -147,6 +147,16 @@ TEST(SurfaceDistance, ExactAgainstBruteForceOnABumpySphere) {
   expect_exact(bumpy_sphere(3), random_points(400, 21, 7.0));
 }
 
+TEST(SurfaceDistance, ExactOnAMeshWhoseTreeIsBuiltOnTwoThreads) {
+  // From 4,096 faces the hierarchy's two halves are built on two threads and joined: 5,120 faces.
+  TriMesh m = test::icosphere(4.0, 4);
+  ASSERT_GE(m.num_faces(), 4096);
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(0.9, 1.1);
+  for (Vec3& v : m.vertices) v *= u(rng);
+  expect_exact(m, random_points(300, 23, 7.0));
+}
+
 TEST(SurfaceDistance, ExactFarFromTheOriginWhereFloatBoundsAreCoarse) {
   // The hierarchy's bounds are floats (a unit roundoff of 2e-4 mm at 3,000 mm); they must stay lower
   // bounds there too, so the answer is the brute force's, for queries on, near and far from the surface.
