@@ -159,7 +159,7 @@ struct alignas(64) WideNode {
   int first[4], count[4];
 };
 
-/// The triangles' cylinders in float, per slot (structure of arrays).
+/// The triangles' cylinders in float, per slot (structure of arrays), plus kLeafSize slots of padding.
 struct FloatTriBounds {
   std::vector<float> c[3], n[3], tau, rho;
   void resize(size_t n_slots) {
@@ -420,7 +420,7 @@ SurfaceDistance::SurfaceDistance(std::vector<Vec3> positions, std::vector<Triang
   for (size_t s = 0; s < nf; ++s) a.face_slot[static_cast<size_t>(a.slot_face[s])] = static_cast<int>(s);
   for (int v = 0; v < nv; ++v)
     if (topology_.vertex_faces(v).empty()) a.unreferenced.push_back(v);
-  a.fbounds.resize(nf);
+  a.fbounds.resize(nf + kLeafSize);  // padded: a leaf's bounds are computed kLeafSize at a time
   a.corners.resize(9 * nf);
   face_normals_.resize(nf);
   refit_geometry();
@@ -893,8 +893,9 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
   };
   const FloatTriBounds& tb = a.fbounds;
   auto visit_chunk = [&](int first, int count) {
+    // All kLeafSize slots, whatever `count` (the arrays are padded): a fixed trip count vectorizes.
     float bound[kLeafSize];
-    for (int j = 0; j < count; ++j) {
+    for (int j = 0; j < kLeafSize; ++j) {
       const size_t s = static_cast<size_t>(first + j);
       const float ex = px - tb.c[0][s], ey = py - tb.c[1][s], ez = pz - tb.c[2][s];
       const float z = ex * tb.n[0][s] + ey * tb.n[1][s] + ez * tb.n[2][s];
