@@ -22,6 +22,16 @@ if(CROWNLINK_BUILD_GUI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viewer)
   endif()
 endif()
 
+# Every tracked C++ source formatted as .clang-format says (scripts/check-format), where clang-format is
+# installed (scripts/test installs it).
+find_program(CROWNLINK_CLANG_FORMAT NAMES clang-format clang-format-14)
+if(CROWNLINK_CLANG_FORMAT)
+  add_test(NAME format COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-format)
+  set_tests_properties(format PROPERTIES ENVIRONMENT "CLANG_FORMAT=${CROWNLINK_CLANG_FORMAT}" TIMEOUT 300)
+else()
+  message(STATUS "clang-format not found: the format test is not registered")
+endif()
+
 # End-to-end tests: shell scripts that run the real programs.
 file(GLOB CROWNLINK_E2E_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/*.sh)
 foreach(script ${CROWNLINK_E2E_TESTS})

@@ -1,8 +1,6 @@
 // The application shell: window, main loop, input, scene rendering, actions.
 #include "app.h"
 
-#include "report.h"
-
 #include <crownlink/core/atomic_file.h>
 #include <crownlink/frame/landmarks.h>
 #include <crownlink/viewer/colormap.h>
@@ -11,15 +9,16 @@
 #include <crownlink/viewer/offscreen.h>
 #include <crownlink/viewer/screenshot.h>
 
+#include "report.h"
+
 #define GLFW_INCLUDE_NONE
 #include <GL/glcorearb.h>
 #include <GLFW/glfw3.h>
-
-#include <backends/imgui_impl_glfw.h>
-#include <backends/imgui_impl_opengl3.h>
 #include <imgui.h>
 
 #include <algorithm>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -35,7 +34,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-App* app_of(GLFWwindow* w) { return static_cast<App*>(glfwGetWindowUserPointer(w)); }
+App* app_of(GLFWwindow* w) {
+  return static_cast<App*>(glfwGetWindowUserPointer(w));
+}
 
 void drop_callback(GLFWwindow* w, int count, const char** paths) {
   if (App* a = app_of(w)) a->on_drop(count, paths);
@@ -45,7 +46,9 @@ void key_callback(GLFWwindow* w, int key, int, int action, int mods) {
   if (App* a = app_of(w)) a->on_key(key, action, mods);
 }
 
-void glfw_error(int code, const char* text) { std::fprintf(stderr, "crownlink: GLFW error %d: %s\n", code, text); }
+void glfw_error(int code, const char* text) {
+  std::fprintf(stderr, "crownlink: GLFW error %d: %s\n", code, text);
+}
 
 constexpr glm::vec4 kCrownColor{0.93f, 0.90f, 0.82f, 1.0f};
 constexpr glm::vec4 kAbutmentColor{0.60f, 0.65f, 0.72f, 1.0f};
@@ -95,7 +98,9 @@ App::App(AppOptions options) {
   recovery_.start(worker_, ro);
 }
 
-App::~App() { shutdown(); }
+App::~App() {
+  shutdown();
+}
 
 bool App::init_window() {
   glfwSetErrorCallback(glfw_error);
@@ -110,7 +115,8 @@ bool App::init_window() {
   glfwWindowHint(GLFW_SCALE_TO_MONITOR, GLFW_TRUE);
   // 4x multisampling, except on a software rasterizer (llvmpipe), where it costs more than it gives.
   int samples = 4;
-  if (const char* e = std::getenv("CROWNLINK_MSAA"); e != nullptr && *e != '\0') samples = std::clamp(std::atoi(e), 0, 16);
+  if (const char* e = std::getenv("CROWNLINK_MSAA"); e != nullptr && *e != '\0')
+    samples = std::clamp(std::atoi(e), 0, 16);
   glfwWindowHint(GLFW_VISIBLE, GLFW_FALSE);  // shown once the final window is chosen
   for (int attempt = 0; attempt < 3 && window_ == nullptr; ++attempt) {
     glfwWindowHint(GLFW_SAMPLES, samples);
@@ -218,12 +224,15 @@ void App::on_drop(int count, const char** paths) {
 }
 
 void App::on_key(int key, int action, int mods) {
-  if (action == GLFW_PRESS || (action == GLFW_REPEAT && (key == GLFW_KEY_LEFT_BRACKET || key == GLFW_KEY_RIGHT_BRACKET))) {
+  if (action == GLFW_PRESS ||
+      (action == GLFW_REPEAT && (key == GLFW_KEY_LEFT_BRACKET || key == GLFW_KEY_RIGHT_BRACKET))) {
     state_.key_presses.emplace_back(key, mods);
   }
 }
 
-bool App::busy() const { return worker_.busy(); }
+bool App::busy() const {
+  return worker_.busy();
+}
 
 // ---- startup ---------------------------------------------------------------------------------------------
 
@@ -283,11 +292,16 @@ void App::apply_show_options() {
 
 void App::set_initial_view() {
   const std::string& v = state_.options.start_view;
-  if (v == "occlusal") set_standard_view(viewer::StandardView::Occlusal);
-  else if (v == "buccal") set_standard_view(viewer::StandardView::Buccal);
-  else if (v == "lingual") set_standard_view(viewer::StandardView::Lingual);
-  else if (v == "mesial") set_standard_view(viewer::StandardView::Mesial);
-  else if (v == "distal") set_standard_view(viewer::StandardView::Distal);
+  if (v == "occlusal")
+    set_standard_view(viewer::StandardView::Occlusal);
+  else if (v == "buccal")
+    set_standard_view(viewer::StandardView::Buccal);
+  else if (v == "lingual")
+    set_standard_view(viewer::StandardView::Lingual);
+  else if (v == "mesial")
+    set_standard_view(viewer::StandardView::Mesial);
+  else if (v == "distal")
+    set_standard_view(viewer::StandardView::Distal);
   else {
     set_standard_view(viewer::StandardView::Buccal);  // oblique: 3/4 from the buccal side, from above
     camera_.orbit(-50.0f, 45.0f);
@@ -300,7 +314,8 @@ void App::set_initial_view() {
 }
 
 void App::flip_frame_z() {
-  worker_.submit("flip Z", [](DesignSession& s) { s.flip_frame_z(); }, false, true);
+  worker_.submit(
+      "flip Z", [](DesignSession& s) { s.flip_frame_z(); }, false, true);
 }
 
 void App::cancel_job() {
@@ -336,8 +351,7 @@ void App::frame() {
   const bool dialog = ImGui::GetIO().WantTextInput || state_.browser.is_open() || state_.quit_confirm_open ||
                       !state_.modal_errors.empty();
   const bool working = busy() || screenshot_frames_left_ >= 0 || dialog;
-  const double since_last =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - state_.last_frame).count();
+  const double since_last = std::chrono::duration<double>(std::chrono::steady_clock::now() - state_.last_frame).count();
   if (interacting) {
     glfwPollEvents();
     if (since_last < 1.0 / 60.0) {
@@ -412,12 +426,12 @@ void App::clear_panel_backgrounds() {
   int fw = 0, fh = 0;
   glfwGetFramebufferSize(window_, &fw, &fh);
   const ImVec4 bg = ImGui::GetStyle().Colors[ImGuiCol_WindowBg];
-  const int view_top = fh - state_.view_y;                 // GL coordinates (origin bottom-left)
+  const int view_top = fh - state_.view_y;  // GL coordinates (origin bottom-left)
   const int view_bottom = fh - (state_.view_y + state_.view_h);
   const int rects[3][4] = {
-      {0, 0, state_.view_x, view_top},                                               // left panel
-      {state_.view_x + state_.view_w, 0, fw - state_.view_x - state_.view_w, view_top}, // right panel
-      {state_.view_x, 0, state_.view_w, view_bottom},                                // status bar
+      {0, 0, state_.view_x, view_top},                                                   // left panel
+      {state_.view_x + state_.view_w, 0, fw - state_.view_x - state_.view_w, view_top},  // right panel
+      {state_.view_x, 0, state_.view_w, view_bottom},                                    // status bar
   };
   glEnable(GL_SCISSOR_TEST);
   glClearColor(bg.x, bg.y, bg.z, 1.0f);
@@ -556,7 +570,8 @@ void App::handle_key(int key, bool ctrl, bool shift) {
     return;
   }
   if (!state_.modal_errors.empty()) {  // Enter or Esc dismisses the error on screen
-    if (pressed(GLFW_KEY_ENTER) || pressed(GLFW_KEY_KP_ENTER) || pressed(GLFW_KEY_ESCAPE)) state_.modal_errors.pop_front();
+    if (pressed(GLFW_KEY_ENTER) || pressed(GLFW_KEY_KP_ENTER) || pressed(GLFW_KEY_ESCAPE))
+      state_.modal_errors.pop_front();
     return;
   }
 
@@ -592,7 +607,8 @@ void App::handle_key(int key, bool ctrl, bool shift) {
     cancel_job();
   } else if (pressed(GLFW_KEY_ESCAPE)) {
     if (state_.dragging) {
-      worker_.submit("cancel drag", [](DesignSession& s) { s.cancel_drag(); }, false, false);
+      worker_.submit(
+          "cancel drag", [](DesignSession& s) { s.cancel_drag(); }, false, false);
       state_.dragging = false;
     } else {
       state_.tool = Tool::Navigate;
@@ -668,14 +684,15 @@ void App::handle_input() {
       state_.drag_press = m;
       state_.drag_wpp = camera_.world_per_pixel_at(state_.drag_anchor);
       const double radius = state_.brush_radius;
-      worker_.submit("drag", [v, radius](DesignSession& s) { s.begin_drag(v, radius); }, false, false);
+      worker_.submit(
+          "drag", [v, radius](DesignSession& s) { s.begin_drag(v, radius); }, false, false);
     } else if (state_.tool == Tool::PickLandmark && state_.hover) {
       const int idx = state_.pick_index;
       const char id = static_cast<char>('A' + idx);
       const glm::vec3 p = state_.hover->point;
       const Vec3 seed(p.x, p.y, p.z);
-      worker_.submit(std::string("pick ") + id, [id, seed](DesignSession& s) { s.set_landmark(id, seed); }, false,
-                     true);
+      worker_.submit(
+          std::string("pick ") + id, [id, seed](DesignSession& s) { s.set_landmark(id, seed); }, false, true);
       // Next landmark still missing, else back to navigation.
       int next = -1;
       for (int k = 1; k <= 4; ++k) {
@@ -720,7 +737,8 @@ void App::handle_input() {
         worker_.submit_drag_update(Vec3(w.x, w.y, w.z));
       }
     } else {
-      worker_.submit("drag", [](DesignSession& s) { s.end_drag(); }, false, false, true);  // the loop: cancellable
+      worker_.submit(
+          "drag", [](DesignSession& s) { s.end_drag(); }, false, false, true);  // the loop: cancellable
       state_.dragging = false;
     }
   }
@@ -984,7 +1002,8 @@ void App::export_or_ask() {
 }
 
 void App::open_tooth(const std::string& path) {
-  worker_.submit("open " + path, [path](DesignSession& s) { s.load_tooth(path); }, true, true);
+  worker_.submit(
+      "open " + path, [path](DesignSession& s) { s.load_tooth(path); }, true, true);
   state_.session_path.clear();
   state_.tool = Tool::Navigate;
   state_.last_exports.clear();
@@ -992,14 +1011,16 @@ void App::open_tooth(const std::string& path) {
 }
 
 void App::open_session(const std::string& path) {
-  worker_.submit("open session " + path, [path](DesignSession& s) { s.load(path); }, true, true);
+  worker_.submit(
+      "open session " + path, [path](DesignSession& s) { s.load(path); }, true, true);
   state_.session_path = path;
   state_.tool = Tool::Navigate;
   add_recent(path);
 }
 
 void App::save_session(const std::string& path) {
-  worker_.submit("save session " + path, [path](DesignSession& s) { s.save(path); }, false, true);
+  worker_.submit(
+      "save session " + path, [path](DesignSession& s) { s.save(path); }, false, true);
   state_.session_path = path;
   add_recent(path);
 }
@@ -1018,13 +1039,15 @@ void App::export_design(const std::string& dir) {
         write_report(s, paths, dir + "/report.json");
       },
       false, true);
-  state_.last_exports = {dir + "/crown.stl", dir + "/abutment.stl", dir + "/inner_crown.stl",
-                         dir + "/crown_solid.stl", dir + "/report.json"};
+  state_.last_exports = {dir + "/crown.stl", dir + "/abutment.stl", dir + "/inner_crown.stl", dir + "/crown_solid.stl",
+                         dir + "/report.json"};
   state_.toasts.push_back("exporting to " + dir);
   ++state_.export_count;
 }
 
-void App::request_screenshot(const std::string& path) { pending_screenshot_ = path; }
+void App::request_screenshot(const std::string& path) {
+  pending_screenshot_ = path;
+}
 
 void App::apply_recovery(RecoveryChoice choice) {
   if (choice == RecoveryChoice::Restore) {
@@ -1038,7 +1061,8 @@ void App::apply_recovery(RecoveryChoice choice) {
 }
 
 void App::auto_landmarks() {
-  worker_.submit("auto landmarks", [](DesignSession& s) { s.auto_landmarks(); }, false, true, true);
+  worker_.submit(
+      "auto landmarks", [](DesignSession& s) { s.auto_landmarks(); }, false, true, true);
   if (state_.tool == Tool::PickLandmark) state_.tool = Tool::Navigate;
 }
 
@@ -1061,11 +1085,21 @@ void App::generate_abutment() {
 }
 
 void App::undo() {
-  worker_.submit("undo", [](DesignSession& s) { if (s.can_undo()) s.undo(); }, true, false);
+  worker_.submit(
+      "undo",
+      [](DesignSession& s) {
+        if (s.can_undo()) s.undo();
+      },
+      true, false);
 }
 
 void App::redo() {
-  worker_.submit("redo", [](DesignSession& s) { if (s.can_redo()) s.redo(); }, true, false);
+  worker_.submit(
+      "redo",
+      [](DesignSession& s) {
+        if (s.can_redo()) s.redo();
+      },
+      true, false);
 }
 
 void App::undo_to(int position) {
@@ -1130,14 +1164,14 @@ void App::write_status_file() {
     << " drag_at=" << state_.drag_anchor.x << "," << state_.drag_anchor.y << "," << state_.drag_anchor.z
     << " drag_to=" << state_.drag_anchor.x + state_.drag_offset.x << "," << state_.drag_anchor.y + state_.drag_offset.y
     << "," << state_.drag_anchor.z + state_.drag_offset.z << " recovery=" << offer
-    << " autosaved=" << recovery_.autosaved_revision() << " restore_button=" << rb[0] << "," << rb[1] << ","
-    << rb[2] << "," << rb[3] << " scale=" << state_.ui_scale << " vertices=" << d.crown_positions.size()
-    << " quit_confirm=" << (state_.quit_confirm_open ? 1 : 0) << " dialog=" << (state_.browser.is_open() ? state_.browser.purpose : 0)
+    << " autosaved=" << recovery_.autosaved_revision() << " restore_button=" << rb[0] << "," << rb[1] << "," << rb[2]
+    << "," << rb[3] << " scale=" << state_.ui_scale << " vertices=" << d.crown_positions.size()
+    << " quit_confirm=" << (state_.quit_confirm_open ? 1 : 0)
+    << " dialog=" << (state_.browser.is_open() ? state_.browser.purpose : 0)
     << " cancelling=" << (worker_.cancelling() ? 1 : 0) << " flipped=" << d.frame_z_flipped
     << " unavoidable_known=" << (d.forced ? 1 : 0) << " unavoidable=" << (d.forced ? d.forced->axial : -1) << ","
-    << (d.forced ? d.forced->occlusal : -1)
-    << " flip_button=" << state_.flip_button[0] << "," << state_.flip_button[1] << "," << state_.flip_button[2] << ","
-    << state_.flip_button[3] << "\n";
+    << (d.forced ? d.forced->occlusal : -1) << " flip_button=" << state_.flip_button[0] << "," << state_.flip_button[1]
+    << "," << state_.flip_button[2] << "," << state_.flip_button[3] << "\n";
   // Rewritten only when something in it changed (the line is cheap to build, the atomic write is not).
   if (s.str() == state_.last_status_line) return;
   state_.last_status_line = s.str();

@@ -3,10 +3,6 @@
 /// The technician's application: one window, the 3D view between two panels, the six-step workflow.
 /// All UI state lives in AppState, owned by App (no globals); the design lives in the SessionWorker's
 /// DesignSession and reaches the UI as snapshots.
-#include "app_options.h"
-#include "recovery.h"
-#include "session_worker.h"
-
 #include <crownlink/viewer/camera.h>
 #include <crownlink/viewer/file_browser.h>
 #include <crownlink/viewer/picking.h>
@@ -19,6 +15,10 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "app_options.h"
+#include "recovery.h"
+#include "session_worker.h"
 
 struct GLFWwindow;
 
@@ -47,7 +47,7 @@ struct ViewSettings {
   bool show_box = false;
   bool show_lattice = false;
   bool show_landmarks = true;
-  bool show_labels = true;   ///< letters A–D at the landmarks, X/Y/Z at the axis tips
+  bool show_labels = true;  ///< letters A–D at the landmarks, X/Y/Z at the axis tips
   float crown_opacity = 1.0f;
   ColorMode color = ColorMode::Plain;
   viewer::Projection projection = viewer::Projection::Perspective;
@@ -55,9 +55,9 @@ struct ViewSettings {
 
 /// Frame-time statistics (render thread).
 struct FrameStats {
-  std::deque<float> recent_ms;       ///< the last 240 frames
-  std::vector<float> drag_frame_ms;  ///< every frame while a drag was active
-  std::vector<float> orbit_frame_ms; ///< every frame while orbiting or panning (render cost alone)
+  std::deque<float> recent_ms;        ///< the last 240 frames
+  std::vector<float> drag_frame_ms;   ///< every frame while a drag was active
+  std::vector<float> orbit_frame_ms;  ///< every frame while orbiting or panning (render cost alone)
   long long frames = 0;
   double total_ms = 0.0;
   void add(float ms, bool dragging, bool orbiting);
@@ -75,20 +75,20 @@ struct AppState {
   bool colors_dirty = true;
 
   Tool tool = Tool::Navigate;
-  int pick_index = 0;          ///< landmark being picked (0..3 = A..D)
-  float brush_radius = 0.0f;   ///< mm; 0 = the vertex alone (the paper's drag), > 0 a smooth brush
+  int pick_index = 0;         ///< landmark being picked (0..3 = A..D)
+  float brush_radius = 0.0f;  ///< mm; 0 = the vertex alone (the paper's drag), > 0 a smooth brush
   ViewSettings view;
-  DesignParams param_edit;     ///< step 4's editable copy
+  DesignParams param_edit;  ///< step 4's editable copy
   bool param_edit_valid = false;
 
   // Mouse interaction (framebuffer pixels relative to the 3D view's top-left corner).
   bool orbiting = false, panning = false;
-  bool dragging = false;       ///< a crown drag is in progress (UI side)
+  bool dragging = false;  ///< a crown drag is in progress (UI side)
   int drag_vertex = -1;
-  glm::vec3 drag_anchor{0.0f}; ///< dragged vertex's position at the press
-  glm::vec3 drag_offset{0.0f}; ///< the last displacement sent to the engine (world mm)
+  glm::vec3 drag_anchor{0.0f};  ///< dragged vertex's position at the press
+  glm::vec3 drag_offset{0.0f};  ///< the last displacement sent to the engine (world mm)
   glm::vec2 drag_press{0.0f};
-  float drag_wpp = 0.0f;       ///< world units per pixel at the anchor
+  float drag_wpp = 0.0f;  ///< world units per pixel at the anchor
   glm::vec2 mouse{0.0f}, last_mouse{0.0f};
   bool mouse_in_view = false;
   std::optional<viewer::MeshHit> hover;
@@ -108,12 +108,12 @@ struct AppState {
   std::vector<std::pair<int, int>> key_presses;
 
   // Messages.
-  std::deque<JobError> modal_errors;   ///< shown one at a time
-  std::deque<std::string> toasts;      ///< short notes in the status bar
+  std::deque<JobError> modal_errors;  ///< shown one at a time
+  std::deque<std::string> toasts;     ///< short notes in the status bar
   std::string status_line;
-  bool quit_requested = false;         ///< close asked; confirm when modified
+  bool quit_requested = false;  ///< close asked; confirm when modified
   bool quit_confirm_open = false;
-  bool quit_cancel = false;            ///< Esc pressed in the quit question (from the key callback)
+  bool quit_cancel = false;  ///< Esc pressed in the quit question (from the key callback)
   bool quit_now = false;
   bool show_help = false;
   bool show_metrics = false;
@@ -126,10 +126,10 @@ struct AppState {
   std::chrono::steady_clock::time_point last_frame;
   bool camera_fitted = false;
   bool fold_early_steps = false;  ///< fold steps 1-3 in the next frame (the abutment just appeared)
-  std::string last_status_line;  ///< what --status-file holds now
+  std::string last_status_line;   ///< what --status-file holds now
   /// Where the Flip Z button was last drawn (screen pixels x, y, w, h; zero when hidden), for scripts.
   std::array<float, 4> flip_button{0, 0, 0, 0};
-  int export_count = 0;       ///< exports submitted
+  int export_count = 0;  ///< exports submitted
   int screenshot_count = 0;
 };
 
@@ -222,7 +222,7 @@ class App {
   std::unique_ptr<viewer::Renderer> renderer_;
   std::unique_ptr<viewer::GpuMesh> crown_gpu_, abutment_gpu_;
   std::unique_ptr<viewer::OffscreenTarget> offscreen_;  ///< the half-resolution view while moving
-  bool software_gl_ = false;                             ///< llvmpipe/softpipe: reduce while moving
+  bool software_gl_ = false;                            ///< llvmpipe/softpipe: reduce while moving
   std::vector<glm::vec4> crown_colors_;
   GLFWwindow* window_ = nullptr;
   bool imgui_ready_ = false;

@@ -131,6 +131,8 @@ std::string asset_teeth_dir() {
 #endif
 }
 
-std::string default_tooth_path() { return asset_teeth_dir() + "/molar-16.stl"; }
+std::string default_tooth_path() {
+  return asset_teeth_dir() + "/molar-16.stl";
+}
 
 }  // namespace crownlink::app

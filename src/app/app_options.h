@@ -9,29 +9,29 @@ namespace crownlink::app {
 
 /// What the command line asks for.
 struct AppOptions {
-  std::string file;            ///< tooth to open (default: the bundled molar)
-  std::string landmarks;       ///< --landmarks L.json: SEF seeds for A–D
-  bool auto_landmarks = false; ///< --auto: all four landmarks from the mesh
-  std::string session;         ///< --session S: open a saved session instead of a tooth
-  std::string screenshot;      ///< --screenshot PNG: design, render, save, exit
-  std::string export_dir;      ///< --export-dir DIR: Ctrl+E exports here without asking
-  std::string status_file;     ///< --status-file F: the app keeps one line of state here (for scripts)
-  std::string stats_file;      ///< --stats F: frame-time statistics written on exit (JSON)
+  std::string file;             ///< tooth to open (default: the bundled molar)
+  std::string landmarks;        ///< --landmarks L.json: SEF seeds for A–D
+  bool auto_landmarks = false;  ///< --auto: all four landmarks from the mesh
+  std::string session;          ///< --session S: open a saved session instead of a tooth
+  std::string screenshot;       ///< --screenshot PNG: design, render, save, exit
+  std::string export_dir;       ///< --export-dir DIR: Ctrl+E exports here without asking
+  std::string status_file;      ///< --status-file F: the app keeps one line of state here (for scripts)
+  std::string stats_file;       ///< --stats F: frame-time statistics written on exit (JSON)
   /// --view occlusal|buccal|lingual|mesial|distal|oblique: the camera once the frame exists (default
   /// oblique: a 3/4 view from the buccal side).
   std::string start_view = "oblique";
   /// --show LIST: what the view shows instead of the workflow's defaults, comma-separated from
   /// kShowItems (e.g. "classes,axes,box,landmarks"). Empty: the defaults (which change with the step).
   std::vector<std::string> show;
-  std::string until = "abutment"; ///< --until frame|abutment: how far --screenshot designs the tooth
-  bool view_only = false;      ///< --view-only: the 3D view fills the window (no panels), with a legend
-  int width = 1280;            ///< --size WxH (window size, screen coordinates)
+  std::string until = "abutment";  ///< --until frame|abutment: how far --screenshot designs the tooth
+  bool view_only = false;          ///< --view-only: the 3D view fills the window (no panels), with a legend
+  int width = 1280;                ///< --size WxH (window size, screen coordinates)
   int height = 800;
   bool help = false;
 };
 
 /// The words --show accepts: colourings (plain, classes, heatmap) and overlays.
-inline constexpr const char* kShowItems[] = {"plain", "classes", "heatmap", "axes",      "box",  "landmarks",
+inline constexpr const char* kShowItems[] = {"plain",  "classes", "heatmap",  "axes",      "box",        "landmarks",
                                              "labels", "lattice", "abutment", "wireframe", "translucent"};
 
 /// Parses argv. Returns nothing and fills `error` for a bad command line.

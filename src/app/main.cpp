@@ -1,9 +1,9 @@
 // crownlink: the technician's application (GUI). See docs/user-guide.md.
-#include "app.h"
-#include "app_options.h"
-
 #include <cstdio>
 #include <exception>
+
+#include "app.h"
+#include "app_options.h"
 
 int main(int argc, char** argv) {
   std::string error;

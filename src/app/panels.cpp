@@ -1,12 +1,11 @@
 // The ImGui panels of the application: menu, workflow (six steps), thickness, status bar, overlays, modals.
-#include "app.h"
-
 #include <crownlink/frame/landmarks.h>
 #include <crownlink/viewer/colormap.h>
 
+#include "app.h"
+
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
-
 #include <imgui.h>
 
 #include <algorithm>
@@ -27,7 +26,9 @@ const ImVec4 kWarn(1.0f, 0.75f, 0.25f, 1.0f);
 const ImVec4 kBad(1.0f, 0.40f, 0.35f, 1.0f);
 const ImVec4 kDim(0.65f, 0.65f, 0.68f, 1.0f);
 
-ImU32 to_u32(const glm::vec3& c, float a = 1.0f) { return ImGui::GetColorU32(ImVec4(c.r, c.g, c.b, a)); }
+ImU32 to_u32(const glm::vec3& c, float a = 1.0f) {
+  return ImGui::GetColorU32(ImVec4(c.r, c.g, c.b, a));
+}
 
 /// A step header: "3  Frame and classes" with a done mark.
 bool step_header(int number, const char* title, bool done, bool open_default) {
@@ -96,14 +97,22 @@ void App::draw_ui() {
   if (auto chosen = state_.browser.draw()) {
     const std::string p = chosen->string();
     switch (static_cast<DialogPurpose>(state_.browser.purpose)) {
-      case DialogPurpose::OpenTooth: open_tooth(p); break;
-      case DialogPurpose::OpenSession: open_session(p); break;
-      case DialogPurpose::SaveSession: save_session(p); break;
+      case DialogPurpose::OpenTooth:
+        open_tooth(p);
+        break;
+      case DialogPurpose::OpenSession:
+        open_session(p);
+        break;
+      case DialogPurpose::SaveSession:
+        save_session(p);
+        break;
       case DialogPurpose::ExportDir:
         state_.export_dir = p;
         export_design(p);
         break;
-      case DialogPurpose::Screenshot: request_screenshot(p); break;
+      case DialogPurpose::Screenshot:
+        request_screenshot(p);
+        break;
       case DialogPurpose::OpenLandmarks: {
         worker_.submit(
             "landmarks from " + p,
@@ -114,7 +123,8 @@ void App::draw_ui() {
             false, true);
         break;
       }
-      case DialogPurpose::None: break;
+      case DialogPurpose::None:
+        break;
     }
   }
 }
@@ -222,7 +232,7 @@ void App::draw_workflow_panel() {
   const float status_h = ImGui::GetFrameHeight() + 6.0f * s;
   ImGui::SetNextWindowPos(ImVec2(0, top), ImGuiCond_Always);
   ImGui::SetNextWindowSize(ImVec2(340.0f * s, io.DisplaySize.y - top - status_h), ImGuiCond_Always);
-  state_.flip_button = {0, 0, 0, 0};  // set again where the button is drawn (and visible)
+  state_.flip_button = {0, 0, 0, 0};                               // set again where the button is drawn (and visible)
   ImGui::PushStyleColor(ImGuiCol_WindowBg, IM_COL32(0, 0, 0, 0));  // background cleared by the app (frame())
   ImGui::Begin("Workflow", nullptr,
                ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
@@ -400,7 +410,8 @@ void App::draw_workflow_panel() {
     ImGui::Checkbox("lattice (L)", &state_.view.show_lattice);
     ImGui::SameLine();
     ImGui::Checkbox("wire (W)", &state_.view.wireframe);
-    ImGui::TextColored(kDim, "Left-drag on the crown moves it in the view plane;\nthe abutment follows. Esc cancels a drag.");
+    ImGui::TextColored(kDim,
+                       "Left-drag on the crown moves it in the view plane;\nthe abutment follows. Esc cancels a drag.");
     ImGui::EndDisabled();
   }
 
@@ -498,7 +509,8 @@ void App::draw_thickness_panel() {
   // Under the cursor.
   if (state_.hover_valid && state_.hover) {
     const int v = state_.hover->nearest_vertex;
-    const bool occ = v >= 0 && static_cast<std::size_t>(v) < d.occlusal.size() && d.occlusal[static_cast<std::size_t>(v)];
+    const bool occ =
+        v >= 0 && static_cast<std::size_t>(v) < d.occlusal.size() && d.occlusal[static_cast<std::size_t>(v)];
     const int band =
         v >= 0 && static_cast<std::size_t>(v) < d.margin.size() ? d.margin[static_cast<std::size_t>(v)] : 0;
     const ThicknessRange& r = occ ? d.params.ranges.occlusal : d.params.ranges.axial;
@@ -543,7 +555,8 @@ void App::draw_thickness_panel() {
       const float x0 = p0.x + hw * static_cast<float>(b) / kBins, x1 = p0.x + hw * static_cast<float>(b + 1) / kBins;
       const float centre = v0 + (static_cast<float>(b) + 0.5f) * (v1 - v0) / kBins;
       const float y = p0.y + hh - (hh - 2.0f) * bins[b] / peak;
-      dl->AddRectFilled(ImVec2(x0 + 0.5f, y), ImVec2(x1 - 0.5f, p0.y + hh), to_u32(viewer::range_color(centre, lo, hi)));
+      dl->AddRectFilled(ImVec2(x0 + 0.5f, y), ImVec2(x1 - 0.5f, p0.y + hh),
+                        to_u32(viewer::range_color(centre, lo, hi)));
     }
     for (float tick : {lo, hi}) {
       const float x = p0.x + hw * (tick - v0) / (v1 - v0);
@@ -557,8 +570,10 @@ void App::draw_thickness_panel() {
 
   // Table per region.
   const ThicknessReport& rep = d.report;
-  ImGui::TextColored(rep.all_in_range ? kDone : kBad, rep.all_in_range ? "All thickness in range" : "Some thickness out of range");
-  if (ImGui::BeginTable("regions", 7, ImGuiTableFlags_Borders | ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingFixedFit)) {
+  ImGui::TextColored(rep.all_in_range ? kDone : kBad,
+                     rep.all_in_range ? "All thickness in range" : "Some thickness out of range");
+  if (ImGui::BeginTable("regions", 7,
+                        ImGuiTableFlags_Borders | ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingFixedFit)) {
     ImGui::TableSetupColumn("region");
     ImGui::TableSetupColumn("n");
     ImGui::TableSetupColumn("min");
@@ -586,7 +601,8 @@ void App::draw_thickness_panel() {
       ImGui::TableNextColumn();
       ImGui::Text("%.2f", row.st->mean);
       ImGui::TableNextColumn();
-      ImGui::TextColored(row.st->in_range_fraction >= 0.9995 ? kDone : kWarn, "%.1f", 100.0 * row.st->in_range_fraction);
+      ImGui::TextColored(row.st->in_range_fraction >= 0.9995 ? kDone : kWarn, "%.1f",
+                         100.0 * row.st->in_range_fraction);
       ImGui::TableNextColumn();
       if (!row.st->worst.empty()) {
         const int v = row.st->worst.front();
@@ -610,13 +626,15 @@ void App::draw_thickness_panel() {
       ImGui::TextColored(kDim, "  axial %d of %d, occlusal %d of %d", d.forced->axial, rep.axial.above,
                          d.forced->occlusal, rep.occlusal.above);
       if (ImGui::IsItemHovered())
-        ImGui::SetTooltip("No abutment that keeps every minimum can bring these vertices into range:\n"
-                          "the crown is too thick there whatever the abutment does.");
+        ImGui::SetTooltip(
+            "No abutment that keeps every minimum can bring these vertices into range:\n"
+            "the crown is too thick there whatever the abutment does.");
     } else if (thick > 0 && !d.dragging) {
       if (ImGui::SmallButton("Which are unavoidable? (U)")) find_unavoidable();
       if (ImGui::IsItemHovered())
-        ImGui::SetTooltip("Counts the too-thick vertices no abutment keeping the minima could fix\n"
-                          "(about a second on a molar).");
+        ImGui::SetTooltip(
+            "Counts the too-thick vertices no abutment keeping the minima could fix\n"
+            "(about a second on a molar).");
     }
   }
 
@@ -628,8 +646,11 @@ void App::draw_thickness_panel() {
     const struct {
       const char* name;
       double v;
-    } rows[] = {{"DMFFD crown", t.dmffd_crown_ms}, {"abutment (DMFFD / erosion)", t.dmffd_abutment_ms},
-                {"thickness detection", t.thickness_ms}, {"smoothing", t.smoothing_ms}, {"total", t.total_ms}};
+    } rows[] = {{"DMFFD crown", t.dmffd_crown_ms},
+                {"abutment (DMFFD / erosion)", t.dmffd_abutment_ms},
+                {"thickness detection", t.thickness_ms},
+                {"smoothing", t.smoothing_ms},
+                {"total", t.total_ms}};
     for (const auto& row : rows) {
       ImGui::TableNextRow();
       ImGui::TableNextColumn();
@@ -650,7 +671,8 @@ void App::draw_thickness_panel() {
     const float last = v.back();
     const float mean = std::accumulate(v.begin(), v.end(), 0.0f) / static_cast<float>(v.size());
     char overlay[96];
-    std::snprintf(overlay, sizeof overlay, "frame %.1f ms (mean %.1f, %.0f fps)", last, mean, mean > 0 ? 1000.0f / mean : 0.0f);
+    std::snprintf(overlay, sizeof overlay, "frame %.1f ms (mean %.1f, %.0f fps)", last, mean,
+                  mean > 0 ? 1000.0f / mean : 0.0f);
     ImGui::PlotLines("##frames", v.data(), static_cast<int>(v.size()), 0, overlay, 0.0f, 100.0f,
                      ImVec2(ImGui::GetContentRegionAvail().x, 44.0f * s));
   }
@@ -672,7 +694,9 @@ void App::draw_status_bar() {
                ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoSavedSettings |
                    ImGuiWindowFlags_NoBringToFrontOnFocus);
   ImGui::PopStyleColor();
-  const char* tool = state_.tool == Tool::Design ? "Drag tool" : state_.tool == Tool::PickLandmark ? "Picking" : "Navigate";
+  const char* tool = state_.tool == Tool::Design         ? "Drag tool"
+                     : state_.tool == Tool::PickLandmark ? "Picking"
+                                                         : "Navigate";
   ImGui::Text("%s", tool);
   ImGui::SameLine();
   if (state_.tool == Tool::PickLandmark) {
@@ -683,7 +707,8 @@ void App::draw_status_bar() {
     ImGui::TextColored(kDim, "left: orbit  middle/right: pan  wheel: zoom  1-5: views  F: fit");
   }
   ImGui::SameLine();
-  ImGui::TextColored(kDim, " | %s%s", state_.view.projection == viewer::Projection::Perspective ? "perspective" : "orthographic",
+  ImGui::TextColored(kDim, " | %s%s",
+                     state_.view.projection == viewer::Projection::Perspective ? "perspective" : "orthographic",
                      state_.design->modified ? " | unsaved changes" : "");
   if (!state_.toasts.empty()) {
     ImGui::SameLine();
@@ -783,7 +808,8 @@ void App::draw_labels() {
     dl->AddText(font, size, at, to_u32(colour), text);
   };
   if (state_.view.show_landmarks || state_.tool == Tool::PickLandmark) {
-    const glm::vec3 colours[4] = {{1.0f, 0.45f, 0.40f}, {0.45f, 0.65f, 1.0f}, {0.40f, 0.90f, 0.50f}, {1.0f, 0.88f, 0.30f}};
+    const glm::vec3 colours[4] = {
+        {1.0f, 0.45f, 0.40f}, {0.45f, 0.65f, 1.0f}, {0.40f, 0.90f, 0.50f}, {1.0f, 0.88f, 0.30f}};
     const char* names[4] = {"A", "B", "C", "D"};
     for (int i = 0; i < 4; ++i) {
       const auto& lm = d.landmarks[static_cast<std::size_t>(i)];

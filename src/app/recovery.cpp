@@ -3,10 +3,6 @@
 
 #include <imgui.h>
 
-#include <signal.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
@@ -14,7 +10,10 @@
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <signal.h>
 #include <string_view>
+#include <sys/stat.h>
+#include <unistd.h>
 
 namespace crownlink::app {
 
@@ -124,7 +123,9 @@ void Recovery::after_job(const DesignSession& s, bool more_queued) {
   }
 }
 
-bool Recovery::offer_open() const { return offer_open_; }
+bool Recovery::offer_open() const {
+  return offer_open_;
+}
 
 RecoveryChoice Recovery::draw_dialog() {
   const char* title = "Recover design";
@@ -217,6 +218,8 @@ std::vector<std::string> Recovery::take_messages() {
   return m;
 }
 
-std::array<float, 4> Recovery::restore_button() const { return restore_button_; }
+std::array<float, 4> Recovery::restore_button() const {
+  return restore_button_;
+}
 
 }  // namespace crownlink::app

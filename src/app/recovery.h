@@ -12,19 +12,19 @@
 ///
 /// The folder: $CROWNLINK_STATE_DIR when set (tests), else $XDG_STATE_HOME/crownlink/recovery, else
 /// ~/.local/state/crownlink/recovery.
-#include "session_worker.h"
-
 #include <array>
 #include <mutex>
 #include <string>
 #include <vector>
 
+#include "session_worker.h"
+
 namespace crownlink::app {
 
 /// How recovery behaves.
 struct RecoveryOptions {
-  std::string dir;       ///< the recovery folder; empty: recovery_dir()
-  bool enabled = true;   ///< false: no autosave, no offer (--screenshot runs)
+  std::string dir;      ///< the recovery folder; empty: recovery_dir()
+  bool enabled = true;  ///< false: no autosave, no offer (--screenshot runs)
 };
 
 /// The recovery folder from the environment (see the file comment); "" when there is no home.
@@ -72,8 +72,8 @@ class Recovery {
   SessionWorker* worker_ = nullptr;
   bool enabled_ = false;
   std::string dir_, autosave_path_;
-  std::string offer_path_;   ///< claimed orphan ("" when none)
-  std::string offer_time_;   ///< its modification time, local, "2026-12-13 14:02"
+  std::string offer_path_;  ///< claimed orphan ("" when none)
+  std::string offer_time_;  ///< its modification time, local, "2026-12-13 14:02"
   bool offer_open_ = false;
   std::array<float, 4> restore_button_{0, 0, 0, 0};
 

@@ -247,8 +247,7 @@ void SessionWorker::publish(bool topology) {
 
     // Before any design step the crown is the tooth (some engine versions leave crown() empty then).
     const TriMesh& crown = s.crown().vertices.empty() ? s.tooth() : s.crown();
-    const bool topology_changed = topology || previous->indices == nullptr ||
-                                  crown.faces.size() != last_face_count_ ||
+    const bool topology_changed = topology || previous->indices == nullptr || crown.faces.size() != last_face_count_ ||
                                   crown.vertices.size() != last_vertex_count_;
     if (topology_changed) {
       ++topology_serial_;

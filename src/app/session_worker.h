@@ -7,6 +7,8 @@
 /// snapshots and never touches the session.
 #include <crownlink/design/design_session.h>
 
+#include <glm/glm.hpp>
+
 #include <array>
 #include <condition_variable>
 #include <cstdint>
@@ -19,15 +21,13 @@
 #include <thread>
 #include <vector>
 
-#include <glm/glm.hpp>
-
 namespace crownlink::app {
 
 /// What the UI shows of the design, copied out of the session after a job.
 struct DesignSnapshot {
-  long long revision = -1;      ///< DesignSession::revision()
-  long long serial = 0;         ///< increases with every snapshot
-  long long topology_serial = 0;///< increases when the triangles change (new tooth, loaded session)
+  long long revision = -1;        ///< DesignSession::revision()
+  long long serial = 0;           ///< increases with every snapshot
+  long long topology_serial = 0;  ///< increases when the triangles change (new tooth, loaded session)
   bool has_tooth = false, has_landmarks = false, has_frame = false, has_abutment = false;
   bool dragging = false, modified = false, can_undo = false, can_redo = false;
   bool frame_z_flipped = false;  ///< the user's Flip Z is in effect
@@ -36,9 +36,9 @@ struct DesignSnapshot {
   std::shared_ptr<const std::vector<std::uint32_t>> indices;  ///< crown = abutment connectivity
   std::vector<glm::vec3> crown_positions, crown_normals;
   std::vector<glm::vec3> abutment_positions, abutment_normals;
-  std::vector<float> thickness;       ///< per crown vertex, mm (NaN: not measured)
-  std::vector<std::uint8_t> occlusal; ///< per crown vertex: 1 occlusal, 0 axial (empty without frame)
-  std::vector<std::uint8_t> margin;   ///< per crown vertex: 1 in the margin band, 2 in the transition band, else 0
+  std::vector<float> thickness;        ///< per crown vertex, mm (NaN: not measured)
+  std::vector<std::uint8_t> occlusal;  ///< per crown vertex: 1 occlusal, 0 axial (empty without frame)
+  std::vector<std::uint8_t> margin;    ///< per crown vertex: 1 in the margin band, 2 in the transition band, else 0
 
   std::array<std::optional<LandmarkPick>, 4> landmarks;
   LocalFrame frame;

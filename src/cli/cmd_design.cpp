@@ -2,8 +2,6 @@
 //                      [--report R.json]
 // The whole pipeline headless: frame, initial abutment, the edits with the abutment following (L-FFD),
 // the four STL exports and report.json. Every input is read and checked before anything is written.
-#include "command_registry.h"
-
 #include <crownlink/core/atomic_file.h>
 #include <crownlink/core/exceptions.h>
 #include <crownlink/core/json.h>
@@ -15,6 +13,8 @@
 #include <filesystem>
 #include <iostream>
 #include <optional>
+
+#include "command_registry.h"
 
 namespace crownlink::cli {
 namespace {
@@ -37,17 +37,28 @@ int run_design(const std::vector<std::string>& args) {
       if (i + 1 >= args.size()) throw InputError(std::string(name) + " needs a value");
       return args[++i];
     };
-    if (a == "--landmarks") landmarks_path = value("--landmarks");
-    else if (a == "--auto") use_auto = true;
-    else if (a == "--edits") edits_path = value("--edits");
-    else if (a == "--params") params_path = value("--params");
-    else if (a == "--out") out_dir = value("--out");
-    else if (a == "--report") report_path = value("--report");
-    else if (!a.empty() && a[0] == '-') throw InputError("unknown option " + a);
-    else if (file.empty()) file = a;
-    else throw InputError("more than one FILE given (" + file + ", " + a + ")");
+    if (a == "--landmarks")
+      landmarks_path = value("--landmarks");
+    else if (a == "--auto")
+      use_auto = true;
+    else if (a == "--edits")
+      edits_path = value("--edits");
+    else if (a == "--params")
+      params_path = value("--params");
+    else if (a == "--out")
+      out_dir = value("--out");
+    else if (a == "--report")
+      report_path = value("--report");
+    else if (!a.empty() && a[0] == '-')
+      throw InputError("unknown option " + a);
+    else if (file.empty())
+      file = a;
+    else
+      throw InputError("more than one FILE given (" + file + ", " + a + ")");
   }
-  if (file.empty()) throw InputError("usage: crownlink-cli design FILE (--landmarks L.json | --auto) [--edits E.json] [--params P.json] --out DIR");
+  if (file.empty())
+    throw InputError(
+        "usage: crownlink-cli design FILE (--landmarks L.json | --auto) [--edits E.json] [--params P.json] --out DIR");
   if (use_auto == !landmarks_path.empty()) throw InputError("give exactly one of --landmarks L.json or --auto");
   if (out_dir.empty()) throw InputError("--out DIR is required (the four STL files and report.json go there)");
 
@@ -108,9 +119,10 @@ int run_design(const std::vector<std::string>& args) {
   for (const char* part : {"abutment", "crown_solid"}) {
     json::Value& c = r["self_intersections"][part];
     const int pairs = c["crossing_face_pairs"].as_int(), folds = c["folded_edges"].as_int();
-    std::cout << "  " << part << ": " << (pairs + folds == 0 ? std::string("does not cross itself")
-                                                            : std::to_string(pairs) + " crossing face pairs, " +
-                                                                  std::to_string(folds) + " folded edges")
+    std::cout << "  " << part << ": "
+              << (pairs + folds == 0
+                      ? std::string("does not cross itself")
+                      : std::to_string(pairs) + " crossing face pairs, " + std::to_string(folds) + " folded edges")
               << "\n";
   }
   for (const auto& s : warnings) std::cout << "  warning: " << s << "\n";
@@ -119,10 +131,10 @@ int run_design(const std::vector<std::string>& args) {
   return rep.all_in_range ? kOk : kOutOfRange;
 }
 
-const RegisterCommand reg{{"design",
-                           "design FILE (--landmarks L.json | --auto) [--edits E.json] [--params P.json] --out DIR [--report R.json]",
-                           "designs crown and abutment (L-FFD) and writes the four STL files and report.json",
-                           run_design}};
+const RegisterCommand reg{
+    {"design",
+     "design FILE (--landmarks L.json | --auto) [--edits E.json] [--params P.json] --out DIR [--report R.json]",
+     "designs crown and abutment (L-FFD) and writes the four STL files and report.json", run_design}};
 
 }  // namespace
 }  // namespace crownlink::cli

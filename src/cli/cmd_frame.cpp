@@ -1,15 +1,13 @@
 // crownlink-cli frame FILE (--landmarks L.json | --auto [--refine]) [--json OUT.json] [--flip-z]
 // [--criterion C] [--radius MM]: SEF picks, the tooth frame, its box and the occlusal/axial/margin counts; a summary on
 // stdout, the frame JSON of DESIGN.md written atomically with --json.
-#include "command_registry.h"
-
 #include <crownlink/core/atomic_file.h>
 #include <crownlink/core/exceptions.h>
 #include <crownlink/core/json.h>
 #include <crownlink/frame/frame_report.h>
 #include <crownlink/mesh/mesh_io.h>
-#include <crownlink/mesh/plausibility.h>
 #include <crownlink/mesh/mesh_topology.h>
+#include <crownlink/mesh/plausibility.h>
 
 #include <cmath>
 #include <cstdio>
@@ -17,11 +15,14 @@
 #include <optional>
 #include <string>
 
+#include "command_registry.h"
+
 namespace crownlink::cli {
 namespace {
 
-const char* kUsage = "frame FILE (--landmarks L.json | --auto [--refine]) [--json OUT.json] [--flip-z] "
-                     "[--criterion normal-peak|smoothed-gaussian|raw-gaussian] [--radius MM]";
+const char* kUsage =
+    "frame FILE (--landmarks L.json | --auto [--refine]) [--json OUT.json] [--flip-z] "
+    "[--criterion normal-peak|smoothed-gaussian|raw-gaussian] [--radius MM]";
 
 std::string num(double x, const char* fmt = "%.3f") {
   char buf[64];
@@ -64,10 +65,14 @@ int run_frame(const std::vector<std::string>& args) {
       options.frame.flip_z = true;
     } else if (a == "--criterion") {
       const std::string& c = value("a criterion");
-      if (c == "normal-peak") options.sef.criterion = SefCriterion::NormalPeak;
-      else if (c == "smoothed-gaussian") options.sef.criterion = SefCriterion::SmoothedGaussian;
-      else if (c == "raw-gaussian") options.sef.criterion = SefCriterion::RawGaussian;
-      else usage_error("unknown criterion '" + c + "'");
+      if (c == "normal-peak")
+        options.sef.criterion = SefCriterion::NormalPeak;
+      else if (c == "smoothed-gaussian")
+        options.sef.criterion = SefCriterion::SmoothedGaussian;
+      else if (c == "raw-gaussian")
+        options.sef.criterion = SefCriterion::RawGaussian;
+      else
+        usage_error("unknown criterion '" + c + "'");
     } else if (a == "--radius") {
       const std::string& r = value("a radius in mm");
       std::size_t used = 0;
@@ -77,7 +82,8 @@ int run_frame(const std::vector<std::string>& args) {
       } catch (const std::exception&) {
         used = 0;
       }
-      if (used != r.size() || !(mm > 0) || !std::isfinite(mm)) usage_error("--radius must be a positive number of mm, got '" + r + "'");
+      if (used != r.size() || !(mm > 0) || !std::isfinite(mm))
+        usage_error("--radius must be a positive number of mm, got '" + r + "'");
       options.sef.radius = mm;
     } else if (!a.empty() && a[0] == '-') {
       usage_error("unknown option '" + a + "'");
@@ -108,7 +114,8 @@ int run_frame(const std::vector<std::string>& args) {
   const MeshTopology topology(read.mesh);
   FrameReport report = seeds ? run_frame_step(read.mesh, topology, *seeds, options)
                              : run_frame_step_auto(read.mesh, topology, auto_options, options);
-  if (seeds && use_auto) report.notes.insert(report.notes.begin(), "--auto used the sidecar's seeds " + sidecar_path(file));
+  if (seeds && use_auto)
+    report.notes.insert(report.notes.begin(), "--auto used the sidecar's seeds " + sidecar_path(file));
   for (const std::string& w : read.warnings) report.notes.push_back("reading: " + w);
 
   if (!json_out.empty()) {
@@ -126,8 +133,8 @@ int run_frame(const std::vector<std::string>& args) {
       << "seeds:      " << (seeds ? seed_source : std::string("automatic")) << "\n";
   for (int i = 0; i < 4; ++i) {
     const SefResult& p = report.picks[i];
-    out << "  " << Landmarks::name(i) << ": vertex " << p.vertex << " at " << vec(p.point) << ", K = "
-        << num(p.gaussian_curvature, "%.4g") << " /mm^2 (" << p.reason << ")\n";
+    out << "  " << Landmarks::name(i) << ": vertex " << p.vertex << " at " << vec(p.point)
+        << ", K = " << num(p.gaussian_curvature, "%.4g") << " /mm^2 (" << p.reason << ")\n";
   }
   const LocalFrame& f = report.frame.frame;
   const LocalBox& b = report.frame.box;
@@ -143,9 +150,8 @@ int run_frame(const std::vector<std::string>& args) {
   return kOk;
 }
 
-const RegisterCommand kRegister{{"frame", kUsage,
-                                 "SEF landmarks, the tooth's local frame, its box and occlusal/axial classes",
-                                 run_frame}};
+const RegisterCommand kRegister{
+    {"frame", kUsage, "SEF landmarks, the tooth's local frame, its box and occlusal/axial classes", run_frame}};
 
 }  // namespace
 }  // namespace crownlink::cli

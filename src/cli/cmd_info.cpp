@@ -1,7 +1,5 @@
 // crownlink-cli info FILE [--json]: reads a mesh (with the reader's cleaning) and prints its facts and
 // the reader's warnings, human-readable or as JSON on stdout.
-#include "command_registry.h"
-
 #include <crownlink/core/exceptions.h>
 #include <crownlink/core/json.h>
 #include <crownlink/mesh/mesh_facts.h>
@@ -11,6 +9,8 @@
 #include <cstdio>
 #include <iostream>
 #include <string>
+
+#include "command_registry.h"
 
 namespace crownlink::cli {
 namespace {
@@ -42,8 +42,8 @@ void print_human(const std::string& file, const ReadResult& read, const MeshFact
         << f.boundary_edges << " boundary edges\n";
     for (size_t i = 0; i < f.boundary_loops.size(); ++i)
       out << "  loop " << i + 1 << ":     " << f.boundary_loops[i].vertex_count << " edges, "
-          << num(f.boundary_loops[i].length, "%.2f") << " mm" << (i == 0 ? " (the cervical margin of an open crown)" : "")
-          << "\n";
+          << num(f.boundary_loops[i].length, "%.2f") << " mm"
+          << (i == 0 ? " (the cervical margin of an open crown)" : "") << "\n";
   }
   out << "manifold:     " << (f.manifold ? "yes" : "no") << " (edges: " << (f.edge_manifold ? "yes" : "no")
       << ", vertices: " << (f.vertex_manifold ? "yes" : "no");
@@ -62,10 +62,10 @@ void print_human(const std::string& file, const ReadResult& read, const MeshFact
       << "\n"
       << "edge length:  mean " << num(f.mean_edge_length, "%.4f") << " mm, min " << num(f.shortest_edge_length, "%.4f")
       << " mm, max " << num(f.longest_edge_length, "%.4f") << " mm\n"
-      << "crossings:    " << (si.none() ? std::string("none (the surface does not pass through itself)")
-                                        : std::to_string(si.pairs.size()) + " crossing face pairs, " +
-                                              std::to_string(si.folded_edges) + " folded edges, " +
-                                              std::to_string(si.faces.size()) + " faces involved")
+      << "crossings:    "
+      << (si.none() ? std::string("none (the surface does not pass through itself)")
+                    : std::to_string(si.pairs.size()) + " crossing face pairs, " + std::to_string(si.folded_edges) +
+                          " folded edges, " + std::to_string(si.faces.size()) + " faces involved")
       << "\n";
   if (read.warnings.empty()) {
     out << "warnings:     none\n";
@@ -86,7 +86,8 @@ int run_info(const std::vector<std::string>& args) {
     } else if (file.empty()) {
       file = a;
     } else {
-      throw InputError("more than one FILE given ('" + file + "' and '" + a + "'; usage: crownlink-cli info FILE [--json])");
+      throw InputError("more than one FILE given ('" + file + "' and '" + a +
+                       "'; usage: crownlink-cli info FILE [--json])");
     }
   }
   if (file.empty()) throw InputError("missing FILE (usage: crownlink-cli info FILE [--json])");
@@ -111,7 +112,8 @@ int run_info(const std::vector<std::string>& args) {
 }
 
 const RegisterCommand kRegisterInfo{{"info", "info FILE [--json]",
-                                     "read a mesh (STL/PLY/OBJ) and print its facts and the reader's warnings", run_info}};
+                                     "read a mesh (STL/PLY/OBJ) and print its facts and the reader's warnings",
+                                     run_info}};
 
 }  // namespace
 }  // namespace crownlink::cli

@@ -12,8 +12,8 @@ enum ExitCode { kOk = 0, kFailure = 1, kBadInput = 2, kOutOfRange = 3 };
 
 struct Command {
   std::string name;
-  std::string usage;    // e.g. "info FILE [--json]"
-  std::string summary;  // one line
+  std::string usage;                                             // e.g. "info FILE [--json]"
+  std::string summary;                                           // one line
   std::function<int(const std::vector<std::string>& args)> run;  // args after the verb
 };
 

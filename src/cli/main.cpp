@@ -1,11 +1,11 @@
 // crownlink-cli: the command-line front end of crownlink_core. Verbs register themselves (see
 // command_registry.h); main only dispatches and maps exceptions to exit codes.
-#include "command_registry.h"
-
 #include <crownlink/core/exceptions.h>
 
 #include <algorithm>
 #include <iostream>
+
+#include "command_registry.h"
 
 namespace crownlink::cli {
 std::vector<Command>& command_registry() {

@@ -1,21 +1,22 @@
 #include <crownlink/core/atomic_file.h>
 #include <crownlink/core/exceptions.h>
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <cerrno>
 #include <cstring>
+#include <fcntl.h>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <sys/stat.h>
+#include <unistd.h>
 
 namespace crownlink {
 namespace {
 
-std::string os_reason() { return std::strerror(errno); }
+std::string os_reason() {
+  return std::strerror(errno);
+}
 
 /// Writes all of `data` to `fd`, retrying short writes and EINTR.
 bool write_all(int fd, std::string_view data) {

@@ -4,10 +4,9 @@
 /// The parser is iterative (an explicit stack of open containers), so a hostile "[[[[..." document can
 /// only hit the depth limit, never the machine stack. Errors are reported as
 /// "<source>:<line>:<col>: <what>", line and column 1-based, the column counted in UTF-8 code points.
-#include <crownlink/core/json.h>
-
 #include <crownlink/core/atomic_file.h>
 #include <crownlink/core/exceptions.h>
+#include <crownlink/core/json.h>
 
 #include <algorithm>
 #include <cctype>
@@ -39,12 +38,18 @@ namespace {
 
 const char* type_with_article(Value::Type t) {
   switch (t) {
-    case Value::Type::Null: return "null";
-    case Value::Type::Bool: return "a boolean";
-    case Value::Type::Number: return "a number";
-    case Value::Type::String: return "a string";
-    case Value::Type::Array: return "an array";
-    case Value::Type::Object: return "an object";
+    case Value::Type::Null:
+      return "null";
+    case Value::Type::Bool:
+      return "a boolean";
+    case Value::Type::Number:
+      return "a number";
+    case Value::Type::String:
+      return "a string";
+    case Value::Type::Array:
+      return "an array";
+    case Value::Type::Object:
+      return "an object";
   }
   return "an unknown value";
 }
@@ -100,13 +105,27 @@ void append_quoted(std::string& out, std::string_view s) {
       continue;
     }
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\b': out += "\\b"; break;
-      case '\f': out += "\\f"; break;
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\b':
+        out += "\\b";
+        break;
+      case '\f':
+        out += "\\f";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
       default:
         if (c < 0x20) {
           append_hex4(out, c);
@@ -247,7 +266,7 @@ class Parser {
 
  private:
   struct Frame {
-    Value* value;                          // the open container (stable: its parent is not resized)
+    Value* value;  // the open container (stable: its parent is not resized)
     bool is_array;
     std::string pending_key;               // objects: key of the value being read
     std::unordered_set<std::string> keys;  // objects: filled once the object is large
@@ -325,8 +344,7 @@ class Parser {
     }
     if ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z')) {
       std::size_t end = pos_;
-      while (end < text_.size() && end - pos_ < 32 &&
-             std::isalnum(static_cast<unsigned char>(text_[end]))) {
+      while (end < text_.size() && end - pos_ < 32 && std::isalnum(static_cast<unsigned char>(text_[end]))) {
         ++end;
       }
       fail(pos_, "invalid literal '" + std::string(text_.substr(pos_, end - pos_)) +
@@ -335,9 +353,7 @@ class Parser {
     fail(pos_, "unexpected " + describe(pos_) + ", expected a value");
   }
 
-  [[nodiscard]] bool digit_at(std::size_t i) const {
-    return i < text_.size() && text_[i] >= '0' && text_[i] <= '9';
-  }
+  [[nodiscard]] bool digit_at(std::size_t i) const { return i < text_.size() && text_[i] >= '0' && text_[i] <= '9'; }
 
   double read_number() {
     const std::size_t start = pos_;
@@ -485,14 +501,30 @@ class Parser {
       const char e = text_[pos_ + 1];
       pos_ += 2;
       switch (e) {
-        case '"': out += '"'; break;
-        case '\\': out += '\\'; break;
-        case '/': out += '/'; break;
-        case 'b': out += '\b'; break;
-        case 'f': out += '\f'; break;
-        case 'n': out += '\n'; break;
-        case 'r': out += '\r'; break;
-        case 't': out += '\t'; break;
+        case '"':
+          out += '"';
+          break;
+        case '\\':
+          out += '\\';
+          break;
+        case '/':
+          out += '/';
+          break;
+        case 'b':
+          out += '\b';
+          break;
+        case 'f':
+          out += '\f';
+          break;
+        case 'n':
+          out += '\n';
+          break;
+        case 'r':
+          out += '\r';
+          break;
+        case 't':
+          out += '\t';
+          break;
         case 'u': {
           unsigned cp = read_hex4(pos_);
           pos_ += 4;
@@ -549,8 +581,7 @@ class Parser {
     for (std::size_t i = line_start; i < at; ++i) {
       if ((static_cast<unsigned char>(text_[i]) & 0xC0) != 0x80) ++col;  // count code points
     }
-    throw InputError(std::string(source_) + ":" + std::to_string(line) + ":" + std::to_string(col) + ": " +
-                     what);
+    throw InputError(std::string(source_) + ":" + std::to_string(line) + ":" + std::to_string(col) + ": " + what);
   }
 
   std::string_view text_;
@@ -570,10 +601,18 @@ void newline(std::string& out, int indent, int level) {
 
 void write(std::string& out, const Value& v, int indent, int level) {
   switch (v.type()) {
-    case Value::Type::Null: out += "null"; return;
-    case Value::Type::Bool: out += ValueAccess::boolean(v) ? "true" : "false"; return;
-    case Value::Type::Number: append_number(out, ValueAccess::number(v)); return;
-    case Value::Type::String: append_quoted(out, ValueAccess::string(v)); return;
+    case Value::Type::Null:
+      out += "null";
+      return;
+    case Value::Type::Bool:
+      out += ValueAccess::boolean(v) ? "true" : "false";
+      return;
+    case Value::Type::Number:
+      append_number(out, ValueAccess::number(v));
+      return;
+    case Value::Type::String:
+      append_quoted(out, ValueAccess::string(v));
+      return;
     case Value::Type::Array: {
       const auto& arr = ValueAccess::array(v);
       if (arr.empty()) {
@@ -643,9 +682,8 @@ int Value::as_int(std::string_view what) const {
   }
   if (number_ < static_cast<double>(std::numeric_limits<int>::min()) ||
       number_ > static_cast<double>(std::numeric_limits<int>::max())) {
-    throw InputError(std::string(what) + " must be an integer in [" +
-                     std::to_string(std::numeric_limits<int>::min()) + ", " +
-                     std::to_string(std::numeric_limits<int>::max()) + "], not " + number_text(number_));
+    throw InputError(std::string(what) + " must be an integer in [" + std::to_string(std::numeric_limits<int>::min()) +
+                     ", " + std::to_string(std::numeric_limits<int>::max()) + "], not " + number_text(number_));
   }
   return static_cast<int>(number_);
 }
@@ -687,9 +725,8 @@ Vec3 Value::as_vec3(std::string_view what) const {
   for (int i = 0; i < 3; ++i) {
     const Value& e = array_[static_cast<std::size_t>(i)];
     if (!e.is_number() || !std::isfinite(e.number_)) {
-      throw InputError(std::string(what) + " must be [x, y, z] of finite numbers, but element " +
-                       std::to_string(i) + " is " +
-                       (e.is_number() ? number_text(e.number_) : std::string(type_with_article(e.type_))));
+      throw InputError(std::string(what) + " must be [x, y, z] of finite numbers, but element " + std::to_string(i) +
+                       " is " + (e.is_number() ? number_text(e.number_) : std::string(type_with_article(e.type_))));
     }
     out[i] = e.number_;
   }
@@ -741,11 +778,16 @@ std::size_t Value::size() const {
 bool operator==(const Value& a, const Value& b) {
   if (a.type_ != b.type_) return false;
   switch (a.type_) {
-    case Value::Type::Null: return true;
-    case Value::Type::Bool: return a.bool_ == b.bool_;
-    case Value::Type::Number: return a.number_ == b.number_;
-    case Value::Type::String: return a.string_ == b.string_;
-    case Value::Type::Array: return a.array_ == b.array_;
+    case Value::Type::Null:
+      return true;
+    case Value::Type::Bool:
+      return a.bool_ == b.bool_;
+    case Value::Type::Number:
+      return a.number_ == b.number_;
+    case Value::Type::String:
+      return a.string_ == b.string_;
+    case Value::Type::Array:
+      return a.array_ == b.array_;
     case Value::Type::Object: {
       if (a.object_.size() != b.object_.size()) return false;
       for (std::size_t i = 0; i < a.object_.size(); ++i) {

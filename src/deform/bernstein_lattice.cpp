@@ -24,9 +24,13 @@ void bernstein_values(int degree, double s, double* out) {
 
 namespace {
 
-bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+bool finite(const Vec3& v) {
+  return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
+}
 
-const char* axis_name(int a) { return a == 0 ? "X" : (a == 1 ? "Y" : "Z"); }
+const char* axis_name(int a) {
+  return a == 0 ? "X" : (a == 1 ? "Y" : "Z");
+}
 
 }  // namespace
 
@@ -38,8 +42,7 @@ BernsteinLattice::BernsteinLattice(const LocalFrame& frame, const LocalBox& box,
                        "; it must be between 1 and 64");
   if (!std::isfinite(options.padding) || options.padding < 0.0)
     throw InputError("lattice: padding must be a finite number of mm >= 0, got " + std::to_string(options.padding));
-  if (!finite(box.min) || !finite(box.max))
-    throw InputError("lattice: the bounding box has a non-finite corner");
+  if (!finite(box.min) || !finite(box.max)) throw InputError("lattice: the bounding box has a non-finite corner");
   for (int a = 0; a < 3; ++a)
     if (!(box.max[a] > box.min[a]))
       throw InputError("lattice: the bounding box has a zero or negative extent along " + std::string(axis_name(a)) +
@@ -51,8 +54,7 @@ BernsteinLattice::BernsteinLattice(const LocalFrame& frame, const LocalBox& box,
     if (std::abs(ax[a]->norm() - 1.0) > 1e-6)
       throw InputError("lattice: the frame's " + std::string(axis_name(a)) + " axis is not a unit vector");
     for (int b = a + 1; b < 3; ++b)
-      if (std::abs(ax[a]->dot(*ax[b])) > 1e-6)
-        throw InputError("lattice: the frame's axes are not orthogonal");
+      if (std::abs(ax[a]->dot(*ax[b])) > 1e-6) throw InputError("lattice: the frame's axes are not orthogonal");
   }
 
   box_.min = box.min - Vec3::Constant(options.padding);
@@ -99,7 +101,9 @@ void BernsteinLattice::add_to_control_points(std::span<const Vec3> dp) {
   for (size_t q = 0; q < dp.size(); ++q) control_points_[q] += dp[q];
 }
 
-void BernsteinLattice::reset() { control_points_ = rest_control_points(); }
+void BernsteinLattice::reset() {
+  control_points_ = rest_control_points();
+}
 
 Vec3 BernsteinLattice::evaluate(const Vec3& stu) const {
   const int l = cells_[0], m = cells_[1], n = cells_[2];

@@ -14,7 +14,9 @@ namespace crownlink {
 
 namespace {
 
-bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+bool finite(const Vec3& v) {
+  return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
+}
 
 // Dot product of two short arrays with four independent accumulators (keeps the FMA pipeline busy
 // without -ffast-math reassociation).
@@ -98,14 +100,15 @@ DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displ
     throw InputError("DMFFD: " + std::to_string(handles.size()) + " handles but " +
                      std::to_string(displacements.size()) + " displacements");
   if (points.size() != params_.size())
-    throw InputError("DMFFD: " + std::to_string(points.size()) + " points passed, " +
-                     std::to_string(params_.size()) + " bound");
+    throw InputError("DMFFD: " + std::to_string(points.size()) + " points passed, " + std::to_string(params_.size()) +
+                     " bound");
   const int nv = num_points();
   for (size_t a = 0; a < handles.size(); ++a) {
     if (handles[a] < 0 || handles[a] >= nv)
       throw InputError("DMFFD: handle " + std::to_string(handles[a]) + " is not a bound point (0.." +
                        std::to_string(nv - 1) + ")");
-    if (!finite(displacements[a])) throw InputError("DMFFD: the displacement of handle " + std::to_string(a) + " is not finite");
+    if (!finite(displacements[a]))
+      throw InputError("DMFFD: the displacement of handle " + std::to_string(a) + " is not finite");
   }
   DragResult result;
   const int k = static_cast<int>(handles.size());
@@ -139,7 +142,7 @@ DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displ
     const TruncatedPinv gp(g, options_.regularization);
     result.rank = gp.rank;
     Eigen::MatrixXd y = gp.solve(dv);  // y = G⁺ ΔV_h
-    y += gp.solve(dv - g * y);          // one step of iterative refinement
+    y += gp.solve(dv - g * y);         // one step of iterative refinement
     achieved = g * y;
     y_.resize(static_cast<size_t>(k) * 3);
     for (int a = 0; a < k; ++a)

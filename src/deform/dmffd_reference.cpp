@@ -12,7 +12,9 @@ namespace crownlink {
 
 namespace {
 
-bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+bool finite(const Vec3& v) {
+  return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
+}
 
 double binomial(int n, int i) {
   double c = 1.0;
@@ -21,7 +23,9 @@ double binomial(int n, int i) {
 }
 
 // C(n,i) (1-s)^(n-i) s^i, the factors of Eq. 4.4, literally.
-double bernstein(int n, int i, double s) { return binomial(n, i) * std::pow(1.0 - s, n - i) * std::pow(s, i); }
+double bernstein(int n, int i, double s) {
+  return binomial(n, i) * std::pow(1.0 - s, n - i) * std::pow(s, i);
+}
 
 }  // namespace
 
@@ -69,7 +73,8 @@ DragResult DmffdReference::drag(std::span<const int> handles, std::span<const Ve
     if (handles[a] < 0 || handles[a] >= nv)
       throw InputError("DMFFD: handle " + std::to_string(handles[a]) + " is not a bound point (0.." +
                        std::to_string(nv - 1) + ")");
-    if (!finite(displacements[a])) throw InputError("DMFFD: the displacement of handle " + std::to_string(a) + " is not finite");
+    if (!finite(displacements[a]))
+      throw InputError("DMFFD: the displacement of handle " + std::to_string(a) + " is not finite");
   }
   DragResult result;
   const Eigen::Index k = static_cast<Eigen::Index>(handles.size());

@@ -481,8 +481,8 @@ BenchReport run_bench(const BenchOptions& options) {
   }
 
   if (molar) {
-    const auto it = std::find_if(report.teeth.begin(), report.teeth.end(),
-                                 [](const ToothRow& r) { return r.name == "molar-16"; });
+    const auto it =
+        std::find_if(report.teeth.begin(), report.teeth.end(), [](const ToothRow& r) { return r.name == "molar-16"; });
     run_scaling(*molar, *it);
   }
   return report;

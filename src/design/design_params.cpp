@@ -25,8 +25,7 @@ void check_range(const ThicknessRange& r, const std::string& name) {
 }
 
 void check_lattice(const std::array<int, 3>& c, const std::string& name) {
-  for (int n : c)
-    require(n >= 1 && n <= 40, name + " cells must each be between 1 and 40, not " + std::to_string(n));
+  for (int n : c) require(n >= 1 && n <= 40, name + " cells must each be between 1 and 40, not " + std::to_string(n));
 }
 
 std::array<int, 3> lattice_from(const json::Value& v, const std::string& what) {
@@ -49,18 +48,26 @@ ThicknessRange range_from(const json::Value& v, const std::string& what) {
 
 const char* to_string(LinkageMode m) {
   switch (m) {
-    case LinkageMode::None: return "none";
-    case LinkageMode::Proportional: return "proportional";
-    case LinkageMode::Limited: return "limited";
+    case LinkageMode::None:
+      return "none";
+    case LinkageMode::Proportional:
+      return "proportional";
+    case LinkageMode::Limited:
+      return "limited";
   }
   return "?";
 }
-const char* to_string(LoopVariant v) { return v == LoopVariant::Paper ? "paper" : "crownlink"; }
+const char* to_string(LoopVariant v) {
+  return v == LoopVariant::Paper ? "paper" : "crownlink";
+}
 const char* to_string(InitialScaling s) {
   switch (s) {
-    case InitialScaling::Paper: return "paper";
-    case InitialScaling::PerSide: return "per-side";
-    case InitialScaling::Offset: return "offset";
+    case InitialScaling::Paper:
+      return "paper";
+    case InitialScaling::PerSide:
+      return "per-side";
+    case InitialScaling::Offset:
+      return "offset";
   }
   return "offset";
 }
@@ -119,39 +126,62 @@ DesignParams params_from_json(const json::Value& v, const DesignParams& base, co
   DesignParams p = base;
   for (const auto& [key, value] : v.as_object()) {
     const std::string what = source + "." + key;
-    if (key == "axial_range") p.ranges.axial = range_from(value, what);
-    else if (key == "occlusal_range") p.ranges.occlusal = range_from(value, what);
-    else if (key == "margin_band") p.margin_band = value.as_number(what);
+    if (key == "axial_range")
+      p.ranges.axial = range_from(value, what);
+    else if (key == "occlusal_range")
+      p.ranges.occlusal = range_from(value, what);
+    else if (key == "margin_band")
+      p.margin_band = value.as_number(what);
     else if (key == "steep_occlusal_angle")
       p.steep_occlusal_angle = value.as_number(what);
     else if (key == "transition_band")
       p.transition_band = value.as_number(what);
-    else if (key == "cement_gap") p.cement_gap = value.as_number(what);
-    else if (key == "d_axial") p.d_axial = value.as_number(what);
-    else if (key == "d_occlusion") p.d_occlusion = value.as_number(what);
-    else if (key == "smoothing_iterations") p.abutment_smoothing_iterations = value.as_int(what);
-    else if (key == "crown_lattice") p.crown_lattice = lattice_from(value, what);
-    else if (key == "local_lattice") p.local_lattice = lattice_from(value, what);
-    else if (key == "max_iterations") p.max_iterations = value.as_int(what);
-    else if (key == "max_abutment_reduction") p.max_abutment_reduction = value.as_number(what);
-    else if (key == "brush_falloff_exponent") p.brush_falloff_exponent = value.as_number(what);
+    else if (key == "cement_gap")
+      p.cement_gap = value.as_number(what);
+    else if (key == "d_axial")
+      p.d_axial = value.as_number(what);
+    else if (key == "d_occlusion")
+      p.d_occlusion = value.as_number(what);
+    else if (key == "smoothing_iterations")
+      p.abutment_smoothing_iterations = value.as_int(what);
+    else if (key == "crown_lattice")
+      p.crown_lattice = lattice_from(value, what);
+    else if (key == "local_lattice")
+      p.local_lattice = lattice_from(value, what);
+    else if (key == "max_iterations")
+      p.max_iterations = value.as_int(what);
+    else if (key == "max_abutment_reduction")
+      p.max_abutment_reduction = value.as_number(what);
+    else if (key == "brush_falloff_exponent")
+      p.brush_falloff_exponent = value.as_number(what);
     else if (key == "linkage") {
       const std::string& s = value.as_string(what);
-      if (s == "none") p.linkage = LinkageMode::None;
-      else if (s == "proportional") p.linkage = LinkageMode::Proportional;
-      else if (s == "limited") p.linkage = LinkageMode::Limited;
-      else throw InputError(what + " must be \"none\", \"proportional\" or \"limited\", not \"" + s + "\"");
+      if (s == "none")
+        p.linkage = LinkageMode::None;
+      else if (s == "proportional")
+        p.linkage = LinkageMode::Proportional;
+      else if (s == "limited")
+        p.linkage = LinkageMode::Limited;
+      else
+        throw InputError(what + " must be \"none\", \"proportional\" or \"limited\", not \"" + s + "\"");
     } else if (key == "loop") {
       const std::string& s = value.as_string(what);
-      if (s == "paper") p.loop = LoopVariant::Paper;
-      else if (s == "crownlink") p.loop = LoopVariant::CrownLink;
-      else throw InputError(what + " must be \"paper\" or \"crownlink\", not \"" + s + "\"");
+      if (s == "paper")
+        p.loop = LoopVariant::Paper;
+      else if (s == "crownlink")
+        p.loop = LoopVariant::CrownLink;
+      else
+        throw InputError(what + " must be \"paper\" or \"crownlink\", not \"" + s + "\"");
     } else if (key == "initial_scaling") {
       const std::string& s = value.as_string(what);
-      if (s == "paper") p.initial_scaling = InitialScaling::Paper;
-      else if (s == "per-side") p.initial_scaling = InitialScaling::PerSide;
-      else if (s == "offset") p.initial_scaling = InitialScaling::Offset;
-      else throw InputError(what + " must be \"paper\", \"per-side\" or \"offset\", not \"" + s + "\"");
+      if (s == "paper")
+        p.initial_scaling = InitialScaling::Paper;
+      else if (s == "per-side")
+        p.initial_scaling = InitialScaling::PerSide;
+      else if (s == "offset")
+        p.initial_scaling = InitialScaling::Offset;
+      else
+        throw InputError(what + " must be \"paper\", \"per-side\" or \"offset\", not \"" + s + "\"");
     } else {
       throw InputError(source + ": unknown parameter \"" + key +
                        "\" (known: axial_range, occlusal_range, margin_band, steep_occlusal_angle, transition_band, "
@@ -176,6 +206,8 @@ ClassifyOptions classify_options(const DesignParams& params) {
   return co;
 }
 
-DesignParams read_params_file(const std::string& path) { return params_from_json(json::parse_file(path), {}, path); }
+DesignParams read_params_file(const std::string& path) {
+  return params_from_json(json::parse_file(path), {}, path);
+}
 
 }  // namespace crownlink

@@ -20,9 +20,15 @@ std::string fmt(double v) {
 std::string Edit::describe() const {
   std::ostringstream s;
   switch (anchor) {
-    case Anchor::Landmark: s << landmark; break;
-    case Anchor::Occlusal: s << "occlusal"; break;
-    case Anchor::Point: s << "point [" << point.x() << ", " << point.y() << ", " << point.z() << "]"; break;
+    case Anchor::Landmark:
+      s << landmark;
+      break;
+    case Anchor::Occlusal:
+      s << "occlusal";
+      break;
+    case Anchor::Point:
+      s << "point [" << point.x() << ", " << point.y() << ", " << point.z() << "]";
+      break;
   }
   if (kind == Kind::Normal) {
     s << " " << fmt(normal) << " mm along the normal";
@@ -57,7 +63,8 @@ std::vector<Edit> edits_from_json(const json::Value& v, const std::string& sourc
         edit.anchor = Edit::Anchor::Landmark;
         edit.landmark = s[0];
       } else {
-        throw InputError(where + ".at: unknown landmark \"" + s + "\" (use \"A\", \"B\", \"C\", \"D\", \"occlusal\" or [x,y,z])");
+        throw InputError(where + ".at: unknown landmark \"" + s +
+                         "\" (use \"A\", \"B\", \"C\", \"D\", \"occlusal\" or [x,y,z])");
       }
     } else if (at.is_array()) {
       edit.anchor = Edit::Anchor::Point;
@@ -81,9 +88,12 @@ std::vector<Edit> edits_from_json(const json::Value& v, const std::string& sourc
     }
     if (const json::Value* frame = e.find("frame")) {
       const std::string& f = frame->as_string(where + ".frame");
-      if (f == "local") edit.move_in_local_frame = true;
-      else if (f == "world") edit.move_in_local_frame = false;
-      else throw InputError(where + ".frame must be \"local\" or \"world\", not \"" + f + "\"");
+      if (f == "local")
+        edit.move_in_local_frame = true;
+      else if (f == "world")
+        edit.move_in_local_frame = false;
+      else
+        throw InputError(where + ".frame must be \"local\" or \"world\", not \"" + f + "\"");
       if (edit.kind != Edit::Kind::Move) throw InputError(where + ".frame only applies to \"move\"");
     }
     if (const json::Value* radius = e.find("radius")) {
@@ -101,9 +111,15 @@ json::Value edits_to_json(const std::vector<Edit>& edits) {
   for (const Edit& e : edits) {
     json::Value o = json::Value::object();
     switch (e.anchor) {
-      case Edit::Anchor::Landmark: o["at"] = std::string(1, e.landmark); break;
-      case Edit::Anchor::Occlusal: o["at"] = "occlusal"; break;
-      case Edit::Anchor::Point: o["at"] = json::Value(e.point); break;
+      case Edit::Anchor::Landmark:
+        o["at"] = std::string(1, e.landmark);
+        break;
+      case Edit::Anchor::Occlusal:
+        o["at"] = "occlusal";
+        break;
+      case Edit::Anchor::Point:
+        o["at"] = json::Value(e.point);
+        break;
     }
     if (e.kind == Edit::Kind::Normal) {
       o["normal"] = e.normal;

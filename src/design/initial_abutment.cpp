@@ -7,7 +7,6 @@
 #include <crownlink/geometry/vertex_normals.h>
 
 #include <algorithm>
-
 #include <sstream>
 
 namespace crownlink {
@@ -19,9 +18,10 @@ AbutmentScale abutment_scale(const LocalBox& box, double d_axial, double d_occlu
   for (int a = 0; a < 3; ++a) {
     if (!(l[a] > d[a])) {
       std::ostringstream msg;
-      msg << "the tooth's box is " << l[a] << " mm along " << "XYZ"[a] << ", not more than "
-          << (a == 2 ? "d_occlusion" : "d_axial") << " = " << d[a] << " mm: the abutment would vanish; choose "
-          << (a == 2 ? "d_occlusion" : "d_axial") << " below " << l[a] << " mm (or check the landmarks)";
+      msg << "the tooth's box is " << l[a] << " mm along "
+          << "XYZ"[a] << ", not more than " << (a == 2 ? "d_occlusion" : "d_axial") << " = " << d[a]
+          << " mm: the abutment would vanish; choose " << (a == 2 ? "d_occlusion" : "d_axial") << " below " << l[a]
+          << " mm (or check the landmarks)";
       throw InputError(msg.str());
     }
     s.paper[a] = (l[a] - d[a]) / l[a];  // Eq. 3.1
@@ -35,8 +35,8 @@ AbutmentScale abutment_scale(const LocalBox& box, double d_axial, double d_occlu
     const double hi = box.max[a], lo = -box.min[a];
     if (!(hi > d[a]) || (a < 2 && !(lo > d[a]))) {
       std::ostringstream msg;
-      msg << "the frame origin is within " << d[a] << " mm of a side of the tooth's box along " << "XYZ"[a]
-          << ": per-side scaling is impossible; check the landmarks or use \"initial_scaling\": \"paper\"";
+      msg << "the frame origin is within " << d[a] << " mm of a side of the tooth's box along "
+          << "XYZ"[a] << ": per-side scaling is impossible; check the landmarks or use \"initial_scaling\": \"paper\"";
       throw InputError(msg.str());
     }
     s.positive[a] = 1.0 - d[a] / hi;
@@ -83,8 +83,8 @@ std::vector<Vec3> offset_abutment(const TriMesh& crown, const MeshTopology& topo
   // Depth D_axial / D_occlusion, meeting at the bound the two ranges share where the regions meet.
   const double edge = 0.5 * (params.ranges.axial.hi + params.ranges.occlusal.lo);
   std::vector<double> depth = ramped_region_field(crown, topology, labels, params.d_axial, params.d_occlusion,
-                                                  std::min(edge, params.d_occlusion),
-                                                  std::max(edge, params.d_axial), ThicknessSolveOptions{}.boundary_ramp);
+                                                  std::min(edge, params.d_occlusion), std::max(edge, params.d_axial),
+                                                  ThicknessSolveOptions{}.boundary_ramp);
   const std::vector<Vec3> directions = smoothed_normal_field(crown, topology);
   const std::vector<Vec3> normals = vertex_normals(crown);
   // Along a direction at angle θ to the surface normal, depth D/cos θ leaves D of material (capped at 60°).

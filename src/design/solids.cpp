@@ -14,7 +14,9 @@
 namespace crownlink {
 namespace {
 
-double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
 
 bool point_in_triangle(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
                        const Eigen::Vector2d& c) {
@@ -111,8 +113,10 @@ TriMesh close_loop(const TriMesh& open, const std::vector<int>& loop, const Vec3
   // counter-clockwise in `ordered`: in loop order when ccw (so flip them), against it otherwise.
   for (const auto& t : tris) {
     const int a = vertex_of(t[0]), b = vertex_of(t[1]), c = vertex_of(t[2]);
-    if (ccw) closed.faces.push_back({a, c, b});
-    else closed.faces.push_back({a, b, c});
+    if (ccw)
+      closed.faces.push_back({a, c, b});
+    else
+      closed.faces.push_back({a, b, c});
   }
   return closed;
 }
@@ -195,9 +199,12 @@ WatertightReport check_watertight(const TriMesh& mesh) {
     const int back = it == directed.end() ? 0 : it->second;
     if (a < b || back == 0) {
       const int uses = count + back;
-      if (uses == 1) ++r.boundary_edges;
-      else if (uses > 2) ++r.non_manifold_edges;
-      else if (count != 1 || back != 1) ++r.inconsistent_edges;
+      if (uses == 1)
+        ++r.boundary_edges;
+      else if (uses > 2)
+        ++r.non_manifold_edges;
+      else if (count != 1 || back != 1)
+        ++r.inconsistent_edges;
     }
   }
   r.volume = vol6 / 6.0;

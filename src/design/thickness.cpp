@@ -16,8 +16,10 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// Which side of the other surface is the wrong one for the measured mesh.
-enum class WrongSide { Inside /* crown vertices must not be inside the abutment */,
-                       Outside /* abutment vertices must not be outside the crown */ };
+enum class WrongSide {
+  Inside /* crown vertices must not be inside the abutment */,
+  Outside /* abutment vertices must not be outside the crown */
+};
 
 ThicknessField empty_field(size_t n, ThicknessMethod method) {
   ThicknessField f;
@@ -46,7 +48,6 @@ void measure_nearest(ThicknessField& f, const std::vector<Vec3>& points, int i, 
   const Vec3& x = other.positions()[n.index];
   store(f, i, n.distance, x, n.index, (p - x).dot(other.vertex_normals()[n.index]) >= 0.0, wrong);
 }
-
 
 /// Measures the listed vertices (all when `subset` is empty): PointToSurface as one batch query (in
 /// parallel, crown vertex i starting at vertex i of the other surface when the vertex counts match),
@@ -92,8 +93,8 @@ void check_points(const std::vector<Vec3>& points, const char* what) {
 void check_subset(std::span<const int> subset, size_t n, const char* what) {
   for (int v : subset)
     if (v < 0 || static_cast<size_t>(v) >= n)
-      throw InputError(std::string(what) + ": vertex " + std::to_string(v) + " out of range [0, " +
-                       std::to_string(n) + ")");
+      throw InputError(std::string(what) + ": vertex " + std::to_string(v) + " out of range [0, " + std::to_string(n) +
+                       ")");
 }
 
 ThicknessField measure(const std::vector<Vec3>& points, const SurfaceDistance& other, ThicknessMethod method,
@@ -110,8 +111,10 @@ ThicknessField measure(const std::vector<Vec3>& points, const SurfaceDistance& o
 
 const char* to_string(ThicknessMethod method) {
   switch (method) {
-    case ThicknessMethod::PointToSurface: return "point-to-surface";
-    case ThicknessMethod::NearestVertex: return "nearest-vertex";
+    case ThicknessMethod::PointToSurface:
+      return "point-to-surface";
+    case ThicknessMethod::NearestVertex:
+      return "nearest-vertex";
   }
   return "unknown";
 }
@@ -259,8 +262,9 @@ struct Accumulator {
       stats.in_range_fraction = static_cast<double>(in_range) / stats.count;
     }
     const size_t n = std::min(out.size(), static_cast<size_t>(worst_count));
-    std::partial_sort(out.begin(), out.begin() + static_cast<long>(n), out.end(),
-                      [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+    std::partial_sort(out.begin(), out.begin() + static_cast<long>(n), out.end(), [](const auto& a, const auto& b) {
+      return a.first > b.first || (a.first == b.first && a.second < b.second);
+    });
     stats.worst.clear();
     for (size_t i = 0; i < n; ++i) stats.worst.push_back(out[i].second);
     return std::move(stats);

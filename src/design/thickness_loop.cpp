@@ -19,7 +19,9 @@ double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-bool in_range(double t, const ThicknessRange& r) { return t >= r.lo && t <= r.hi; }
+bool in_range(double t, const ThicknessRange& r) {
+  return t >= r.lo && t <= r.hi;
+}
 
 /// Signed thickness: negative when the point is on the wrong side (crown below the abutment).
 double signed_thickness(const SurfaceHit& hit, bool measured_point_should_be_outside) {
@@ -28,9 +30,9 @@ double signed_thickness(const SurfaceHit& hit, bool measured_point_should_be_out
 }
 
 /// One iteration of the paper's loop. Returns the number of out-of-range abutment vertices found.
-int paper_iteration(const std::vector<Vec3>& crown, const SurfaceDistance& crown_surface,
-                    std::vector<Vec3>& abutment, Dmffd& local_dmffd, const LoopContext& c, LoopResult& result,
-                    std::vector<int>& handles, std::vector<Vec3>& moves) {
+int paper_iteration(const std::vector<Vec3>& crown, const SurfaceDistance& crown_surface, std::vector<Vec3>& abutment,
+                    Dmffd& local_dmffd, const LoopContext& c, LoopResult& result, std::vector<int>& handles,
+                    std::vector<Vec3>& moves) {
   const DesignParams& p = *c.params;
   (void)crown;
   auto t0 = Clock::now();
@@ -71,7 +73,9 @@ int paper_iteration(const std::vector<Vec3>& crown, const SurfaceDistance& crown
 
 }  // namespace
 
-double demand_thickness(const ThicknessRange& range) { return 0.5 * (range.lo + range.hi); }
+double demand_thickness(const ThicknessRange& range) {
+  return 0.5 * (range.lo + range.hi);
+}
 
 ThicknessField measure_crown_thickness(const std::vector<Vec3>& crown, const std::vector<Vec3>& abutment,
                                        const LoopContext& c) {

@@ -57,8 +57,9 @@ Vec3 occlusal_direction(const TriMesh& mesh, const MeshTopology& topology, std::
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   for (const Vec3& v : mesh.vertices) cov += (v - bulk) * (v - bulk).transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-  notes.push_back("the mesh has no margin loop: the occlusal direction is a guess (the shortest principal "
-                  "axis, sign arbitrary); check Z and flip it if needed");
+  notes.push_back(
+      "the mesh has no margin loop: the occlusal direction is a guess (the shortest principal "
+      "axis, sign arbitrary); check Z and flip it if needed");
   return canonical_sign(eig.eigenvectors().col(0));
 }
 
@@ -78,7 +79,9 @@ int extreme(const TriMesh& mesh, const std::vector<int>& candidates, const Vec3&
 
 }  // namespace
 
-const char* to_string(ToothKind kind) { return kind == ToothKind::Anterior ? "anterior" : "posterior"; }
+const char* to_string(ToothKind kind) {
+  return kind == ToothKind::Anterior ? "anterior" : "posterior";
+}
 
 AutoLandmarks auto_landmarks(const TriMesh& mesh, const MeshTopology& topology, const AutoOptions& options) {
   if (mesh.faces.empty()) throw InputError("the mesh has no triangles; cannot place landmarks");
@@ -144,7 +147,8 @@ AutoLandmarks auto_landmarks(const TriMesh& mesh, const MeshTopology& topology, 
   // Cue 1: mean height of the two extreme points per axis.
   auto extremes_height = [&](const Vec3& d) {
     return 0.5 * (mesh.vertices[extreme(mesh, candidates, d)].dot(n) +
-                  mesh.vertices[extreme(mesh, candidates, -d)].dot(n)) - base;
+                  mesh.vertices[extreme(mesh, candidates, -d)].dot(n)) -
+           base;
   };
   // Cue 2: mean height of the margin loop within ±30° sectors around ±d (the cervical line rises
   // proximally).
@@ -233,15 +237,16 @@ AutoLandmarks auto_landmarks(const TriMesh& mesh, const MeshTopology& topology, 
     out.points[i] = out.picks[i].point;
   }
 
-  out.notes.push_back(std::string(to_string(out.kind)) + " tooth (height " + fmt(out.height, 1) +
-                      " mm, outline " + fmt(out.bl_width, 1) + " x " + fmt(out.md_width, 1) +
+  out.notes.push_back(std::string(to_string(out.kind)) + " tooth (height " + fmt(out.height, 1) + " mm, outline " +
+                      fmt(out.bl_width, 1) + " x " + fmt(out.md_width, 1) +
                       " mm buccolingual x mesiodistal; buccolingual features " + fmt(out.bl_score, 2) +
                       " mm lower: extreme points " + fmt(major_is_bl ? ext_major : ext_minor, 2) + " vs " +
                       fmt(major_is_bl ? ext_minor : ext_major, 2) + " mm, margin sectors " +
-                      fmt(major_is_bl ? mar_major : mar_minor, 2) + " vs " + fmt(major_is_bl ? mar_minor : mar_major, 2) +
-                      " mm above the margin centroid)");
-  out.notes.push_back("automatic landmarks: shape alone cannot tell buccal from lingual or mesial from distal, "
-                      "so A/B and C/D may be swapped (X and Y then point the other way; Z is unaffected)");
+                      fmt(major_is_bl ? mar_major : mar_minor, 2) + " vs " +
+                      fmt(major_is_bl ? mar_minor : mar_major, 2) + " mm above the margin centroid)");
+  out.notes.push_back(
+      "automatic landmarks: shape alone cannot tell buccal from lingual or mesial from distal, "
+      "so A/B and C/D may be swapped (X and Y then point the other way; Z is unaffected)");
   return out;
 }
 

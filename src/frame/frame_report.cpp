@@ -18,8 +18,10 @@ void finish(const TriMesh& mesh, const MeshTopology& topology, const FrameStepOp
     r.notes.push_back("the origin O lies outside the crown's box: line CD projects beyond the crown; check C and D");
   if (r.frame.ab_cd_angle_deg < 60.0) {
     char buf[160];
-    std::snprintf(buf, sizeof buf, "AB and CD meet at only %.0f degrees; buccolingual and mesiodistal picks "
-                  "are usually near 90", r.frame.ab_cd_angle_deg);
+    std::snprintf(buf, sizeof buf,
+                  "AB and CD meet at only %.0f degrees; buccolingual and mesiodistal picks "
+                  "are usually near 90",
+                  r.frame.ab_cd_angle_deg);
     r.notes.push_back(buf);
   }
 }

@@ -24,7 +24,9 @@ Landmarks landmarks_from_json(const json::Value& value, std::string_view source)
   return l;
 }
 
-Landmarks read_landmarks(const std::string& path) { return landmarks_from_json(json::parse_file(path), path); }
+Landmarks read_landmarks(const std::string& path) {
+  return landmarks_from_json(json::parse_file(path), path);
+}
 
 std::string sidecar_path(const std::string& mesh_path) {
   return std::filesystem::path(mesh_path).replace_extension(".json").string();

@@ -81,9 +81,12 @@ Vec3 mean_normal(const TriMesh& mesh, const MeshTopology& topology, const std::v
 
 const char* to_string(SefCriterion criterion) {
   switch (criterion) {
-    case SefCriterion::RawGaussian: return "raw-gaussian";
-    case SefCriterion::SmoothedGaussian: return "smoothed-gaussian";
-    case SefCriterion::NormalPeak: return "normal-peak";
+    case SefCriterion::RawGaussian:
+      return "raw-gaussian";
+    case SefCriterion::SmoothedGaussian:
+      return "smoothed-gaussian";
+    case SefCriterion::NormalPeak:
+      return "normal-peak";
   }
   return "unknown";
 }
@@ -107,8 +110,7 @@ std::pair<Vec3, int> closest_surface_point(const TriMesh& mesh, const Vec3& p) {
   return {best_point, best_face};
 }
 
-SefResult pick_feature(const TriMesh& mesh, const MeshTopology& topology, const Vec3& seed,
-                       const SefOptions& options) {
+SefResult pick_feature(const TriMesh& mesh, const MeshTopology& topology, const Vec3& seed, const SefOptions& options) {
   return pick_feature(mesh, topology, gaussian_curvature(mesh, topology), seed, options);
 }
 
@@ -181,13 +183,15 @@ SefResult pick_feature(const TriMesh& mesh, const MeshTopology& topology, const 
   r.point = mesh.vertices[r.vertex];
   r.gaussian_curvature = curvature.k[r.vertex];
   r.score = score[best];
-  const std::string where = " among " + std::to_string(region.size()) + " vertices within " +
-                            fmt_g(options.radius) + " mm (geodesic) of " + options.label;
+  const std::string where = " among " + std::to_string(region.size()) + " vertices within " + fmt_g(options.radius) +
+                            " mm (geodesic) of " + options.label;
   switch (options.criterion) {
-    case SefCriterion::RawGaussian: r.reason = "largest |K| = " + fmt_g(r.score) + " /mm²" + where; break;
+    case SefCriterion::RawGaussian:
+      r.reason = "largest |K| = " + fmt_g(r.score) + " /mm²" + where;
+      break;
     case SefCriterion::SmoothedGaussian:
-      r.reason = "largest |K| averaged over " + fmt_g(options.smoothing_radius) + " mm = " + fmt_g(r.score) +
-                 " /mm²" + where;
+      r.reason =
+          "largest |K| averaged over " + fmt_g(options.smoothing_radius) + " mm = " + fmt_g(r.score) + " /mm²" + where;
       break;
     case SefCriterion::NormalPeak:
       r.reason = "sticks out most along the region's mean normal (" + fmt(r.score, 3) + " mm)" + where;

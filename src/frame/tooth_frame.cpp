@@ -80,9 +80,9 @@ ToothFrame build_frame(const TriMesh& mesh, const MeshTopology& topology, const 
     for (int j = i + 1; j < 4; ++j) {
       const double d = (p[i] - p[j]).norm();
       if (d < options.min_landmark_distance)
-        throw InputError(std::string("landmarks ") + Landmarks::name(i) + " and " + Landmarks::name(j) +
-                         " coincide (" + fmt(d, 3) + " mm apart, need at least " +
-                         fmt(options.min_landmark_distance, 2) + " mm); pick four distinct features");
+        throw InputError(std::string("landmarks ") + Landmarks::name(i) + " and " + Landmarks::name(j) + " coincide (" +
+                         fmt(d, 3) + " mm apart, need at least " + fmt(options.min_landmark_distance, 2) +
+                         " mm); pick four distinct features");
     }
   const Vec3 ab = p.B - p.A, cd = p.D - p.C;
   const Vec3 u = ab.normalized(), w = cd.normalized();

@@ -58,7 +58,7 @@ TrianglePoint make(const Vec3& p, const Vec3& q, double u, double v, double w) {
 double triangle_covering_radius(const Vec3& pa, const Vec3& pb, const Vec3& pc) {
   double e[3] = {(pb - pc).norm(), (pc - pa).norm(), (pa - pb).norm()};
   std::sort(e, e + 3);
-  const double a = e[0], b = e[1], c = e[2];  // c longest
+  const double a = e[0], b = e[1], c = e[2];             // c longest
   const double area2 = (pb - pa).cross(pc - pa).norm();  // twice the area
   double h = 0.5 * c;
   if (area2 > 0.0) {
@@ -126,9 +126,9 @@ TrianglePoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3
 
 namespace {
 
-constexpr int kLeafSize = 8;        // triangles per leaf
-constexpr int kMaxDepth = 120;      // the traversal stack; a median split is log2(#F) deep
-constexpr double kSlack = 1e-12;    // relative slack of every prune test (rounding)
+constexpr int kLeafSize = 8;      // triangles per leaf
+constexpr int kMaxDepth = 120;    // the traversal stack; a median split is log2(#F) deep
+constexpr double kSlack = 1e-12;  // relative slack of every prune test (rounding)
 
 /// A node of the triangle hierarchy (preorder: the left child follows its parent). Leaves hold the
 /// triangle slots [first, first + count); internal nodes have count 0.
@@ -200,7 +200,6 @@ void check_finite(std::span<const Vec3> positions, const char* what) {
       throw InputError(std::string(what) + ": vertex " + std::to_string(i) + " has a non-finite coordinate");
 }
 
-
 }  // namespace
 
 /// The triangle hierarchy (built once per connectivity, refitted by update()) and the lazily built
@@ -245,7 +244,9 @@ struct SurfaceDistance::Accel {
   }
 };
 
-void SurfaceDistance::AccelDeleter::operator()(Accel* a) const { delete a; }
+void SurfaceDistance::AccelDeleter::operator()(Accel* a) const {
+  delete a;
+}
 
 namespace {
 
@@ -378,8 +379,12 @@ void build_wide(const std::vector<Node>& nodes, std::vector<WideNode>& wide, std
 SurfaceDistance::SurfaceDistance() : accel_(new Accel) {}
 SurfaceDistance::~SurfaceDistance() = default;
 SurfaceDistance::SurfaceDistance(const SurfaceDistance& o)
-    : positions_(o.positions_), faces_(o.faces_), topology_(o.topology_), options_(o.options_),
-      face_normals_(o.face_normals_), accel_(new Accel(o.accel_ ? *o.accel_ : Accel{})) {}
+    : positions_(o.positions_),
+      faces_(o.faces_),
+      topology_(o.topology_),
+      options_(o.options_),
+      face_normals_(o.face_normals_),
+      accel_(new Accel(o.accel_ ? *o.accel_ : Accel{})) {}
 SurfaceDistance& SurfaceDistance::operator=(const SurfaceDistance& o) {
   if (this != &o) {
     SurfaceDistance copy(o);
@@ -393,9 +398,12 @@ SurfaceDistance& SurfaceDistance::operator=(SurfaceDistance&& o) noexcept = defa
 SurfaceDistance::SurfaceDistance(const TriMesh& mesh, const SurfaceDistanceOptions& options)
     : SurfaceDistance(mesh.vertices, mesh.faces, MeshTopology(checked_faces(mesh)), options) {}
 
-SurfaceDistance::SurfaceDistance(std::vector<Vec3> positions, std::vector<Triangle> faces,
-                                 const MeshTopology& topology, const SurfaceDistanceOptions& options)
-    : positions_(std::move(positions)), faces_(std::move(faces)), topology_(topology), options_(options),
+SurfaceDistance::SurfaceDistance(std::vector<Vec3> positions, std::vector<Triangle> faces, const MeshTopology& topology,
+                                 const SurfaceDistanceOptions& options)
+    : positions_(std::move(positions)),
+      faces_(std::move(faces)),
+      topology_(topology),
+      options_(options),
       accel_(new Accel) {
   if (faces_.empty()) throw InputError("SurfaceDistance: the mesh has no triangles");
   if (!(options_.long_face_factor > 0.0)) throw InputError("SurfaceDistance: long_face_factor must be > 0");
@@ -668,17 +676,17 @@ EdgeStats edge_stats(const std::vector<Vec3>& x, const std::vector<Triangle>& fa
 
 }  // namespace
 
-#define CROWNLINK_LAZY_STATS()                                                                       \
-  Accel& a = *accel_;                                                                                \
-  if (!a.stats_ready.load(std::memory_order_acquire)) {                                              \
-    const std::lock_guard<std::mutex> lock(a.mutex);                                                 \
-    if (!a.stats_ready.load(std::memory_order_relaxed)) {                                            \
+#define CROWNLINK_LAZY_STATS()                                                                                 \
+  Accel& a = *accel_;                                                                                          \
+  if (!a.stats_ready.load(std::memory_order_acquire)) {                                                        \
+    const std::lock_guard<std::mutex> lock(a.mutex);                                                           \
+    if (!a.stats_ready.load(std::memory_order_relaxed)) {                                                      \
       EdgeStats st = faces_.empty() ? EdgeStats{} : edge_stats(positions_, faces_, options_.long_face_factor); \
-      a.longest_edge = st.longest_edge;                                                              \
-      a.allowance = st.allowance;                                                                    \
-      a.long_faces = std::move(st.long_faces);                                                       \
-      a.stats_ready.store(true, std::memory_order_release);                                          \
-    }                                                                                                \
+      a.longest_edge = st.longest_edge;                                                                        \
+      a.allowance = st.allowance;                                                                              \
+      a.long_faces = std::move(st.long_faces);                                                                 \
+      a.stats_ready.store(true, std::memory_order_release);                                                    \
+    }                                                                                                          \
   }
 
 double SurfaceDistance::longest_edge() const {
@@ -817,12 +825,15 @@ void SurfaceDistance::closest_all(std::span<const Vec3> points, std::vector<Surf
 
   ChunkOptions chunks;
   chunks.max_threads = query.max_threads;
-  parallel_chunks(static_cast<int>(n), [&](int begin, int end) {
-    for (int k = begin; k < end; ++k) {
-      const size_t i = static_cast<size_t>(order[static_cast<size_t>(k)]);
-      solve(points[i], hint_vertex(i), hint_face(i), query.nearest_vertex, out[i]);
-    }
-  }, chunks);
+  parallel_chunks(
+      static_cast<int>(n),
+      [&](int begin, int end) {
+        for (int k = begin; k < end; ++k) {
+          const size_t i = static_cast<size_t>(order[static_cast<size_t>(k)]);
+          solve(points[i], hint_vertex(i), hint_face(i), query.nearest_vertex, out[i]);
+        }
+      },
+      chunks);
 }
 
 void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool want_nearest, Hit& hit) const {

@@ -58,8 +58,8 @@ GaussianCurvature gaussian_curvature(const TriMesh& mesh, const MeshTopology& to
   std::vector<double> angle_sum(static_cast<size_t>(nv), 0.0);
   for (const Triangle& f : mesh.faces)
     for (int i = 0; i < 3; ++i)
-      angle_sum[f[i]] += corner_angle(mesh.vertices[f[i]], mesh.vertices[f[(i + 1) % 3]],
-                                      mesh.vertices[f[(i + 2) % 3]]);
+      angle_sum[f[i]] +=
+          corner_angle(mesh.vertices[f[i]], mesh.vertices[f[(i + 1) % 3]], mesh.vertices[f[(i + 2) % 3]]);
   g.k.assign(static_cast<size_t>(nv), 0.0);
   for (int v = 0; v < nv; ++v) {
     if (topology.vertex_faces(v).empty()) continue;  // isolated vertex: no curvature, no area

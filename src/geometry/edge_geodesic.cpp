@@ -8,7 +8,8 @@
 namespace crownlink {
 
 EdgeGeodesic::EdgeGeodesic(const TriMesh& mesh, const MeshTopology& topology)
-    : mesh_(&mesh), topology_(&topology),
+    : mesh_(&mesh),
+      topology_(&topology),
       dist_(static_cast<size_t>(mesh.num_vertices()), std::numeric_limits<double>::infinity()) {
   assert(topology.num_vertices() == mesh.num_vertices());
 }

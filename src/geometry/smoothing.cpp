@@ -61,7 +61,8 @@ void smooth(std::vector<Vec3>& positions, const MeshTopology& topology, const Sm
   for (int it = 0; it < options.iterations; ++it)
     for (int s = 0; s < ns; ++s) {
       for (int v = 0; v < nv; ++v)
-        if (fixed.empty() || !fixed[static_cast<size_t>(v)]) next[static_cast<size_t>(v)] = relaxed(positions, topology, v, f[s]);
+        if (fixed.empty() || !fixed[static_cast<size_t>(v)])
+          next[static_cast<size_t>(v)] = relaxed(positions, topology, v, f[s]);
       positions.swap(next);
     }
 }

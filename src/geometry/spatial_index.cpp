@@ -27,7 +27,7 @@ struct PointCloudAdaptor {
 };
 
 using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PointCloudAdaptor>,
-                                                    PointCloudAdaptor, 3, std::uint32_t>;
+                                                   PointCloudAdaptor, 3, std::uint32_t>;
 
 /// Radius result set over the closed ball: nanoflann's own set keeps dist < r^2 only.
 class ClosedBallResultSet {
@@ -116,7 +116,9 @@ const std::vector<Vec3>& PointIndex::points() const {
   return impl_ ? impl_->points : none;  // a moved-from index behaves as empty
 }
 
-int PointIndex::size() const { return static_cast<int>(points().size()); }
+int PointIndex::size() const {
+  return static_cast<int>(points().size());
+}
 
 Neighbor PointIndex::nearest(const Vec3& p) const {
   if (!impl_ || !impl_->tree) return {};

@@ -3,6 +3,7 @@
 #include <crownlink/mesh/mesh_topology.h>
 
 #include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cassert>
 #include <cstdint>

@@ -6,6 +6,7 @@
 #include <crownlink/mesh/mesh_repair.h>
 
 #include <Eigen/Geometry>
+
 #include <algorithm>
 #include <bit>
 #include <cerrno>
@@ -22,7 +23,8 @@ namespace {
 
 std::string lower_extension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext;
 }
 
@@ -54,18 +56,25 @@ void check_units(const TriMesh& mesh, const std::string& name, std::vector<std::
   auto plausible = [](double d) { return d >= 3.0 && d <= 100.0; };
   if (diag < 1.0) {
     std::string guess;
-    if (plausible(diag * 1000.0)) guess = "metres (scale by 1000 gives " + format_mm(diag * 1000.0) + " mm)";
-    else if (plausible(diag * 25.4)) guess = "inches (scale by 25.4 gives " + format_mm(diag * 25.4) + " mm)";
-    else if (plausible(diag * 10.0)) guess = "centimetres (scale by 10 gives " + format_mm(diag * 10.0) + " mm)";
-    else guess = "metres or inches";
+    if (plausible(diag * 1000.0))
+      guess = "metres (scale by 1000 gives " + format_mm(diag * 1000.0) + " mm)";
+    else if (plausible(diag * 25.4))
+      guess = "inches (scale by 25.4 gives " + format_mm(diag * 25.4) + " mm)";
+    else if (plausible(diag * 10.0))
+      guess = "centimetres (scale by 10 gives " + format_mm(diag * 10.0) + " mm)";
+    else
+      guess = "metres or inches";
     warnings.push_back(name + ": the model is only " + format_mm(diag) +
                        " mm across (bounding-box diagonal); it is probably in " + guess +
                        " — CrownLink expects millimetres");
   } else if (diag > 200.0) {
     std::string guess;
-    if (plausible(diag / 1000.0)) guess = "micrometres (scale by 0.001 gives " + format_mm(diag / 1000.0) + " mm)";
-    else if (plausible(diag / 25.4)) guess = "units of 1/1000 inch or similar";
-    else guess = "a full arch or another unit";
+    if (plausible(diag / 1000.0))
+      guess = "micrometres (scale by 0.001 gives " + format_mm(diag / 1000.0) + " mm)";
+    else if (plausible(diag / 25.4))
+      guess = "units of 1/1000 inch or similar";
+    else
+      guess = "a full arch or another unit";
     warnings.push_back(name + ": the model is " + format_mm(diag) +
                        " mm across (bounding-box diagonal), too large for one tooth; it is probably " + guess +
                        " — CrownLink expects one tooth in millimetres");
@@ -128,16 +137,14 @@ ReadResult clean(mesh_parsers::ParsedMesh parsed, const std::string& name, const
     const NonManifoldRepair repair = repair_non_manifold(mesh);
     // Dropping more than a tenth of the surface is no longer a repair: the file is not one surface.
     if (repair.edge_faces_dropped > std::max(10, faces_before / 10))
-      throw InputError(name + ": " + std::to_string(repair.edge_faces_dropped) + " of " +
-                       std::to_string(faces_before) +
+      throw InputError(name + ": " + std::to_string(repair.edge_faces_dropped) + " of " + std::to_string(faces_before) +
                        " faces lie on edges shared by more than two faces; this is not one surface and cannot be "
                        "repaired safely — fix it in a mesh editor");
-    result.warnings.push_back(
-        name + ": the mesh was not manifold (" + what + "); repaired: dropped " +
-        std::to_string(repair.duplicate_faces_dropped) + " duplicate faces and " +
-        std::to_string(repair.edge_faces_dropped) + " extra faces on non-manifold edges, split " +
-        std::to_string(repair.vertices_split) + " vertices (adding " + std::to_string(repair.vertices_added) +
-        " copies)");
+    result.warnings.push_back(name + ": the mesh was not manifold (" + what + "); repaired: dropped " +
+                              std::to_string(repair.duplicate_faces_dropped) + " duplicate faces and " +
+                              std::to_string(repair.edge_faces_dropped) + " extra faces on non-manifold edges, split " +
+                              std::to_string(repair.vertices_split) + " vertices (adding " +
+                              std::to_string(repair.vertices_added) + " copies)");
   }
 
   const std::vector<int> components = component_face_counts(mesh);
@@ -145,12 +152,11 @@ ReadResult clean(mesh_parsers::ParsedMesh parsed, const std::string& name, const
     if (options.keep_largest_component) {
       const ComponentResult kept = keep_largest_component(mesh);
       result.warnings.push_back(name + ": " + std::to_string(components.size()) + " separate components (faces: " +
-                                list_counts(components) + "); kept the largest (" +
-                                std::to_string(mesh.num_faces()) + " faces), dropped " +
-                                std::to_string(kept.faces_dropped) + " faces");
+                                list_counts(components) + "); kept the largest (" + std::to_string(mesh.num_faces()) +
+                                " faces), dropped " + std::to_string(kept.faces_dropped) + " faces");
     } else {
-      result.warnings.push_back(name + ": " + std::to_string(components.size()) + " separate components (faces: " +
-                                list_counts(components) + "); all kept");
+      result.warnings.push_back(name + ": " + std::to_string(components.size()) +
+                                " separate components (faces: " + list_counts(components) + "); all kept");
     }
   }
 
@@ -160,13 +166,16 @@ ReadResult clean(mesh_parsers::ParsedMesh parsed, const std::string& name, const
       result.warnings.push_back(name + ": inconsistent orientation: flipped " + std::to_string(orient.faces_flipped) +
                                 " faces to agree with their neighbours");
     if (orient.non_orientable_components > 0)
-      result.warnings.push_back(name + ": " + std::to_string(orient.non_orientable_components) +
-                                " component(s) cannot be oriented consistently (Möbius-like); orientation left as read");
+      result.warnings.push_back(
+          name + ": " + std::to_string(orient.non_orientable_components) +
+          " component(s) cannot be oriented consistently (Möbius-like); orientation left as read");
     if (orient.closed_components_flipped > 0)
-      result.warnings.push_back(name + ": the closed mesh faced inward (negative volume); flipped all its faces outward");
+      result.warnings.push_back(name +
+                                ": the closed mesh faced inward (negative volume); flipped all its faces outward");
     if (orient.open_components_flipped > 0)
-      result.warnings.push_back(name + ": the open mesh faced inward (negative volume when closed over its "
-                                       "boundary); flipped all its faces outward");
+      result.warnings.push_back(name +
+                                ": the open mesh faced inward (negative volume when closed over its "
+                                "boundary); flipped all its faces outward");
   }
 
   drop_unused_vertices(mesh);
@@ -199,8 +208,12 @@ void put_u32(std::string& out, std::uint32_t x) {
 void put_u64(std::string& out, std::uint64_t x) {
   for (int k = 0; k < 8; ++k) out.push_back(static_cast<char>((x >> (8 * k)) & 0xff));
 }
-void put_f32(std::string& out, double x) { put_u32(out, std::bit_cast<std::uint32_t>(static_cast<float>(x))); }
-void put_f64(std::string& out, double x) { put_u64(out, std::bit_cast<std::uint64_t>(x)); }
+void put_f32(std::string& out, double x) {
+  put_u32(out, std::bit_cast<std::uint32_t>(static_cast<float>(x)));
+}
+void put_f64(std::string& out, double x) {
+  put_u64(out, std::bit_cast<std::uint64_t>(x));
+}
 
 }  // namespace
 
@@ -223,7 +236,8 @@ ReadResult read_mesh(const std::string& path, const ReadOptions& options) {
   const fs::file_status status = fs::status(path, ec);
   if (!fs::exists(status))
     throw InputError(path + ": no such file; check the path (relative paths start at the current folder)");
-  if (fs::is_directory(status)) throw InputError(path + ": is a folder, not a mesh file; give a .stl, .ply or .obj file");
+  if (fs::is_directory(status))
+    throw InputError(path + ": is a folder, not a mesh file; give a .stl, .ply or .obj file");
   const std::string ext = lower_extension(path);
   if (ext != ".stl" && ext != ".ply" && ext != ".obj")
     throw InputError(path + ": unknown extension '" + ext + "'; CrownLink reads .stl, .ply and .obj meshes");
@@ -232,10 +246,12 @@ ReadResult read_mesh(const std::string& path, const ReadOptions& options) {
   if (ec) throw InputError(path + ": cannot read its size (" + ec.message() + "); check the file's permissions");
   if (size > options.max_file_bytes)
     throw InputError(path + ": the file is " + std::to_string(size >> 20) + " MiB, larger than the " +
-                     std::to_string(options.max_file_bytes >> 20) + " MiB limit; a tooth mesh is far smaller — "
+                     std::to_string(options.max_file_bytes >> 20) +
+                     " MiB limit; a tooth mesh is far smaller — "
                      "decimate it first");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open for reading (" + std::strerror(errno) + "); check the file's permissions");
+  if (!in)
+    throw InputError(path + ": cannot open for reading (" + std::strerror(errno) + "); check the file's permissions");
   std::string data(static_cast<size_t>(size), '\0');
   in.read(data.data(), static_cast<std::streamsize>(size));
   if (in.bad() || static_cast<std::uintmax_t>(in.gcount()) != size)

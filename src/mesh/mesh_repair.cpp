@@ -2,6 +2,7 @@
 #include <crownlink/mesh/mesh_repair.h>
 
 #include <Eigen/Geometry>
+
 #include <algorithm>
 #include <array>
 #include <cassert>
@@ -10,8 +11,8 @@
 #include <cstring>
 #include <limits>
 #include <numeric>
-#include <string>
 #include <span>
+#include <string>
 #include <unordered_map>
 #include <unordered_set>
 #include <utility>
@@ -24,7 +25,9 @@ std::uint64_t edge_key(int a, int b) {
          static_cast<std::uint32_t>(std::max(a, b));
 }
 
-bool has_repeated_index(const Triangle& f) { return f[0] == f[1] || f[1] == f[2] || f[0] == f[2]; }
+bool has_repeated_index(const Triangle& f) {
+  return f[0] == f[1] || f[1] == f[2] || f[0] == f[2];
+}
 
 /// Union-find with path halving.
 struct DisjointSets {
@@ -369,8 +372,10 @@ OrientResult orient_consistently(TriMesh& mesh, const OrientOptions& options) {
     const Triangle& f = mesh.faces[fi];
     for (int k = 0; k < 3; ++k) {
       const auto& e = edges.at(edge_key(f[k], f[(k + 1) % 3]));
-      if (e[2] == 2) adjacent[fi][k] = e[0] == fi ? e[1] : e[0];
-      else fully_manifold_edges[fi] = 0;
+      if (e[2] == 2)
+        adjacent[fi][k] = e[0] == fi ? e[1] : e[0];
+      else
+        fully_manifold_edges[fi] = 0;
     }
   }
 
@@ -408,7 +413,8 @@ OrientResult orient_consistently(TriMesh& mesh, const OrientOptions& options) {
       ++result.non_orientable_components;
       continue;
     }
-    const size_t flips = static_cast<size_t>(std::count_if(queue.begin(), queue.end(), [&](int fi) { return flip[fi] == 1; }));
+    const size_t flips =
+        static_cast<size_t>(std::count_if(queue.begin(), queue.end(), [&](int fi) { return flip[fi] == 1; }));
     const bool invert = 2 * flips > queue.size();  // the orientation most faces already have wins
     for (int fi : queue) {
       if ((flip[fi] == 1) != invert) {

@@ -88,8 +88,7 @@ MeshTopology::MeshTopology(const TriMesh& mesh) {
     }
     if (closed) loops_.push_back(std::move(loop));
   }
-  std::stable_sort(loops_.begin(), loops_.end(),
-                   [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  std::stable_sort(loops_.begin(), loops_.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
 }
 
 void MeshTopology::grow_by_rings(std::vector<char>& mask, int rings) const {

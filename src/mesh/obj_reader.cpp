@@ -18,7 +18,9 @@ std::string shown(std::string_view token) {
   return "'" + s + (token.size() > 40 ? "...'" : "'");
 }
 
-bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+bool is_blank(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v';
+}
 
 }  // namespace
 
@@ -55,7 +57,9 @@ ParsedMesh parse_obj(std::string_view data, const std::string& name) {
       Vec3 v;
       for (int k = 0; k < 3; ++k) {
         const std::string_view t = next();
-        if (t.empty()) throw fail("a 'v' line needs 3 coordinates, found " + std::to_string(k) + "; the OBJ is malformed — re-export it");
+        if (t.empty())
+          throw fail("a 'v' line needs 3 coordinates, found " + std::to_string(k) +
+                     "; the OBJ is malformed — re-export it");
         std::string_view digits = t;
         if (digits.front() == '+') digits.remove_prefix(1);
         double x = 0;
@@ -78,7 +82,8 @@ ParsedMesh parse_obj(std::string_view data, const std::string& name) {
         if (index.empty() || ec != std::errc() || e != index.data() + index.size())
           throw fail(shown(t) + " in an 'f' line is not a vertex index; the OBJ is malformed — re-export it");
         const auto defined = static_cast<std::int64_t>(out.mesh.vertices.size());
-        if (k == 0) throw fail("vertex index 0 in an 'f' line (OBJ indices start at 1); the OBJ is malformed — re-export it");
+        if (k == 0)
+          throw fail("vertex index 0 in an 'f' line (OBJ indices start at 1); the OBJ is malformed — re-export it");
         if (k < 0) {
           if (-k > defined)
             throw fail("relative vertex index " + std::to_string(k) + " but only " + std::to_string(defined) +
@@ -100,7 +105,8 @@ ParsedMesh parse_obj(std::string_view data, const std::string& name) {
         continue;
       }
       for (size_t c = 1; c + 1 < corners.size(); ++c)
-        out.mesh.faces.push_back({static_cast<int>(corners[0]), static_cast<int>(corners[c]), static_cast<int>(corners[c + 1])});
+        out.mesh.faces.push_back(
+            {static_cast<int>(corners[0]), static_cast<int>(corners[c]), static_cast<int>(corners[c + 1])});
     }
   }
   const auto total = static_cast<std::int64_t>(out.mesh.vertices.size());

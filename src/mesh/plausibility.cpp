@@ -51,23 +51,26 @@ std::string tooth_plausibility_problem(const MeshFacts& f, const std::string& na
         best_distance = distance;
       }
     }
-    const std::string found = name + ": the model is " + num(d) + " units across (bounding box " + num(f.bbox_size.x()) + " x " +
-                              num(f.bbox_size.y()) + " x " + num(f.bbox_size.z()) + "), but one tooth in millimetres is " + range + " mm across";
+    const std::string found = name + ": the model is " + num(d) + " units across (bounding box " +
+                              num(f.bbox_size.x()) + " x " + num(f.bbox_size.y()) + " x " + num(f.bbox_size.z()) +
+                              "), but one tooth in millimetres is " + range + " mm across";
     if (d > o.max_diagonal_mm && d <= 4.0 * o.max_diagonal_mm) {
-      return found + ": it looks like a full arch or several teeth (" + count(f.boundary_loops.size(), "boundary loop") +
-             ", " + count(static_cast<std::size_t>(f.components), "component") +
+      return found + ": it looks like a full arch or several teeth (" +
+             count(f.boundary_loops.size(), "boundary loop") + ", " +
+             count(static_cast<std::size_t>(f.components), "component") +
              "); cut out the one crown to design and load it alone";
     }
     if (best != nullptr) {
-      return found + ": it looks like " + best->name + "; scale it by " + best->factor + " (to " + num(d * best->to_mm) +
-             " mm) and load it again";
+      return found + ": it looks like " + best->name + "; scale it by " + best->factor + " (to " +
+             num(d * best->to_mm) + " mm) and load it again";
     }
     return found + ": check the units of the export (CrownLink expects one tooth in millimetres)";
   }
   if (o.require_margin && f.boundary_loops.empty()) {
-    return name + ": the mesh is closed (no boundary loop), so it has no margin: CrownLink designs an open crown "
-                  "whose one boundary loop is the margin; cut the tooth at the margin line (remove its base) and "
-                  "load the open crown";
+    return name +
+           ": the mesh is closed (no boundary loop), so it has no margin: CrownLink designs an open crown "
+           "whose one boundary loop is the margin; cut the tooth at the margin line (remove its base) and "
+           "load the open crown";
   }
   if (o.require_one_loop && f.boundary_loops.size() > 1) {
     std::string holes;

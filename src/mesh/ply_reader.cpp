@@ -34,10 +34,18 @@ std::optional<Scalar> scalar_from_name(std::string_view s) {
 
 size_t scalar_size(Scalar t) {
   switch (t) {
-    case Scalar::Int8: case Scalar::UInt8: return 1;
-    case Scalar::Int16: case Scalar::UInt16: return 2;
-    case Scalar::Int32: case Scalar::UInt32: case Scalar::Float32: return 4;
-    case Scalar::Float64: return 8;
+    case Scalar::Int8:
+    case Scalar::UInt8:
+      return 1;
+    case Scalar::Int16:
+    case Scalar::UInt16:
+      return 2;
+    case Scalar::Int32:
+    case Scalar::UInt32:
+    case Scalar::Float32:
+      return 4;
+    case Scalar::Float64:
+      return 8;
   }
   return 1;
 }
@@ -93,14 +101,48 @@ class BinaryCursor {
     pos_ += n;
     if (swap_) std::reverse(b, b + n);
     switch (t) {
-      case Scalar::Int8: value = static_cast<std::int8_t>(b[0]); break;
-      case Scalar::UInt8: value = b[0]; break;
-      case Scalar::Int16: { std::int16_t x; std::memcpy(&x, b, 2); value = x; break; }
-      case Scalar::UInt16: { std::uint16_t x; std::memcpy(&x, b, 2); value = x; break; }
-      case Scalar::Int32: { std::int32_t x; std::memcpy(&x, b, 4); value = x; break; }
-      case Scalar::UInt32: { std::uint32_t x; std::memcpy(&x, b, 4); value = x; break; }
-      case Scalar::Float32: { float x; std::memcpy(&x, b, 4); value = x; break; }
-      case Scalar::Float64: { double x; std::memcpy(&x, b, 8); value = x; break; }
+      case Scalar::Int8:
+        value = static_cast<std::int8_t>(b[0]);
+        break;
+      case Scalar::UInt8:
+        value = b[0];
+        break;
+      case Scalar::Int16: {
+        std::int16_t x;
+        std::memcpy(&x, b, 2);
+        value = x;
+        break;
+      }
+      case Scalar::UInt16: {
+        std::uint16_t x;
+        std::memcpy(&x, b, 2);
+        value = x;
+        break;
+      }
+      case Scalar::Int32: {
+        std::int32_t x;
+        std::memcpy(&x, b, 4);
+        value = x;
+        break;
+      }
+      case Scalar::UInt32: {
+        std::uint32_t x;
+        std::memcpy(&x, b, 4);
+        value = x;
+        break;
+      }
+      case Scalar::Float32: {
+        float x;
+        std::memcpy(&x, b, 4);
+        value = x;
+        break;
+      }
+      case Scalar::Float64: {
+        double x;
+        std::memcpy(&x, b, 8);
+        value = x;
+        break;
+      }
     }
     return true;
   }
@@ -177,11 +219,17 @@ ParsedMesh parse_ply(std::string_view data, const std::string& name) {
       break;
     }
     if (w[0] == "format") {
-      if (w.size() < 2) throw header_error("'format' without a format; expected ascii, binary_little_endian or binary_big_endian");
-      if (w[1] == "ascii") encoding = Encoding::Ascii;
-      else if (w[1] == "binary_little_endian") encoding = Encoding::BinaryLE;
-      else if (w[1] == "binary_big_endian") encoding = Encoding::BinaryBE;
-      else throw header_error("unknown format '" + std::string(w[1]) + "'; expected ascii, binary_little_endian or binary_big_endian");
+      if (w.size() < 2)
+        throw header_error("'format' without a format; expected ascii, binary_little_endian or binary_big_endian");
+      if (w[1] == "ascii")
+        encoding = Encoding::Ascii;
+      else if (w[1] == "binary_little_endian")
+        encoding = Encoding::BinaryLE;
+      else if (w[1] == "binary_big_endian")
+        encoding = Encoding::BinaryBE;
+      else
+        throw header_error("unknown format '" + std::string(w[1]) +
+                           "'; expected ascii, binary_little_endian or binary_big_endian");
     } else if (w[0] == "element") {
       if (w.size() != 3) throw header_error("expected 'element NAME COUNT'");
       Element e;
@@ -220,7 +268,8 @@ ParsedMesh parse_ply(std::string_view data, const std::string& name) {
       throw header_error("unexpected " + shown(w[0]) + " (expected format, element, property, comment or end_header)");
     }
   }
-  if (!ended) throw InputError(name + ": PLY header has no 'end_header'; the file is truncated or not a PLY — re-export it");
+  if (!ended)
+    throw InputError(name + ": PLY header has no 'end_header'; the file is truncated or not a PLY — re-export it");
   if (!encoding) throw InputError(name + ": PLY header has no 'format' line; the file is corrupt — re-export it");
 
   // ---- which element/properties hold the mesh ----
@@ -252,8 +301,9 @@ ParsedMesh parse_ply(std::string_view data, const std::string& name) {
   if (px < 0 || py < 0 || pz < 0)
     throw InputError(name + ": PLY 'vertex' element lacks an x, y or z property; the file holds no usable mesh");
   if (face_el >= 0 && pface < 0)
-    throw InputError(name + ": PLY 'face' element has no list property 'vertex_indices' (or 'vertex_index'); "
-                            "the file holds no usable faces");
+    throw InputError(name +
+                     ": PLY 'face' element has no list property 'vertex_indices' (or 'vertex_index'); "
+                     "the file holds no usable faces");
 
   ParsedMesh out;
   out.format = *encoding == Encoding::Ascii ? "ply-ascii" : "ply-binary";
@@ -265,18 +315,21 @@ ParsedMesh parse_ply(std::string_view data, const std::string& name) {
     for (const std::int64_t c : corners)
       if (c < 0 || static_cast<std::uint64_t>(c) >= num_vertices)
         throw InputError(name + ": PLY face " + std::to_string(face_index) + " refers to vertex " + std::to_string(c) +
-                         " but the file has " + std::to_string(num_vertices) + " vertices; the file is corrupt — re-export it");
+                         " but the file has " + std::to_string(num_vertices) +
+                         " vertices; the file is corrupt — re-export it");
     if (corners.size() < 3) {
       ++short_faces;
       return;
     }
     for (size_t k = 1; k + 1 < corners.size(); ++k)
-      out.mesh.faces.push_back({static_cast<int>(corners[0]), static_cast<int>(corners[k]), static_cast<int>(corners[k + 1])});
+      out.mesh.faces.push_back(
+          {static_cast<int>(corners[0]), static_cast<int>(corners[k]), static_cast<int>(corners[k + 1])});
   };
   auto to_index = [&](double x, std::uint64_t face_index) -> std::int64_t {
     if (!(std::floor(x) == x) || std::fabs(x) > 4.0e18)
-      throw InputError(name + ": PLY face " + std::to_string(face_index) + " has a vertex index that is not an integer; "
-                              "the file is corrupt — re-export it");
+      throw InputError(name + ": PLY face " + std::to_string(face_index) +
+                       " has a vertex index that is not an integer; "
+                       "the file is corrupt — re-export it");
     return static_cast<std::int64_t>(x);
   };
   auto check_vertex = [&](const Vec3& v, std::uint64_t index) {
@@ -298,9 +351,9 @@ ParsedMesh parse_ply(std::string_view data, const std::string& name) {
         fixed = fixed && !p.is_list;
       }
       if (min_item > 0 && el.count > cur.remaining() / min_item)
-        throw InputError(name + ": PLY header promises " + std::to_string(el.count) + " '" + el.name + "' items (at least " +
-                         std::to_string(el.count * min_item) + " bytes) but only " + std::to_string(cur.remaining()) +
-                         " bytes are left; the file is truncated — re-export it");
+        throw InputError(name + ": PLY header promises " + std::to_string(el.count) + " '" + el.name +
+                         "' items (at least " + std::to_string(el.count * min_item) + " bytes) but only " +
+                         std::to_string(cur.remaining()) + " bytes are left; the file is truncated — re-export it");
       auto early = [&](std::uint64_t item) {
         return InputError(name + ": PLY ends early in '" + el.name + "' item " + std::to_string(item) + " of " +
                           std::to_string(el.count) + "; the file is truncated — re-export it");
@@ -319,9 +372,12 @@ ParsedMesh parse_ply(std::string_view data, const std::string& name) {
             }
             double x = 0;
             if (!cur.read(p.type, x)) throw early(i);
-            if (k == px) v.x() = x;
-            else if (k == py) v.y() = x;
-            else if (k == pz) v.z() = x;
+            if (k == px)
+              v.x() = x;
+            else if (k == py)
+              v.y() = x;
+            else if (k == pz)
+              v.z() = x;
           }
           check_vertex(v, i);
           out.mesh.vertices.push_back(v);
@@ -337,7 +393,9 @@ ParsedMesh parse_ply(std::string_view data, const std::string& name) {
             }
             double n = 0;
             if (!cur.read(p.count_type, n)) throw early(i);
-            if (n < 0) throw InputError(name + ": PLY face " + std::to_string(i) + " has a negative corner count; the file is corrupt");
+            if (n < 0)
+              throw InputError(name + ": PLY face " + std::to_string(i) +
+                               " has a negative corner count; the file is corrupt");
             const auto count = static_cast<std::uint64_t>(n);
             if (count > cur.remaining() / scalar_size(p.type)) throw early(i);
             if (k != pface) {
@@ -370,7 +428,8 @@ ParsedMesh parse_ply(std::string_view data, const std::string& name) {
       }
     }
     if (cur.remaining() > 0)
-      out.warnings.push_back(name + ": " + std::to_string(cur.remaining()) + " bytes after the last PLY element were ignored");
+      out.warnings.push_back(name + ": " + std::to_string(cur.remaining()) +
+                             " bytes after the last PLY element were ignored");
   } else {
     AsciiCursor cur(data, pos, line_no + 1);
     for (int e = 0; e < static_cast<int>(elements.size()); ++e) {
@@ -403,16 +462,20 @@ ParsedMesh parse_ply(std::string_view data, const std::string& name) {
           if (!p.is_list) {
             const double x = number();
             if (e == vertex_el) {
-              if (k == px) v.x() = x;
-              else if (k == py) v.y() = x;
-              else if (k == pz) v.z() = x;
+              if (k == px)
+                v.x() = x;
+              else if (k == py)
+                v.y() = x;
+              else if (k == pz)
+                v.z() = x;
             }
             continue;
           }
           const double n = number();
           if (!(n >= 0) || std::floor(n) != n || n > static_cast<double>(cur.remaining()))
             throw InputError(name + ": line " + std::to_string(cur.line()) + ": list length " + std::to_string(n) +
-                             " in '" + el.name + "' item " + std::to_string(item) + " is not a valid count; the PLY is malformed");
+                             " in '" + el.name + "' item " + std::to_string(item) +
+                             " is not a valid count; the PLY is malformed");
           const bool wanted = e == face_el && k == pface;
           for (std::uint64_t c = 0; c < static_cast<std::uint64_t>(n); ++c) {
             const double x = number();
@@ -428,7 +491,8 @@ ParsedMesh parse_ply(std::string_view data, const std::string& name) {
       }
     }
     if (!cur.next().empty())
-      out.warnings.push_back(name + ": data after the last PLY element (line " + std::to_string(cur.line()) + ") was ignored");
+      out.warnings.push_back(name + ": data after the last PLY element (line " + std::to_string(cur.line()) +
+                             ") was ignored");
   }
   if (short_faces > 0)
     out.warnings.push_back(name + ": ignored " + std::to_string(short_faces) + " PLY faces with fewer than 3 corners");

@@ -22,7 +22,9 @@ std::uint32_t get_u32_le(const char* p) {
   for (int k = 3; k >= 0; --k) x = (x << 8) | static_cast<unsigned char>(p[k]);
   return x;
 }
-float get_f32_le(const char* p) { return std::bit_cast<float>(get_u32_le(p)); }
+float get_f32_le(const char* p) {
+  return std::bit_cast<float>(get_u32_le(p));
+}
 
 bool iequals(std::string_view a, std::string_view b) {
   return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
@@ -58,7 +60,8 @@ ParsedMesh parse_binary(std::string_view data, const std::string& name) {
                      std::to_string(expected) + " bytes) but the file has " + std::to_string(size) +
                      " bytes; the file is truncated or corrupt — re-export it");
   if (count > static_cast<std::uint64_t>(std::numeric_limits<int>::max() / 3))
-    throw InputError(name + ": " + std::to_string(count) + " triangles is more than CrownLink can index; decimate the mesh");
+    throw InputError(name + ": " + std::to_string(count) +
+                     " triangles is more than CrownLink can index; decimate the mesh");
   ParsedMesh out;
   out.format = "stl-binary";
   out.mesh.vertices.reserve(3 * count);  // safe: count is bounded by the file size checked above
@@ -129,7 +132,8 @@ ParsedMesh parse_ascii(std::string_view data, const std::string& name) {
     const std::string_view t = tokens.next();
     if (t.empty()) throw early(inside);
     if (!iequals(t, word))
-      throw fail("expected '" + std::string(word) + "', found " + shown(t) + "; the ASCII STL is malformed — re-export it");
+      throw fail("expected '" + std::string(word) + "', found " + shown(t) +
+                 "; the ASCII STL is malformed — re-export it");
   };
   auto number = [&](const char* after) {
     std::string_view t = tokens.next();
@@ -143,7 +147,7 @@ ParsedMesh parse_ascii(std::string_view data, const std::string& name) {
     return x;
   };
 
-  tokens.next();  // "solid"
+  tokens.next();       // "solid"
   tokens.skip_line();  // the solid's name
   std::vector<Vec3> loop;
   bool in_solid = true;
@@ -151,8 +155,9 @@ ParsedMesh parse_ascii(std::string_view data, const std::string& name) {
     const std::string_view t = tokens.next();
     if (t.empty()) {
       if (in_solid)
-        out.warnings.push_back(name + ": ASCII STL has no 'endsolid' at the end; the file may be truncated "
-                                      "(all complete facets were read)");
+        out.warnings.push_back(name +
+                               ": ASCII STL has no 'endsolid' at the end; the file may be truncated "
+                               "(all complete facets were read)");
       break;
     }
     if (!in_solid) {
@@ -197,7 +202,8 @@ ParsedMesh parse_ascii(std::string_view data, const std::string& name) {
       throw fail("too many vertices for CrownLink to index; decimate the mesh");
     const int base = out.mesh.num_vertices();
     out.mesh.vertices.insert(out.mesh.vertices.end(), loop.begin(), loop.end());
-    for (int k = 1; k + 1 < static_cast<int>(loop.size()); ++k) out.mesh.faces.push_back({base, base + k, base + k + 1});
+    for (int k = 1; k + 1 < static_cast<int>(loop.size()); ++k)
+      out.mesh.faces.push_back({base, base + k, base + k + 1});
   }
   return out;
 }
@@ -209,8 +215,8 @@ ParsedMesh parse_stl(std::string_view data, const std::string& name) {
   if (!starts_with_solid(data)) return parse_binary(data, name);
   // A binary STL whose 80-byte header happens to start with "solid" fails the ASCII parse or, when its
   // bytes hold no newline, reads as a solid without facets.
-  const bool size_matches = data.size() >= kHeaderBytes &&
-                            data.size() == kHeaderBytes + kTriangleBytes * get_u32_le(data.data() + 80);
+  const bool size_matches =
+      data.size() >= kHeaderBytes && data.size() == kHeaderBytes + kTriangleBytes * get_u32_le(data.data() + 80);
   const bool binary_like = size_matches || looks_binary(data);
   try {
     ParsedMesh ascii = parse_ascii(data, name);

@@ -1,9 +1,9 @@
 #include <crownlink/viewer/camera.h>
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include <algorithm>
 #include <cmath>
-
-#include <glm/gtc/matrix_transform.hpp>
 
 namespace crownlink::viewer {
 
@@ -33,7 +33,9 @@ void Camera::set_viewport(int width, int height) {
   height_ = std::max(1, height);
 }
 
-void Camera::set_fov_y(float radians) { fov_y_ = std::clamp(radians, glm::radians(5.0f), glm::radians(120.0f)); }
+void Camera::set_fov_y(float radians) {
+  fov_y_ = std::clamp(radians, glm::radians(5.0f), glm::radians(120.0f));
+}
 
 void Camera::set_pose(const glm::vec3& target, float distance, const glm::quat& orientation) {
   target_ = target;
@@ -41,12 +43,22 @@ void Camera::set_pose(const glm::vec3& target, float distance, const glm::quat& 
   orientation_ = glm::normalize(orientation);
 }
 
-void Camera::set_scene_radius(float r) { scene_radius_ = std::max(r, 1e-4f); }
+void Camera::set_scene_radius(float r) {
+  scene_radius_ = std::max(r, 1e-4f);
+}
 
-glm::vec3 Camera::eye() const { return target_ - distance_ * forward(); }
-glm::vec3 Camera::forward() const { return glm::normalize(orientation_ * glm::vec3(0, 0, -1)); }
-glm::vec3 Camera::up() const { return glm::normalize(orientation_ * glm::vec3(0, 1, 0)); }
-glm::vec3 Camera::right() const { return glm::normalize(orientation_ * glm::vec3(1, 0, 0)); }
+glm::vec3 Camera::eye() const {
+  return target_ - distance_ * forward();
+}
+glm::vec3 Camera::forward() const {
+  return glm::normalize(orientation_ * glm::vec3(0, 0, -1));
+}
+glm::vec3 Camera::up() const {
+  return glm::normalize(orientation_ * glm::vec3(0, 1, 0));
+}
+glm::vec3 Camera::right() const {
+  return glm::normalize(orientation_ * glm::vec3(1, 0, 0));
+}
 
 glm::mat4 Camera::view_matrix() const {
   // world → camera is the inverse of (translate(eye) · rotate(orientation)).
@@ -60,7 +72,9 @@ float Camera::near_plane() const {
   return std::max(distance_ - r, std::max(distance_ * 1e-3f, 1e-3f));
 }
 
-float Camera::far_plane() const { return distance_ + 2.0f * scene_radius_ + 1.0f; }
+float Camera::far_plane() const {
+  return distance_ + 2.0f * scene_radius_ + 1.0f;
+}
 
 glm::mat4 Camera::projection_matrix() const {
   const float aspect = static_cast<float>(width_) / static_cast<float>(height_);
@@ -117,7 +131,9 @@ void Camera::pan(float dx_pixels, float dy_pixels) {
   target_ += (-dx_pixels * s) * right() + (dy_pixels * s) * up();
 }
 
-float Camera::wheel_factor(float steps) { return std::pow(0.85f, steps); }
+float Camera::wheel_factor(float steps) {
+  return std::pow(0.85f, steps);
+}
 
 void Camera::zoom_at(float x, float y, float factor) {
   if (!(factor > 0.0f) || !std::isfinite(factor)) return;
@@ -155,12 +171,30 @@ glm::quat Camera::standard_orientation(StandardView view, const ViewFrame& frame
   glm::vec3 back;  // camera +Z: from the target toward the eye
   glm::vec3 up;
   switch (view) {
-    case StandardView::Occlusal: back = occ; up = lin; break;
-    case StandardView::Buccal: back = -lin; up = occ; break;
-    case StandardView::Lingual: back = lin; up = occ; break;
-    case StandardView::Mesial: back = -dis; up = occ; break;
-    case StandardView::Distal: back = dis; up = occ; break;
-    default: back = occ; up = lin; break;
+    case StandardView::Occlusal:
+      back = occ;
+      up = lin;
+      break;
+    case StandardView::Buccal:
+      back = -lin;
+      up = occ;
+      break;
+    case StandardView::Lingual:
+      back = lin;
+      up = occ;
+      break;
+    case StandardView::Mesial:
+      back = -dis;
+      up = occ;
+      break;
+    case StandardView::Distal:
+      back = dis;
+      up = occ;
+      break;
+    default:
+      back = occ;
+      up = lin;
+      break;
   }
   up = orthogonalized(back, up);
   const glm::vec3 right = glm::normalize(glm::cross(up, back));
@@ -174,11 +208,16 @@ void Camera::set_standard_view(StandardView view, const ViewFrame& frame) {
 
 const char* to_string(StandardView view) {
   switch (view) {
-    case StandardView::Occlusal: return "Occlusal";
-    case StandardView::Buccal: return "Buccal";
-    case StandardView::Lingual: return "Lingual";
-    case StandardView::Mesial: return "Mesial";
-    case StandardView::Distal: return "Distal";
+    case StandardView::Occlusal:
+      return "Occlusal";
+    case StandardView::Buccal:
+      return "Buccal";
+    case StandardView::Lingual:
+      return "Lingual";
+    case StandardView::Mesial:
+      return "Mesial";
+    case StandardView::Distal:
+      return "Distal";
   }
   return "?";
 }

@@ -1,11 +1,11 @@
 #include <crownlink/viewer/file_browser.h>
 
+#include <imgui.h>
+#include <imgui_stdlib.h>
+
 #include <algorithm>
 #include <cctype>
 #include <system_error>
-
-#include <imgui.h>
-#include <imgui_stdlib.h>
 
 namespace crownlink::viewer {
 
@@ -46,7 +46,9 @@ void FileBrowser::set_pinned(std::string heading, std::vector<fs::path> files) {
   pinned_ = std::move(files);
 }
 
-void FileBrowser::set_shortcuts(std::vector<Shortcut> shortcuts) { shortcuts_ = std::move(shortcuts); }
+void FileBrowser::set_shortcuts(std::vector<Shortcut> shortcuts) {
+  shortcuts_ = std::move(shortcuts);
+}
 
 void FileBrowser::change_dir(const fs::path& dir) {
   std::error_code ec;

@@ -28,9 +28,7 @@ void append_box(std::vector<LineVertex>& out, const FrameAxes& f, const glm::vec
 void append_lattice(std::vector<LineVertex>& out, std::span<const glm::vec3> p, int nx, int ny, int nz,
                     const glm::vec4& color) {
   if (nx < 0 || ny < 0 || nz < 0) return;
-  const auto idx = [&](int i, int j, int k) {
-    return static_cast<std::size_t>(i + (nx + 1) * (j + (ny + 1) * k));
-  };
+  const auto idx = [&](int i, int j, int k) { return static_cast<std::size_t>(i + (nx + 1) * (j + (ny + 1) * k)); };
   const std::size_t need = idx(nx, ny, nz) + 1;
   if (p.size() < need) return;
   for (int k = 0; k <= nz; ++k) {
@@ -52,7 +50,8 @@ std::vector<glm::vec3> regular_lattice(const FrameAxes& f, const glm::vec3& lo, 
   for (int k = 0; k <= nz; ++k) {
     for (int j = 0; j <= ny; ++j) {
       for (int i = 0; i <= nx; ++i) {
-        const glm::vec3 s{static_cast<float>(i) / static_cast<float>(nx), static_cast<float>(j) / static_cast<float>(ny),
+        const glm::vec3 s{static_cast<float>(i) / static_cast<float>(nx),
+                          static_cast<float>(j) / static_cast<float>(ny),
                           static_cast<float>(k) / static_cast<float>(nz)};
         p.push_back(f.to_world(lo + s * (hi - lo)));
       }

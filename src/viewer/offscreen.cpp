@@ -4,7 +4,9 @@
 
 namespace crownlink::viewer {
 
-OffscreenTarget::~OffscreenTarget() { release(); }
+OffscreenTarget::~OffscreenTarget() {
+  release();
+}
 
 void OffscreenTarget::release() {
   if (fbo_ != 0) glDeleteFramebuffers(1, &fbo_);

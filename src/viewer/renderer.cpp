@@ -1,6 +1,7 @@
 #include <crownlink/viewer/renderer.h>
 
-#include "gl.h"
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
 
 #include <cmath>
 #include <cstdlib>
@@ -10,8 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include <glm/gtc/matrix_transform.hpp>
-#include <glm/gtc/type_ptr.hpp>
+#include "gl.h"
 
 namespace crownlink::viewer {
 
@@ -90,12 +90,18 @@ void ShaderProgram::load(const std::string& vertex_path, const std::string& frag
   program_ = prog;
 }
 
-void ShaderProgram::use() const { glUseProgram(program_); }
-int ShaderProgram::uniform(const char* name) const { return glGetUniformLocation(program_, name); }
+void ShaderProgram::use() const {
+  glUseProgram(program_);
+}
+int ShaderProgram::uniform(const char* name) const {
+  return glGetUniformLocation(program_, name);
+}
 
 // ---- GpuMesh -------------------------------------------------------------------------------------------
 
-GpuMesh::~GpuMesh() { release(); }
+GpuMesh::~GpuMesh() {
+  release();
+}
 
 GpuMesh::GpuMesh(GpuMesh&& other) noexcept
     : vao_(std::exchange(other.vao_, 0)),

@@ -1,8 +1,8 @@
 #include <crownlink/viewer/screenshot.h>
 
-#include "gl.h"
-
 #include <cstring>
+
+#include "gl.h"
 
 #define STB_IMAGE_WRITE_IMPLEMENTATION
 #if defined(__GNUC__)
@@ -35,7 +35,8 @@ std::vector<std::uint8_t> read_framebuffer_rgb(int width, int height) {
 
 bool write_png_rgb(const std::string& path, const std::vector<std::uint8_t>& rgb, int width, int height,
                    std::string* error) {
-  if (width <= 0 || height <= 0 || rgb.size() < static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3) {
+  if (width <= 0 || height <= 0 ||
+      rgb.size() < static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3) {
     if (error != nullptr) *error = "no pixels to write";
     return false;
   }

@@ -5,23 +5,22 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/design_session.h>
 
-#include <unistd.h>
-
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <unistd.h>
 
 namespace {
 
 /// One temporary file per process, removed at exit.
 const std::string& temp_path() {
   static const std::string path = [] {
-    std::string p = (std::filesystem::temp_directory_path() /
-                     ("crownlink-fuzz-session-" + std::to_string(::getpid()) + ".json"))
-                        .string();
+    std::string p =
+        (std::filesystem::temp_directory_path() / ("crownlink-fuzz-session-" + std::to_string(::getpid()) + ".json"))
+            .string();
     std::atexit([] { std::remove(temp_path().c_str()); });
     return p;
   }();

@@ -4,14 +4,14 @@
 #include <crownlink/core/atomic_file.h>
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/design_session.h>
-#include <gtest/gtest.h>
 
-#include <sys/resource.h>
+#include <gtest/gtest.h>
 
 #include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <sys/resource.h>
 #include <vector>
 
 #include "test_helpers.h"
@@ -81,7 +81,8 @@ TEST(AtomicFile, FolderThatIsAFileSaysSoAndWritesNothing) {
     write_file_atomically(path, "data");
     FAIL() << "no error";
   } catch (const IoError& e) {
-    EXPECT_EQ(std::string(e.what()), "cannot write " + path + ": Not a directory (the previous file, if any, is unchanged)");
+    EXPECT_EQ(std::string(e.what()),
+              "cannot write " + path + ": Not a directory (the previous file, if any, is unchanged)");
   }
   EXPECT_EQ(read_file(dir + "/plain"), "a file, not a folder");
   EXPECT_EQ(files_in(dir), std::vector<std::string>{"plain"});
@@ -110,9 +111,9 @@ TEST(AtomicFile, FailedSessionSaveKeepsTheSavedFileAndTheDesign) {
                 "cannot write " + path + ": File too large (the previous file, if any, is unchanged)");
     }
   }
-  EXPECT_EQ(read_file(path), saved);                     // the last good save, byte for byte
+  EXPECT_EQ(read_file(path), saved);  // the last good save, byte for byte
   EXPECT_EQ(files_in(dir), std::vector<std::string>{"dome.crownlink.json"});
-  EXPECT_TRUE(s.modified());                             // the design is kept and still unsaved
+  EXPECT_TRUE(s.modified());  // the design is kept and still unsaved
   EXPECT_DOUBLE_EQ(s.params().cement_gap, 0.08);
   DesignSession reopened;
   reopened.load(path);

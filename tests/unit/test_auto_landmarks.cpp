@@ -5,9 +5,10 @@
 #include <crownlink/frame/tooth_frame.h>
 #include <crownlink/mesh/mesh_io.h>
 #include <crownlink/mesh/mesh_topology.h>
-#include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <random>
 
@@ -136,9 +137,10 @@ TEST(AutoLandmarksRealCrowns, BuccolingualAxisMatchesTheVisualCheck) {
   // crown the shorter (the incisal edge and the central groove run along the longer one).
   const std::string dir = test::shared_teeth_dir();
   if (dir.empty()) GTEST_SKIP() << "no real crowns: " << CROWNLINK_SHARED_DIR << "/teeth is absent";
-  for (const auto& [name, bl_is_longer] : std::vector<std::pair<std::string, bool>>{
-           {"library-molar-16.stl", true}, {"library-incisor-11.stl", false},
-           {"technician-crown-1723719.ply", false}}) {
+  for (const auto& [name, bl_is_longer] :
+       std::vector<std::pair<std::string, bool>>{{"library-molar-16.stl", true},
+                                                 {"library-incisor-11.stl", false},
+                                                 {"technician-crown-1723719.ply", false}}) {
     const std::string path = dir + "/" + name;
     if (!std::filesystem::exists(path)) continue;
     const TriMesh m = read_mesh(path).mesh;

@@ -5,6 +5,7 @@
 #include <crownlink/core/json.h>
 #include <crownlink/design/design_params.h>
 #include <crownlink/design/initial_abutment.h>
+
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -32,7 +33,8 @@ TEST(BadParams, EachOutOfMeaningValueHasItsExactMessage) {
   EXPECT_EQ(params_error(R"({"axial_range": [1.5, 1.0]})"),
             "p.json: axial_range is [1.5, 1]: its lower end must be below its upper end");
   EXPECT_EQ(params_error(R"({"occlusal_range": [-1, 2]})"), "p.json: occlusal_range must start above 0 mm, not at -1");
-  EXPECT_EQ(params_error(R"({"crown_lattice": 0})"), "p.json: crown_lattice cells must each be between 1 and 40, not 0");
+  EXPECT_EQ(params_error(R"({"crown_lattice": 0})"),
+            "p.json: crown_lattice cells must each be between 1 and 40, not 0");
   EXPECT_EQ(params_error(R"({"local_lattice": [3, 200, 3]})"),
             "p.json: local_lattice cells must each be between 1 and 40, not 200");
   EXPECT_EQ(params_error(R"({"d_axial": 0})"), "p.json: d_axial must be above 0 and at most 4 mm, not 0");

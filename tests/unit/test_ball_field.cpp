@@ -1,6 +1,7 @@
 // The distance field of a union of balls: values, the attaining ball, projection, bad input.
 #include <crownlink/core/exceptions.h>
 #include <crownlink/geometry/ball_field.h>
+
 #include <gtest/gtest.h>
 
 #include <random>
@@ -8,7 +9,9 @@
 using namespace crownlink;
 
 namespace {
-BallField two_balls() { return BallField({Vec3(0, 0, 0), Vec3(3, 0, 0)}, {1.0, 2.0}); }
+BallField two_balls() {
+  return BallField({Vec3(0, 0, 0), Vec3(3, 0, 0)}, {1.0, 2.0});
+}
 
 /// 2,000 balls on and around a sphere of radius 5 (as the crown's balls are), radii in [0, 2) and, with
 /// `some_large`, every tenth in [0, 6).
@@ -29,7 +32,7 @@ TEST(BallField, PhiIsTheSignedDistanceToTheUnionInsideIt) {
   EXPECT_DOUBLE_EQ(f(Vec3(3, 0, 0)), -2.0);
   EXPECT_DOUBLE_EQ(f(Vec3(0.5, 0, 0)), -0.5);  // ball 1: 0.5 - 1; ball 2: 2.5 - 2 = 0.5
   EXPECT_DOUBLE_EQ(f(Vec3(2.0, 0, 0)), -1.0);  // ball 2: 1 - 2; ball 1: 2 - 1 = 1
-  EXPECT_DOUBLE_EQ(f(Vec3(0, 5, 0)), 0.0);  // outside every ball: the lower bound 0
+  EXPECT_DOUBLE_EQ(f(Vec3(0, 5, 0)), 0.0);     // outside every ball: the lower bound 0
 }
 
 TEST(BallField, NearestNamesTheBallAndIsExactWithinTheSlack) {

@@ -3,7 +3,6 @@
 #include <crownlink/deform/bernstein_lattice.h>
 
 #include <Eigen/Geometry>
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -81,9 +80,9 @@ TEST(BernsteinLattice, ParametersOfBoxCornersAndIndexing) {
   EXPECT_LT((lat.parameters(f.to_world(Vec3(1.5, 0.0, -1.0))) - Vec3(0.5, 0.5, 0.5)).norm(), 1e-13);
   // Eq. 4.3 and the flat index i + (l+1)(j + (m+1)k).
   const std::vector<Vec3> rest = lat.rest_control_points();
-  EXPECT_LT((rest[lat.index(2, 3, 4)] - f.to_world(Vec3(-1.5 + 2.0 * 6 / 3, -2.5 + 3.0 * 5 / 4, -3.5 + 4.0 * 5 / 5)))
-                .norm(),
-            1e-12);
+  EXPECT_LT(
+      (rest[lat.index(2, 3, 4)] - f.to_world(Vec3(-1.5 + 2.0 * 6 / 3, -2.5 + 3.0 * 5 / 4, -3.5 + 4.0 * 5 / 5))).norm(),
+      1e-12);
   EXPECT_EQ(lat.index(2, 3, 4), 2 + 4 * (3 + 5 * 4));
   // The corners of the volume interpolate the corner control points.
   EXPECT_LT((lat.evaluate(Vec3(1, 0, 1)) - rest[lat.index(3, 0, 5)]).norm(), 1e-12);

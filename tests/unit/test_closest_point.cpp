@@ -1,8 +1,9 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/geometry/closest_point.h>
-#include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -22,8 +23,8 @@ double reference_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec
   };
   const Vec3 n = (b - a).cross(c - a).normalized();
   const Vec3 q = p - (p - a).dot(n) * n;
-  const bool inside = (b - a).cross(q - a).dot(n) >= 0 && (c - b).cross(q - b).dot(n) >= 0 &&
-                      (a - c).cross(q - c).dot(n) >= 0;
+  const bool inside =
+      (b - a).cross(q - a).dot(n) >= 0 && (c - b).cross(q - b).dot(n) >= 0 && (a - c).cross(q - c).dot(n) >= 0;
   if (inside) return (p - q).norm();
   return std::min({segment(a, b), segment(b, c), segment(c, a)});
 }
@@ -31,8 +32,9 @@ double reference_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec
 double brute_force(const TriMesh& m, const Vec3& p) {
   double best = std::numeric_limits<double>::infinity();
   for (const Triangle& f : m.faces)
-    best = std::min(best, std::sqrt(closest_point_on_triangle(p, m.vertices[f[0]], m.vertices[f[1]],
-                                                              m.vertices[f[2]]).squared_distance));
+    best = std::min(
+        best,
+        std::sqrt(closest_point_on_triangle(p, m.vertices[f[0]], m.vertices[f[1]], m.vertices[f[2]]).squared_distance));
   return best;
 }
 
@@ -127,7 +129,8 @@ TEST(TriangleCoveringRadius, MatchesDenseSamplingAndKnownShapes) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int t = 0; t < 300; ++t) {
     const Vec3 a(u(rng), u(rng), u(rng)), b(u(rng), u(rng), u(rng));
-    const Vec3 c = t % 2 ? Vec3(u(rng), u(rng), u(rng)) : a + std::abs(u(rng)) * (b - a) + 0.05 * Vec3(u(rng), u(rng), 0);
+    const Vec3 c =
+        t % 2 ? Vec3(u(rng), u(rng), u(rng)) : a + std::abs(u(rng)) * (b - a) + 0.05 * Vec3(u(rng), u(rng), 0);
     const double h = triangle_covering_radius(a, b, c);
     double sampled = 0.0;
     const int n = 60;
@@ -329,8 +332,10 @@ void expect_batch_exact(const TriMesh& m, const SurfaceDistance& sd, const std::
     ASSERT_GE(h.face, 0);
     EXPECT_NEAR(h.distance, brute_force(m, queries[i]), 1e-12) << "query " << i << " " << queries[i].transpose();
     const Triangle& f = m.faces[h.face];
-    EXPECT_NEAR((closest_point_on_triangle(queries[i], m.vertices[f[0]], m.vertices[f[1]], m.vertices[f[2]]).point -
-                 h.point).norm(), 0.0, 1e-12);
+    EXPECT_NEAR(
+        (closest_point_on_triangle(queries[i], m.vertices[f[0]], m.vertices[f[1]], m.vertices[f[2]]).point - h.point)
+            .norm(),
+        0.0, 1e-12);
     if (with_nearest) {
       EXPECT_NEAR(h.nearest_vertex_distance, brute_nearest_vertex(m, queries[i]), 1e-12);
     } else {
@@ -365,8 +370,7 @@ TEST(SurfaceDistanceBatch, EqualsBruteForceWithAnyHintsAndThreads) {
       sd.closest_all(queries, hits, q);
       expect_batch_exact(m, sd, std::vector<Vec3>(queries.begin(), queries.begin() + 400),
                          std::vector<SurfaceHit>(hits.begin(), hits.begin() + 400), nearest);
-      for (size_t i = 400; i < queries.size(); i += 7)
-        EXPECT_NEAR(hits[i].distance, brute_force(m, queries[i]), 1e-12);
+      for (size_t i = 400; i < queries.size(); i += 7) EXPECT_NEAR(hits[i].distance, brute_force(m, queries[i]), 1e-12);
     }
   }
   std::vector<SurfaceHit> plain;

@@ -1,9 +1,9 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/geometry/curvature.h>
 #include <crownlink/mesh/mesh_topology.h>
-#include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
@@ -22,7 +22,9 @@ double total_area(const TriMesh& m) {
     a += 0.5 * (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]).norm();
   return a;
 }
-double sum(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0); }
+double sum(const std::vector<double>& v) {
+  return std::accumulate(v.begin(), v.end(), 0.0);
+}
 }  // namespace
 
 TEST(Curvature, SphereOfRadiusRHasKOneOverRSquaredWithinTwoPercent) {

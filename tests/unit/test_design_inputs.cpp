@@ -2,6 +2,7 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/design_params.h>
 #include <crownlink/design/edits.h>
+
 #include <gtest/gtest.h>
 
 using namespace crownlink;
@@ -52,12 +53,21 @@ TEST(DesignParams, JsonRoundTrip) {
 }
 
 TEST(DesignParams, BadValuesNameTheParameter) {
-  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"cement_gap": -0.05})")); }).find("cement_gap"), std::string::npos);
-  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"axial_range": [1.5, 1.0]})")); }).find("lower end must be below"), std::string::npos);
-  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"crown_lattice": 0})")); }).find("between 1 and 40"), std::string::npos);
-  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"local_lattice": 200})")); }).find("between 1 and 40"), std::string::npos);
-  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"dx": 1})")); }).find("unknown parameter \"dx\""), std::string::npos);
-  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"linkage": "rigid"})")); }).find("\"none\", \"proportional\" or \"limited\""), std::string::npos);
+  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"cement_gap": -0.05})")); }).find("cement_gap"),
+            std::string::npos);
+  EXPECT_NE(
+      error_of([] { params_from_json(json::parse(R"({"axial_range": [1.5, 1.0]})")); }).find("lower end must be below"),
+      std::string::npos);
+  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"crown_lattice": 0})")); }).find("between 1 and 40"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"local_lattice": 200})")); }).find("between 1 and 40"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"dx": 1})")); }).find("unknown parameter \"dx\""),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              params_from_json(json::parse(R"({"linkage": "rigid"})"));
+            }).find("\"none\", \"proportional\" or \"limited\""),
+            std::string::npos);
   EXPECT_NE(error_of([] { params_from_json(json::parse(R"([1])")); }).find("JSON object"), std::string::npos);
   EXPECT_NE(error_of([] {
               params_from_json(json::parse(R"({"transition_band": -1})"));
@@ -92,12 +102,27 @@ TEST(Edits, MoveInLocalFrameAndPointAnchor) {
 }
 
 TEST(Edits, EveryErrorSaysWhichEditAndWhat) {
-  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"E","normal":0.5}])")); }).find("edits[0].at: unknown landmark \"E\""), std::string::npos);
-  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A"}])")); }).find("exactly one of"), std::string::npos);
-  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A","normal":0.5,"move":[0,0,1]}])")); }).find("exactly one of"), std::string::npos);
-  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A","normal":50}])")); }).find("beyond"), std::string::npos);
-  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A","normal":0.5,"radius":-1}])")); }).find("radius"), std::string::npos);
-  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A","normal":0.5,"colour":1}])")); }).find("unknown key \"colour\""), std::string::npos);
+  EXPECT_NE(error_of([] {
+              edits_from_json(json::parse(R"([{"at":"E","normal":0.5}])"));
+            }).find("edits[0].at: unknown landmark \"E\""),
+            std::string::npos);
+  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A"}])")); }).find("exactly one of"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              edits_from_json(json::parse(R"([{"at":"A","normal":0.5,"move":[0,0,1]}])"));
+            }).find("exactly one of"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A","normal":50}])")); }).find("beyond"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A","normal":0.5,"radius":-1}])")); }).find("radius"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              edits_from_json(json::parse(R"([{"at":"A","normal":0.5,"colour":1}])"));
+            }).find("unknown key \"colour\""),
+            std::string::npos);
   EXPECT_NE(error_of([] { edits_from_json(json::parse(R"({"at":"A"})")); }).find("JSON list"), std::string::npos);
-  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":"A","move":[0,0,1],"frame":"global"}])")); }).find("\"local\" or \"world\""), std::string::npos);
+  EXPECT_NE(error_of([] {
+              edits_from_json(json::parse(R"([{"at":"A","move":[0,0,1],"frame":"global"}])"));
+            }).find("\"local\" or \"world\""),
+            std::string::npos);
 }

@@ -107,7 +107,7 @@ TEST(Dmffd, ClosedFormMatchesDenseSvdBaseline) {
     double scale;
   };
   const Config configs[] = {{{10, 10, 10}, 1, 0.5}, {{10, 10, 10}, 4, 0.4}, {{6, 6, 6}, 12, 0.3},
-                            {{4, 6, 3}, 10, 0.3},   {{5, 5, 5}, 30, 0.2},  {{3, 3, 3}, 100, 0.2}};
+                            {{4, 6, 3}, 10, 0.3},   {{5, 5, 5}, 30, 0.2},   {{3, 3, 3}, 100, 0.2}};
   unsigned seed = 1;
   for (const Config& c : configs) {
     SCOPED_TRACE(::testing::Message() << c.cells[0] << "x" << c.cells[1] << "x" << c.cells[2] << " k=" << c.k);

@@ -10,11 +10,11 @@ namespace crownlink::test {
 TriMesh icosphere(double r, int subdivisions, const Vec3& c) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
   TriMesh m;
-  m.vertices = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  m.faces = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+  m.vertices = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  m.faces = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
              {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-             {3, 8, 9},  {4, 9, 5},  {2, 4, 11},  {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+             {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   for (auto& v : m.vertices) v.normalize();
   for (int s = 0; s < subdivisions; ++s) {
     std::map<std::pair<int, int>, int> mid;
@@ -49,8 +49,8 @@ TriMesh hemisphere(double r, int rings, int segments) {
     const double theta = (M_PI / 2.0) * i / rings;  // from the pole
     for (int j = 0; j < segments; ++j) {
       const double phi = 2.0 * M_PI * j / segments;
-      m.vertices.push_back({r * std::sin(theta) * std::cos(phi), r * std::sin(theta) * std::sin(phi),
-                            r * std::cos(theta)});
+      m.vertices.push_back(
+          {r * std::sin(theta) * std::cos(phi), r * std::sin(theta) * std::sin(phi), r * std::cos(theta)});
     }
   }
   auto ring = [&](int i, int j) { return 1 + (i - 1) * segments + (j % segments); };
@@ -65,7 +65,8 @@ TriMesh hemisphere(double r, int rings, int segments) {
 
 TriMesh jagged_rim_hemisphere(double r, int rings, int segments, double amplitude) {
   TriMesh m = hemisphere(r, rings, segments);
-  for (int j = 0; j < segments; ++j) m.vertices[1 + (rings - 1) * segments + j].z() = j % 2 == 0 ? amplitude : -amplitude;
+  for (int j = 0; j < segments; ++j)
+    m.vertices[1 + (rings - 1) * segments + j].z() = j % 2 == 0 ? amplitude : -amplitude;
   return m;
 }
 
@@ -81,13 +82,15 @@ TriMesh box(const Vec3& mn, const Vec3& mx, int n) {
   };
   // Each face: origin corner o, in-plane axes u, v with u x v pointing outward.
   const Vec3 e = mx - mn;
-  struct Side { Vec3 o, u, v; };
+  struct Side {
+    Vec3 o, u, v;
+  };
   const Side sides[6] = {
-      {mn, {0, e.y(), 0}, {e.x(), 0, 0}},                       // z = min, normal -z
+      {mn, {0, e.y(), 0}, {e.x(), 0, 0}},                        // z = min, normal -z
       {{mn.x(), mn.y(), mx.z()}, {e.x(), 0, 0}, {0, e.y(), 0}},  // z = max, +z
-      {mn, {e.x(), 0, 0}, {0, 0, e.z()}},                       // y = min, -y
+      {mn, {e.x(), 0, 0}, {0, 0, e.z()}},                        // y = min, -y
       {{mn.x(), mx.y(), mn.z()}, {0, 0, e.z()}, {e.x(), 0, 0}},  // y = max, +y
-      {mn, {0, 0, e.z()}, {0, e.y(), 0}},                       // x = min, -x
+      {mn, {0, 0, e.z()}, {0, e.y(), 0}},                        // x = min, -x
       {{mx.x(), mn.y(), mn.z()}, {0, e.y(), 0}, {0, 0, e.z()}},  // x = max, +x
   };
   for (const Side& s : sides)
@@ -122,7 +125,9 @@ TriMesh concatenate(const TriMesh& a, const TriMesh& b) {
   return m;
 }
 
-std::string asset_dir() { return CROWNLINK_ASSET_DIR; }
+std::string asset_dir() {
+  return CROWNLINK_ASSET_DIR;
+}
 
 std::string shared_teeth_dir() {
   const std::filesystem::path p = std::filesystem::path(CROWNLINK_SHARED_DIR) / "teeth";

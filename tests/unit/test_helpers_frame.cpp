@@ -1,11 +1,11 @@
 #include "test_helpers_frame.h"
 
-#include "test_helpers.h"
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <numbers>
+
+#include "test_helpers.h"
 
 namespace crownlink::test {
 

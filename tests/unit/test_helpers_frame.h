@@ -3,6 +3,7 @@
 #include <crownlink/mesh/tri_mesh.h>
 
 #include <Eigen/Geometry>
+
 #include <random>
 #include <string>
 #include <vector>

@@ -1,5 +1,6 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/core/json.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,7 +9,6 @@
 #include <fstream>
 #include <limits>
 #include <string>
-
 #include <unistd.h>
 
 using namespace crownlink;
@@ -37,7 +37,9 @@ std::string error_of(F&& f) {
   return "";
 }
 
-Value round_trip(const Value& v, int indent) { return json::parse(json::dump(v, indent)); }
+Value round_trip(const Value& v, int indent) {
+  return json::parse(json::dump(v, indent));
+}
 
 }  // namespace
 
@@ -206,8 +208,8 @@ TEST(JsonParse, LargeObjectsStillDetectDuplicates) {
   std::string text = "{";
   for (int i = 0; i < 1000; ++i) text += "\"k" + std::to_string(i) + "\":" + std::to_string(i) + ",";
   EXPECT_EQ(json::parse(text.substr(0, text.size() - 1) + "}").size(), 1000u);
-  EXPECT_EQ(parse_error(text + "\"k500\":1}"), "t.json:1:" + std::to_string(text.size() + 1) +
-                                                    ": duplicate key \"k500\"");
+  EXPECT_EQ(parse_error(text + "\"k500\":1}"),
+            "t.json:1:" + std::to_string(text.size() + 1) + ": duplicate key \"k500\"");
 }
 
 // ---- the parser: every error class with its line:col ------------------------------------------------
@@ -243,8 +245,9 @@ TEST(JsonErrors, ColumnsCountCodePointsNotBytes) {
 }
 
 TEST(JsonErrors, LiteralErrors) {
-  EXPECT_EQ(parse_error("tru"), "t.json:1:1: invalid literal 'tru', expected a value (true, false, null, a "
-                                "number, a string, an array or an object)");
+  EXPECT_EQ(parse_error("tru"),
+            "t.json:1:1: invalid literal 'tru', expected a value (true, false, null, a "
+            "number, a string, an array or an object)");
   EXPECT_EQ(parse_error("[NaN]").substr(0, 28), "t.json:1:2: invalid literal ");
   EXPECT_NE(parse_error("[NaN]").find("'NaN'"), std::string::npos);
   EXPECT_NE(parse_error("Infinity").find("'Infinity'"), std::string::npos);

@@ -3,6 +3,7 @@
 #include <crownlink/frame/frame_report.h>
 #include <crownlink/frame/landmarks.h>
 #include <crownlink/mesh/mesh_topology.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -34,9 +35,9 @@ TEST(Landmarks, ReadsBothFormats) {
   const Landmarks a = read_landmarks(write(dir, "l.json", R"({"A":[1,2,3],"B":[4,5,6],"C":[7,8,9],"D":[0,0,1.5]})"));
   EXPECT_EQ(a.A, Vec3(1, 2, 3));
   EXPECT_EQ(a.D, Vec3(0, 0, 1.5));
-  const Landmarks b = read_landmarks(write(
-      dir, "side.json",
-      R"({"landmarks":{"A":[1,2,3],"B":[4,5,6],"C":[7,8,9],"D":[0,0,1.5]},"axes":{"occlusal":[0,0,1]}})"));
+  const Landmarks b = read_landmarks(
+      write(dir, "side.json",
+            R"({"landmarks":{"A":[1,2,3],"B":[4,5,6],"C":[7,8,9],"D":[0,0,1.5]},"axes":{"occlusal":[0,0,1]}})"));
   for (int i = 0; i < 4; ++i) EXPECT_EQ(a[i], b[i]);
 }
 

@@ -1,17 +1,19 @@
 #include <crownlink/design/linkage.h>
+
 #include <gtest/gtest.h>
 
 using namespace crownlink;
 
 namespace {
-const LocalFrame kFrame{};                 // world = local
-const Vec3 kScale(0.875, 0.875, 0.767);    // s of Eq. 3.1 for a 10 × 10 × 7.5 box
+const LocalFrame kFrame{};               // world = local
+const Vec3 kScale(0.875, 0.875, 0.767);  // s of Eq. 3.1 for a 10 × 10 × 7.5 box
 const ThicknessRange kAxial{1.0, 1.5};
 }  // namespace
 
 TEST(Linkage, ProportionalIsEq46InTheFrame) {
   const Vec3 D(1.0, -2.0, 0.5);
-  const LinkageResult r = linkage_displacement(D, kFrame, kScale, LinkageMode::Proportional, 1.25, Vec3::UnitX(), kAxial);
+  const LinkageResult r =
+      linkage_displacement(D, kFrame, kScale, LinkageMode::Proportional, 1.25, Vec3::UnitX(), kAxial);
   EXPECT_NEAR(r.d.x(), 0.875, 1e-12);
   EXPECT_NEAR(r.d.y(), -1.75, 1e-12);
   EXPECT_NEAR(r.d.z(), 0.5 * 0.767, 1e-12);
@@ -27,7 +29,8 @@ TEST(Linkage, NoneMovesTheAbutmentLikeTheCrown) {
 TEST(Linkage, LimitedKeepsTheThicknessInRangeWhereProportionalLeavesIt) {
   // Fig. 8: a large outward drag (3 mm) at an axial point of 1.25 mm.
   const Vec3 D(3.0, 0, 0);
-  const LinkageResult prop = linkage_displacement(D, kFrame, kScale, LinkageMode::Proportional, 1.25, Vec3::UnitX(), kAxial);
+  const LinkageResult prop =
+      linkage_displacement(D, kFrame, kScale, LinkageMode::Proportional, 1.25, Vec3::UnitX(), kAxial);
   const LinkageResult lim = linkage_displacement(D, kFrame, kScale, LinkageMode::Limited, 1.25, Vec3::UnitX(), kAxial);
   EXPECT_GT(prop.predicted_thickness, kAxial.hi);  // 1.25 + 3·0.125 = 1.625
   EXPECT_TRUE(lim.limited);
@@ -38,7 +41,8 @@ TEST(Linkage, LimitedKeepsTheThicknessInRangeWhereProportionalLeavesIt) {
 
 TEST(Linkage, LimitedLeavesSmallDragsProportional) {
   const Vec3 D(0.5, 0.2, 0);
-  const LinkageResult prop = linkage_displacement(D, kFrame, kScale, LinkageMode::Proportional, 1.25, Vec3::UnitX(), kAxial);
+  const LinkageResult prop =
+      linkage_displacement(D, kFrame, kScale, LinkageMode::Proportional, 1.25, Vec3::UnitX(), kAxial);
   const LinkageResult lim = linkage_displacement(D, kFrame, kScale, LinkageMode::Limited, 1.25, Vec3::UnitX(), kAxial);
   EXPECT_FALSE(lim.limited);
   EXPECT_EQ(lim.d, prop.d);

@@ -1,6 +1,4 @@
 // Mesh facts on shapes with known answers.
-#include "test_helpers.h"
-
 #include <crownlink/core/json.h>
 #include <crownlink/mesh/mesh_facts.h>
 #include <crownlink/mesh/mesh_io.h>
@@ -8,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+
+#include "test_helpers.h"
 
 namespace crownlink {
 namespace {

@@ -1,14 +1,12 @@
 // Mesh reading and writing: round trips of every format, every documented bad-input message, the
 // cleaning told in warnings, and the real teeth's documented counts.
-#include "test_helpers.h"
-
 #include <crownlink/core/exceptions.h>
 #include <crownlink/mesh/mesh_facts.h>
 #include <crownlink/mesh/mesh_io.h>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include <Eigen/Geometry>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -18,6 +16,8 @@
 #include <limits>
 #include <sstream>
 
+#include "test_helpers.h"
+
 namespace crownlink {
 namespace {
 
@@ -25,7 +25,9 @@ namespace {
 struct Substrings {
   std::vector<std::string> keys;
 };
-Substrings HasSubstr(const std::string& key) { return {{key}}; }
+Substrings HasSubstr(const std::string& key) {
+  return {{key}};
+}
 template <typename... T>
 Substrings AllOf(const T&... parts) {
   Substrings all;
@@ -34,7 +36,8 @@ Substrings AllOf(const T&... parts) {
 }
 ::testing::AssertionResult contains_all(const std::string& text, const Substrings& s) {
   for (const std::string& k : s.keys)
-    if (text.find(k) == std::string::npos) return ::testing::AssertionFailure() << "'" << text << "' lacks '" << k << "'";
+    if (text.find(k) == std::string::npos)
+      return ::testing::AssertionFailure() << "'" << text << "' lacks '" << k << "'";
   return ::testing::AssertionSuccess();
 }
 #define EXPECT_HAS(text, matcher) EXPECT_TRUE(contains_all((text), (matcher)))
@@ -81,7 +84,8 @@ std::string stl_ascii(const TriMesh& m) {
   s << "solid test object\n";
   for (const Triangle& f : m.faces) {
     s << "  facet normal 0 0 1\n    outer loop\n";
-    for (int c : f) s << "      vertex " << m.vertices[c].x() << " " << m.vertices[c].y() << " " << m.vertices[c].z() << "\n";
+    for (int c : f)
+      s << "      vertex " << m.vertices[c].x() << " " << m.vertices[c].y() << " " << m.vertices[c].z() << "\n";
     s << "    endloop\n  endfacet\n";
   }
   s << "endsolid test object\n";
@@ -95,7 +99,8 @@ std::string ply(const TriMesh& m, const std::string& encoding, const std::vector
   const bool ascii = encoding == "ascii";
   const bool be = encoding == "binary_big_endian";
   std::vector<std::vector<int>> faces;
-  if (polys) faces = *polys;
+  if (polys)
+    faces = *polys;
   else
     for (const Triangle& f : m.faces) faces.push_back({f[0], f[1], f[2]});
   std::ostringstream h;
@@ -154,9 +159,15 @@ std::string obj(const TriMesh& m) {
   int i = 0;
   for (const Triangle& f : m.faces) {
     switch (i++ % 4) {
-      case 0: s << "f " << f[0] + 1 << " " << f[1] + 1 << " " << f[2] + 1 << "\n"; break;
-      case 1: s << "f " << f[0] + 1 << "/1 " << f[1] + 1 << "/1 " << f[2] + 1 << "/1\n"; break;
-      case 2: s << "f " << f[0] + 1 << "//1 " << f[1] + 1 << "//1 " << f[2] + 1 << "//1\n"; break;
+      case 0:
+        s << "f " << f[0] + 1 << " " << f[1] + 1 << " " << f[2] + 1 << "\n";
+        break;
+      case 1:
+        s << "f " << f[0] + 1 << "/1 " << f[1] + 1 << "/1 " << f[2] + 1 << "/1\n";
+        break;
+      case 2:
+        s << "f " << f[0] + 1 << "//1 " << f[1] + 1 << "//1 " << f[2] + 1 << "//1\n";
+        break;
       default: {
         const int n = m.num_vertices();  // negative: relative to the vertices defined so far
         s << "f " << f[0] - n << "/1/1 " << f[1] - n << "/1/1 " << f[2] - n << "/1/1\n";
@@ -201,7 +212,9 @@ void expect_same_geometry(const TriMesh& a, const TriMesh& b, double tol) {
       ASSERT_LE((a.vertices[a.faces[f][k]] - b.vertices[b.faces[f][k]]).norm(), tol) << "face " << f << " corner " << k;
 }
 
-TriMesh tooth_sized_sphere() { return test::icosphere(5.0, 2, Vec3(1, 2, 3)); }
+TriMesh tooth_sized_sphere() {
+  return test::icosphere(5.0, 2, Vec3(1, 2, 3));
+}
 
 // ---- round trips ------------------------------------------------------------------------------------------
 
@@ -315,7 +328,7 @@ TEST(MeshIo, PlyAsciiAndBigEndianWithExtraPropertiesAndElements) {
     ASSERT_EQ(r.mesh.num_vertices(), m.num_vertices());
     EXPECT_EQ(r.mesh.faces, m.faces);
     for (int v = 0; v < m.num_vertices(); ++v) {
-      EXPECT_EQ(r.mesh.vertices[v].x(), m.vertices[v].x());  // double in the file
+      EXPECT_EQ(r.mesh.vertices[v].x(), m.vertices[v].x());          // double in the file
       EXPECT_NEAR(r.mesh.vertices[v].y(), m.vertices[v].y(), 1e-5);  // float in the file
       EXPECT_EQ(r.mesh.vertices[v].z(), m.vertices[v].z());
     }
@@ -326,7 +339,8 @@ TEST(MeshIo, PlyPolygonsAreFanTriangulated) {
   // A cube of 6 quads (8 vertices) must read as 12 triangles, closed, with volume 1000.
   TriMesh m;
   for (int i = 0; i < 8; ++i) m.vertices.push_back(Vec3((i & 1) * 10.0, ((i >> 1) & 1) * 10.0, ((i >> 2) & 1) * 10.0));
-  const std::vector<std::vector<int>> quads = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  const std::vector<std::vector<int>> quads = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                               {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (const std::string enc : {"ascii", "binary_big_endian"}) {
     const ReadResult r = read_bytes_as("cube.ply", ply(m, enc, &quads));
     EXPECT_EQ(r.mesh.num_faces(), 12);
@@ -442,9 +456,10 @@ TEST(MeshIoErrors, AsciiStlEndsEarlyOrHasBadNumbers) {
   nonan.replace(nonan.find("vertex ") + 7, 1, "nan ");
   EXPECT_HAS(read_error("nan.stl", nonan), HasSubstr("non-finite"));
   EXPECT_HAS(read_error("word.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nendfacet\n"),
-              AllOf(HasSubstr("line 5"), HasSubstr("expected 'vertex'")));
-  EXPECT_HAS(read_error("two.stl", "solid x\nfacet normal 0 0 1 outer loop vertex 0 0 0 vertex 1 0 0 endloop endfacet\n"),
-              HasSubstr("2 vertices"));
+             AllOf(HasSubstr("line 5"), HasSubstr("expected 'vertex'")));
+  EXPECT_HAS(
+      read_error("two.stl", "solid x\nfacet normal 0 0 1 outer loop vertex 0 0 0 vertex 1 0 0 endloop endfacet\n"),
+      HasSubstr("2 vertices"));
   // Complete facets but no endsolid: read, with a warning that the file may be truncated.
   const ReadResult r = read_bytes_as("noend.stl", text.substr(0, text.rfind("endsolid")));
   EXPECT_TRUE(contains_warning(r, "endsolid"));
@@ -456,31 +471,38 @@ TEST(MeshIoErrors, NonFiniteCoordinates) {
   EXPECT_HAS(read_error("nan.stl", stl_binary(m)), AllOf(HasSubstr("non-finite"), HasSubstr("triangle")));
   m.vertices[5].y() = std::numeric_limits<double>::infinity();
   EXPECT_HAS(read_error("inf.stl", stl_binary(m)), HasSubstr("non-finite"));
-  EXPECT_HAS(read_error("inf.ply", ply(m, "binary_little_endian")), AllOf(HasSubstr("vertex 5"), HasSubstr("non-finite")));
+  EXPECT_HAS(read_error("inf.ply", ply(m, "binary_little_endian")),
+             AllOf(HasSubstr("vertex 5"), HasSubstr("non-finite")));
   EXPECT_HAS(read_error("inf.ply", ply(m, "ascii")), HasSubstr("non-finite"));
   EXPECT_HAS(read_error("inf.obj", obj(m)), AllOf(HasSubstr("line 9"), HasSubstr("non-finite")));
 }
 
 TEST(MeshIoErrors, PlyHeaderProblems) {
   EXPECT_HAS(read_error("a.ply", "plx\nformat ascii 1.0\n"), HasSubstr("not a PLY"));
-  EXPECT_HAS(read_error("a.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"), HasSubstr("end_header"));
+  EXPECT_HAS(read_error("a.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"),
+             HasSubstr("end_header"));
   EXPECT_HAS(read_error("a.ply", "ply\nelement vertex 0\nend_header\n"), HasSubstr("no 'format'"));
   EXPECT_HAS(read_error("a.ply", "ply\nformat binary_middle_endian 1.0\nend_header\n"), HasSubstr("unknown format"));
   EXPECT_HAS(read_error("a.ply", "ply\nformat ascii 1.0\nelement vertex -3\nend_header\n"), HasSubstr("line 3"));
   EXPECT_HAS(read_error("a.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float128 x\nend_header\n"),
-              HasSubstr("unknown property type"));
+             HasSubstr("unknown property type"));
   EXPECT_HAS(read_error("a.ply", "ply\nformat ascii 1.0\nelement vertex 99999999999\nend_header\n"),
-              HasSubstr("more than CrownLink can index"));
-  EXPECT_HAS(read_error("a.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n"),
-              HasSubstr("lacks an x, y or z"));
-  EXPECT_HAS(read_error("a.ply", "ply\nformat ascii 1.0\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"),
-              HasSubstr("no 'vertex' element"));
-  EXPECT_HAS(read_error("a.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-                                   "property float z\nelement face 1\nproperty list uchar int corners\nend_header\n0 0 0\n"),
-              HasSubstr("vertex_indices"));
-  EXPECT_HAS(read_error("cloud.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
-                                       "property float z\nend_header\n0 0 0\n1 1 1\n"),
-              AllOf(HasSubstr("2 vertices but no faces"), HasSubstr("point cloud")));
+             HasSubstr("more than CrownLink can index"));
+  EXPECT_HAS(
+      read_error("a.ply",
+                 "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n"),
+      HasSubstr("lacks an x, y or z"));
+  EXPECT_HAS(read_error("a.ply",
+                        "ply\nformat ascii 1.0\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"),
+             HasSubstr("no 'vertex' element"));
+  EXPECT_HAS(read_error("a.ply",
+                        "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                        "property float z\nelement face 1\nproperty list uchar int corners\nend_header\n0 0 0\n"),
+             HasSubstr("vertex_indices"));
+  EXPECT_HAS(read_error("cloud.ply",
+                        "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                        "property float z\nend_header\n0 0 0\n1 1 1\n"),
+             AllOf(HasSubstr("2 vertices but no faces"), HasSubstr("point cloud")));
 }
 
 TEST(MeshIoErrors, PlyPromisesMoreThanTheFileHolds) {
@@ -489,19 +511,24 @@ TEST(MeshIoErrors, PlyPromisesMoreThanTheFileHolds) {
   EXPECT_HAS(read_error("cut.ply", bytes.substr(0, bytes.size() - 9)), HasSubstr("truncated"));
   EXPECT_HAS(read_error("cut.ply", bytes.substr(0, bytes.size() / 2)), HasSubstr("truncated"));
   // A header promising two billion vertices in a tiny file: rejected before any allocation.
-  const std::string giant = "ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\n"
-                            "property float y\nproperty float z\nelement face 2000000000\n"
-                            "property list uchar int vertex_indices\nend_header\n" + std::string(100, '\0');
+  const std::string giant =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 2000000000\n"
+      "property list uchar int vertex_indices\nend_header\n" +
+      std::string(100, '\0');
   EXPECT_HAS(read_error("giant.ply", giant), AllOf(HasSubstr("promises 2000000000 'vertex'"), HasSubstr("100 bytes")));
-  const std::string giant_ascii = "ply\nformat ascii 1.0\nelement vertex 2000000000\nproperty float x\n"
-                                  "property float y\nproperty float z\nend_header\n0 0 0\n";
+  const std::string giant_ascii =
+      "ply\nformat ascii 1.0\nelement vertex 2000000000\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n0 0 0\n";
   EXPECT_HAS(read_error("giant.ply", giant_ascii), AllOf(HasSubstr("ends early"), HasSubstr("item 1 of 2000000000")));
   // A face list length larger than what is left.
-  std::string list = "ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                     "property float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n";
+  std::string list =
+      "ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n";
   for (int k = 0; k < 9; ++k) put<float>(list, 1.0f * k, true);
   put<std::uint32_t>(list, 0xffffffffu, true);
-  EXPECT_HAS(read_error("list.ply", list + std::string(12, '\0')), AllOf(HasSubstr("ends early"), HasSubstr("'face' item 0")));
+  EXPECT_HAS(read_error("list.ply", list + std::string(12, '\0')),
+             AllOf(HasSubstr("ends early"), HasSubstr("'face' item 0")));
 }
 
 TEST(MeshIoErrors, PlyAsciiEndsEarlyOrHasBadNumbers) {
@@ -511,8 +538,9 @@ TEST(MeshIoErrors, PlyAsciiEndsEarlyOrHasBadNumbers) {
   std::string bad = text;
   bad.replace(bad.find("end_header\n") + 11 + 2, 1, "q");  // "0 q 0.5 ..." in the material element
   EXPECT_HAS(read_error("bad.ply", bad), AllOf(HasSubstr("not a number"), HasSubstr("'material' item 0")));
-  std::string frac = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                     "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1.5 2\n";
+  std::string frac =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1.5 2\n";
   EXPECT_HAS(read_error("frac.ply", frac), HasSubstr("not an integer"));
 }
 
@@ -520,16 +548,19 @@ TEST(MeshIoErrors, PlyIndexOutOfRange) {
   TriMesh m = tooth_sized_sphere();
   m.faces[7][1] = m.num_vertices();
   for (const std::string enc : {"ascii", "binary_little_endian"})
-    EXPECT_HAS(read_error("oob.ply", ply(m, enc)), AllOf(HasSubstr("face 7 refers to vertex 162"), HasSubstr("162 vertices")));
+    EXPECT_HAS(read_error("oob.ply", ply(m, enc)),
+               AllOf(HasSubstr("face 7 refers to vertex 162"), HasSubstr("162 vertices")));
   m.faces[7][1] = -1;
   EXPECT_HAS(read_error("neg.ply", ply(m, "ascii")), HasSubstr("refers to vertex -1"));
 }
 
 TEST(MeshIoErrors, ObjBadIndicesAndNumbers) {
   const std::string tri = "v 0 0 0\nv 10 0 0\nv 0 10 0\n";
-  EXPECT_HAS(read_error("a.obj", tri + "f 1 2 4\n"), AllOf(HasSubstr("line 4"), HasSubstr("refers to vertex 4"), HasSubstr("3 vertices")));
+  EXPECT_HAS(read_error("a.obj", tri + "f 1 2 4\n"),
+             AllOf(HasSubstr("line 4"), HasSubstr("refers to vertex 4"), HasSubstr("3 vertices")));
   EXPECT_HAS(read_error("a.obj", tri + "f 0 1 2\n"), AllOf(HasSubstr("line 4"), HasSubstr("index 0")));
-  EXPECT_HAS(read_error("a.obj", tri + "f -1 -2 -4\n"), AllOf(HasSubstr("relative vertex index -4"), HasSubstr("only 3")));
+  EXPECT_HAS(read_error("a.obj", tri + "f -1 -2 -4\n"),
+             AllOf(HasSubstr("relative vertex index -4"), HasSubstr("only 3")));
   EXPECT_HAS(read_error("a.obj", tri + "f 1 2 x\n"), HasSubstr("not a vertex index"));
   EXPECT_HAS(read_error("a.obj", tri + "f 1 2 99999999999\n"), HasSubstr("out of range"));
   EXPECT_HAS(read_error("a.obj", "v 0 0\nf 1 1 1\n"), AllOf(HasSubstr("line 1"), HasSubstr("needs 3 coordinates")));
@@ -541,8 +572,8 @@ TEST(MeshIoErrors, ObjBadIndicesAndNumbers) {
 
 TEST(MeshIoCleaning, ZeroAreaFacesAreDroppedAndCounted) {
   TriMesh m = tooth_sized_sphere();
-  m.faces.push_back({0, 0, 1});                                    // repeated corner
-  m.vertices.push_back(0.5 * (m.vertices[0] + m.vertices[1]));     // collinear with 0 and 1
+  m.faces.push_back({0, 0, 1});                                 // repeated corner
+  m.vertices.push_back(0.5 * (m.vertices[0] + m.vertices[1]));  // collinear with 0 and 1
   m.faces.push_back({0, 1, m.num_vertices() - 1});
   const ReadResult r = read_bytes_as("degen.ply", ply(m, "binary_little_endian"));
   EXPECT_TRUE(contains_warning(r, "dropped 2 zero-area faces (1 with a repeated corner, 1 with collinear corners)"));
@@ -550,7 +581,8 @@ TEST(MeshIoCleaning, ZeroAreaFacesAreDroppedAndCounted) {
   TriMesh flat;
   flat.vertices = {{0, 0, 0}, {1, 1, 1}, {2, 2, 2}};
   flat.faces = {{0, 1, 2}, {2, 1, 0}};
-  EXPECT_HAS(read_error("flat.stl", stl_binary(flat)), AllOf(HasSubstr("all 2 faces have zero area"), HasSubstr("nothing is left")));
+  EXPECT_HAS(read_error("flat.stl", stl_binary(flat)),
+             AllOf(HasSubstr("all 2 faces have zero area"), HasSubstr("nothing is left")));
 }
 
 TEST(MeshIoCleaning, BowTieVertexIsSplit) {
@@ -566,7 +598,8 @@ TEST(MeshIoCleaning, BowTieVertexIsSplit) {
   EXPECT_EQ(f.components, 2);
   ReadOptions strict;
   strict.repair_non_manifold = false;
-  EXPECT_HAS(read_error("bowtie.ply", ply(m, "ascii"), strict), AllOf(HasSubstr("not manifold"), HasSubstr("1 vertices joining")));
+  EXPECT_HAS(read_error("bowtie.ply", ply(m, "ascii"), strict),
+             AllOf(HasSubstr("not manifold"), HasSubstr("1 vertices joining")));
 }
 
 TEST(MeshIoCleaning, FinOnAnEdgeIsDroppedAndDuplicatesRemoved) {
@@ -591,17 +624,19 @@ TEST(MeshIoCleaning, TooManyNonManifoldFacesAreRejected) {
     m.vertices.push_back(Vec3(10 * std::cos(i * 0.2), 10 * std::sin(i * 0.2), 5));
     m.faces.push_back({0, 1, i + 2});
   }
-  EXPECT_HAS(read_error("book.stl", stl_binary(m)), AllOf(HasSubstr("28 of 30 faces"), HasSubstr("cannot be repaired")));
+  EXPECT_HAS(read_error("book.stl", stl_binary(m)),
+             AllOf(HasSubstr("28 of 30 faces"), HasSubstr("cannot be repaired")));
 }
 
 TEST(MeshIoCleaning, LargestComponentIsKept) {
-  const TriMesh big = test::box(Vec3(0, 0, 0), Vec3(10, 10, 10), 2);  // 48 faces
+  const TriMesh big = test::box(Vec3(0, 0, 0), Vec3(10, 10, 10), 2);   // 48 faces
   const TriMesh small = test::box(Vec3(20, 0, 0), Vec3(22, 2, 2), 1);  // 12 faces
   const TriMesh both = test::concatenate(small, big);
   const ReadResult r = read_bytes_as("two.stl", stl_binary(both));
   EXPECT_EQ(r.mesh.num_faces(), 48);
   EXPECT_EQ(r.mesh.num_vertices(), big.num_vertices());
-  EXPECT_TRUE(contains_warning(r, "2 separate components (faces: 48, 12); kept the largest (48 faces), dropped 12 faces"));
+  EXPECT_TRUE(
+      contains_warning(r, "2 separate components (faces: 48, 12); kept the largest (48 faces), dropped 12 faces"));
   const MeshFacts f = compute_facts(r.mesh);
   EXPECT_NEAR(f.volume, 1000.0, 1e-6);
   ReadOptions all;
@@ -620,7 +655,8 @@ TEST(MeshIoCleaning, UnitsThatAreNotMillimetres) {
   const TriMesh microns = test::icosphere(5000.0, 1);
   EXPECT_TRUE(contains_warning(read_bytes_as("um.ply", ply(microns, "binary_little_endian")), "micrometres"));
   const TriMesh arch = test::icosphere(500.0, 1);
-  EXPECT_TRUE(contains_warning(read_bytes_as("arch.ply", ply(arch, "binary_little_endian")), "too large for one tooth"));
+  EXPECT_TRUE(
+      contains_warning(read_bytes_as("arch.ply", ply(arch, "binary_little_endian")), "too large for one tooth"));
   EXPECT_TRUE(read_bytes_as("mm.ply", ply(tooth_sized_sphere(), "binary_little_endian")).warnings.empty());
 }
 
@@ -691,9 +727,12 @@ TEST(MeshIo, ReadFromMemoryMatchesFile) {
 /// Every prefix and many corruptions of a good file give a result or an InputError: never a crash.
 TEST(MeshIo, TruncationsAndCorruptionsNeverCrash) {
   const TriMesh m = test::icosphere(5.0, 0);
-  const std::vector<std::pair<std::string, std::string>> files = {
-      {"f.stl", stl_binary(m)}, {"f.stl", stl_ascii(m)}, {"f.ply", ply(m, "ascii")},
-      {"f.ply", ply(m, "binary_little_endian")}, {"f.ply", ply(m, "binary_big_endian")}, {"f.obj", obj(m)}};
+  const std::vector<std::pair<std::string, std::string>> files = {{"f.stl", stl_binary(m)},
+                                                                  {"f.stl", stl_ascii(m)},
+                                                                  {"f.ply", ply(m, "ascii")},
+                                                                  {"f.ply", ply(m, "binary_little_endian")},
+                                                                  {"f.ply", ply(m, "binary_big_endian")},
+                                                                  {"f.obj", obj(m)}};
   std::uint32_t state = 12345;
   for (const auto& [name, bytes] : files) {
     for (size_t n = 0; n <= bytes.size(); n += std::max<size_t>(1, bytes.size() / 97)) {

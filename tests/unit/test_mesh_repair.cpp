@@ -1,6 +1,4 @@
 // The cleaning steps one by one, on small meshes with known answers.
-#include "test_helpers.h"
-
 #include <crownlink/core/exceptions.h>
 #include <crownlink/mesh/mesh_facts.h>
 #include <crownlink/mesh/mesh_repair.h>
@@ -8,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+
+#include "test_helpers.h"
 
 namespace crownlink {
 namespace {
@@ -199,8 +199,8 @@ TEST(MeshRepair, MoebiusStripIsReportedNonOrientable) {
 }
 
 TEST(MeshRepair, LargestComponentIsKept) {
-  const TriMesh small = test::icosphere(1.0, 0, Vec3(10, 0, 0));   // 20 faces
-  const TriMesh big = test::icosphere(1.0, 1);                     // 80 faces
+  const TriMesh small = test::icosphere(1.0, 0, Vec3(10, 0, 0));       // 20 faces
+  const TriMesh big = test::icosphere(1.0, 1);                         // 80 faces
   const TriMesh tiny = test::box(Vec3(-5, -5, -5), Vec3(-4, -4, -4));  // 12 faces
   TriMesh m = test::concatenate(test::concatenate(small, big), tiny);
   EXPECT_EQ(component_face_counts(m), (std::vector<int>{80, 20, 12}));

@@ -1,4 +1,5 @@
 #include <crownlink/mesh/mesh_topology.h>
+
 #include <gtest/gtest.h>
 
 using namespace crownlink;

@@ -5,6 +5,7 @@
 #include <crownlink/mesh/mesh_facts.h>
 #include <crownlink/mesh/mesh_io.h>
 #include <crownlink/mesh/plausibility.h>
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -16,7 +17,9 @@ namespace crownlink {
 namespace {
 
 /// The open hemisphere of radius 8 mm: bounding box 16 x 16 x 8, diagonal 24, one boundary loop.
-TriMesh crown_like() { return test::hemisphere(8.0, 8, 32); }
+TriMesh crown_like() {
+  return test::hemisphere(8.0, 8, 32);
+}
 
 TriMesh scaled(TriMesh m, const Vec3& s) {
   for (Vec3& p : m.vertices) p = p.cwiseProduct(s);
@@ -132,21 +135,25 @@ TEST(Plausibility, LoadToothRefusesEachClassWithTheSameMessage) {
   write_mesh(grid_with_holes({{4, 4}}), holes);
   write_mesh(scaled(crown_like(), Vec3(6, 1, 1)), arch);  // one connected, elongated surface: 96 x 16 x 8
   EXPECT_EQ(load_error(metres),
-            metres + ": the model is 0.024 units across (bounding box 0.016 x 0.016 x 0.008), but one tooth in "
-                     "millimetres is 4 to 40 mm across: it looks like metres; scale it by 1000 (to 24 mm) and load it "
-                     "again");
+            metres +
+                ": the model is 0.024 units across (bounding box 0.016 x 0.016 x 0.008), but one tooth in "
+                "millimetres is 4 to 40 mm across: it looks like metres; scale it by 1000 (to 24 mm) and load it "
+                "again");
   EXPECT_EQ(load_error(closed),
-            closed + ": the mesh is closed (no boundary loop), so it has no margin: CrownLink designs an open crown "
-                     "whose one boundary loop is the margin; cut the tooth at the margin line (remove its base) and "
-                     "load the open crown");
+            closed +
+                ": the mesh is closed (no boundary loop), so it has no margin: CrownLink designs an open crown "
+                "whose one boundary loop is the margin; cut the tooth at the margin line (remove its base) and "
+                "load the open crown");
   EXPECT_EQ(load_error(holes),
-            holes + ": the surface has 2 boundary loops: the margin (the longest, 40 mm) and 1 hole (4 mm around); "
-                    "CrownLink needs one boundary loop, the margin: fill the holes in the scan software and load it "
-                    "again");
+            holes +
+                ": the surface has 2 boundary loops: the margin (the longest, 40 mm) and 1 hole (4 mm around); "
+                "CrownLink needs one boundary loop, the margin: fill the holes in the scan software and load it "
+                "again");
   EXPECT_EQ(load_error(arch),
-            arch + ": the model is 97.7 units across (bounding box 96 x 16 x 8), but one tooth in millimetres is 4 to "
-                   "40 mm across: it looks like a full arch or several teeth (1 boundary loop, 1 component); cut out "
-                   "the one crown to design and load it alone");
+            arch +
+                ": the model is 97.7 units across (bounding box 96 x 16 x 8), but one tooth in millimetres is 4 to "
+                "40 mm across: it looks like a full arch or several teeth (1 boundary loop, 1 component); cut out "
+                "the one crown to design and load it alone");
 }
 
 }  // namespace

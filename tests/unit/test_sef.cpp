@@ -4,9 +4,9 @@
 #include <crownlink/geometry/edge_geodesic.h>
 #include <crownlink/mesh/mesh_io.h>
 #include <crownlink/mesh/mesh_topology.h>
-#include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
@@ -21,7 +21,9 @@ namespace {
 // 10 mm grid, 0.2 mm spacing, a 1 mm tall bump of σ = 1 mm whose apex is vertex (25, 25).
 constexpr int kN = 50;
 constexpr int kApex = 25 * (kN + 1) + 25;
-TriMesh bump() { return test::bump_grid(10.0, kN, 1.0, 1.0, {5.0, 5.0}); }
+TriMesh bump() {
+  return test::bump_grid(10.0, kN, 1.0, 1.0, {5.0, 5.0});
+}
 
 class SefAllCriteria : public ::testing::TestWithParam<SefCriterion> {};
 }  // namespace
@@ -68,8 +70,8 @@ TEST(Sef, RegionIsGeodesicNotEuclidean) {
   // Two parallel sheets 1 mm apart (a thin wall seen from both sides): a seed on the lower sheet must
   // not pick a vertex of the upper one although it is within 2 mm in space.
   TriMesh lower = test::bump_grid(10.0, 50, 0.2, 1.0, {5.0, 5.0});
-  TriMesh upper = test::transformed(test::bump_grid(10.0, 50, 0.9, 0.5, {5.0, 5.0}), Eigen::Matrix3d::Identity(),
-                                    Vec3(0, 0, 1.0));
+  TriMesh upper =
+      test::transformed(test::bump_grid(10.0, 50, 0.9, 0.5, {5.0, 5.0}), Eigen::Matrix3d::Identity(), Vec3(0, 0, 1.0));
   const TriMesh m = test::concatenate(lower, upper);
   const MeshTopology t(m);
   for (SefCriterion c : {SefCriterion::RawGaussian, SefCriterion::NormalPeak}) {

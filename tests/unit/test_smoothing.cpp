@@ -26,8 +26,10 @@ TEST(Smoothing, PlaneGridStaysPlanarAndInteriorRelaxes) {
   std::uniform_real_distribution<double> u(-0.2, 0.2);
   std::vector<char> fixed(g.vertices.size(), 0);
   for (int v = 0; v < g.num_vertices(); ++v) {
-    if (topo.is_boundary_vertex(v)) fixed[v] = 1;
-    else g.vertices[v] += Vec3(u(rng), u(rng), 0.0);  // in-plane noise
+    if (topo.is_boundary_vertex(v))
+      fixed[v] = 1;
+    else
+      g.vertices[v] += Vec3(u(rng), u(rng), 0.0);  // in-plane noise
   }
   for (auto method : {SmoothOptions::Method::Uniform, SmoothOptions::Method::Taubin}) {
     std::vector<Vec3> p = g.vertices;
@@ -59,8 +61,8 @@ TEST(Smoothing, SphereShrinksUnderUniformMuchLessUnderTaubin) {
   smooth(tau, topo, o);
   const double shrink_uniform = 5.0 - mean_radius(uni);
   const double shrink_taubin = std::abs(5.0 - mean_radius(tau));
-  EXPECT_GT(shrink_uniform, 0.25);                  // measured 0.54 mm (11 % of the radius) in 10 passes
-  EXPECT_LT(shrink_taubin, 0.1 * shrink_uniform);   // measured 0.015 mm (slight growth): 36x less
+  EXPECT_GT(shrink_uniform, 0.25);                 // measured 0.54 mm (11 % of the radius) in 10 passes
+  EXPECT_LT(shrink_taubin, 0.1 * shrink_uniform);  // measured 0.015 mm (slight growth): 36x less
   // Uniform smoothing of a sphere keeps it a sphere (about the centre), only smaller.
   const double r = mean_radius(uni);
   for (const Vec3& v : uni) EXPECT_NEAR(v.norm(), r, 0.02 * r);
@@ -80,8 +82,10 @@ TEST(Smoothing, FixedVerticesNeverMove) {
     smooth(p, topo, o, fixed);
     bool moved_free = false;
     for (int v = 0; v < h.num_vertices(); ++v) {
-      if (fixed[v]) EXPECT_EQ(p[v], h.vertices[v]);
-      else moved_free |= (p[v] - h.vertices[v]).norm() > 1e-6;
+      if (fixed[v])
+        EXPECT_EQ(p[v], h.vertices[v]);
+      else
+        moved_free |= (p[v] - h.vertices[v]).norm() > 1e-6;
     }
     EXPECT_TRUE(moved_free);
   }
@@ -166,7 +170,7 @@ TEST(PolylineSmoothing, AZigzagIsDampedAndTheLoopKept) {
     lo = std::min(lo, p.norm());
     hi = std::max(hi, p.norm());
   }
-  EXPECT_LT(hi - lo, 0.002);          // was 0.2
+  EXPECT_LT(hi - lo, 0.002);  // was 0.2
   EXPECT_NEAR(0.5 * (lo + hi), 5.0, 0.01);
 }
 

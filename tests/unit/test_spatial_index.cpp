@@ -1,5 +1,6 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/geometry/spatial_index.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>

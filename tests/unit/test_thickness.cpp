@@ -1,11 +1,11 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/thickness.h>
-#include <gtest/gtest.h>
-
 #include <crownlink/mesh/mesh_io.h>
 #include <crownlink/mesh/mesh_topology.h>
 
 #include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -142,8 +142,8 @@ TEST(Thickness, SharedConnectivityPrebuiltAndSubset) {
   }
 
   const std::vector<int> subset = {0, 5, 17};
-  const ThicknessField some = abutment_thickness(abutment.vertices, crown_surface,
-                                                 ThicknessMethod::PointToSurface, subset);
+  const ThicknessField some =
+      abutment_thickness(abutment.vertices, crown_surface, ThicknessMethod::PointToSurface, subset);
   for (int i = 0; i < static_cast<int>(some.value.size()); ++i) {
     const bool measured = i == 0 || i == 5 || i == 17;
     EXPECT_EQ(std::isnan(some.value[i]), !measured);
@@ -164,9 +164,9 @@ TEST(Thickness, SharedConnectivityPrebuiltAndSubset) {
   for (size_t i = 0; i < field.value.size(); ++i) EXPECT_NEAR(field.value[i], fresh.value[i], 1e-12);
   EXPECT_GT(field.value[5], all.value[5]);
 
-  EXPECT_THROW((void)abutment_thickness(abutment.vertices, crown_surface, ThicknessMethod::PointToSurface,
-                                        std::vector<int>{-1}),
-               InputError);
+  EXPECT_THROW(
+      (void)abutment_thickness(abutment.vertices, crown_surface, ThicknessMethod::PointToSurface, std::vector<int>{-1}),
+      InputError);
   ThicknessField short_field;
   EXPECT_THROW(update_abutment_thickness(short_field, moved, crown_surface, changed), InputError);
   EXPECT_THROW((void)crown_thickness(crown, TriMesh{}), InputError);
@@ -189,12 +189,13 @@ TEST(Thickness, LargeFieldsMatchSingleQueries) {
 TEST(Thickness, SummaryByRegionWithTheMarginBandApart) {
   ThicknessField f;
   f.method = ThicknessMethod::NearestVertex;
-  //            axial:  in    in    below  above  |  occlusal: in   in   below | band: axial-in, occlusal-below | unmeasured
+  //            axial:  in    in    below  above  |  occlusal: in   in   below | band: axial-in, occlusal-below |
+  //            unmeasured
   f.value = {1.2, 1.0, 0.7, 1.6, 1.8, 2.0, 1.2, 1.1, 1.0, std::numeric_limits<double>::quiet_NaN()};
   RegionLabels labels;
   using R = Region;
-  labels.region = {R::Axial, R::Axial, R::Axial, R::Axial, R::Occlusal, R::Occlusal, R::Occlusal,
-                   R::Axial, R::Occlusal, R::Axial};
+  labels.region = {R::Axial,    R::Axial,    R::Axial, R::Axial,    R::Occlusal,
+                   R::Occlusal, R::Occlusal, R::Axial, R::Occlusal, R::Axial};
   labels.in_margin_band = {0, 0, 0, 0, 0, 0, 0, 1, 1, 0};
 
   const ThicknessReport r = summarize(f, labels);
@@ -357,7 +358,9 @@ void expect_meter_exact(const TriMesh& crown, int stride) {
         EXPECT_NEAR((f.closest[i] - h.point).norm(), 0.0, 0.0);
         const Triangle& t = crown.faces[h.face];
         EXPECT_NEAR((h.barycentric[0] * moving[t[0]] + h.barycentric[1] * moving[t[1]] +
-                     h.barycentric[2] * moving[t[2]] - h.point).norm(), 0.0, 1e-9);
+                     h.barycentric[2] * moving[t[2]] - h.point)
+                        .norm(),
+                    0.0, 1e-9);
         if (nearest) {
           EXPECT_EQ(f.closest_vertex[i], ref.closest_vertex[i]);
         }

@@ -5,6 +5,7 @@
 #include <crownlink/geometry/ball_field.h>
 #include <crownlink/geometry/closest_point.h>
 #include <crownlink/mesh/mesh_topology.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -51,7 +52,8 @@ TEST(ThicknessBound, AlongARayTheFirstClearPointIsExact) {
   // A ray that leaves the crown before it clears the balls finds nothing.
   const TriMesh small = test::icosphere(2.0, 3);
   const SurfaceDistance tight(small);
-  EXPECT_FALSE(std::isfinite(nearest_clear_point(balls, tight, Vec3::Zero(), 0, Vec3::UnitX(), {Vec3::UnitX()}, o).distance));
+  EXPECT_FALSE(
+      std::isfinite(nearest_clear_point(balls, tight, Vec3::Zero(), 0, Vec3::UnitX(), {Vec3::UnitX()}, o).distance));
 }
 
 TEST(ThicknessBound, AtAConvexCornerTheAxialVertexBelowTheEdgeIsForcedThick) {

@@ -3,6 +3,7 @@
 #include <crownlink/design/thickness_loop.h>
 #include <crownlink/geometry/vertex_normals.h>
 #include <crownlink/mesh/mesh_topology.h>
+
 #include <gtest/gtest.h>
 
 #include "test_helpers.h"
@@ -67,7 +68,8 @@ TEST(ThicknessLoop, CrownLinkVariantRestoresAThinShell) {
     const LoopResult r = run_thickness_loop(s.crown.vertices, s.abutment.vertices, local, context(s), 40);
     double max = 0;
     const double min = min_max_thickness(s, s.abutment.vertices, max);
-    EXPECT_TRUE(r.converged) << "inner " << inner << ": " << r.iterations << " iterations, min " << min << " max " << max;
+    EXPECT_TRUE(r.converged) << "inner " << inner << ": " << r.iterations << " iterations, min " << min << " max "
+                             << max;
     EXPECT_GE(min, 1.0) << inner;
     EXPECT_LE(max, 1.5) << inner;
   }

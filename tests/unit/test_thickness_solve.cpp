@@ -6,6 +6,7 @@
 #include <crownlink/geometry/direction_field.h>
 #include <crownlink/mesh/mesh_topology.h>
 #include <crownlink/mesh/self_intersection.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>

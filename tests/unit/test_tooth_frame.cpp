@@ -1,9 +1,10 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/frame/tooth_frame.h>
 #include <crownlink/mesh/mesh_topology.h>
-#include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
 #include <random>
 
 #include "test_helpers.h"

@@ -1,9 +1,8 @@
 // Camera math: rays from pixels, orbit, pan, zoom toward the cursor, fit, standard views.
 #include <crownlink/viewer/camera.h>
 
-#include <gtest/gtest.h>
-
 #include <glm/gtc/matrix_transform.hpp>
+#include <gtest/gtest.h>
 
 namespace cv = crownlink::viewer;
 

@@ -1,7 +1,8 @@
 #include "crown_mesher.h"
 
-#include <Eigen/Geometry>
 #include <crownlink/core/exceptions.h>
+
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
@@ -129,9 +130,9 @@ namespace {
 /// (t = 0) to the margin (t = 1).
 struct MeridianTable {
   int n_theta = 0, n_t = 0;
-  std::vector<double> psi;    ///< [i * n_t + k]
-  std::vector<Vec3> points;   ///< surface points at (theta_i, t_k)
-  std::vector<double> length; ///< meridian arc length per theta_i
+  std::vector<double> psi;     ///< [i * n_t + k]
+  std::vector<Vec3> points;    ///< surface points at (theta_i, t_k)
+  std::vector<double> length;  ///< meridian arc length per theta_i
 
   [[nodiscard]] double theta(int i) const { return kTwoPi * i / n_theta; }
   /// Polar angle at (theta, t), bilinear in the table.
@@ -165,8 +166,7 @@ MeridianTable build_meridians(const CrownSurface& surface, int n_theta, int n_t)
     double guess = 4.0;
     for (int j = 0; j <= kFine; ++j) {
       fine_psi[j] = psi_max * j / kFine;
-      fine[j] = j == kFine ? surface.margin_point(th)
-                           : surface.on_ray(CrownSurface::direction(fine_psi[j], th), guess);
+      fine[j] = j == kFine ? surface.margin_point(th) : surface.on_ray(CrownSurface::direction(fine_psi[j], th), guess);
       guess = (fine[j] - surface.centre()).norm();
       arc[j] = j == 0 ? 0.0 : arc[j - 1] + (fine[j] - fine[j - 1]).norm();
     }
@@ -197,8 +197,8 @@ double ring_circumference(const MeridianTable& table, double t) {
 }
 
 struct RingLayout {
-  int rings = 0;                ///< rings 1..rings (ring 0 is the pole vertex)
-  std::vector<int> counts;      ///< vertices per ring, index 0 = pole (1)
+  int rings = 0;            ///< rings 1..rings (ring 0 is the pole vertex)
+  std::vector<int> counts;  ///< vertices per ring, index 0 = pole (1)
   int total = 0;
 };
 
@@ -222,8 +222,8 @@ RingLayout layout_rings(const MeridianTable& table, double edge) {
 
 /// Vertex positions of one ring: n points evenly spaced in arc length, starting half a step in on odd
 /// rings so adjacent rings interleave. Also returns each vertex's azimuth (unwrapped, increasing).
-void place_ring(const CrownSurface& surface, const MeridianTable& table, double t, bool margin, int n,
-                double offset, std::vector<Vec3>& points, std::vector<double>& azimuths) {
+void place_ring(const CrownSurface& surface, const MeridianTable& table, double t, bool margin, int n, double offset,
+                std::vector<Vec3>& points, std::vector<double>& azimuths) {
   constexpr int kSamples = 2048;
   std::vector<Vec3> sample(kSamples + 1);
   std::vector<double> arc(kSamples + 1), th(kSamples + 1);
@@ -393,9 +393,8 @@ namespace {
 std::vector<int> folded_faces(const CrownSurface& surface, const std::vector<Vec3>& x,
                               const std::vector<Triangle>& faces) {
   std::vector<char> bad(faces.size(), 0);
-  parallel_for(static_cast<int>(faces.size()), [&](int f) {
-    bad[f] = is_folded(surface, x[faces[f][0]], x[faces[f][1]], x[faces[f][2]]) ? 1 : 0;
-  });
+  parallel_for(static_cast<int>(faces.size()),
+               [&](int f) { bad[f] = is_folded(surface, x[faces[f][0]], x[faces[f][1]], x[faces[f][2]]) ? 1 : 0; });
   std::vector<int> out;
   for (int f = 0; f < static_cast<int>(faces.size()); ++f)
     if (bad[f]) out.push_back(f);
@@ -480,8 +479,8 @@ TriMesh mesh_crown(const ToothShape& shape, const MesherOptions& options, Mesher
   std::vector<double> az;
   for (int k = 1; k <= layout.rings; ++k) {
     const bool margin = k == layout.rings;
-    place_ring(surface, table, static_cast<double>(k) / layout.rings, margin, layout.counts[k],
-               (k % 2) * 0.5, points, az);
+    place_ring(surface, table, static_cast<double>(k) / layout.rings, margin, layout.counts[k], (k % 2) * 0.5, points,
+               az);
     std::vector<int> ids;
     for (const Vec3& p : points) {
       ids.push_back(mesh.num_vertices());

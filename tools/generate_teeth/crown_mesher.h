@@ -3,9 +3,9 @@
 /// Meshes an analytic crown (ToothShape) as an open shell: a polar ring mesh around the occlusal pole,
 /// rings spaced evenly in arc length down to the cervical margin (the single boundary loop), adjacent
 /// rings stitched by a merge walk, then Delaunay edge flips and tangential relaxation on the surface.
-#include "tooth_shape.h"
-
 #include <crownlink/mesh/tri_mesh.h>
+
+#include "tooth_shape.h"
 
 namespace crownlink::toothgen {
 
@@ -51,10 +51,10 @@ class CrownSurface {
 bool is_folded(const CrownSurface& surface, const Vec3& a, const Vec3& b, const Vec3& c);
 
 struct MesherOptions {
-  int target_vertices = 9000;   ///< the ring spacing is chosen to land within about 1 % of this
-  int relax_rounds = 5;         ///< rounds of (Delaunay flips + relaxation sweeps)
-  int sweeps_per_round = 5;     ///< tangential relaxation sweeps per round
-  double relax_step = 0.5;      ///< fraction of the move to the neighbour centroid per sweep
+  int target_vertices = 9000;  ///< the ring spacing is chosen to land within about 1 % of this
+  int relax_rounds = 5;        ///< rounds of (Delaunay flips + relaxation sweeps)
+  int sweeps_per_round = 5;    ///< tangential relaxation sweeps per round
+  double relax_step = 0.5;     ///< fraction of the move to the neighbour centroid per sweep
 };
 
 /// What the mesher did (printed by the generator).

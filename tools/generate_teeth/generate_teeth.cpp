@@ -3,17 +3,13 @@
 //
 //   crownlink-generate-teeth OUTDIR [--preview PNGDIR] [--only incisor|molar]
 //   crownlink-generate-teeth --render MESH PNG      (preview of any mesh file, e.g. for comparison)
-#include "crown_mesher.h"
-#include "mesh_checks.h"
-#include "preview.h"
-#include "tooth_shape.h"
-
-#include <Eigen/Geometry>
-#include <Eigen/Eigenvalues>
 #include <crownlink/core/exceptions.h>
 #include <crownlink/frame/frame_report.h>
 #include <crownlink/mesh/mesh_io.h>
 #include <crownlink/mesh/mesh_topology.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 
 #include <chrono>
 #include <cmath>
@@ -22,6 +18,11 @@
 #include <numbers>
 #include <string>
 #include <vector>
+
+#include "crown_mesher.h"
+#include "mesh_checks.h"
+#include "preview.h"
+#include "tooth_shape.h"
 
 namespace crownlink::toothgen {
 namespace {
@@ -127,8 +128,10 @@ bool generate(const ToothSpec& spec, const std::filesystem::path& out_dir, const
                 json_vec(frame.picks[i].point).c_str(), (frame.picks[i].point - seeds[i]).norm());
   write_sidecar(spec, lm, (out_dir / (spec.file_stem + ".json")).string());
   const Vec3 ab = lm.points[1] - lm.points[0], cd = lm.points[3] - lm.points[2];
-  std::printf("  A-B is %.1f deg off X, C-D %.1f deg off Y\n", angle_deg(ab, Vec3::UnitX()), angle_deg(cd, Vec3::UnitY()));
-  const double z_tilt = std::acos(std::clamp(frame.frame.frame.z.dot(Vec3::UnitZ()), -1.0, 1.0)) * 180.0 / std::numbers::pi;
+  std::printf("  A-B is %.1f deg off X, C-D %.1f deg off Y\n", angle_deg(ab, Vec3::UnitX()),
+              angle_deg(cd, Vec3::UnitY()));
+  const double z_tilt =
+      std::acos(std::clamp(frame.frame.frame.z.dot(Vec3::UnitZ()), -1.0, 1.0)) * 180.0 / std::numbers::pi;
   std::printf("  frame from the seeds after SEF: Z %s (%.1f deg off +Z), X %s\n", json_vec(frame.frame.frame.z).c_str(),
               z_tilt, json_vec(frame.frame.frame.x).c_str());
 

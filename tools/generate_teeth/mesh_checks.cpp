@@ -1,7 +1,8 @@
 #include "mesh_checks.h"
 
-#include <Eigen/Geometry>
 #include <crownlink/mesh/mesh_topology.h>
+
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
@@ -130,7 +131,8 @@ std::string describe(const MeshFacts& f) {
                 "  vertices %d, triangles %d, edges %d, Euler characteristic %d\n"
                 "  components %d, boundary loops %d (margin: %d edges), non-manifold edges %d, "
                 "inconsistently oriented edges %d\n"
-                "  faces facing the star centre %d (for information), enclosed volume %.1f mm^3 (positive: outward), area %.1f mm^2\n"
+                "  faces facing the star centre %d (for information), enclosed volume %.1f mm^3 (positive: outward), "
+                "area %.1f mm^2\n"
                 "  size %.2f (buccolingual X) x %.2f (mesiodistal Y) x %.2f (height Z) mm, margin z in [%.2f, %.2f]\n"
                 "  angles min %.1f deg, max %.1f deg; triangles with an angle < 20 deg: %d, < 30 deg: %d (%.3f %%)\n"
                 "  aspect ratio mean %.3f, max %.3f; edge length mean %.3f mm, min %.3f, max %.3f, cv %.3f\n",
@@ -138,8 +140,8 @@ std::string describe(const MeshFacts& f) {
                 f.non_manifold_edges, f.inconsistent_edges, f.inward_faces, f.enclosed_volume, f.area, size.x(),
                 size.y(), size.z(), f.margin_z_min, f.margin_z_max, f.min_angle_deg, f.max_angle_deg,
                 static_cast<int>(std::lround(f.frac_below_20 * f.faces)),
-                static_cast<int>(std::lround(f.frac_below_30 * f.faces)), 100.0 * f.frac_below_30, f.mean_aspect, f.max_aspect, f.edge_mean,
-                f.edge_min, f.edge_max, f.edge_cv);
+                static_cast<int>(std::lround(f.frac_below_30 * f.faces)), 100.0 * f.frac_below_30, f.mean_aspect,
+                f.max_aspect, f.edge_mean, f.edge_min, f.edge_max, f.edge_cv);
   return buf;
 }
 

@@ -10,15 +10,15 @@ namespace crownlink::toothgen {
 
 struct MeshFacts {
   int vertices = 0, faces = 0, edges = 0;
-  int euler = 0;                     ///< V - E + F (1 for a disk)
+  int euler = 0;  ///< V - E + F (1 for a disk)
   int components = 0;
-  int boundary_loops = 0;            ///< from MeshTopology
-  int margin_edges = 0;              ///< edges of the longest boundary loop
-  int non_manifold_edges = 0;        ///< edges with more than two faces
-  int inconsistent_edges = 0;        ///< interior edges whose two faces traverse them the same way
-  int inward_faces = 0;              ///< faces whose normal points toward the star centre
-  double enclosed_volume = 0.0;      ///< mm^3, the shell closed by a fan over the margin (> 0: outward)
-  double area = 0.0;                 ///< mm^2
+  int boundary_loops = 0;        ///< from MeshTopology
+  int margin_edges = 0;          ///< edges of the longest boundary loop
+  int non_manifold_edges = 0;    ///< edges with more than two faces
+  int inconsistent_edges = 0;    ///< interior edges whose two faces traverse them the same way
+  int inward_faces = 0;          ///< faces whose normal points toward the star centre
+  double enclosed_volume = 0.0;  ///< mm^3, the shell closed by a fan over the margin (> 0: outward)
+  double area = 0.0;             ///< mm^2
   Vec3 bbox_min = Vec3::Zero(), bbox_max = Vec3::Zero();
   double margin_z_min = 0.0, margin_z_max = 0.0;
   // Quality.

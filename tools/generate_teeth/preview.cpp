@@ -1,7 +1,8 @@
 #include "preview.h"
 
-#include <Eigen/Geometry>
 #include <crownlink/core/exceptions.h>
+
+#include <Eigen/Geometry>
 
 #define STB_IMAGE_WRITE_IMPLEMENTATION
 #include <stb/stb_easy_font.h>
@@ -131,8 +132,8 @@ std::vector<PreviewView> standard_views() {
   };
 }
 
-void render_preview(const TriMesh& mesh, const std::vector<PreviewView>& views, int view_px,
-                    const std::string& title, const std::string& png_path) {
+void render_preview(const TriMesh& mesh, const std::vector<PreviewView>& views, int view_px, const std::string& title,
+                    const std::string& png_path) {
   const int cols = 3, rows = (static_cast<int>(views.size()) + cols - 1) / cols;
   const int title_px = 28;
   const int cell = view_px * kSuper;

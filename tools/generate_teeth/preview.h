@@ -22,7 +22,7 @@ std::vector<PreviewView> standard_views();
 /// Renders the views in a grid (3 columns) of view_px square cells, a title on top, and writes a PNG.
 /// The scale is the same in every cell. Inner (back-facing) surfaces are drawn in a darker tint.
 /// @throws IoError when the PNG cannot be written.
-void render_preview(const TriMesh& mesh, const std::vector<PreviewView>& views, int view_px,
-                    const std::string& title, const std::string& png_path);
+void render_preview(const TriMesh& mesh, const std::vector<PreviewView>& views, int view_px, const std::string& title,
+                    const std::string& png_path);
 
 }  // namespace crownlink::toothgen

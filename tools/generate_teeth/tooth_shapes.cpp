@@ -1,11 +1,11 @@
 // The two bundled crowns as analytic fields. All numbers are millimetres in the tooth frame
 // (+X buccal/labial, +Y mesial, +Z occlusal; the labial/buccal margin at z = 0).
-#include "shape_math.h"
-#include "tooth_shape.h"
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+
+#include "shape_math.h"
+#include "tooth_shape.h"
 
 namespace crownlink::toothgen {
 namespace {
@@ -28,7 +28,9 @@ double landmark_bulge(double u, double v, double u0, double v0) {
 }
 
 /// The bottom far below the margin closes the field so every ray from the star centre leaves it.
-double close_bottom(double f, double z) { return soft_max(f, -20.0 - z, 0.3); }
+double close_bottom(double f, double z) {
+  return soft_max(f, -20.0 - z, 0.3);
+}
 
 // ---------------------------------------------------------------------------------------------------
 // Upper central incisor
@@ -91,17 +93,17 @@ class Incisor11 final : public ToothShape {
   }
 
   Profile lab_{{-1.0, 2.8}, {0.0, 3.05}, {1.0, 3.25}, {2.0, 3.33}, {3.0, 3.28}, {4.5, 3.08},
-               {6.0, 2.78}, {7.5, 2.35},  {9.0, 1.8},  {10.5, 1.0},  {11.5, 0.4}};
+               {6.0, 2.78}, {7.5, 2.35}, {9.0, 1.8},  {10.5, 1.0}, {11.5, 0.4}};
   Profile lab_curv_{{0.0, 0.085}, {3.0, 0.075}, {7.0, 0.05}, {10.5, 0.045}};
-  Profile fossa_{{-1.0, 2.75}, {0.0, 2.9}, {1.0, 2.95}, {2.0, 2.8}, {3.0, 2.4}, {4.0, 1.95},
-                 {5.0, 1.62}, {6.0, 1.4},  {7.5, 1.17}, {9.0, 0.97}, {10.5, 0.7},  {11.5, 0.5}};
+  Profile fossa_{{-1.0, 2.75}, {0.0, 2.9}, {1.0, 2.95}, {2.0, 2.8},  {3.0, 2.4},  {4.0, 1.95},
+                 {5.0, 1.62},  {6.0, 1.4}, {7.5, 1.17}, {9.0, 0.97}, {10.5, 0.7}, {11.5, 0.5}};
   Profile lin_curv_{{0.0, 0.11}, {2.0, 0.1}, {4.0, 0.05}, {6.0, 0.03}, {10.5, 0.025}};
   Profile mr_height_{{1.5, 0.0}, {3.5, 0.38}, {6.0, 0.45}, {9.0, 0.4}, {10.2, 0.12}, {11.0, 0.0}};
   Profile mr_y_m_{{2.0, 1.8}, {4.0, 2.8}, {7.0, 3.2}, {10.5, 3.2}};
   Profile mr_y_d_{{2.0, 1.8}, {4.0, 2.75}, {7.0, 3.1}, {10.5, 2.9}};
-  Profile mes_{{-1.0, 3.3}, {0.0, 3.45}, {2.6, 3.72}, {5.0, 4.08}, {7.0, 4.3},
+  Profile mes_{{-1.0, 3.3}, {0.0, 3.45}, {2.6, 3.72},  {5.0, 4.08}, {7.0, 4.3},
                {8.0, 4.34}, {9.2, 4.28}, {10.5, 4.15}, {11.5, 3.95}};
-  Profile dis_{{-1.0, 3.3}, {0.0, 3.45}, {2.1, 3.68}, {5.0, 4.02}, {7.3, 4.2},
+  Profile dis_{{-1.0, 3.3}, {0.0, 3.45}, {2.1, 3.68},  {5.0, 4.02}, {7.3, 4.2},
                {8.5, 4.1},  {9.6, 3.83}, {10.5, 3.35}, {11.5, 2.6}};
 };
 
@@ -178,14 +180,14 @@ class Molar16 final : public ToothShape {
     };
     cusps_[kMB] = cusp({2.6, 2.4}, 7.3, central_fossa, 0.42, 0.55, 0.6);
     cusps_[kDB] = cusp({2.75, -2.3}, 7.0, {0.2, -0.9}, 0.42, 0.55, 0.55);
-    cusps_[kML] = cusp({-2.4, 1.45}, 7.5, central_fossa, 0.38, 0.5, 0.8);  // the largest cusp
-    cusps_[kDL] = cusp({-2.95, -2.9}, 6.4, distal_fossa, 0.46, 0.6, 0.5);  // the smallest
+    cusps_[kML] = cusp({-2.4, 1.45}, 7.5, central_fossa, 0.38, 0.5, 0.8);                    // the largest cusp
+    cusps_[kDL] = cusp({-2.95, -2.9}, 6.4, distal_fossa, 0.46, 0.6, 0.5);                    // the smallest
     ridges_[0] = Ridge{{2.4, 3.75}, {-2.1, 3.4}, 6.35, 6.45, 0.25, 1.3, 1.0, 1.0, 0.35};     // mesial marginal
     ridges_[1] = Ridge{{-2.5, -3.95}, {2.45, -3.65}, 5.95, 6.05, 0.2, 1.3, 1.0, 1.0, 0.35};  // distal marginal
     ridges_[2] = Ridge{{-2.4, 1.45}, {2.75, -2.3}, 7.2, 6.7, 1.0, 1.0, 1.0, 1.0, 0.6};       // oblique ridge
     // Fissure depth between each pair of elements whose slopes meet in a valley (0 = a continuous ridge).
     depth_[kMB][kDB] = 0.59;  // buccal groove
-    depth_[kMB][kML] = 0.65;   // central groove, mesial part
+    depth_[kMB][kML] = 0.65;  // central groove, mesial part
     depth_[kMB][kOR] = 0.59;  // central fossa
     depth_[kDL][kOR] = 0.59;  // distal oblique groove
     depth_[kML][kDL] = 0.59;  // distolingual (lingual) groove
@@ -268,12 +270,9 @@ class Molar16 final : public ToothShape {
   double depth_[kCount][kCount] = {};
   Profile buc_{{-1.0, 4.65}, {0.0, 4.95}, {1.0, 5.26}, {2.2, 5.4}, {3.2, 5.32},
                {4.5, 5.0},   {6.0, 4.45}, {7.5, 3.65}, {9.0, 2.7}};
-  Profile lin_{{-1.0, 4.75}, {0.0, 5.0}, {1.5, 5.4}, {3.0, 5.6}, {4.5, 5.42},
-               {6.5, 4.65},  {7.8, 3.75}, {9.0, 2.8}};
-  Profile mes_{{-1.0, 3.7}, {0.0, 4.0}, {2.0, 4.45}, {3.5, 4.8}, {5.0, 5.0},
-               {6.2, 4.8},  {7.5, 4.2}, {9.0, 3.4}};
-  Profile dis_{{-1.0, 3.7}, {0.0, 4.0}, {2.0, 4.4}, {3.3, 4.8}, {4.6, 5.0},
-               {5.8, 4.75}, {7.0, 4.2}, {8.5, 3.4}};
+  Profile lin_{{-1.0, 4.75}, {0.0, 5.0}, {1.5, 5.4}, {3.0, 5.6}, {4.5, 5.42}, {6.5, 4.65}, {7.8, 3.75}, {9.0, 2.8}};
+  Profile mes_{{-1.0, 3.7}, {0.0, 4.0}, {2.0, 4.45}, {3.5, 4.8}, {5.0, 5.0}, {6.2, 4.8}, {7.5, 4.2}, {9.0, 3.4}};
+  Profile dis_{{-1.0, 3.7}, {0.0, 4.0}, {2.0, 4.4}, {3.3, 4.8}, {4.6, 5.0}, {5.8, 4.75}, {7.0, 4.2}, {8.5, 3.4}};
 };
 
 }  // namespace

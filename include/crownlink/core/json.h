@@ -20,8 +20,8 @@ class Value {
   using Array = std::vector<Value>;
   using Object = std::vector<std::pair<std::string, Value>>;
 
-  Value() = default;                         ///< null
-  Value(std::nullptr_t) {}                   ///< null
+  Value() = default;        ///< null
+  Value(std::nullptr_t) {}  ///< null
   Value(bool b) : type_(Type::Bool), bool_(b) {}
   Value(double d) : type_(Type::Number), number_(d) {}
   Value(int i) : type_(Type::Number), number_(i) {}
@@ -33,7 +33,7 @@ class Value {
   Value(std::string s) : type_(Type::String), string_(std::move(s)) {}
   Value(std::string_view s) : type_(Type::String), string_(s) {}
   Value(Array a) : type_(Type::Array), array_(std::move(a)) {}
-  Value(const Vec3& v);                      ///< [x, y, z]
+  Value(const Vec3& v);  ///< [x, y, z]
 
   static Value array() { return Value(Array{}); }
   static Value object();
@@ -49,13 +49,13 @@ class Value {
   /// Typed accessors; `what` names the value in the InputError thrown on a type mismatch
   /// (e.g. "edits[2].normal must be a number").
   [[nodiscard]] bool as_bool(std::string_view what = "value") const;
-  [[nodiscard]] double as_number(std::string_view what = "value") const;   ///< finite
-  [[nodiscard]] int as_int(std::string_view what = "value") const;         ///< integral, in int range
+  [[nodiscard]] double as_number(std::string_view what = "value") const;  ///< finite
+  [[nodiscard]] int as_int(std::string_view what = "value") const;        ///< integral, in int range
   [[nodiscard]] const std::string& as_string(std::string_view what = "value") const;
   [[nodiscard]] const Array& as_array(std::string_view what = "value") const;
   [[nodiscard]] Array& as_array(std::string_view what = "value");
   [[nodiscard]] const Object& as_object(std::string_view what = "value") const;
-  [[nodiscard]] Vec3 as_vec3(std::string_view what = "value") const;       ///< array of 3 finite numbers
+  [[nodiscard]] Vec3 as_vec3(std::string_view what = "value") const;  ///< array of 3 finite numbers
 
   /// Object member or nullptr (also nullptr when this is not an object).
   [[nodiscard]] const Value* find(std::string_view key) const;

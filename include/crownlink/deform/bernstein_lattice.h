@@ -74,11 +74,11 @@ class BernsteinLattice {
 
  private:
   LocalFrame frame_;
-  LocalBox box_;                    // padded, local mm
+  LocalBox box_;  // padded, local mm
   std::array<int, 3> cells_{};
-  Vec3 x0_ = Vec3::Zero();          // Eq. 4.1 origin (world)
-  std::array<Vec3, 3> axes_;        // S, T, U (world)
-  std::array<Vec3, 3> dual_;        // (T x U)/((T x U).S), ... : parameters = dual . (V - X0), Eq. 4.2
+  Vec3 x0_ = Vec3::Zero();    // Eq. 4.1 origin (world)
+  std::array<Vec3, 3> axes_;  // S, T, U (world)
+  std::array<Vec3, 3> dual_;  // (T x U)/((T x U).S), ... : parameters = dual . (V - X0), Eq. 4.2
   std::vector<Vec3> control_points_;
 };
 

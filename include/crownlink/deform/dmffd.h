@@ -71,15 +71,15 @@ class Dmffd {
   BernsteinLattice lattice_;
   DmffdOptions options_;
   std::array<int, 3> deg_{};
-  int stride_ = 0;                 // (l+1)+(m+1)+(n+1)
-  std::vector<double> basis_;      // #V × stride_: b_i(s_v), then b_j(t_v), then b_k(u_v)
-  std::vector<Vec3> params_;       // #V (s,t,u)
-  std::vector<char> frozen_;       // #V
-  std::vector<Vec3> rest_;         // Eq. 4.3 control points
+  int stride_ = 0;             // (l+1)+(m+1)+(n+1)
+  std::vector<double> basis_;  // #V × stride_: b_i(s_v), then b_j(t_v), then b_k(u_v)
+  std::vector<Vec3> params_;   // #V (s,t,u)
+  std::vector<char> frozen_;   // #V
+  std::vector<Vec3> rest_;     // Eq. 4.3 control points
   // Scratch reused across drags (sizes O(k) and O(#P), never O(#V)).
   std::vector<double> hbasis_, y_;
   std::vector<Vec3> dp_;
-  Eigen::MatrixXd kx_, ky_, kz_, dv_block_;                                         // block × k, block × 3
+  Eigen::MatrixXd kx_, ky_, kz_, dv_block_;                                            // block × k, block × 3
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> dp_mat_, t_;  // (l+1) × 3(m+1)(n+1)
 };
 

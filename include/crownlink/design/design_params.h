@@ -33,26 +33,27 @@ enum class InitialScaling {
 
 /// All design parameters (lengths in mm).
 struct DesignParams {
-  ThicknessRanges ranges;                 ///< axial [1.0, 1.5], occlusal [1.5, 2.0]
-  double margin_band = 1.0;               ///< vertices this close to the margin loop are reported apart
+  ThicknessRanges ranges;    ///< axial [1.0, 1.5], occlusal [1.5, 2.0]
+  double margin_band = 1.0;  ///< vertices this close to the margin loop are reported apart
   /// Box-occlusal vertices whose normal is more than this from Z are axial (degrees; 180 = the paper's box
   /// alone, the default). Beyond the paper: see classification.h.
   double steep_occlusal_angle = 180.0;
   /// Vertices this close to the other region are reported apart, as the margin band is (mm; 0 = none,
   /// the default). Beyond the paper: see classification.h.
   double transition_band = 0.0;
-  double cement_gap = 0.05;               ///< inner crown = abutment offset outward by this
-  double d_axial = 1.25;                  ///< Eq. 3.1, in (1.2, 1.3) in the paper
-  double d_occlusion = 1.75;              ///< Eq. 3.1, in (1.7, 1.8) in the paper
-  int abutment_smoothing_iterations = 10; ///< Eq. 3.3 passes on the initial abutment
+  double cement_gap = 0.05;                      ///< inner crown = abutment offset outward by this
+  double d_axial = 1.25;                         ///< Eq. 3.1, in (1.2, 1.3) in the paper
+  double d_occlusion = 1.75;                     ///< Eq. 3.1, in (1.7, 1.8) in the paper
+  int abutment_smoothing_iterations = 10;        ///< Eq. 3.3 passes on the initial abutment
   std::array<int, 3> crown_lattice{10, 10, 10};  ///< DMFFD cells for crown editing
   std::array<int, 3> local_lattice{5, 5, 5};     ///< DMFFD cells for the abutment's local adjustment
   LinkageMode linkage = LinkageMode::Limited;
   LoopVariant loop = LoopVariant::CrownLink;
   InitialScaling initial_scaling = InitialScaling::Offset;
-  int max_iterations = 30;                ///< thickness loop iterations at most
-  double max_abutment_reduction = 1.0;    ///< the linkage limit: how far the abutment may retreat inside the initial one (mm)
-  double brush_falloff_exponent = 2.0;    ///< weight = (1 − (r/R)²)^exponent inside a brush radius R
+  int max_iterations = 30;  ///< thickness loop iterations at most
+  double max_abutment_reduction =
+      1.0;  ///< the linkage limit: how far the abutment may retreat inside the initial one (mm)
+  double brush_falloff_exponent = 2.0;  ///< weight = (1 − (r/R)²)^exponent inside a brush radius R
 
   /// @throws InputError naming the parameter and its allowed range.
   void validate() const;

@@ -30,8 +30,8 @@ struct StageTimings {
   double thickness_ms = 0;       ///< thickness detection
   double smoothing_ms = 0;       ///< abutment smoothing
   double total_ms = 0;
-  int iterations = 0;            ///< thickness-loop iterations
-  bool converged = true;         ///< everything outside the margin band in range
+  int iterations = 0;     ///< thickness-loop iterations
+  bool converged = true;  ///< everything outside the margin band in range
 };
 
 /// One landmark after SEF.
@@ -40,7 +40,7 @@ struct LandmarkPick {
   int vertex = -1;            ///< the picked vertex
   Vec3 point = Vec3::Zero();  ///< its position
   double gaussian_curvature = 0;
-  std::string why;            ///< how SEF chose it (for the GUI)
+  std::string why;  ///< how SEF chose it (for the GUI)
 };
 
 /// Paths written by export_all.
@@ -79,7 +79,7 @@ class DesignSession {
   // ---- 3. frame and classes (valid once all four landmarks are set) ---------------------------------------
   [[nodiscard]] bool has_frame() const;
   [[nodiscard]] const LocalFrame& frame() const;
-  [[nodiscard]] const LocalBox& box() const;       ///< the tooth's box in local coordinates
+  [[nodiscard]] const LocalBox& box() const;  ///< the tooth's box in local coordinates
   [[nodiscard]] const RegionLabels& labels() const;
   [[nodiscard]] const std::vector<std::string>& frame_notes() const;
   /// Reverses the frame's Z (and Y, so it stays right-handed; X stays along AB): the user's override

@@ -18,10 +18,10 @@ struct Edit {
   char landmark = 'A';        ///< 'A'..'D' when anchor == Landmark
   Vec3 point = Vec3::Zero();  ///< mm, mesh coordinates, when anchor == Point (nearest crown vertex)
   Kind kind = Kind::Normal;
-  double normal = 0.0;        ///< mm along the vertex's outward normal (negative presses in)
-  Vec3 move = Vec3::Zero();   ///< mm, when kind == Move
+  double normal = 0.0;               ///< mm along the vertex's outward normal (negative presses in)
+  Vec3 move = Vec3::Zero();          ///< mm, when kind == Move
   bool move_in_local_frame = false;  ///< "frame": "local" (X, Y, Z of the tooth) or "world"
-  double radius = 0.0;        ///< mm; > 0 drags every vertex within it with a smooth falloff
+  double radius = 0.0;               ///< mm; > 0 drags every vertex within it with a smooth falloff
 
   /// "A +0.50 mm normal", "occlusal move [0,0,0.3] local r=1.5" — for history and warnings.
   [[nodiscard]] std::string describe() const;

@@ -42,9 +42,9 @@ inline constexpr double kMarginLineSmoothing = 0.3;
 std::vector<Vec3> offset_abutment(const TriMesh& crown, const MeshTopology& topology, const LocalFrame& frame,
                                   const LocalBox& box, const DesignParams& params);
 
-/// The whole Sec. 3 step (Paper, PerSide): scale, then `params.abutment_smoothing_iterations` passes of uniform Laplacian
-/// smoothing (Eq. 3.3) with the margin loop (the longest boundary loop) fixed, so the abutment's margin
-/// stays a clean shoulder line under the crown's margin. Result has the crown's faces.
+/// The whole Sec. 3 step (Paper, PerSide): scale, then `params.abutment_smoothing_iterations` passes of uniform
+/// Laplacian smoothing (Eq. 3.3) with the margin loop (the longest boundary loop) fixed, so the abutment's margin stays
+/// a clean shoulder line under the crown's margin. Result has the crown's faces.
 TriMesh initial_abutment(const TriMesh& crown, const MeshTopology& topology, const LocalFrame& frame,
                          const LocalBox& box, const DesignParams& params);
 

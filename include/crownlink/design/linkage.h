@@ -15,9 +15,9 @@ namespace crownlink {
 
 /// What the linkage decided for one drag.
 struct LinkageResult {
-  Vec3 d = Vec3::Zero();        ///< the abutment displacement (world mm)
+  Vec3 d = Vec3::Zero();           ///< the abutment displacement (world mm)
   double predicted_thickness = 0;  ///< t_Q + Δd·n, mm
-  bool limited = false;          ///< the limit changed d (the proportional d would leave the range)
+  bool limited = false;            ///< the limit changed d (the proportional d would leave the range)
 };
 
 /// Computes d for a crown drag D (world mm) at a point of thickness t_Q whose unit direction from the

@@ -36,13 +36,13 @@ TriMesh crown_solid(const TriMesh& outer, const TriMesh& inner, const std::vecto
 
 /// What check_watertight found.
 struct WatertightReport {
-  bool watertight = false;       ///< every edge in exactly two faces, consistently oriented
-  bool outward = false;          ///< positive signed volume
-  int boundary_edges = 0;        ///< edges in one face
-  int non_manifold_edges = 0;    ///< edges in more than two faces
-  int inconsistent_edges = 0;    ///< edges used twice in the same direction
-  int degenerate_faces = 0;      ///< area below 1e-12 mm²
-  double volume = 0;             ///< mm³
+  bool watertight = false;     ///< every edge in exactly two faces, consistently oriented
+  bool outward = false;        ///< positive signed volume
+  int boundary_edges = 0;      ///< edges in one face
+  int non_manifold_edges = 0;  ///< edges in more than two faces
+  int inconsistent_edges = 0;  ///< edges used twice in the same direction
+  int degenerate_faces = 0;    ///< area below 1e-12 mm²
+  double volume = 0;           ///< mm³
   [[nodiscard]] bool ok() const { return watertight && outward && degenerate_faces == 0; }
   [[nodiscard]] std::string describe() const;
 };

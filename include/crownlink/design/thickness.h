@@ -33,8 +33,8 @@ struct ThicknessField {
   /// #V of the measured mesh, mm: the distance to the other surface, negated when `inside` is 1.
   /// NaN at vertices that were not measured (a subset was asked for).
   std::vector<double> value;
-  std::vector<Vec3> closest;       ///< #V: the matching point on the other surface (a vertex for NearestVertex)
-  std::vector<int> closest_vertex; ///< #V: the other surface's vertex nearest to this vertex (-1 = unmeasured)
+  std::vector<Vec3> closest;        ///< #V: the matching point on the other surface (a vertex for NearestVertex)
+  std::vector<int> closest_vertex;  ///< #V: the other surface's vertex nearest to this vertex (-1 = unmeasured)
   /// #V: 1 when the vertex lies on the wrong side of the other surface (interpenetration): a crown vertex
   /// inside the abutment, or an abutment vertex outside the crown. `value` is then -distance (<= 0).
   std::vector<char> inside;
@@ -136,11 +136,11 @@ struct ThicknessRanges {
 
 /// Statistics of one region's measured vertices (unmeasured NaN entries are skipped).
 struct RegionStats {
-  int count = 0;                  ///< measured vertices
+  int count = 0;                            ///< measured vertices
   double min = 0.0, max = 0.0, mean = 0.0;  ///< mm; 0 when count is 0
-  double in_range_fraction = 1.0; ///< in [0, 1]; 1 when count is 0 (nothing is out of range)
-  int below = 0, above = 0;       ///< vertices under lo / over hi
-  std::vector<int> worst;         ///< up to worst_count out-of-range vertices, most out of range first
+  double in_range_fraction = 1.0;           ///< in [0, 1]; 1 when count is 0 (nothing is out of range)
+  int below = 0, above = 0;                 ///< vertices under lo / over hi
+  std::vector<int> worst;                   ///< up to worst_count out-of-range vertices, most out of range first
 };
 
 /// The thickness summary of a design.

@@ -20,10 +20,10 @@ namespace crownlink {
 
 /// Options of the estimate.
 struct ThicknessBoundOptions {
-  int directions = 96;       ///< rays per vertex, spread over the inward hemisphere (and a little beyond)
-  int refine_levels = 6;     ///< halvings of the angular step of the local search around the best ray
-  double initial_step = 0.0; ///< rad, first step of that search; 0 = twice the spacing of `directions`
-  int rounds_per_level = 4;  ///< moves per step size while they improve
+  int directions = 96;        ///< rays per vertex, spread over the inward hemisphere (and a little beyond)
+  int refine_levels = 6;      ///< halvings of the angular step of the local search around the best ray
+  double initial_step = 0.0;  ///< rad, first step of that search; 0 = twice the spacing of `directions`
+  int rounds_per_level = 4;   ///< moves per step size while they improve
 };
 
 /// `n` unit directions spread evenly over the sphere (a Fibonacci lattice).
@@ -49,8 +49,7 @@ struct ClearPoint {
 /// 0.01 mm on the teeth we measured; docs/algorithms/lffd.md). `inward` (#V, unit) is the
 /// inward direction the rays are spread about. Throws InputError on sizes that do not match.
 [[nodiscard]] std::vector<double> least_possible_thickness(const TriMesh& crown, const MeshTopology& topology,
-                                                           std::span<const double> lower,
-                                                           std::span<const Vec3> inward,
+                                                           std::span<const double> lower, std::span<const Vec3> inward,
                                                            std::span<const int> vertices,
                                                            const ThicknessBoundOptions& options = {});
 

@@ -27,25 +27,25 @@ namespace crownlink {
 
 /// What the loop needs besides the two surfaces.
 struct LoopContext {
-  const MeshTopology* topology = nullptr;       ///< shared by crown and abutment
-  const std::vector<Triangle>* faces = nullptr; ///< shared faces
-  const RegionLabels* labels = nullptr;         ///< per vertex (crown vertex i ↔ abutment vertex i)
+  const MeshTopology* topology = nullptr;        ///< shared by crown and abutment
+  const std::vector<Triangle>* faces = nullptr;  ///< shared faces
+  const RegionLabels* labels = nullptr;          ///< per vertex (crown vertex i ↔ abutment vertex i)
   const DesignParams* params = nullptr;
-  std::span<const char> fixed;                  ///< #V, abutment vertices that never move (margin loop)
-  std::span<const Vec3> reference;              ///< #V, the initial abutment (for the reduction limit)
-  std::span<const Vec3> reference_normals;      ///< #V, its unit outward normals
-  Vec3 origin = Vec3::Zero();                   ///< the frame origin O: corrections move along rays from O
+  std::span<const char> fixed;              ///< #V, abutment vertices that never move (margin loop)
+  std::span<const Vec3> reference;          ///< #V, the initial abutment (for the reduction limit)
+  std::span<const Vec3> reference_normals;  ///< #V, its unit outward normals
+  Vec3 origin = Vec3::Zero();               ///< the frame origin O: corrections move along rays from O
   /// #V unit directions the CrownLink variant moves abutment vertices along (the smoothed normal field
   /// of the tooth); empty = rays from `origin` through the reference abutment.
   std::span<const Vec3> directions;
-  ThicknessSolveOptions solve_options{};        ///< the CrownLink variant's solver settings
+  ThicknessSolveOptions solve_options{};  ///< the CrownLink variant's solver settings
 };
 
 /// What one run of the loop did.
 struct LoopResult {
   int iterations = 0;
-  bool converged = false;      ///< the variant's own criterion was met
-  int limited_vertices = 0;    ///< abutment vertices held at max_abutment_reduction
+  bool converged = false;    ///< the variant's own criterion was met
+  int limited_vertices = 0;  ///< abutment vertices held at max_abutment_reduction
   double thickness_ms = 0, dmffd_ms = 0, smoothing_ms = 0;
 };
 

@@ -98,8 +98,8 @@ struct ThicknessSolveInput {
   const std::vector<Triangle>* faces = nullptr;
   const RegionLabels* labels = nullptr;
   const ThicknessRanges* ranges = nullptr;
-  std::span<const char> fixed;      ///< abutment vertices that never move (the margin loop)
-  std::span<const Vec3> rays;       ///< unit u_i, outward: abutment vertex i lies on c_i − h·u_i, h > 0
+  std::span<const char> fixed;  ///< abutment vertices that never move (the margin loop)
+  std::span<const Vec3> rays;   ///< unit u_i, outward: abutment vertex i lies on c_i − h·u_i, h > 0
   /// t*_j = r_j (thickness_targets); NaN = no ball. Vertices in the labels' margin band only place the
   /// abutment (their balls hold it off them): the result's counts judge the others.
   std::span<const double> targets;

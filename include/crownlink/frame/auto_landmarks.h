@@ -48,17 +48,17 @@ struct AutoOptions {
 
 /// Automatic landmarks and the evidence behind them.
 struct AutoLandmarks {
-  Landmarks seeds;                 ///< extreme points (mesh vertices) before SEF
-  Landmarks points;                ///< after SEF (equal to seeds when refine is false)
-  std::array<SefResult, 4> picks;  ///< SEF result per landmark A..D (vertex, curvature, reason)
-  Vec3 occlusal = Vec3::UnitZ();   ///< unit, from the margin toward the bulk
+  Landmarks seeds;                    ///< extreme points (mesh vertices) before SEF
+  Landmarks points;                   ///< after SEF (equal to seeds when refine is false)
+  std::array<SefResult, 4> picks;     ///< SEF result per landmark A..D (vertex, curvature, reason)
+  Vec3 occlusal = Vec3::UnitZ();      ///< unit, from the margin toward the bulk
   Vec3 buccolingual = Vec3::UnitX();  ///< unit ⟂ occlusal; A is the extreme along +, B along −
   Vec3 mesiodistal = Vec3::UnitY();   ///< buccolingual × occlusal; D is the extreme along +, C along −
   ToothKind kind = ToothKind::Posterior;
-  double height = 0;               ///< extent along occlusal, mm
+  double height = 0;                  ///< extent along occlusal, mm
   double bl_width = 0, md_width = 0;  ///< outline extents, mm
-  double bl_score = 0;             ///< mm by which the buccolingual features lie lower (> 0 = confident)
-  std::vector<std::string> notes;  ///< what the user should know (ambiguities, fallbacks)
+  double bl_score = 0;                ///< mm by which the buccolingual features lie lower (> 0 = confident)
+  std::vector<std::string> notes;     ///< what the user should know (ambiguities, fallbacks)
 };
 
 /// Finds A, B, C, D on `mesh` without user input.

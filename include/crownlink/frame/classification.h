@@ -43,9 +43,8 @@ struct ClassifyOptions {
 /// Region of every vertex, the margin band and the transition band. @throws InputError for a box of (near)
 /// zero extent, a negative or non-finite margin_band or transition_band, a steep_occlusal_angle outside
 /// (0, 180], or a topology of another mesh
-[[nodiscard]] RegionLabels classify_regions(const TriMesh& mesh, const MeshTopology& topology,
-                                            const LocalFrame& frame, const LocalBox& box,
-                                            const ClassifyOptions& options = {});
+[[nodiscard]] RegionLabels classify_regions(const TriMesh& mesh, const MeshTopology& topology, const LocalFrame& frame,
+                                            const LocalBox& box, const ClassifyOptions& options = {});
 
 /// The region of one point given in local coordinates (the rule above).
 [[nodiscard]] Region classify_local_point(const Vec3& local, const LocalBox& box);

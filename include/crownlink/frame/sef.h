@@ -30,24 +30,24 @@ enum class SefCriterion {
 
 /// Options of pick_feature.
 struct SefOptions {
-  double radius = 2.0;                                  ///< fuzzy region radius, mm (paper: 2 mm)
-  SefCriterion criterion = SefCriterion::NormalPeak;    ///< measured best on the real scans (docs)
-  double smoothing_radius = 0.6;                        ///< SmoothedGaussian disc radius, mm
-  std::string label = "the seed";                       ///< names the seed in messages ("seed for A")
+  double radius = 2.0;                                ///< fuzzy region radius, mm (paper: 2 mm)
+  SefCriterion criterion = SefCriterion::NormalPeak;  ///< measured best on the real scans (docs)
+  double smoothing_radius = 0.6;                      ///< SmoothedGaussian disc radius, mm
+  std::string label = "the seed";                     ///< names the seed in messages ("seed for A")
 };
 
 /// The picked feature.
 struct SefResult {
-  int vertex = -1;                 ///< picked vertex index
-  Vec3 point = Vec3::Zero();       ///< its position, mm
-  double gaussian_curvature = 0;   ///< raw K (Eq. 2.1) at the picked vertex, 1/mm²
-  double score = 0;                ///< the criterion's value at the pick (1/mm² or mm)
+  int vertex = -1;                ///< picked vertex index
+  Vec3 point = Vec3::Zero();      ///< its position, mm
+  double gaussian_curvature = 0;  ///< raw K (Eq. 2.1) at the picked vertex, 1/mm²
+  double score = 0;               ///< the criterion's value at the pick (1/mm² or mm)
   SefCriterion criterion = SefCriterion::NormalPeak;
-  Vec3 seed = Vec3::Zero();        ///< the seed as given
-  Vec3 foot = Vec3::Zero();        ///< closest surface point to the seed
-  double seed_distance = 0;        ///< |seed − foot|, mm
-  int region_vertices = 0;         ///< interior vertices in the fuzzy region
-  std::string reason;              ///< one line: why this vertex
+  Vec3 seed = Vec3::Zero();  ///< the seed as given
+  Vec3 foot = Vec3::Zero();  ///< closest surface point to the seed
+  double seed_distance = 0;  ///< |seed − foot|, mm
+  int region_vertices = 0;   ///< interior vertices in the fuzzy region
+  std::string reason;        ///< one line: why this vertex
 };
 
 /// Picks the feature near `seed` (a clicked surface point or a 3-D point near the surface).

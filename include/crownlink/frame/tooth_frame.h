@@ -37,13 +37,13 @@ struct FrameOptions {
 
 /// The frame, its box and how Z was oriented.
 struct ToothFrame {
-  LocalFrame frame;           ///< origin O and axes X, Y, Z (world)
-  LocalBox box;               ///< box of all vertices in local coordinates, mm
-  bool z_flipped = false;     ///< Z is −normalize(AB × CD)
-  std::string z_reason;       ///< one line: why Z points the way it does
-  double ab_cd_angle_deg = 0; ///< angle between lines AB and CD, degrees in [0, 90]
-  double line_gap = 0;        ///< |distance along Z between line AB and line CD|, mm
-  bool origin_in_box = true;  ///< O lies inside the box (false only for inconsistent picks)
+  LocalFrame frame;            ///< origin O and axes X, Y, Z (world)
+  LocalBox box;                ///< box of all vertices in local coordinates, mm
+  bool z_flipped = false;      ///< Z is −normalize(AB × CD)
+  std::string z_reason;        ///< one line: why Z points the way it does
+  double ab_cd_angle_deg = 0;  ///< angle between lines AB and CD, degrees in [0, 90]
+  double line_gap = 0;         ///< |distance along Z between line AB and line CD|, mm
+  bool origin_in_box = true;   ///< O lies inside the box (false only for inconsistent picks)
 };
 
 /// Builds the frame from the landmark points (usually SEF picks).

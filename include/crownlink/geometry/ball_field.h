@@ -64,9 +64,9 @@ class BallField {
     // A cylinder holding the centres too (centre c, unit axis n, half-height tau, radius rho, mm): the
     // centres lie on the crown's surface, and on a tilted patch the box is much wider than the patch.
     double c[3], n[3], tau, rho;
-    double r_max;         // largest radius in the node, mm
-    int first, count;     // leaf: slots [first, first + count); internal: count = 0, children below
-    int right;            // internal: index of the right child (the left one follows the node)
+    double r_max;      // largest radius in the node, mm
+    int first, count;  // leaf: slots [first, first + count); internal: count = 0, children below
+    int right;         // internal: index of the right child (the left one follows the node)
   };
   /// The query layout: the binary tree collapsed into 4-wide nodes holding their children's boxes and
   /// largest radii in float (rounded outward), so one visit bounds four children in a few vector
@@ -80,15 +80,15 @@ class BallField {
   void build_wide();
   void update_wide();
 
-  std::vector<double> radii_;        // per ball (the caller's order)
-  std::vector<Vec3> centres_;        // per ball
-  std::vector<int> slot_ball_;       // leaf order -> ball
-  std::vector<int> ball_slot_;       // ball -> leaf order
-  std::vector<double> slot_xyzr_;    // leaf order: x, y, z, r (kept in step with radii_ by update_max)
-  std::vector<Node> nodes_;          // preorder
-  std::vector<WideNode> wide_;       // empty when the tree is one leaf
-  std::vector<int> wide_source_;     // 4 per wide node: the binary node behind each child (-1: empty)
-  double magnitude_ = 0.0;           // largest |coordinate| of a centre, mm (the float allowance)
+  std::vector<double> radii_;      // per ball (the caller's order)
+  std::vector<Vec3> centres_;      // per ball
+  std::vector<int> slot_ball_;     // leaf order -> ball
+  std::vector<int> ball_slot_;     // ball -> leaf order
+  std::vector<double> slot_xyzr_;  // leaf order: x, y, z, r (kept in step with radii_ by update_max)
+  std::vector<Node> nodes_;        // preorder
+  std::vector<WideNode> wide_;     // empty when the tree is one leaf
+  std::vector<int> wide_source_;   // 4 per wide node: the binary node behind each child (-1: empty)
+  double magnitude_ = 0.0;         // largest |coordinate| of a centre, mm (the float allowance)
 };
 
 }  // namespace crownlink

@@ -38,11 +38,11 @@ struct TrianglePoint {
 
 /// The closest point of a triangle mesh to a query point.
 struct SurfaceHit {
-  double distance = std::numeric_limits<double>::infinity();  ///< |p - point|, mm (unsigned)
-  Vec3 point = Vec3::Zero();                                   ///< closest point on the surface, mm
-  Vec3 barycentric = Vec3::Zero();                             ///< of `point` in `face`
-  int face = -1;                                               ///< the face `point` lies on
-  int nearest_vertex = -1;                                     ///< the mesh vertex nearest to p (exact)
+  double distance = std::numeric_limits<double>::infinity();                 ///< |p - point|, mm (unsigned)
+  Vec3 point = Vec3::Zero();                                                 ///< closest point on the surface, mm
+  Vec3 barycentric = Vec3::Zero();                                           ///< of `point` in `face`
+  int face = -1;                                                             ///< the face `point` lies on
+  int nearest_vertex = -1;                                                   ///< the mesh vertex nearest to p (exact)
   double nearest_vertex_distance = std::numeric_limits<double>::infinity();  ///< |p - that vertex|, mm
   /// True when p is on the outer side of the surface at `point`: (p - point) . n >= 0 with n the
   /// angle-weighted pseudonormal of the feature `point` lies on (the face normal inside a face, the sum

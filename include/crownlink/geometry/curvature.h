@@ -50,8 +50,7 @@ struct SmoothFieldOptions {
 /// @return #V smoothed values
 /// @throws InputError when field/area sizes differ from #V or the radius is not positive
 [[nodiscard]] std::vector<double> smooth_vertex_field(const TriMesh& mesh, const MeshTopology& topology,
-                                                      const std::vector<double>& field,
-                                                      const std::vector<double>& area,
+                                                      const std::vector<double>& field, const std::vector<double>& area,
                                                       const SmoothFieldOptions& options = {},
                                                       const std::vector<int>& vertices = {});
 

@@ -22,7 +22,7 @@ class EdgeGeodesic {
   /// @param sources (vertex, initial distance) pairs, e.g. the corners of the triangle under a click
   ///        with their distances to the click point
   [[nodiscard]] std::vector<std::pair<int, double>> ball(const std::vector<std::pair<int, double>>& sources,
-                                                          double radius);
+                                                         double radius);
 
  private:
   const TriMesh* mesh_;

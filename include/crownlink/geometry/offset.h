@@ -29,9 +29,9 @@ inline constexpr double kMaxOffsetDistance = 1.0;
 
 /// An offset that does not pass through itself where the input does not (see offset_without_crossings).
 struct CrossingFreeOffset {
-  TriMesh mesh;               ///< the offset surface, same connectivity as the input
-  int redirected = 0;         ///< vertices whose offset direction was smoothed
-  int crossing_faces = 0;     ///< faces of `mesh` still crossing other faces (0 unless the input crosses itself)
+  TriMesh mesh;            ///< the offset surface, same connectivity as the input
+  int redirected = 0;      ///< vertices whose offset direction was smoothed
+  int crossing_faces = 0;  ///< faces of `mesh` still crossing other faces (0 unless the input crosses itself)
 };
 
 /// offset_along_normals(), then, where the offset passes through itself (a concave crease of the input

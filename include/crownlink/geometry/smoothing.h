@@ -19,10 +19,10 @@ struct SmoothOptions {
     Taubin    ///< one pass = a taubin_lambda step then a taubin_mu step (mu < −lambda): shrink-free.
   };
   Method method = Method::Uniform;
-  int iterations = 10;          ///< passes (Taubin: λ|μ pairs); >= 0
-  double lambda = 1.0;          ///< Uniform step, in (0, 1]; Eq. 3.3 is lambda = 1
-  double taubin_lambda = 0.5;   ///< Taubin's positive step, in (0, 1]
-  double taubin_mu = -0.53;     ///< Taubin's negative step, in [−1, −taubin_lambda)
+  int iterations = 10;         ///< passes (Taubin: λ|μ pairs); >= 0
+  double lambda = 1.0;         ///< Uniform step, in (0, 1]; Eq. 3.3 is lambda = 1
+  double taubin_lambda = 0.5;  ///< Taubin's positive step, in (0, 1]
+  double taubin_mu = -0.53;    ///< Taubin's negative step, in [−1, −taubin_lambda)
 };
 
 /// Smooths all vertices except those with fixed[v] != 0 (e.g. the margin loop). Vertices without

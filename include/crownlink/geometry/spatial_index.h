@@ -13,7 +13,7 @@ namespace crownlink {
 
 /// One query result: the index of a point of the index and its Euclidean distance (mm) to the query.
 struct Neighbor {
-  int index = -1;                                              ///< into PointIndex::points(), -1 = none
+  int index = -1;                                             ///< into PointIndex::points(), -1 = none
   double distance = std::numeric_limits<double>::infinity();  ///< mm, Euclidean (not squared)
 };
 

@@ -55,11 +55,11 @@ NonManifoldCounts count_non_manifold(const TriMesh& mesh);
 
 /// Result of repair_non_manifold.
 struct NonManifoldRepair {
-  NonManifoldCounts before;            ///< what was found
+  NonManifoldCounts before;  ///< what was found
   int duplicate_faces_dropped = 0;
-  int edge_faces_dropped = 0;          ///< extra faces dropped on edges used by more than two faces
-  int vertices_split = 0;              ///< non-manifold vertices split (one copy per extra fan)
-  int vertices_added = 0;              ///< new vertices created by the splits
+  int edge_faces_dropped = 0;  ///< extra faces dropped on edges used by more than two faces
+  int vertices_split = 0;      ///< non-manifold vertices split (one copy per extra fan)
+  int vertices_added = 0;      ///< new vertices created by the splits
   [[nodiscard]] int faces_dropped() const { return duplicate_faces_dropped + edge_faces_dropped; }
 };
 
@@ -70,12 +70,12 @@ NonManifoldRepair repair_non_manifold(TriMesh& mesh);
 
 /// Result of orient_consistently.
 struct OrientResult {
-  int faces_flipped = 0;               ///< faces flipped to agree with their neighbours (not counting
-                                       ///< whole components turned outward)
-  int components = 0;                  ///< edge-connected components visited
-  int non_orientable_components = 0;   ///< components where no consistent orientation exists (left as is)
-  int closed_components_flipped = 0;   ///< closed components turned outward (negative volume)
-  int open_components_flipped = 0;     ///< open components turned outward (negative capped volume)
+  int faces_flipped = 0;              ///< faces flipped to agree with their neighbours (not counting
+                                      ///< whole components turned outward)
+  int components = 0;                 ///< edge-connected components visited
+  int non_orientable_components = 0;  ///< components where no consistent orientation exists (left as is)
+  int closed_components_flipped = 0;  ///< closed components turned outward (negative volume)
+  int open_components_flipped = 0;    ///< open components turned outward (negative capped volume)
 };
 
 /// Options of orient_consistently.

@@ -15,11 +15,11 @@ namespace crownlink {
 
 /// What counts as one tooth.
 struct PlausibilityOptions {
-  double min_diagonal_mm = 4.0;      ///< bounding-box diagonal of the smallest tooth crown accepted
-  double max_diagonal_mm = 40.0;     ///< of the largest (the library teeth are 15 to 20 mm)
-  double typical_diagonal_mm = 17.0; ///< the size a unit guess aims for (log scale)
-  bool require_margin = true;        ///< refuse a closed mesh (no boundary loop, hence no margin)
-  bool require_one_loop = true;      ///< refuse more than one boundary loop (holes besides the margin)
+  double min_diagonal_mm = 4.0;       ///< bounding-box diagonal of the smallest tooth crown accepted
+  double max_diagonal_mm = 40.0;      ///< of the largest (the library teeth are 15 to 20 mm)
+  double typical_diagonal_mm = 17.0;  ///< the size a unit guess aims for (log scale)
+  bool require_margin = true;         ///< refuse a closed mesh (no boundary loop, hence no margin)
+  bool require_one_loop = true;       ///< refuse more than one boundary loop (holes besides the margin)
 };
 
 /// The reason a mesh with these facts is not one tooth crown in mm, or "" when it is. `name` (the file

@@ -4,10 +4,10 @@
 /// lattice of control points. Pure functions on plain vectors.
 #include <crownlink/viewer/renderer.h>
 
+#include <glm/glm.hpp>
+
 #include <span>
 #include <vector>
-
-#include <glm/glm.hpp>
 
 namespace crownlink::viewer {
 
@@ -33,7 +33,7 @@ void append_box(std::vector<LineVertex>& out, const FrameAxes& frame, const glm:
 void append_lattice(std::vector<LineVertex>& out, std::span<const glm::vec3> points, int nx, int ny, int nz,
                     const glm::vec4& color);
 /// The undeformed lattice points of the box [lo, hi] in the frame (for display before any edit).
-std::vector<glm::vec3> regular_lattice(const FrameAxes& frame, const glm::vec3& lo, const glm::vec3& hi, int nx,
-                                       int ny, int nz);
+std::vector<glm::vec3> regular_lattice(const FrameAxes& frame, const glm::vec3& lo, const glm::vec3& hi, int nx, int ny,
+                                       int nz);
 
 }  // namespace crownlink::viewer

@@ -4,11 +4,11 @@
 /// conversions from the core's TriMesh. Nothing here knows about design algorithms.
 #include <crownlink/mesh/tri_mesh.h>
 
+#include <glm/glm.hpp>
+
 #include <cstdint>
 #include <span>
 #include <vector>
-
-#include <glm/glm.hpp>
 
 namespace crownlink::viewer {
 

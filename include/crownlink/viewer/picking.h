@@ -5,21 +5,21 @@
 /// tooth, which is well inside a frame.
 #include <crownlink/viewer/camera.h>
 
+#include <glm/glm.hpp>
+
 #include <cstdint>
 #include <optional>
 #include <span>
-
-#include <glm/glm.hpp>
 
 namespace crownlink::viewer {
 
 /// Where a ray meets a mesh.
 struct MeshHit {
-  int face = -1;               ///< the triangle hit (index into the triangle list)
-  glm::vec3 barycentric{0.0f}; ///< weights of the triangle's corners 0, 1, 2 (sum 1)
-  float t = 0.0f;              ///< ray parameter: point = origin + t·direction
-  glm::vec3 point{0.0f};       ///< the hit point (world)
-  int nearest_vertex = -1;     ///< the triangle's corner closest to the hit point (vertex index)
+  int face = -1;                ///< the triangle hit (index into the triangle list)
+  glm::vec3 barycentric{0.0f};  ///< weights of the triangle's corners 0, 1, 2 (sum 1)
+  float t = 0.0f;               ///< ray parameter: point = origin + t·direction
+  glm::vec3 point{0.0f};        ///< the hit point (world)
+  int nearest_vertex = -1;      ///< the triangle's corner closest to the hit point (vertex index)
 };
 
 /// Intersects a ray with one triangle (both sides). Returns t and the barycentrics (u, v for corners 1

@@ -10,10 +10,10 @@
 #include <crownlink/viewer/camera.h>
 #include <crownlink/viewer/mesh_arrays.h>
 
+#include <glm/glm.hpp>
+
 #include <span>
 #include <string>
-
-#include <glm/glm.hpp>
 
 namespace crownlink::viewer {
 
@@ -70,10 +70,10 @@ class GpuMesh {
 
 /// How a mesh is drawn.
 struct MeshStyle {
-  float opacity = 1.0f;                          ///< < 1: blended over what was drawn before
-  bool wireframe = false;                        ///< overlay the edges
+  float opacity = 1.0f;    ///< < 1: blended over what was drawn before
+  bool wireframe = false;  ///< overlay the edges
   glm::vec4 wire_color{0.05f, 0.05f, 0.08f, 0.35f};
-  bool hide_fill = false;                        ///< draw the wireframe only
+  bool hide_fill = false;  ///< draw the wireframe only
 };
 
 /// One vertex of a line or point batch.
