@@ -257,13 +257,14 @@ SolveTask solve_body(ThicknessSolve::State& st) {
   // Answers are remembered per abutment vertex (geometry/side_cache.h): the relaxation moves a vertex
   // by hundredths of a mm 1-2 mm inside the crown, where most tests need no query.
   SideCache side(crown_surface, nv);  // one thread per vertex at a time in the loops below
-  auto inside_crown = [&](const Vec3& x, int i) { return side.inside(x, i, i); };
+  // `donor`: a vertex this thread tested just before (-1: none), whose remembered point may decide too.
+  auto inside_crown = [&](const Vec3& x, int i, int donor = -1) { return side.inside(x, i, i, donor); };
   const double reach = 4.0 * 2.0 + 2.0;  // mm: well past any wall a ball of a clinical radius fits in
 
   // Every free abutment vertex on ∂E: along its own ray from the crown, else toward the centre.
   std::vector<Vec3> inward(nv, Vec3::Zero());  // the direction each vertex was placed along
   std::vector<char> placed(nv, 0);
-  auto place = [&](int i) {
+  auto place = [&](int i, int donor) {
     const Vec3 own = -in.rays[i];
     Vec3 x;
     const BallField::Nearest at_crown = phi.nearest(crown[i], 0.0, ball_hint[i]);
@@ -274,7 +275,7 @@ SolveTask solve_body(ThicknessSolve::State& st) {
       return;
     }
     int& hint = ball_hint[i];
-    if (to_boundary(crown[i], own, reach, x, hint, true, at_crown) && inside_crown(x, i)) {
+    if (to_boundary(crown[i], own, reach, x, hint, true, at_crown) && inside_crown(x, i, donor)) {
       abutment[i] = x;
       inward[i] = own;
       placed[i] = 1;
@@ -284,7 +285,7 @@ SolveTask solve_body(ThicknessSolve::State& st) {
     if (to_centre.norm() > 1e-9) {
       const Vec3 g = to_centre.normalized();
       hint = at_crown.ball;
-      if (to_boundary(crown[i], g, reach, x, hint, true, at_crown) && inside_crown(x, i)) {
+      if (to_boundary(crown[i], g, reach, x, hint, true, at_crown) && inside_crown(x, i, donor)) {
         abutment[i] = x;
         inward[i] = g;
         placed[i] = 1;
@@ -294,7 +295,11 @@ SolveTask solve_body(ThicknessSolve::State& st) {
     placed[i] = 0;
     inward[i] = own;
   };
-  parallel_for(static_cast<int>(free_vertices.size()), [&](int k) { place(free_vertices[k]); });
+  // In chunks, each on one thread: the vertex before in a chunk (mostly a neighbour in the mesh's order)
+  // is the side test's donor, so most placements need no query of the crown (SideCache).
+  parallel_chunks(static_cast<int>(free_vertices.size()), [&](int begin, int end) {
+    for (int k = begin; k < end; ++k) place(free_vertices[k], k > begin ? free_vertices[k - 1] : -1);
+  });
   result.projected += static_cast<int>(free_vertices.size());
 
   // The repair, untangling and hole lists hold a few hundred to a few thousand vertices at a few

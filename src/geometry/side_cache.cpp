@@ -43,15 +43,31 @@ double SideCache::boundary_distance(const Vec3& x) const {
   return boundary_index_.nearest(x).distance - 0.5 * boundary_edge_;
 }
 
+bool SideCache::holds(const Entry& e, const Vec3& x) {
+  if (!(e.clear > 0.0)) return false;
+  const double moved = (x - e.at).norm();
+  // With a relative hair for the rounding of the distances.
+  return moved < e.clear * (1.0 - 1e-9) && e.margin > e.clear + 2.0 * moved + 1e-9;
+}
+
 bool SideCache::inside(const Vec3& x, int slot, int hint) {
-  if (slot < 0 || slot >= static_cast<int>(entries_.size()))
-    throw InputError("SideCache: slot " + std::to_string(slot) + " out of range [0, " +
-                     std::to_string(entries_.size()) + ")");
+  return inside(x, slot, hint, -1);
+}
+
+bool SideCache::inside(const Vec3& x, int slot, int hint, int donor) {
+  auto check = [&](int s, const char* what) {
+    if (s < 0 || s >= static_cast<int>(entries_.size()))
+      throw InputError(std::string("SideCache: ") + what + " " + std::to_string(s) + " out of range [0, " +
+                       std::to_string(entries_.size()) + ")");
+  };
+  check(slot, "slot");
+  if (donor != -1) check(donor, "donor slot");
   Entry& e = entries_[static_cast<size_t>(slot)];
-  if (e.clear > 0.0) {
-    const double moved = (x - e.at).norm();
-    // With a relative hair for the rounding of the distances.
-    if (moved < e.clear * (1.0 - 1e-9) && e.margin > e.clear + 2.0 * moved + 1e-9) {
+  if (holds(e, x)) return e.inside;
+  if (donor >= 0 && donor != slot) {
+    const Entry& d = entries_[static_cast<size_t>(donor)];
+    if (holds(d, x)) {
+      e = {d.at, d.clear, d.margin, d.inside, e.queries};
       return e.inside;
     }
   }

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -53,6 +54,49 @@ TEST(SideCache, BesideAnOpenRimTheSideFlipsAwayFromTheSurfaceAndIsStillRight) {
     last = fresh;
   }
   EXPECT_EQ(flips, 1);
+}
+
+TEST(SideCache, ADonorsPointDecidesAsAFreshQueryWouldAlsoBesideTheRim) {
+  // The placement's case: many slots, each tested once, each with the slot before as its donor. Points
+  // on an open hemisphere's inside and outside, and on both sides of its rim (a donor's point inside next
+  // to the rim must not decide for a neighbour whose closest point is the rim): every answer is the
+  // fresh query's, and most came from the donor.
+  const TriMesh m = test::hemisphere(2.0, 24, 96);
+  const SurfaceDistance surface(m);
+  const int n = 2000;
+  SideCache cache(surface, n);
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Vec3 x(0.0, 0.0, 1.0);
+  int flips = 0;
+  bool last = true;
+  for (int slot = 0; slot < n; ++slot) {
+    // A wandering chain of points 0.05 mm apart, 1.7-2.3 mm from the centre, above z = -0.4 (the cap is
+    // z >= 0, its rim at z = 0).
+    x += 0.05 * Vec3(u(rng), u(rng), u(rng)).normalized();
+    x *= std::clamp(x.norm(), 1.7, 2.3) / x.norm();
+    if (x.z() < -0.4) x.z() += 0.1;
+    const bool fresh = surface.signed_distance_from_hint(x, 0) < 0.0;
+    ASSERT_EQ(cache.inside(x, slot, 0, slot > 0 ? slot - 1 : -1), fresh) << "slot " << slot;
+    flips += fresh != last;
+    last = fresh;
+  }
+  EXPECT_GT(flips, 4);                // the chain crossed the surface (or passed the rim) often
+  EXPECT_LT(cache.queries(), n / 2);  // and most slots were decided by their donor's point
+  // Around the rim, as in the test above, each point a new slot whose donor is the one before: the side
+  // flips once, 0.3 mm from the surface, where a donor that ignored the rim would keep the old side.
+  SideCache rim_cache(surface, 601);
+  int rim_flips = 0;
+  for (int k = 0; k <= 600; ++k) {
+    const double a = M_PI * k / 600.0;
+    const Vec3 p = Vec3(2.0, 0.0, 0.0) + 0.3 * Vec3(-std::cos(a), 0.0, -std::sin(a));
+    const bool fresh = surface.signed_distance_from_hint(p, 0) < 0.0;
+    ASSERT_EQ(rim_cache.inside(p, k, 0, k > 0 ? k - 1 : -1), fresh) << "rim step " << k;
+    if (k > 0) rim_flips += fresh != last;
+    last = fresh;
+  }
+  EXPECT_EQ(rim_flips, 1);
+  EXPECT_THROW((void)cache.inside(x, 0, 0, n), InputError);  // a donor out of range
 }
 
 TEST(SideCache, ASlotOrHintOutOfRangeIsAnInputError) {

@@ -27,6 +27,11 @@ class SideCache {
   /// threads at once; one slot must not be used by two threads at once. Throws InputError on a slot or
   /// hint out of range.
   bool inside(const Vec3& x, int slot, int hint);
+  /// The same answer, also trying what slot `donor` remembers when `slot`'s own memory does not hold x
+  /// (the point a neighbour tested last is as good a witness: nothing in the rule above is particular
+  /// to a slot); `slot` then remembers the donor's point. The donor must not be in use by another thread
+  /// (e.g. the slot this thread handled just before). donor = -1: inside(x, slot, hint).
+  bool inside(const Vec3& x, int slot, int hint, int donor);
 
   /// How many inside() calls needed a query of the surface (a statistic; not while inside() runs).
   [[nodiscard]] long queries() const;
@@ -40,6 +45,8 @@ class SideCache {
     int queries = 0;  ///< queries made for this slot
   };
   [[nodiscard]] double boundary_distance(const Vec3& x) const;
+  /// Whether e's remembered point is a witness of x's side.
+  [[nodiscard]] static bool holds(const Entry& e, const Vec3& x);
 
   const SurfaceDistance* surface_;
   std::vector<Entry> entries_;
