@@ -45,21 +45,9 @@ BallField::BallField(std::vector<Vec3> centres, std::vector<double> radii)
       Vec3 axis = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
       if (!axis.allFinite() || !(axis.norm() > 0.5)) axis = Vec3::UnitX();  // any unit axis is valid
       axis.normalize();
-      double tau = 0.0, rho2 = 0.0;
-      for (int s = begin; s < end; ++s) {
-        const Vec3 e = f.centres_[f.slot_ball_[s]] - centre;
-        const double z = e.dot(axis);
-        tau = std::max(tau, std::abs(z));
-        rho2 = std::max(rho2, e.squaredNorm() - z * z);
-      }
-      // A hair of slack against rounding, relative to the coordinates' magnitude (as SurfaceDistance's).
-      const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
-      for (int k = 0; k < 3; ++k) {
-        n.c[k] = centre[k];
-        n.n[k] = axis[k];
-      }
-      n.tau = tau * (1.0 + 1e-9) + pad;
-      n.rho = std::sqrt(std::max(rho2, 0.0)) * (1.0 + 1e-9) + pad;
+      wide_tree::CylinderFit fit(centre, axis);
+      for (int s = begin; s < end; ++s) fit.add(f.centres_[f.slot_ball_[s]]);
+      fit.store(n);
     }
     void build(int begin, int end, int depth) {
       const int id = static_cast<int>(f.nodes_.size());

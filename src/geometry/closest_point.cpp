@@ -530,23 +530,12 @@ void SurfaceDistance::refit_geometry() {
       for (int k = 0; k < 3; ++k) centre[k] = 0.5 * (n.lo[k] + n.hi[k]);
       const double len = area.norm();
       const Vec3 axis = len > 0.0 ? Vec3(area / len) : Vec3::UnitX();
-      double tau = 0.0, rho2 = 0.0;
+      wide_tree::CylinderFit fit(centre, axis);
       for (int s = n.first; s < n.first + n.count; ++s) {
         const double* c = &a.corners[9 * static_cast<size_t>(s)];
-        for (int j = 0; j < 3; ++j) {
-          const Vec3 e = Vec3(c[3 * j], c[3 * j + 1], c[3 * j + 2]) - centre;
-          const double z = e.dot(axis);
-          tau = std::max(tau, std::abs(z));
-          rho2 = std::max(rho2, e.squaredNorm() - z * z);
-        }
+        for (int j = 0; j < 3; ++j) fit.add(Vec3(c[3 * j], c[3 * j + 1], c[3 * j + 2]));
       }
-      const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
-      for (int k = 0; k < 3; ++k) {
-        n.c[k] = centre[k];
-        n.n[k] = axis[k];
-      }
-      n.tau = tau * (1.0 + 1e-9) + pad;
-      n.rho = std::sqrt(std::max(rho2, 0.0)) * (1.0 + 1e-9) + pad;
+      fit.store(n);
     } else {
       const size_t li = static_cast<size_t>(i) + 1, ri = static_cast<size_t>(n.right);
       const Node& l = a.nodes[li];

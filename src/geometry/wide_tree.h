@@ -3,6 +3,8 @@
 // hierarchy, BallField's kd-tree) share. Both are a binary tree in preorder (the left child follows its
 // parent, `right` indexes the right child, leaves have count > 0) collapsed into 4-wide nodes whose
 // children's bounds are floats rounded outward.
+#include <crownlink/mesh/tri_mesh.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -38,6 +40,32 @@ inline void float_cylinder(const double c[3], const double n[3], double tau, dou
   ftau = round_up((tau + grow) * (1.0 + 1e-7));
   frho = round_up((rho + grow) * (1.0 + 1e-7));
 }
+
+/// The half-height and radius of a cylinder (centre, unit axis) around points given one at a time, and
+/// the node fields it sets: c, n, tau, rho with a hair of slack against rounding (relative 1e-9, plus
+/// 1e-12 of the coordinates' magnitude).
+struct CylinderFit {
+  Vec3 centre, axis;
+  double tau = 0.0, rho2 = 0.0;
+
+  CylinderFit(const Vec3& c, const Vec3& n) : centre(c), axis(n) {}
+  void add(const Vec3& x) {
+    const Vec3 e = x - centre;
+    const double z = e.dot(axis);
+    tau = std::max(tau, std::abs(z));
+    rho2 = std::max(rho2, e.squaredNorm() - z * z);
+  }
+  template <class Node>
+  void store(Node& n) const {
+    const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
+    for (int k = 0; k < 3; ++k) {
+      n.c[k] = centre[k];
+      n.n[k] = axis[k];
+    }
+    n.tau = tau * (1.0 + 1e-9) + pad;
+    n.rho = std::sqrt(std::max(rho2, 0.0)) * (1.0 + 1e-9) + pad;
+  }
+};
 
 /// The children of binary node b in its wide node: its grandchildren (a child that is a leaf stays one
 /// child). Writes up to 4 node indices into kids and returns how many.
