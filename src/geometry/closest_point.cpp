@@ -952,16 +952,7 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
       const WideNode& w = a.wide[static_cast<size_t>(e.id)];
       float bound[4];
       for (int i = 0; i < 4; ++i) {  // four children at once (the loop vectorizes)
-        const float bx = std::max(std::max(w.lo[0][i] - px, px - w.hi[0][i]), 0.0f);
-        const float by = std::max(std::max(w.lo[1][i] - py, py - w.hi[1][i]), 0.0f);
-        const float bz = std::max(std::max(w.lo[2][i] - pz, pz - w.hi[2][i]), 0.0f);
-        const float box = bx * bx + by * by + bz * bz;
-        const float ex = px - w.c[0][i], ey = py - w.c[1][i], ez = pz - w.c[2][i];
-        const float z = ex * w.n[0][i] + ey * w.n[1][i] + ez * w.n[2][i];
-        const float dz = std::max(std::abs(z) - w.tau[i], 0.0f);
-        const float lx = ex - z * w.n[0][i], ly = ey - z * w.n[1][i], lz = ez - z * w.n[2][i];
-        const float dr = std::max(std::sqrt(lx * lx + ly * ly + lz * lz) - w.rho[i], 0.0f);
-        bound[i] = std::max(box, dz * dz + dr * dr);
+        bound[i] = wide_tree::box_cylinder_bound2(w, i, px, py, pz);
       }
       // Push the kept children farthest first, so that the nearest is visited next.
       Entry kept[4];

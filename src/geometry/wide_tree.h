@@ -41,6 +41,23 @@ inline void float_cylinder(const double c[3], const double n[3], double tau, dou
   frho = round_up((rho + grow) * (1.0 + 1e-7));
 }
 
+/// The squared distance (float) from p to child i of wide node w, bounded below by the larger of its
+/// distances to the child's box (w.lo, w.hi) and to its cylinder (w.c, w.n, w.tau, w.rho), all [3][4] or
+/// [4] float arrays. The float rounding is the caller's to allow for.
+template <class WideNode>
+inline float box_cylinder_bound2(const WideNode& w, int i, float px, float py, float pz) {
+  const float bx = std::max(std::max(w.lo[0][i] - px, px - w.hi[0][i]), 0.0f);
+  const float by = std::max(std::max(w.lo[1][i] - py, py - w.hi[1][i]), 0.0f);
+  const float bz = std::max(std::max(w.lo[2][i] - pz, pz - w.hi[2][i]), 0.0f);
+  const float box = bx * bx + by * by + bz * bz;
+  const float ex = px - w.c[0][i], ey = py - w.c[1][i], ez = pz - w.c[2][i];
+  const float z = ex * w.n[0][i] + ey * w.n[1][i] + ez * w.n[2][i];
+  const float dz = std::max(std::abs(z) - w.tau[i], 0.0f);
+  const float lx = ex - z * w.n[0][i], ly = ey - z * w.n[1][i], lz = ez - z * w.n[2][i];
+  const float dr = std::max(std::sqrt(lx * lx + ly * ly + lz * lz) - w.rho[i], 0.0f);
+  return std::max(box, dz * dz + dr * dr);
+}
+
 /// The half-height and radius of a cylinder (centre, unit axis) around points given one at a time, and
 /// the node fields it sets: c, n, tau, rho with a hair of slack against rounding (relative 1e-9, plus
 /// 1e-12 of the coordinates' magnitude).
