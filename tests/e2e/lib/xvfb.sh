@@ -14,16 +14,30 @@ xvfb_pid=""
 
 xvfb_start() {
   local work=$1 screen=${2:-1400x900x24} n
+  local ours
   for n in $(seq 91 140); do
     [ -e "/tmp/.X$n-lock" ] && continue
     # -noreset: root window properties (e.g. RESOURCE_MANAGER for HiDPI) survive the clients that set them
     Xvfb ":$n" -screen 0 "$screen" -nolisten tcp -noreset >"$work/xvfb.log" 2>&1 &
     xvfb_pid=$!
+    # The display is ours only when the lock file names our server: two tests started together can both
+    # find :n free, and the loser's server lives a moment before it gives up (it then shared the
+    # winner's display, and died with it: "X connection broken").
+    ours=0
     for _ in $(seq 1 50); do
-      if xdpyinfo -display ":$n" >/dev/null 2>&1 || [ -e "/tmp/.X11-unix/X$n" ]; then break; fi
+      kill -0 "$xvfb_pid" 2>/dev/null || break
+      if [ "$(tr -d ' \n' <"/tmp/.X$n-lock" 2>/dev/null)" = "$xvfb_pid" ] &&
+        { xdpyinfo -display ":$n" >/dev/null 2>&1 || [ -e "/tmp/.X11-unix/X$n" ]; }; then
+        ours=1
+        break
+      fi
       sleep 0.1
     done
-    if kill -0 "$xvfb_pid" 2>/dev/null; then export DISPLAY=":$n"; break; fi
+    if [ $ours = 1 ]; then
+      export DISPLAY=":$n"
+      break
+    fi
+    kill "$xvfb_pid" 2>/dev/null
     xvfb_pid=""
   done
   [ -n "$xvfb_pid" ] || return 77
