@@ -148,6 +148,9 @@ struct DesignSession::Impl {
   std::vector<Vec3> reference_normals;
   AbutmentScale scale;
   ThicknessField thickness;
+  // The crown's thickness meter on the tooth's connectivity (made with the first abutment): the loop's
+  // solves refit its abutment surface and measure_crown_thickness() warm-starts from its last faces.
+  std::unique_ptr<CrownThicknessMeter> meter;
 
   StageTimings timings;
   std::vector<std::string> warnings, all_warnings;
@@ -204,6 +207,7 @@ struct DesignSession::Impl {
     c.reference_normals = reference_normals;
     c.origin = tooth_frame.frame.origin;
     c.directions = directions;
+    c.meter = meter.get();
     return c;
   }
 
@@ -219,6 +223,8 @@ struct DesignSession::Impl {
     for (int v : margin) fixed[v] = 1;
     directions = smoothed_normal_field(tooth, topology);
     curvature.reset();
+    drag = Drag{};  // a paused loop points into the meter
+    meter.reset();  // a new connectivity
     Document d;
     d.description = "load " + name;
     d.crown = tooth.vertices;
@@ -294,6 +300,11 @@ struct DesignSession::Impl {
     local.cells = doc.params.local_lattice;
     local_dmffd = std::make_unique<Dmffd>(BernsteinLattice(tooth_frame.frame, abox, local), doc.abutment_reference,
                                           drag_solve_options());
+    if (!meter) {
+      CrownThicknessMeterOptions mo;
+      mo.nearest_vertex = true;  // ThicknessField::closest_vertex
+      meter = std::make_unique<CrownThicknessMeter>(abutment.vertices, tooth.faces, topology, mo);
+    }
     thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
     ++thickness_serial;
   }

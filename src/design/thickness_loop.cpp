@@ -79,13 +79,21 @@ double demand_thickness(const ThicknessRange& range) {
 
 ThicknessField measure_crown_thickness(const std::vector<Vec3>& crown, const std::vector<Vec3>& abutment,
                                        const LoopContext& c) {
-  SurfaceDistance surface(abutment, *c.faces, *c.topology);
   const int nv = static_cast<int>(crown.size());
-  // Crown vertex v lies near abutment vertex v (shared connectivity): the hints. One batch, on every core.
-  std::vector<int> hints(crown.size());
-  std::iota(hints.begin(), hints.end(), 0);
-  std::vector<SurfaceHit> hits;
-  surface.closest_all(crown, hints, hits);
+  std::vector<SurfaceHit> own_hits;
+  const std::vector<SurfaceHit>* measured = &own_hits;
+  if (c.meter) {
+    c.meter->measure(crown, abutment);  // refit, hinted and warm-started queries
+    measured = &c.meter->hits();
+  } else {
+    SurfaceDistance surface(abutment, *c.faces, *c.topology);
+    // Crown vertex v lies near abutment vertex v (shared connectivity): the hints. One batch, on every core.
+    std::vector<int> hints(crown.size());
+    std::iota(hints.begin(), hints.end(), 0);
+    surface.closest_all(crown, hints, own_hits);
+  }
+  const std::vector<SurfaceHit>& hits = *measured;
+  assert(static_cast<int>(hits.size()) == nv);
   ThicknessField f;
   f.method = ThicknessMethod::PointToSurface;
   f.value.resize(nv);
@@ -169,6 +177,10 @@ ThicknessLoop::ThicknessLoop(const std::vector<Vec3>& crown, std::vector<Vec3>& 
   st.input.rays = st.rays;
   st.input.targets = st.targets;
   st.input.center = c.origin;
+  if (c.meter) {
+    st.input.abutment_surface = &c.meter->abutment_surface();
+    st.input.warm_faces = c.meter->last_faces();
+  }
   State* s = &st;  // the state does not move (held by pointer)
   st.solve.emplace(crown, abutment, st.input, max_iterations, c.solve_options, [s](std::vector<Vec3>& a) {
     s->held = limit_reduction(a, s->context.reference, s->context.reference_normals,

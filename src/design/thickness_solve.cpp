@@ -19,6 +19,7 @@
 #include <exception>
 #include <iterator>
 #include <limits>
+#include <optional>
 #include <utility>
 
 namespace crownlink {
@@ -578,15 +579,23 @@ SolveTask solve_body(ThicknessSolve::State& st) {
   // answer's face (a warm start: the abutment moves little between rounds).
   std::vector<Vec3> judged_points;
   for (int j : judged) judged_points.push_back(crown[j]);
-  SurfaceDistance surface(abutment, *in.faces, *in.topology);
+  std::optional<SurfaceDistance> own_surface;
+  if (!in.abutment_surface) own_surface.emplace(abutment, *in.faces, *in.topology);
+  SurfaceDistance& surface = in.abutment_surface ? *in.abutment_surface : *own_surface;
   std::vector<int> warm_faces(judged.size(), -1);
+  const int num_faces = static_cast<int>(in.faces->size());
+  if (!in.warm_faces.empty())
+    for (size_t k = 0; k < judged.size(); ++k) {
+      const int f = in.warm_faces[static_cast<size_t>(judged[k])];
+      warm_faces[k] = f >= 0 && f < num_faces ? f : -1;
+    }
   std::vector<int> last_crossing;  // the crossing faces of the state evaluate() measured last
   auto evaluate = [&]() {
     const auto t1 = Clock::now();
     surface.refit(abutment);
     ClosestQuery query;
     query.hint_vertices = judged;
-    if (!warm_faces.empty() && warm_faces.front() >= 0) query.hint_faces = warm_faces;
+    query.hint_faces = warm_faces;  // -1: none yet (that query starts at its hint vertex's faces)
     query.nearest_vertex = false;
     if (!judged.empty()) surface.closest_all(judged_points, hits, query);
     for (size_t k = 0; k < hits.size(); ++k) warm_faces[k] = hits[k].face;
@@ -822,6 +831,12 @@ ThicknessSolve::ThicknessSolve(const std::vector<Vec3>& crown, std::vector<Vec3>
       (!in.fixed.empty() && static_cast<int>(in.fixed.size()) != nv) ||
       static_cast<int>(in.labels->region.size()) != nv)
     throw InputError("thickness solve: crown, abutment, rays, targets and labels must all have one entry per vertex");
+  if (!in.warm_faces.empty() && static_cast<int>(in.warm_faces.size()) != nv)
+    throw InputError("thickness solve: " + std::to_string(in.warm_faces.size()) + " warm-start faces for " +
+                     std::to_string(nv) + " crown vertices");
+  if (in.abutment_surface && (in.abutment_surface->num_vertices() != nv ||
+                              in.abutment_surface->faces().size() != in.faces->size()))
+    throw InputError("thickness solve: the abutment surface given is not on the abutment's connectivity");
   State& st = *state_;
   st.crown = &crown;
   st.abutment = &abutment;

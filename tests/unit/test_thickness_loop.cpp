@@ -1,4 +1,5 @@
 // The thickness loop on concentric hemispheres: a known answer for every variant.
+#include <crownlink/core/exceptions.h>
 #include <crownlink/deform/dmffd.h>
 #include <crownlink/design/thickness_loop.h>
 #include <crownlink/geometry/vertex_normals.h>
@@ -113,4 +114,57 @@ TEST(ThicknessLoop, BothVariantsPausedBetweenIterationsEndWhereTheyEndUninterrup
     EXPECT_EQ(loop.result().converged, r.converged) << name;
     EXPECT_EQ(paused.abutment.vertices, whole.abutment.vertices) << name;
   }
+}
+
+TEST(ThicknessLoop, ASharedMeterChangesNoAnswer) {
+  // The session's meter: the solve refits the meter's abutment surface instead of building one and
+  // starts from its last closest faces, measure_crown_thickness() measures with it, and the meter is
+  // refitted to other shapes between the paused loop's runs. Everything ends bit for bit as without it.
+  Shells plain = shells(5.0, 4.6), shared = shells(5.0, 4.6);
+  const BernsteinLattice lattice(LocalFrame{}, LocalBox{Vec3(-5, -5, 0), Vec3(5, 5, 5)}, {{5, 5, 5}, 0.5});
+  Dmffd local_plain(lattice, plain.abutment.vertices), local_shared(lattice, shared.abutment.vertices);
+  LoopContext cp = context(plain), cs = context(shared);
+  cp.solve_options.clearance = cp.solve_options.boundary_clearance = 0.0;  // a few correction rounds
+  cs.solve_options = cp.solve_options;
+
+  // The meter built on another shape (its hierarchy splits differently) and measured there once (warm
+  // starts from faces that are not this abutment's answers).
+  std::vector<Vec3> elsewhere = shared.abutment.vertices;
+  for (Vec3& v : elsewhere) v = Vec3(0.7 * v.x() + 0.4, 1.2 * v.y(), 0.9 * v.z() + 0.3);
+  CrownThicknessMeterOptions mo;
+  mo.nearest_vertex = true;
+  CrownThicknessMeter meter(elsewhere, shared.crown.faces, shared.topology, mo);
+  (void)meter.measure(shared.crown.vertices);
+  cs.meter = &meter;
+
+  const LoopResult r = run_thickness_loop(plain.crown.vertices, plain.abutment.vertices, local_plain, cp, 6);
+  ThicknessLoop loop(shared.crown.vertices, shared.abutment.vertices, local_shared, cs, 6);
+  int runs = 0;
+  while (!loop.run(1)) {
+    ASSERT_LT(++runs, 10);
+    (void)measure_crown_thickness(shared.crown.vertices, elsewhere, cs);  // the surface moved under the solve
+  }
+  EXPECT_GE(runs, 1) << "the loop never paused: nothing moved the surface under it";
+  EXPECT_EQ(loop.result().iterations, r.iterations);
+  EXPECT_EQ(shared.abutment.vertices, plain.abutment.vertices);
+
+  for (const std::vector<Vec3>* abutment : {&plain.abutment.vertices, &elsewhere, &plain.abutment.vertices}) {
+    const ThicknessField a = measure_crown_thickness(plain.crown.vertices, *abutment, cp);
+    const ThicknessField b = measure_crown_thickness(shared.crown.vertices, *abutment, cs);
+    EXPECT_EQ(a.value, b.value);
+    EXPECT_EQ(a.closest, b.closest);
+    EXPECT_EQ(a.closest_vertex, b.closest_vertex);
+    EXPECT_EQ(a.inside, b.inside);
+  }
+}
+
+TEST(ThicknessLoop, AMeterOnAnotherConnectivityIsAnInputError) {
+  Shells s = shells(5.0, 4.6);
+  const BernsteinLattice lattice(LocalFrame{}, LocalBox{Vec3(-5, -5, 0), Vec3(5, 5, 5)}, {{5, 5, 5}, 0.5});
+  Dmffd local(lattice, s.abutment.vertices);
+  const TriMesh sphere = test::icosphere(4.0, 3);
+  CrownThicknessMeter other(sphere.vertices, sphere.faces, MeshTopology(sphere));
+  LoopContext c = context(s);
+  c.meter = &other;
+  EXPECT_THROW(ThicknessLoop(s.crown.vertices, s.abutment.vertices, local, c, 3), InputError);
 }

@@ -182,6 +182,19 @@ TEST(ThicknessSolve, WrongSizesAreAnInputError) {
   EXPECT_THROW(solve_thickness(s.crown.vertices, s.abutment.vertices, input(s, targets), 5), InputError);
 }
 
+TEST(ThicknessSolve, WarmFacesOfTheWrongSizeOrASurfaceOfAnotherMeshAreAnInputError) {
+  Shells s = shells(5.0, 3.0);
+  const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
+  ThicknessSolveInput in = input(s, targets);
+  const std::vector<int> three(3, 0);
+  in.warm_faces = three;
+  EXPECT_THROW(ThicknessSolve(s.crown.vertices, s.abutment.vertices, in, 5), InputError);
+  in.warm_faces = {};
+  SurfaceDistance sphere(test::icosphere(3.0, 2));
+  in.abutment_surface = &sphere;
+  EXPECT_THROW(ThicknessSolve(s.crown.vertices, s.abutment.vertices, in, 5), InputError);
+}
+
 TEST(ThicknessSolve, AnEllipsoidalCrownAlongItsSmoothedNormalsHasNoThinVertex) {
   Shells s = shells(5.0, 3.0, 3.0);
   for (Vec3& v : s.crown.vertices) v = Vec3(1.3 * v.x(), v.y(), 0.9 * v.z());

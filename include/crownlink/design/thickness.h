@@ -108,6 +108,13 @@ class CrownThicknessMeter {
   [[nodiscard]] const std::vector<SurfaceHit>& hits() const { return hits_; }
   /// The abutment surface as last refitted.
   [[nodiscard]] const SurfaceDistance& abutment() const { return surface_; }
+  /// The same surface for a caller that refits it to positions of its own between measures (the thickness
+  /// loop's solve): measure(crown, abutment) refits it again, and its answers do not depend on the
+  /// positions it was built or last refitted at.
+  [[nodiscard]] SurfaceDistance& abutment_surface() { return surface_; }
+  /// Each crown vertex's closest abutment face at the last measure() (#V; empty before it): a warm start
+  /// for other queries of the same crown vertices.
+  [[nodiscard]] std::span<const int> last_faces() const { return previous_faces_; }
   [[nodiscard]] const std::vector<Triangle>& faces() const { return surface_.faces(); }
 
  private:

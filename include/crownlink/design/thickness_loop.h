@@ -39,6 +39,10 @@ struct LoopContext {
   /// of the tooth); empty = rays from `origin` through the reference abutment.
   std::span<const Vec3> directions;
   ThicknessSolveOptions solve_options{};  ///< the CrownLink variant's solver settings
+  /// Optional: a crown meter on these faces (the design session's). The CrownLink variant's solve then
+  /// refits its abutment surface instead of building one and starts from its last closest faces, and
+  /// measure_crown_thickness() measures with it. The answers are the same without it.
+  CrownThicknessMeter* meter = nullptr;
 };
 
 /// What one run of the loop did.
@@ -84,6 +88,10 @@ class ThicknessLoop {
 
 /// Crown-side exact thickness of every crown vertex (point to abutment surface), with the crown vertex i
 /// → abutment vertex i hint (shared connectivity).
+/// `value` is the unsigned distance and `inside` the side (the crown vertex inside the abutment), as the
+/// session shows and reports them; closest_vertex is the exact nearest abutment vertex. With
+/// context.meter (built with nearest_vertex) its surface is refitted and each query warm-started at
+/// the crown vertex's last closest face instead of a hierarchy built for the call: the same values.
 ThicknessField measure_crown_thickness(const std::vector<Vec3>& crown, const std::vector<Vec3>& abutment,
                                        const LoopContext& context);
 

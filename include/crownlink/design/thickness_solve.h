@@ -106,6 +106,13 @@ struct ThicknessSolveInput {
   /// A point inside the tooth (the frame origin O): vertices whose own ray leaves the crown before it
   /// reaches ∂E (a wall thinner than 2 r) try the ray toward it. Unset: the crown's vertex centroid.
   std::optional<Vec3> center;
+  /// Optional: a surface on these faces (at any positions) that the solve refits to its abutment before
+  /// each detection instead of building its own, e.g. CrownThicknessMeter::abutment_surface(); others may
+  /// refit it between run() calls. The answers are the same (closest-point ties go to the lower face).
+  SurfaceDistance* abutment_surface = nullptr;
+  /// Empty, or #V of the crown: each crown vertex's last known closest abutment face, the first
+  /// detection's warm start (CrownThicknessMeter::last_faces()); read by the first run().
+  std::span<const int> warm_faces;
 };
 
 /// What one solve did.
