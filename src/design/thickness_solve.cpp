@@ -834,8 +834,8 @@ ThicknessSolve::ThicknessSolve(const std::vector<Vec3>& crown, std::vector<Vec3>
   if (!in.warm_faces.empty() && static_cast<int>(in.warm_faces.size()) != nv)
     throw InputError("thickness solve: " + std::to_string(in.warm_faces.size()) + " warm-start faces for " +
                      std::to_string(nv) + " crown vertices");
-  if (in.abutment_surface && (in.abutment_surface->num_vertices() != nv ||
-                              in.abutment_surface->faces().size() != in.faces->size()))
+  if (in.abutment_surface &&
+      (in.abutment_surface->num_vertices() != nv || in.abutment_surface->faces().size() != in.faces->size()))
     throw InputError("thickness solve: the abutment surface given is not on the abutment's connectivity");
   State& st = *state_;
   st.crown = &crown;
