@@ -31,7 +31,7 @@ std::vector<Vec3> sphere_directions(int n) {
 
 ClearPoint nearest_clear_point(const BallField& phi, const SurfaceDistance& surface, const Vec3& c, int hint_vertex,
                                const Vec3& inward, const std::vector<Vec3>& directions,
-                               const ThicknessBoundOptions& options) {
+                               const ThicknessBoundOptions& options, SideCache* sides) {
   // Distance along d to the first point in no ball, if it is inside the crown and nearer than `limit`.
   // Exact, from ball exit to ball exit: the segment from a point inside a ball to where the ray leaves that
   // ball lies in it, so the first exit that no other ball holds is the first clear point (a few steps
@@ -50,7 +50,9 @@ ClearPoint nearest_clear_point(const BallField& phi, const SurfaceDistance& surf
       if (ball.found) hints[step] = ball.ball;
       if (!ball.found || ball.phi >= -kOnSphere) {  // p is in no ball (on a sphere within rounding)
         if (step == 0) return 0.0;
-        if (surface.signed_distance_from_hint(p, hint_vertex) >= 0.0) return kInf;  // beyond a wall
+        const bool inside = sides ? sides->inside(p, hint_vertex, hint_vertex)
+                                  : surface.signed_distance_from_hint(p, hint_vertex) < 0.0;
+        if (!inside) return kInf;  // beyond a wall
         return h;
       }
       const Vec3 e = p - ball.centre;

@@ -746,7 +746,8 @@ SolveTask solve_body(ThicknessSolve::State& st) {
             const Vec3 to_hit = hits[k].point - crown[j];
             const std::vector<Vec3> starts = {to_hit.norm() > 1e-9 ? Vec3(to_hit.normalized()) : Vec3(-in.rays[j]),
                                               -in.rays[j]};
-            targets_of[idx] = nearest_clear_point(phi, crown_surface, crown[j], j, -in.rays[j], starts, snap_options);
+            targets_of[idx] =
+                nearest_clear_point(phi, crown_surface, crown[j], j, -in.rays[j], starts, snap_options, &side);
             ++snapped[j];
           }
         },

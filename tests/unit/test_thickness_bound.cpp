@@ -56,6 +56,28 @@ TEST(ThicknessBound, AlongARayTheFirstClearPointIsExact) {
       std::isfinite(nearest_clear_point(balls, tight, Vec3::Zero(), 0, Vec3::UnitX(), {Vec3::UnitX()}, o).distance));
 }
 
+TEST(ThicknessBound, ASideCacheGivesTheSameClearPoints) {
+  // Every fourth vertex of an open hemisphere (rays past 90 deg from inward leave it, some below its rim),
+  // its clear point with the crown's side tests remembered in one SideCache over all calls and without
+  // (fails when the cache ignores the rim: checked).
+  const TriMesh crown = test::hemisphere(5.0, 24, 96);
+  const SurfaceDistance surface(crown);
+  std::vector<Vec3> centres = crown.vertices;
+  std::vector<double> radii(centres.size(), 1.0);
+  for (size_t k = 0; k < radii.size(); k += 7) radii[k] = 1.6;  // uneven: clear points off the plain offset
+  const BallField balls(centres, radii);
+  const std::vector<Vec3> directions = sphere_directions(96);
+  SideCache sides(surface, crown.num_vertices());
+  for (int v = 0; v < crown.num_vertices(); v += 4) {
+    const Vec3 inward = -crown.vertices[v].normalized();
+    const ClearPoint plain = nearest_clear_point(balls, surface, crown.vertices[v], v, inward, directions);
+    const ClearPoint cached = nearest_clear_point(balls, surface, crown.vertices[v], v, inward, directions, {}, &sides);
+    EXPECT_EQ(plain.distance, cached.distance) << "vertex " << v;
+    EXPECT_EQ(plain.point, cached.point) << "vertex " << v;
+  }
+  EXPECT_GT(sides.queries(), 0);
+}
+
 TEST(ThicknessBound, AtAConvexCornerTheAxialVertexBelowTheEdgeIsForcedThick) {
   // A cube: top face "occlusal" (minimum 1.5 mm), the rest "axial" (1.0 mm). Under the top edge the
   // nearest point clear of every ball is the corner of the eroded cube: an axial vertex h below the

@@ -10,6 +10,7 @@
 #include <crownlink/frame/regions.h>
 #include <crownlink/geometry/ball_field.h>
 #include <crownlink/geometry/closest_point.h>
+#include <crownlink/geometry/side_cache.h>
 #include <crownlink/mesh/mesh_topology.h>
 
 #include <limits>
@@ -37,10 +38,13 @@ struct ClearPoint {
   double distance = std::numeric_limits<double>::infinity();  ///< mm; +inf when no ray found one
   Vec3 point = Vec3::Zero();
 };
+/// `sides` (may be null): a SideCache of `crown_surface` whose slot `hint_vertex` this call may use (no
+/// other thread at the same time), so that the inside tests of nearby clear points need no query: the
+/// same answers.
 [[nodiscard]] ClearPoint nearest_clear_point(const BallField& balls, const SurfaceDistance& crown_surface,
                                              const Vec3& c, int hint_vertex, const Vec3& inward,
                                              const std::vector<Vec3>& directions,
-                                             const ThicknessBoundOptions& options = {});
+                                             const ThicknessBoundOptions& options = {}, SideCache* sides = nullptr);
 
 /// For each vertex j in `vertices`: the distance from c_j to the nearest point inside the crown outside
 /// every ball B(c_k, lower[k]) (k with a finite lower bound), mm; +inf when no ray finds one. It is found
