@@ -46,6 +46,14 @@ ClearPoint nearest_clear_point(const BallField& phi, const SurfaceDistance& surf
     double h = 0.0;
     for (int step = 0; step < kMaxExits; ++step) {
       const Vec3 p = c + h * d;
+      if (step > 0 && hints[step] >= 0) {
+        // The previous ray's ball at this step, when it holds both p and the point at `limit` deeper than
+        // the on-sphere tolerance, holds the segment between them (|x - c_k| - r_k is convex along a line):
+        // no point this walk would visit before `limit` is clear, so it would end at kInf.
+        const Vec3& ck = phi.centre(hints[step]);
+        const double rk = phi.radius(hints[step]);
+        if ((p - ck).norm() - rk < -2.0 * kOnSphere && (c + limit * d - ck).norm() - rk < -2.0 * kOnSphere) return kInf;
+      }
       const BallField::Nearest ball = step == 0 ? at_c : phi.nearest(p, 0.0, hints[step]);
       if (ball.found) hints[step] = ball.ball;
       if (!ball.found || ball.phi >= -kOnSphere) {  // p is in no ball (on a sphere within rounding)

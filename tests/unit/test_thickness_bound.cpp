@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -54,6 +55,50 @@ TEST(ThicknessBound, AlongARayTheFirstClearPointIsExact) {
   const SurfaceDistance tight(small);
   EXPECT_FALSE(
       std::isfinite(nearest_clear_point(balls, tight, Vec3::Zero(), 0, Vec3::UnitX(), {Vec3::UnitX()}, o).distance));
+}
+
+TEST(ThicknessBound, EveryRayFindsItsFirstClearPointAsABruteForceDoes) {
+  // With no local search the answer is the least over the rays of each ray's first clear point: found
+  // here by brute force (the union of every ball's chord interval on the ray, the end of the stretch
+  // holding 0; infinite when that point is outside the crown), on an open hemisphere with uneven balls.
+  // The search's shortcuts (hints from the previous ray, the limit) must not change it.
+  const TriMesh crown = test::hemisphere(5.0, 24, 96);
+  const SurfaceDistance surface(crown);
+  std::vector<double> radii(crown.vertices.size(), 1.0);
+  for (size_t k = 0; k < radii.size(); ++k) radii[k] += 0.6 * std::abs(std::sin(1.7 * static_cast<double>(k)));
+  const BallField balls(crown.vertices, radii);
+  const std::vector<Vec3> directions = sphere_directions(96);
+  ThicknessBoundOptions o;
+  o.refine_levels = 0;
+  auto first_clear = [&](const Vec3& c, const Vec3& d) {
+    std::vector<std::pair<double, double>> chords;
+    for (size_t k = 0; k < radii.size(); ++k) {
+      const Vec3 e = c - crown.vertices[k];
+      const double b = e.dot(d), disc = b * b - (e.squaredNorm() - radii[k] * radii[k]);
+      if (disc > 0) chords.emplace_back(-b - std::sqrt(disc), -b + std::sqrt(disc));
+    }
+    std::sort(chords.begin(), chords.end());
+    double h = 0;
+    for (const auto& [enter, leave] : chords)
+      if (enter <= h) h = std::max(h, leave);
+    return surface.signed_distance_from_hint(c + h * d, 0) < 0 ? h : std::numeric_limits<double>::infinity();
+  };
+  int compared = 0;
+  for (int v = 0; v < crown.num_vertices(); v += 9) {
+    const Vec3& c = crown.vertices[v];
+    const Vec3 inward = -c.normalized();
+    double expected = std::numeric_limits<double>::infinity();
+    for (const Vec3& d : directions)
+      if (d.dot(inward) >= -0.3) expected = std::min(expected, first_clear(c, d));
+    const ClearPoint found = nearest_clear_point(balls, surface, c, v, inward, directions, o);
+    if (!std::isfinite(expected)) {
+      EXPECT_FALSE(std::isfinite(found.distance)) << "vertex " << v;
+      continue;
+    }
+    EXPECT_NEAR(found.distance, expected, 1e-7) << "vertex " << v;
+    ++compared;
+  }
+  EXPECT_GT(compared, 50);
 }
 
 TEST(ThicknessBound, ASideCacheGivesTheSameClearPoints) {

@@ -26,6 +26,8 @@ class BallField {
   /// Radius of ball k, mm; after changing radii call update_max() before the next query.
   [[nodiscard]] double& radius(int k) { return radii_[k]; }
   [[nodiscard]] double radius(int k) const { return radii_[k]; }
+  /// Centre of ball k, mm.
+  [[nodiscard]] const Vec3& centre(int k) const { return centres_[k]; }
   /// Refreshes the tree's per-node largest radii after radius() changed some, O(#K).
   void update_max();
 
