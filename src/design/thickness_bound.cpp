@@ -15,6 +15,7 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kOnSphere = 1e-9;  // mm: a point this far inside a ball counts as on its sphere
 constexpr int kMaxExits = 256;      // ball exits along one ray before giving up (a ray crosses a few)
+constexpr int kRecent = 32;         // balls a search remembers for ending rays early (it meets about 20)
 }  // namespace
 
 std::vector<Vec3> sphere_directions(int n) {
@@ -42,20 +43,38 @@ ClearPoint nearest_clear_point(const BallField& phi, const SurfaceDistance& surf
   const BallField::Nearest at_c = phi.nearest(c, 0.0);
   int hints[kMaxExits];
   std::fill(std::begin(hints), std::end(hints), -1);
+  // The balls this search has met (up to kRecent, the oldest replaced). A ball that holds both a walk's
+  // point p and the point at the walk's limit, deeper than the on-sphere tolerance, holds the segment
+  // between them (|x - c_k| - r_k is convex along a line): no point the walk would visit before the
+  // limit is clear, so it would end at kInf, and it ends there at once. Most rays of the local search
+  // end so, without a query.
+  int recent[kRecent];
+  int num_recent = 0, next_recent = 0;
+  auto remember = [&](int k) {
+    for (int m = 0; m < num_recent; ++m)
+      if (recent[m] == k) return;
+    recent[next_recent] = k;
+    next_recent = (next_recent + 1) % kRecent;
+    num_recent = std::min(num_recent + 1, kRecent);
+  };
+  auto holds_deeply = [&](int k, const Vec3& x) {
+    const double r = phi.radius(k) - 2.0 * kOnSphere;
+    return r > 0.0 && (x - phi.centre(k)).squaredNorm() < r * r;
+  };
   auto trace = [&](const Vec3& d, double limit) {
     double h = 0.0;
+    const Vec3 at_limit = c + limit * d;  // not finite while no ray has found a clear point
+    const bool can_end_early = at_limit.allFinite();
     for (int step = 0; step < kMaxExits; ++step) {
       const Vec3 p = c + h * d;
-      if (step > 0 && hints[step] >= 0) {
-        // The previous ray's ball at this step, when it holds both p and the point at `limit` deeper than
-        // the on-sphere tolerance, holds the segment between them (|x - c_k| - r_k is convex along a line):
-        // no point this walk would visit before `limit` is clear, so it would end at kInf.
-        const Vec3& ck = phi.centre(hints[step]);
-        const double rk = phi.radius(hints[step]);
-        if ((p - ck).norm() - rk < -2.0 * kOnSphere && (c + limit * d - ck).norm() - rk < -2.0 * kOnSphere) return kInf;
-      }
+      if (can_end_early)
+        for (int m = 0; m < num_recent; ++m)
+          if (holds_deeply(recent[m], p) && holds_deeply(recent[m], at_limit)) return kInf;
       const BallField::Nearest ball = step == 0 ? at_c : phi.nearest(p, 0.0, hints[step]);
-      if (ball.found) hints[step] = ball.ball;
+      if (ball.found) {
+        hints[step] = ball.ball;
+        remember(ball.ball);
+      }
       if (!ball.found || ball.phi >= -kOnSphere) {  // p is in no ball (on a sphere within rounding)
         if (step == 0) return 0.0;
         const bool inside = sides ? sides->inside(p, hint_vertex, hint_vertex)
