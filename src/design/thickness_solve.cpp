@@ -338,17 +338,17 @@ SolveTask solve_body(ThicknessSolve::State& st) {
       fill_first.push_back(static_cast<int>(fill_neighbours.size()));
     }
     for (int pass = 0; pass < options.fill_passes; ++pass) {
-      double moved = 0;
+      double moved2 = 0;  // the largest squared move (its root is the largest move: sqrt is monotone)
       for (int k = 0; k < m; ++k) {
         const int b = fill_first[k], e = fill_first[k + 1];
         if (b == e) continue;
         Vec3 avg = Vec3::Zero();
         for (int n = b; n < e; ++n) avg += fill_points[fill_neighbours[n]];
         avg /= static_cast<double>(e - b);
-        moved = std::max(moved, (avg - fill_points[k]).norm());
+        moved2 = std::max(moved2, (avg - fill_points[k]).squaredNorm());
         fill_points[k] = avg;
       }
-      if (moved < 1e-4) break;
+      if (std::sqrt(moved2) < 1e-4) break;
     }
     for (int k = 0; k < m; ++k) {
       abutment[holes[k]] = fill_points[k];
