@@ -184,10 +184,50 @@ bool BallField::inside(const Vec3& x, int& hint) const {
   if (hint >= 0 && hint < size() &&
       ball_phi_below(&slot_xyzr_[4 * static_cast<size_t>(ball_slot_[static_cast<size_t>(hint)])], x, 0.0) < 0.0)
     return true;
-  const Nearest n = nearest(x, 0.0, -1);
-  if (!n.found || !(n.phi < 0.0)) return false;
-  hint = n.ball;
+  const int k = any_ball_holding(x);
+  if (k < 0) return false;
+  hint = k;
   return true;
+}
+
+int BallField::any_ball_holding(const Vec3& x) const {
+  // nearest(x, 0) < 0 exactly when some ball's φ, computed as there, is below 0; the traversal skips a
+  // child only when its bound proves every ball in it has φ >= 0 (the bound nearest() starts with).
+  auto holds = [&](int s) { return ball_phi_below(&slot_xyzr_[4 * static_cast<size_t>(s)], x, 0.0) < 0.0; };
+  if (wide_.empty()) {
+    for (int s = 0; s < static_cast<int>(slot_ball_.size()); ++s)
+      if (holds(s)) return slot_ball_[static_cast<size_t>(s)];
+    return -1;
+  }
+  const double allowance = 4e-6 * (1.0 + magnitude_ + x.cwiseAbs().maxCoeff());
+  const float px = static_cast<float>(x[0]), py = static_cast<float>(x[1]), pz = static_cast<float>(x[2]);
+  const float keep_below = wide_tree::round_up(allowance);
+  struct Entry {
+    int id;     // a wide node (count 0) or the first slot of a leaf
+    int count;  // balls of a leaf; 0 for a wide node
+  };
+  Entry stack[4 * kMaxDepth + 8];
+  int top = 0;
+  stack[top++] = {0, 0};
+  while (top > 0) {
+    const Entry e = stack[--top];
+    if (e.count > 0) {
+      for (int s = e.id; s < e.id + e.count; ++s)
+        if (holds(s)) return slot_ball_[static_cast<size_t>(s)];
+      continue;
+    }
+    const WideNode& w = wide_[static_cast<size_t>(e.id)];
+    float lb[4];
+    for (int i = 0; i < 4; ++i) {  // four children at once (the loop vectorizes)
+      lb[i] = std::sqrt(wide_tree::box_cylinder_bound2(w, i, px, py, pz)) - w.r_max[i];
+    }
+    for (int i = 0; i < 4; ++i) {
+      const int keep = static_cast<int>(lb[i] < keep_below) & static_cast<int>((w.child[i] >= 0) | (w.count[i] > 0));
+      stack[top] = w.child[i] >= 0 ? Entry{w.child[i], 0} : Entry{w.first[i], w.count[i]};
+      top += keep;
+    }
+  }
+  return -1;
 }
 
 BallField::Nearest BallField::nearest(const Vec3& x, double slack, int hint) const {

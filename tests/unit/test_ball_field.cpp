@@ -256,3 +256,36 @@ TEST(BallField, AHintNeverChangesTheAnswer) {
   }
   EXPECT_GT(holding_hints, 300);  // the case where a hint holds x but is not the answer was exercised
 }
+
+TEST(BallField, InsideDecidesOnEverySphereAsTheDeepestBallDoes) {
+  // Points a hair inside and outside each ball's sphere (1e-12 relative) and 1,500 mm off the origin,
+  // where the float bounds' allowance decides: inside() with no hint (its search ends at the first ball
+  // holding x) answers as nearest() does, and names a ball that holds x.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Vec3> centres;
+  std::vector<double> radii;
+  random_balls(rng, true, centres, radii);
+  const Vec3 offset(1500.0, -800.0, 300.0);
+  for (Vec3& c : centres) c += offset;
+  const BallField f(centres, radii);
+  int in_count = 0, out_count = 0;
+  for (size_t k = 0; k < centres.size(); ++k) {
+    // Mostly away from the shell's centre, so that some of the points lie outside every ball.
+    const Vec3 d = ((centres[k] - offset).normalized() + 0.3 * Vec3(u(rng), u(rng), u(rng))).normalized();
+    for (double s : {1.0 - 1e-12, 1.0 + 1e-12}) {
+      const Vec3 x = centres[k] + s * radii[k] * d;
+      int h = -1;
+      const bool in = f.inside(x, h);
+      ASSERT_EQ(in, f.nearest(x, 0.0).phi < 0.0) << "ball " << k << " scale " << s;
+      if (in) {
+        EXPECT_LT((x - centres[static_cast<size_t>(h)]).norm(), radii[static_cast<size_t>(h)]) << "ball " << k;
+        ++in_count;
+      } else {
+        ++out_count;
+      }
+    }
+  }
+  EXPECT_GT(in_count, 1000);
+  EXPECT_GT(out_count, 30);  // points outside every ball, next to a sphere
+}

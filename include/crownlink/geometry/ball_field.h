@@ -48,8 +48,9 @@ class BallField {
   [[nodiscard]] Nearest nearest(const Vec3& x, double slack, int hint) const;
 
   /// φ(x) < 0, decided exactly as operator() decides it; `hint` (in/out) names a ball tried first, and
-  /// on return the ball found holding x (unchanged when none does). A hint that holds x answers without
-  /// a search: along a ray or a bisection the points near each other mostly lie in one ball.
+  /// on return a ball found holding x (unchanged when none does; the first found, not necessarily the
+  /// deepest). A hint that holds x answers without a search: along a ray or a bisection the points near
+  /// each other mostly lie in one ball; otherwise the search ends at the first ball holding x.
   [[nodiscard]] bool inside(const Vec3& x, int& hint) const;
 
   /// Moves x (within `slack` of the union's boundary) to the boundary: from outside the balls onto the
@@ -61,6 +62,9 @@ class BallField {
   bool project(Vec3& x, double slack, double tol, int* hint = nullptr) const;
 
  private:
+  /// A ball whose φ at x is below 0 (the test nearest() makes), or -1 when there is none: the search
+  /// ends at the first one found.
+  [[nodiscard]] int any_ball_holding(const Vec3& x) const;
   struct Node {
     double lo[3], hi[3];  // box of the node's centres, mm
     // A cylinder holding the centres too (centre c, unit axis n, half-height tau, radius rho, mm): the
