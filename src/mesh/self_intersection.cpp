@@ -87,9 +87,11 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
   // (every tooth) by a counting sort over the cells' linear index, which keeps that order; otherwise
   // by sorting the entries.
   CellKey first = {INT64_MAX, INT64_MAX, INT64_MAX}, last = {INT64_MIN, INT64_MIN, INT64_MIN};
+  std::vector<CellKey> lo_cell(static_cast<size_t>(nf));  // the cell of each face's box's low corner
   for (int f = 0; f < nf; ++f) {
     if (degenerate[f]) continue;
     const CellKey lo = cell_of(box[f].lo), hi = cell_of(box[f].hi);
+    lo_cell[static_cast<size_t>(f)] = lo;
     for (int k = 0; k < 3; ++k) {
       first[k] = std::min(first[k], lo[k]);
       last[k] = std::max(last[k], hi[k]);
@@ -178,11 +180,21 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
   auto edge_crosses = [&](int f, int k, int g) {  // edge k → k+1 of f against face g
     return segment_crosses_triangle(corner(f, k), corner(f, (k + 1) % 3), corner(g, 0), corner(g, 1), corner(g, 2));
   };
-  auto normal = [&](int f) { return Vec3((corner(f, 1) - corner(f, 0)).cross(corner(f, 2) - corner(f, 0))); };
+  // The (unnormalized) normals of the faces bucketed, computed once: each face meets dozens of others.
+  std::vector<Vec3> normals(static_cast<size_t>(nf));
+  {
+    std::vector<char> done(static_cast<size_t>(nf), 0);
+    for (int f : cell_face)
+      if (!done[static_cast<size_t>(f)]) {
+        done[static_cast<size_t>(f)] = 1;
+        normals[static_cast<size_t>(f)] = (corner(f, 1) - corner(f, 0)).cross(corner(f, 2) - corner(f, 0));
+      }
+  }
+  auto normal = [&](int f) -> const Vec3& { return normals[static_cast<size_t>(f)]; };
   // The corners of g not shared with f all on one side of f's plane, beyond rounding.
   auto one_side = [&](int f, int g) {
     const Vec3& a = corner(f, 0);
-    const Vec3 n = normal(f);
+    const Vec3& n = normal(f);
     const double scale = (box[f].hi - box[f].lo).cwiseMax(box[g].hi - box[g].lo).maxCoeff();
     const double eps = 1e-10 * scale * scale * scale;
     int above = 0, below = 0;
@@ -218,8 +230,12 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
             if (only && !only[f] && !only[g]) continue;
             if (f > g) std::swap(f, g);
             if (!box[f].overlaps(box[g])) continue;
-            // Each pair once: in the cell holding the low corner of the overlap of their boxes.
-            if (cell_of(box[f].lo.cwiseMax(box[g].lo)) != here) continue;
+            // Each pair once: in the cell holding the low corner of the overlap of their boxes (cell_of is
+            // monotone in each coordinate, so that cell is the larger of their low corners' cells).
+            const CellKey &lf = lo_cell[static_cast<size_t>(f)], &lg = lo_cell[static_cast<size_t>(g)];
+            if (std::max(lf[0], lg[0]) != here[0] || std::max(lf[1], lg[1]) != here[1] ||
+                std::max(lf[2], lg[2]) != here[2])
+              continue;
             std::array<int, 3> fi{}, gi{};
             const int n = shared(f, g, fi, gi);
             // Möller's early out: the corners of one face (other than shared ones) all strictly on one
