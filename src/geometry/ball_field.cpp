@@ -178,6 +178,24 @@ inline double ball_phi_below(const double* c, const Vec3& p, double best) {
   if (d2 > reach * reach) return std::numeric_limits<double>::infinity();
   return std::sqrt(d2) - c[3];
 }
+/// Pushes onto `stack` the children of the wide node `w` whose lower bound of φ (d − r_max, d the larger
+/// of (px, py, pz)'s distances to the child's box and to its cylinder) is below `keep_below`, each as
+/// entry(i, bound). Without a branch on the bounds: which children a query keeps is not predictable, and
+/// mispredicted branches cost a third of the instructions the search executes. Unsorted: with a good hint
+/// the search mostly proves the best ball it has, in any order.
+template <class WideNode, class Entry, class MakeEntry>
+void push_kept_children(const WideNode& w, float px, float py, float pz, float keep_below, Entry* stack, int& top,
+                        const MakeEntry& entry) {
+  float lb[4];
+  for (int i = 0; i < 4; ++i) {  // four children at once (the loop vectorizes)
+    lb[i] = std::sqrt(wide_tree::box_cylinder_bound2(w, i, px, py, pz)) - w.r_max[i];
+  }
+  for (int i = 0; i < 4; ++i) {
+    const int keep = static_cast<int>(lb[i] < keep_below) & static_cast<int>((w.child[i] >= 0) | (w.count[i] > 0));
+    stack[top] = entry(i, lb[i]);
+    top += keep;  // an entry not kept is overwritten by the next
+  }
+}
 }  // namespace
 
 bool BallField::inside(const Vec3& x, int& hint) const {
@@ -217,15 +235,9 @@ int BallField::any_ball_holding(const Vec3& x) const {
       continue;
     }
     const WideNode& w = wide_[static_cast<size_t>(e.id)];
-    float lb[4];
-    for (int i = 0; i < 4; ++i) {  // four children at once (the loop vectorizes)
-      lb[i] = std::sqrt(wide_tree::box_cylinder_bound2(w, i, px, py, pz)) - w.r_max[i];
-    }
-    for (int i = 0; i < 4; ++i) {
-      const int keep = static_cast<int>(lb[i] < keep_below) & static_cast<int>((w.child[i] >= 0) | (w.count[i] > 0));
-      stack[top] = w.child[i] >= 0 ? Entry{w.child[i], 0} : Entry{w.first[i], w.count[i]};
-      top += keep;
-    }
+    push_kept_children(w, px, py, pz, keep_below, stack, top, [&](int i, float) {
+      return w.child[i] >= 0 ? Entry{w.child[i], 0} : Entry{w.first[i], w.count[i]};
+    });
   }
   return -1;
 }
@@ -277,18 +289,9 @@ BallField::Nearest BallField::nearest(const Vec3& x, double slack, int hint) con
         continue;
       }
       const WideNode& w = wide_[static_cast<size_t>(e.id)];
-      float lb[4];
-      for (int i = 0; i < 4; ++i) {  // four children at once (the loop vectorizes)
-        lb[i] = std::sqrt(wide_tree::box_cylinder_bound2(w, i, px, py, pz)) - w.r_max[i];
-      }
-      // Push the kept children without a branch on their bounds: which ones a query keeps is not
-      // predictable, and mispredicted branches cost a third of the instructions the search executes.
-      // Unsorted: with a good hint the search mostly proves the best ball it has, in any order.
-      for (int i = 0; i < 4; ++i) {
-        const int keep = static_cast<int>(lb[i] < keep_below) & static_cast<int>((w.child[i] >= 0) | (w.count[i] > 0));
-        stack[top] = w.child[i] >= 0 ? Entry{w.child[i], 0, lb[i]} : Entry{w.first[i], w.count[i], lb[i]};
-        top += keep;  // an entry not kept is overwritten by the next
-      }
+      push_kept_children(w, px, py, pz, keep_below, stack, top, [&](int i, float lb) {
+        return w.child[i] >= 0 ? Entry{w.child[i], 0, lb} : Entry{w.first[i], w.count[i], lb};
+      });
     }
   }
   if (best_slot >= 0) {
