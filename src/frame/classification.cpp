@@ -1,4 +1,5 @@
 #include <crownlink/core/exceptions.h>
+#include <crownlink/core/parallel.h>
 #include <crownlink/frame/classification.h>
 #include <crownlink/geometry/spatial_index.h>
 #include <crownlink/geometry/vertex_normals.h>
@@ -31,19 +32,23 @@ std::vector<double> distance_to_margin(const TriMesh& mesh, const MeshTopology& 
   if (topology.boundary_loops().empty()) return dist;
   const auto& loop = topology.boundary_loops().front();
   const size_t n = loop.size();
-  for (int v = 0; v < nv; ++v) {
-    const Vec3& p = mesh.vertices[v];
-    double best = std::numeric_limits<double>::infinity();
-    for (size_t i = 0; i < n; ++i) {
-      const Vec3& a = mesh.vertices[loop[i]];
-      const Vec3& b = mesh.vertices[loop[(i + 1) % n]];
-      const Vec3 ab = b - a;
-      const double len2 = ab.squaredNorm();
-      const double s = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-      best = std::min(best, (p - (a + s * ab)).squaredNorm());
-    }
-    dist[v] = std::sqrt(best);
-  }
+  // Every vertex against every margin segment (a few hundred): independent, on every core.
+  parallel_for(
+      nv,
+      [&](int v) {
+        const Vec3& p = mesh.vertices[v];
+        double best = std::numeric_limits<double>::infinity();
+        for (size_t i = 0; i < n; ++i) {
+          const Vec3& a = mesh.vertices[loop[i]];
+          const Vec3& b = mesh.vertices[loop[(i + 1) % n]];
+          const Vec3 ab = b - a;
+          const double len2 = ab.squaredNorm();
+          const double s = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+          best = std::min(best, (p - (a + s * ab)).squaredNorm());
+        }
+        dist[v] = std::sqrt(best);
+      },
+      256);
   return dist;
 }
 
