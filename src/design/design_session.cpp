@@ -301,9 +301,7 @@ struct DesignSession::Impl {
     local_dmffd = std::make_unique<Dmffd>(BernsteinLattice(tooth_frame.frame, abox, local), doc.abutment_reference,
                                           drag_solve_options());
     if (!meter) {
-      CrownThicknessMeterOptions mo;
-      mo.nearest_vertex = true;  // ThicknessField::closest_vertex
-      meter = std::make_unique<CrownThicknessMeter>(abutment.vertices, tooth.faces, topology, mo);
+      meter = std::make_unique<CrownThicknessMeter>(abutment.vertices, tooth.faces, topology);
     }
     thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
     ++thickness_serial;

@@ -90,7 +90,10 @@ ThicknessField measure_crown_thickness(const std::vector<Vec3>& crown, const std
     // Crown vertex v lies near abutment vertex v (shared connectivity): the hints. One batch, on every core.
     std::vector<int> hints(crown.size());
     std::iota(hints.begin(), hints.end(), 0);
-    surface.closest_all(crown, hints, own_hits);
+    ClosestQuery q;
+    q.hint_vertices = hints;
+    q.nearest_vertex = false;  // closest_vertex is the closest face's dominant corner (below)
+    surface.closest_all(crown, own_hits, q);
   }
   const std::vector<SurfaceHit>& hits = *measured;
   assert(static_cast<int>(hits.size()) == nv);
@@ -104,7 +107,9 @@ ThicknessField measure_crown_thickness(const std::vector<Vec3>& crown, const std
     const SurfaceHit& hit = hits[static_cast<size_t>(v)];
     f.value[v] = hit.distance;
     f.closest[v] = hit.point;
-    f.closest_vertex[v] = hit.nearest_vertex;
+    int corner = 0;
+    hit.barycentric.maxCoeff(&corner);
+    f.closest_vertex[v] = (*c.faces)[static_cast<size_t>(hit.face)][corner];
     f.inside[v] = hit.outside ? 0 : 1;  // the crown should be outside the abutment
   }
   return f;

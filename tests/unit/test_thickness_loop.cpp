@@ -2,10 +2,13 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/deform/dmffd.h>
 #include <crownlink/design/thickness_loop.h>
+#include <crownlink/geometry/closest_point.h>
 #include <crownlink/geometry/vertex_normals.h>
 #include <crownlink/mesh/mesh_topology.h>
 
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "test_helpers.h"
 
@@ -156,6 +159,34 @@ TEST(ThicknessLoop, ASharedMeterChangesNoAnswer) {
     EXPECT_EQ(a.closest_vertex, b.closest_vertex);
     EXPECT_EQ(a.inside, b.inside);
   }
+}
+
+TEST(ThicknessLoop, MeasuredClosestVertexIsTheClosestFacesDominantCorner) {
+  // measure_crown_thickness names, per crown vertex, the corner of its closest abutment face with the
+  // largest barycentric weight, with and without the session's meter (which then skips the exact
+  // nearest-vertex search nothing reads).
+  Shells s = shells(5.0, 4.6);
+  std::vector<Vec3> bumped = s.abutment.vertices;  // not concentric: the closest points lie off the corners
+  for (Vec3& v : bumped) v += 0.08 * std::sin(3.0 * v.x() + 2.0 * v.y()) * v.normalized();
+  LoopContext plain = context(s), metered = context(s);
+  CrownThicknessMeter meter(s.abutment.vertices, s.crown.faces, s.topology);
+  metered.meter = &meter;
+
+  const SurfaceDistance surface(TriMesh{bumped, s.abutment.faces});
+  int off_corner = 0;
+  for (const LoopContext* c : {&plain, &metered}) {
+    const ThicknessField f = measure_crown_thickness(s.crown.vertices, bumped, *c);
+    ASSERT_EQ(f.closest_vertex.size(), s.crown.vertices.size());
+    for (size_t i = 0; i < s.crown.vertices.size(); ++i) {
+      const SurfaceHit h = surface.closest(s.crown.vertices[i]);
+      int k = 0;
+      h.barycentric.maxCoeff(&k);
+      EXPECT_EQ(f.closest_vertex[i], s.abutment.faces[static_cast<size_t>(h.face)][k]) << "crown vertex " << i;
+      EXPECT_EQ(f.value[i], h.distance);
+      if (h.barycentric.maxCoeff() < 1.0) ++off_corner;
+    }
+  }
+  EXPECT_GT(off_corner, 100) << "the closest points should lie inside faces, not on their corners";
 }
 
 TEST(ThicknessLoop, AMeterOnAnotherConnectivityIsAnInputError) {

@@ -31,12 +31,18 @@ enum class ThicknessMethod {
 /// Thickness at every vertex of the measured mesh.
 struct ThicknessField {
   /// #V of the measured mesh, mm: the distance to the other surface, negated when `inside` is 1.
-  /// NaN at vertices that were not measured (a subset was asked for).
+  /// NaN at vertices that were not measured (a subset was asked for). Exception: the design session's
+  /// field (measure_crown_thickness, thickness_loop.h) keeps the unsigned distance beside `inside`, since
+  /// next to a ragged margin the open abutment's pseudonormal can give the wrong side.
   std::vector<double> value;
-  std::vector<Vec3> closest;        ///< #V: the matching point on the other surface (a vertex for NearestVertex)
-  std::vector<int> closest_vertex;  ///< #V: the other surface's vertex nearest to this vertex (-1 = unmeasured)
+  std::vector<Vec3> closest;  ///< #V: the matching point on the other surface (a vertex for NearestVertex)
+  /// #V: the other surface's vertex nearest to this vertex (-1 = unmeasured); from CrownThicknessMeter
+  /// without nearest_vertex and from measure_crown_thickness, the corner of the closest face with the
+  /// largest barycentric weight instead.
+  std::vector<int> closest_vertex;
   /// #V: 1 when the vertex lies on the wrong side of the other surface (interpenetration): a crown vertex
-  /// inside the abutment, or an abutment vertex outside the crown. `value` is then -distance (<= 0).
+  /// inside the abutment, or an abutment vertex outside the crown. `value` is then -distance (<= 0),
+  /// except in the session's field (above).
   std::vector<char> inside;
   ThicknessMethod method = ThicknessMethod::PointToSurface;
 };
