@@ -5,8 +5,12 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <cassert>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <limits>
 #include <string>
 
 namespace crownlink {
@@ -212,9 +216,23 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
     return above == 0 || below == 0;
   };
 
+  // The boxes again as floats rounded outward (moved by more than half a float ulp first), for the
+  // cells' pair loops: a float test that says "apart" is right, so only the pairs it passes are tested
+  // in double, and a fixed run of eight boxes at a time vectorizes (the double tests through the box
+  // array were most of the search in crowded cells).
+  auto below = [](double x) { return static_cast<float>(x - (std::abs(x) * 0x1p-22 + 1e-30)); };
+  auto above = [](double x) { return static_cast<float>(x + (std::abs(x) * 0x1p-22 + 1e-30)); };
+  std::vector<std::array<float, 6>> fbox(static_cast<size_t>(nf));
+  for (int f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) {
+      fbox[static_cast<size_t>(f)][k] = below(box[f].lo[k]);
+      fbox[static_cast<size_t>(f)][3 + k] = above(box[f].hi[k]);
+    }
+
   const int cells = static_cast<int>(starts.size()) - 1;
   std::vector<std::vector<std::pair<int, int>>> found(cells);
   std::vector<std::vector<std::pair<int, int>>> folds(cells);
+  constexpr int kRun = 8;
   parallel_for(
       cells,
       [&](int c) {
@@ -224,39 +242,80 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
                          cell_face.begin() + static_cast<std::ptrdiff_t>(e), [&](int f) { return only[f] != 0; }))
           return;
         const CellKey& here = cell_key[static_cast<size_t>(c)];
-        for (size_t i = b; i < e; ++i)
-          for (size_t j = i + 1; j < e; ++j) {
-            int f = cell_face[i], g = cell_face[j];
-            if (only && !only[f] && !only[g]) continue;
-            if (f > g) std::swap(f, g);
-            if (!box[f].overlaps(box[g])) continue;
-            // Each pair once: in the cell holding the low corner of the overlap of their boxes (cell_of is
-            // monotone in each coordinate, so that cell is the larger of their low corners' cells).
-            const CellKey &lf = lo_cell[static_cast<size_t>(f)], &lg = lo_cell[static_cast<size_t>(g)];
-            if (std::max(lf[0], lg[0]) != here[0] || std::max(lf[1], lg[1]) != here[1] ||
-                std::max(lf[2], lg[2]) != here[2])
-              continue;
-            std::array<int, 3> fi{}, gi{};
-            const int n = shared(f, g, fi, gi);
-            // Möller's early out: the corners of one face (other than shared ones) all strictly on one
-            // side of the other's plane cannot cross it. Rejects nearly every neighbouring pair.
-            if (n < 2 && (one_side(f, g) || one_side(g, f))) continue;
-            bool crossing = false;
-            if (n == 0) {
-              for (int k = 0; k < 3 && !crossing; ++k) crossing = edge_crosses(f, k, g) || edge_crosses(g, k, f);
-            } else if (n == 1) {
-              // Sharing corner s, they cross beyond it only through the edge opposite s of one of them.
-              crossing = edge_crosses(f, (fi[0] + 1) % 3, g) || edge_crosses(g, (gi[0] + 1) % 3, f);
-            } else if (n == 2) {
-              const Vec3 nf_ = normal(f), ng = normal(g);
-              const double len = nf_.norm() * ng.norm();
-              if (len > 0 && nf_.dot(ng) < -options.fold_cosine * len) folds[c].push_back({f, g});
-              continue;
-            } else {
-              continue;  // the same three vertices: a duplicate face, which mesh facts report
-            }
-            if (crossing) found[c].push_back({f, g});
+        auto consider = [&](int f, int g) {
+          if (only && !only[f] && !only[g]) return;
+          if (f > g) std::swap(f, g);
+          if (!box[f].overlaps(box[g])) return;
+#ifndef NDEBUG
+          for (int k = 0; k < 3; ++k)  // the pair's cell (the run's test above)
+            assert(std::max(lo_cell[static_cast<size_t>(f)][k], lo_cell[static_cast<size_t>(g)][k]) == here[k]);
+#endif
+          std::array<int, 3> fi{}, gi{};
+          const int n = shared(f, g, fi, gi);
+          // Möller's early out: the corners of one face (other than shared ones) all strictly on one
+          // side of the other's plane cannot cross it. Rejects nearly every neighbouring pair.
+          if (n < 2 && (one_side(f, g) || one_side(g, f))) return;
+          bool crossing = false;
+          if (n == 0) {
+            for (int k = 0; k < 3 && !crossing; ++k) crossing = edge_crosses(f, k, g) || edge_crosses(g, k, f);
+          } else if (n == 1) {
+            // Sharing corner s, they cross beyond it only through the edge opposite s of one of them.
+            crossing = edge_crosses(f, (fi[0] + 1) % 3, g) || edge_crosses(g, (gi[0] + 1) % 3, f);
+          } else if (n == 2) {
+            const Vec3 nf_ = normal(f), ng = normal(g);
+            const double len = nf_.norm() * ng.norm();
+            if (len > 0 && nf_.dot(ng) < -options.fold_cosine * len) folds[c].push_back({f, g});
+            return;
+          } else {
+            return;  // the same three vertices: a duplicate face, which mesh facts report
           }
+          if (crossing) found[c].push_back({f, g});
+        };
+        // The cell's boxes side by side, padded with a run of empty ones; pairs in the order (i, j > i).
+        // Each pair once: in the cell holding the low corner of the overlap of their boxes (cell_of is
+        // monotone in each coordinate, so that cell is the larger of their low corners' cells). Both low
+        // corners' cells are at most this one, so that holds when on every axis one of them is this
+        // cell's: `at` has bit k set when the face's low corner is in this cell's slab along axis k.
+        const int m = static_cast<int>(e - b);
+        thread_local std::vector<float> lo[3], hi[3];
+        thread_local std::vector<unsigned char> at;
+        at.assign(static_cast<size_t>(m + kRun), 0);
+        for (int i = 0; i < m; ++i) {
+          const CellKey& lc = lo_cell[static_cast<size_t>(cell_face[b + static_cast<size_t>(i)])];
+          at[static_cast<size_t>(i)] = static_cast<unsigned char>(
+              (lc[0] == here[0] ? 1 : 0) | (lc[1] == here[1] ? 2 : 0) | (lc[2] == here[2] ? 4 : 0));
+        }
+        const unsigned char* ap = at.data();
+        for (int k = 0; k < 3; ++k) {
+          lo[k].assign(static_cast<size_t>(m + kRun), std::numeric_limits<float>::infinity());
+          hi[k].assign(static_cast<size_t>(m + kRun), -std::numeric_limits<float>::infinity());
+          for (int i = 0; i < m; ++i) {
+            const std::array<float, 6>& fb = fbox[static_cast<size_t>(cell_face[b + static_cast<size_t>(i)])];
+            lo[k][static_cast<size_t>(i)] = fb[k];
+            hi[k][static_cast<size_t>(i)] = fb[3 + k];
+          }
+        }
+        const float *lx = lo[0].data(), *ly = lo[1].data(), *lz = lo[2].data();
+        const float *hx = hi[0].data(), *hy = hi[1].data(), *hz = hi[2].data();
+        for (int i = 0; i < m; ++i) {
+          const float ilx = lx[i], ily = ly[i], ilz = lz[i], ihx = hx[i], ihy = hy[i], ihz = hz[i];
+          const unsigned char ai = ap[i];
+          for (int j0 = i + 1; j0 < m; j0 += kRun) {
+            unsigned char hit[kRun];
+            for (int l = 0; l < kRun; ++l) {
+              const int j = j0 + l;
+              hit[l] = static_cast<unsigned char>((lx[j] <= ihx) & (ilx <= hx[j]) & (ly[j] <= ihy) & (ily <= hy[j]) &
+                                                  (lz[j] <= ihz) & (ilz <= hz[j]) & ((ai | ap[j]) == 7));
+            }
+            std::uint64_t word = 0;  // the run's eight flags at once: most runs have none
+            static_assert(sizeof(word) == kRun);
+            std::memcpy(&word, hit, sizeof(word));
+            for (; word != 0; word &= word - 1) {
+              const int l = std::countr_zero(word) / 8;
+              consider(cell_face[b + static_cast<size_t>(i)], cell_face[b + static_cast<size_t>(j0 + l)]);
+            }
+          }
+        }
       },
       64);
   std::vector<int> faces;
