@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <coroutine>
+#include <cstdint>
 #include <exception>
 #include <iterator>
 #include <limits>
@@ -590,6 +591,9 @@ SolveTask solve_body(ThicknessSolve::State& st) {
       warm_faces[k] = f >= 0 && f < num_faces ? f : -1;
     }
   std::vector<int> last_crossing;  // the crossing faces of the state evaluate() measured last
+  // The surface's generation `hits` belong to (0 = none yet): after a round that moved a few hundred
+  // vertices, the next evaluation searches again only what those moves can have changed.
+  std::uint64_t hits_generation = 0;
   auto evaluate = [&]() {
     const auto t1 = Clock::now();
     surface.refit(abutment);
@@ -597,7 +601,13 @@ SolveTask solve_body(ThicknessSolve::State& st) {
     query.hint_vertices = judged;
     query.hint_faces = warm_faces;  // -1: none yet (that query starts at its hint vertex's faces)
     query.nearest_vertex = false;
-    if (!judged.empty()) surface.closest_all(judged_points, hits, query);
+    if (!judged.empty()) {
+      if (hits_generation > 0)
+        surface.closest_all_since(judged_points, hits, hits_generation, query);
+      else
+        surface.closest_all(judged_points, hits, query);
+    }
+    hits_generation = surface.generation();
     for (size_t k = 0; k < hits.size(); ++k) warm_faces[k] = hits[k].face;
     Score sc;
     double sq = 0;
@@ -664,6 +674,7 @@ SolveTask solve_body(ThicknessSolve::State& st) {
       const std::vector<Vec3> work = abutment, work_inward = inward;
       const std::vector<double> work_t = t;
       const std::vector<SurfaceHit> work_hits = hits;
+      const std::uint64_t work_generation = hits_generation;
       const std::vector<int> work_crossing = last_crossing;
       const Score work_current = current;
       const ThicknessSolveResult work_result = result;
@@ -674,6 +685,7 @@ SolveTask solve_body(ThicknessSolve::State& st) {
       inward = work_inward;
       t = work_t;
       hits = work_hits;
+      hits_generation = work_generation;
       last_crossing = work_crossing;
       current = work_current;
       result = work_result;

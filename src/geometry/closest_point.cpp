@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cassert>
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <mutex>
 #include <numeric>
@@ -384,6 +385,8 @@ SurfaceDistance::SurfaceDistance(const SurfaceDistance& o)
       topology_(o.topology_),
       options_(o.options_),
       face_normals_(o.face_normals_),
+      generation_(o.generation_),
+      changed_at_(o.changed_at_),
       accel_(new Accel(o.accel_ ? *o.accel_ : Accel{})) {}
 SurfaceDistance& SurfaceDistance::operator=(const SurfaceDistance& o) {
   if (this != &o) {
@@ -413,6 +416,7 @@ SurfaceDistance::SurfaceDistance(std::vector<Vec3> positions, std::vector<Triang
                      " vertices, the mesh " + std::to_string(nv));
   check_faces(faces_, nv);
   check_finite(positions_, "SurfaceDistance");
+  changed_at_.assign(positions_.size(), 0);
 
   Accel& a = *accel_;
   a.index = PointIndex({}, options_.index);
@@ -439,6 +443,7 @@ void SurfaceDistance::update(std::vector<Vec3> positions) {
     throw InputError("SurfaceDistance::update: " + std::to_string(positions.size()) + " positions for a mesh of " +
                      std::to_string(positions_.size()) + " vertices");
   check_finite(positions, "SurfaceDistance::update");
+  mark_moved(positions);
   positions_ = std::move(positions);
   refit_geometry();
 }
@@ -448,8 +453,15 @@ void SurfaceDistance::refit(std::span<const Vec3> positions) {
     throw InputError("SurfaceDistance::refit: " + std::to_string(positions.size()) + " positions for a mesh of " +
                      std::to_string(positions_.size()) + " vertices");
   check_finite(positions, "SurfaceDistance::refit");
+  mark_moved(positions);
   std::copy(positions.begin(), positions.end(), positions_.begin());
   refit_geometry();
+}
+
+void SurfaceDistance::mark_moved(std::span<const Vec3> next) {
+  ++generation_;
+  for (size_t v = 0; v < next.size(); ++v)  // bitwise: a position that is the same number gives the same answers
+    if (std::memcmp(next[v].data(), positions_[v].data(), sizeof(double) * 3) != 0) changed_at_[v] = generation_;
 }
 
 void SurfaceDistance::refit_geometry() {
@@ -775,43 +787,54 @@ void SurfaceDistance::closest_all(std::span<const Vec3> points, std::span<const 
   closest_all(points, out, q);
 }
 
-void SurfaceDistance::closest_all(std::span<const Vec3> points, std::vector<SurfaceHit>& out,
-                                  const ClosestQuery& query) const {
-  if (empty()) throw InputError("SurfaceDistance::closest_all on an empty surface");
-  const size_t n = points.size();
-  auto check_hints = [&](std::span<const int> hints, int limit, const char* what) {
-    if (hints.empty()) return;
-    if (hints.size() != n)
-      throw InputError(std::string("SurfaceDistance::closest_all: ") + std::to_string(hints.size()) + " " + what +
-                       " for " + std::to_string(n) + " points");
-    for (int h : hints)
-      if (h < -1 || h >= limit)
-        throw InputError(std::string("SurfaceDistance::closest_all: ") + what + " " + std::to_string(h) +
-                         " out of range [-1, " + std::to_string(limit) + ")");
-  };
-  check_hints(query.hint_vertices, num_vertices(), "hint vertices");
-  check_hints(query.hint_faces, static_cast<int>(faces_.size()), "hint faces");
-  check_finite(points, "SurfaceDistance::closest_all");
-  out.resize(n);
-  auto hint_vertex = [&](size_t i) { return query.hint_vertices.empty() ? -1 : query.hint_vertices[i]; };
-  auto hint_face = [&](size_t i) { return query.hint_faces.empty() ? -1 : query.hint_faces[i]; };
+namespace {
 
-  // Visit the queries in the tree's leaf order of their seeds (a counting sort): consecutive queries then
-  // walk the same nodes and triangles, which stay in cache (about half the cost of a query is cache misses
-  // otherwise).
-  const Accel& a = *accel_;
-  const size_t nf = faces_.size();
+/// Throws InputError unless `hints` is empty or #points entries in [-1, limit).
+void check_hint_span(std::span<const int> hints, size_t n, int limit, const char* what) {
+  if (hints.empty()) return;
+  if (hints.size() != n)
+    throw InputError(std::string("SurfaceDistance::closest_all: ") + std::to_string(hints.size()) + " " + what +
+                     " for " + std::to_string(n) + " points");
+  for (int h : hints)
+    if (h < -1 || h >= limit)
+      throw InputError(std::string("SurfaceDistance::closest_all: ") + what + " " + std::to_string(h) +
+                       " out of range [-1, " + std::to_string(limit) + ")");
+}
+
+/// The points in the tree's leaf order of their seed faces (a counting sort; `seed(i)` = a face or -1):
+/// consecutive queries then walk the same nodes and triangles, which stay in cache (about half the cost
+/// of a query is cache misses otherwise).
+template <class Seed>
+std::vector<int> leaf_order(size_t n, const std::vector<int>& face_slot, const Seed& seed) {
+  const size_t nf = face_slot.size();
   std::vector<int> order(n), start(nf + 1, 0), key(n);
   for (size_t i = 0; i < n; ++i) {
-    int f = hint_face(i);
-    const int v = hint_vertex(i);
-    if (f < 0 && v >= 0 && !topology_.vertex_faces(v).empty()) f = topology_.vertex_faces(v)[0];
-    key[i] = f >= 0 ? a.face_slot[static_cast<size_t>(f)] : 0;
+    const int f = seed(i);
+    key[i] = f >= 0 ? face_slot[static_cast<size_t>(f)] : 0;
     ++start[static_cast<size_t>(key[i]) + 1];
   }
   for (size_t s = 0; s < nf; ++s) start[s + 1] += start[s];
   for (size_t i = 0; i < n; ++i) order[static_cast<size_t>(start[static_cast<size_t>(key[i])]++)] = static_cast<int>(i);
+  return order;
+}
 
+}  // namespace
+
+void SurfaceDistance::closest_all(std::span<const Vec3> points, std::vector<SurfaceHit>& out,
+                                  const ClosestQuery& query) const {
+  if (empty()) throw InputError("SurfaceDistance::closest_all on an empty surface");
+  const size_t n = points.size();
+  check_hint_span(query.hint_vertices, n, num_vertices(), "hint vertices");
+  check_hint_span(query.hint_faces, n, static_cast<int>(faces_.size()), "hint faces");
+  check_finite(points, "SurfaceDistance::closest_all");
+  out.resize(n);
+  auto hint_vertex = [&](size_t i) { return query.hint_vertices.empty() ? -1 : query.hint_vertices[i]; };
+  auto hint_face = [&](size_t i) { return query.hint_faces.empty() ? -1 : query.hint_faces[i]; };
+  const std::vector<int> order = leaf_order(n, accel_->face_slot, [&](size_t i) {
+    const int f = hint_face(i), v = hint_vertex(i);
+    if (f < 0 && v >= 0 && !topology_.vertex_faces(v).empty()) return topology_.vertex_faces(v)[0];
+    return f;
+  });
   ChunkOptions chunks;
   chunks.max_threads = query.max_threads;
   parallel_chunks(
@@ -825,8 +848,93 @@ void SurfaceDistance::closest_all(std::span<const Vec3> points, std::vector<Surf
       chunks);
 }
 
-void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool want_nearest, Hit& hit) const {
+/// What moved since a generation: per triangle slot, and per wide node a bit per child whose subtree
+/// holds a moved triangle.
+struct SurfaceDistance::MovedSince {
+  std::vector<char> slot;
+  std::vector<unsigned char> wide_children;
+};
+
+void SurfaceDistance::closest_all_since(std::span<const Vec3> points, std::vector<SurfaceHit>& out, std::uint64_t since,
+                                        const ClosestQuery& query, std::span<const char> redo) const {
+  if (empty()) throw InputError("SurfaceDistance::closest_all_since on an empty surface");
+  const size_t n = points.size();
+  if (out.size() != n)
+    throw InputError("SurfaceDistance::closest_all_since: " + std::to_string(out.size()) + " earlier answers for " +
+                     std::to_string(n) + " points");
+  if (!redo.empty() && redo.size() != n)
+    throw InputError("SurfaceDistance::closest_all_since: " + std::to_string(redo.size()) + " redo flags for " +
+                     std::to_string(n) + " points");
+  if (since > generation_)
+    throw InputError("SurfaceDistance::closest_all_since: generation " + std::to_string(since) +
+                     " is later than the surface's " + std::to_string(generation_));
+  check_hint_span(query.hint_vertices, n, num_vertices(), "hint vertices");
+  check_finite(points, "SurfaceDistance::closest_all_since");
+  const int nf = static_cast<int>(faces_.size());
+  for (size_t i = 0; i < n; ++i)
+    if (out[i].face < -1 || out[i].face >= nf)
+      throw InputError("SurfaceDistance::closest_all_since: earlier answer " + std::to_string(i) + " has face " +
+                       std::to_string(out[i].face) + " out of range [-1, " + std::to_string(nf) + ")");
+
   const Accel& a = *accel_;
+  MovedSince moved;
+  moved.slot.assign(static_cast<size_t>(nf), 0);
+  bool any = false;
+  for (int s = 0; s < nf; ++s) {
+    const Triangle& t = faces_[static_cast<size_t>(a.slot_face[static_cast<size_t>(s)])];
+    if (changed_at_[t[0]] > since || changed_at_[t[1]] > since || changed_at_[t[2]] > since) {
+      moved.slot[static_cast<size_t>(s)] = 1;
+      any = true;
+    }
+  }
+  const bool any_redo = std::any_of(redo.begin(), redo.end(), [](char r) { return r != 0; }) ||
+                        std::any_of(out.begin(), out.end(), [](const SurfaceHit& h) { return h.face < 0; });
+  if (!any && !any_redo) return;  // nothing moved: every answer stands
+  // Bottom-up over the binary tree (children follow their parent in preorder), then the wide nodes' bits.
+  std::vector<char> node_moved(a.nodes.size(), 0);
+  for (size_t i = a.nodes.size(); i-- > 0;) {
+    const Node& nd = a.nodes[i];
+    if (nd.count > 0)
+      node_moved[i] = static_cast<char>(std::any_of(
+          moved.slot.begin() + nd.first, moved.slot.begin() + nd.first + nd.count, [](char m) { return m; }));
+    else
+      node_moved[i] = static_cast<char>(node_moved[i + 1] | node_moved[static_cast<size_t>(nd.right)]);
+  }
+  moved.wide_children.assign(a.wide.size(), 0);
+  for (size_t w = 0; w < a.wide.size(); ++w)
+    for (int c = 0; c < 4; ++c) {
+      const int b = a.wide_source[4 * w + static_cast<size_t>(c)];
+      if (b >= 0 && node_moved[static_cast<size_t>(b)]) moved.wide_children[w] |= static_cast<unsigned char>(1u << c);
+    }
+
+  auto hint_vertex = [&](size_t i) { return query.hint_vertices.empty() ? -1 : query.hint_vertices[i]; };
+  const std::vector<int> order = leaf_order(n, a.face_slot, [&](size_t i) { return out[i].face; });
+  ChunkOptions chunks;
+  chunks.max_threads = query.max_threads;
+  parallel_chunks(
+      static_cast<int>(n),
+      [&](int begin, int end) {
+        for (int k = begin; k < end; ++k) {
+          const size_t i = static_cast<size_t>(order[static_cast<size_t>(k)]);
+          SurfaceHit& h = out[i];
+          const int nearest = h.nearest_vertex;
+          const bool again =
+              (!redo.empty() && redo[i]) || h.face < 0 ||
+              moved.slot[static_cast<size_t>(a.face_slot[static_cast<size_t>(h.face)])] ||
+              (query.nearest_vertex && (nearest < 0 || changed_at_[static_cast<size_t>(nearest)] > since));
+          if (again)
+            solve(points[i], hint_vertex(i), h.face, query.nearest_vertex, h);
+          else
+            solve(points[i], -1, h.face, query.nearest_vertex, h, &moved);  // the old face re-tested exactly
+        }
+      },
+      chunks);
+}
+
+void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool want_nearest, Hit& hit,
+                            const MovedSince* moved) const {
+  const Accel& a = *accel_;
+  const int old_vertex = moved ? hit.nearest_vertex : -1;  // an earlier answer's (unmoved) nearest vertex
   double best2 = kInf;
   int best_face = -1;
   TrianglePoint best_point;
@@ -864,6 +972,9 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
   // face (a warm start: usually the answer or next to it) alone when given, else the hint vertex's faces.
   if (hint_face >= 0) test_slot(a.face_slot[static_cast<size_t>(hint_face)]);
   if (want_nearest && hint_vertex >= 0) offer_vertex(hint_vertex, positions_[static_cast<size_t>(hint_vertex)]);
+  // Since an earlier answer (`moved`): its face and vertex, which did not move, are still the nearest of
+  // everything that did not move; only what moved is searched below.
+  if (want_nearest && old_vertex >= 0) offer_vertex(old_vertex, positions_[static_cast<size_t>(old_vertex)]);
   if (hint_vertex >= 0 && hint_face < 0) {
     for (int f : topology_.vertex_faces(hint_vertex)) test_slot(a.face_slot[static_cast<size_t>(f)]);
   }
@@ -906,6 +1017,7 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
     }
     for (int j = 0; j < count; ++j) {
       const int s = first + j;
+      if (moved && !moved->slot[static_cast<size_t>(s)]) continue;  // not nearer than the earlier answer
       if (want_nearest) {
         const double* c = &a.corners[9 * static_cast<size_t>(s)];
         const Triangle& t = faces_[static_cast<size_t>(a.slot_face[static_cast<size_t>(s)])];
@@ -927,6 +1039,7 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
   if (a.wide.empty() || !(allowance < 1e20)) {
     // The tree is one leaf, or coordinates beyond 1e25 mm, where floats cannot bound: every triangle.
     for (int s = 0; s < static_cast<int>(faces_.size()); ++s) {
+      if (moved && !moved->slot[static_cast<size_t>(s)]) continue;
       if (want_nearest) {
         const Triangle& t = faces_[static_cast<size_t>(a.slot_face[static_cast<size_t>(s)])];
         for (int k = 0; k < 3; ++k) offer_vertex(t[k], positions_[static_cast<size_t>(t[k])]);
@@ -957,8 +1070,9 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
       // Push the kept children farthest first, so that the nearest is visited next.
       Entry kept[4];
       int k = 0;
+      const unsigned moved_children = moved ? moved->wide_children[static_cast<size_t>(e.id)] : 0xFu;
       for (int i = 0; i < 4; ++i) {
-        if (!(bound[i] <= node_limit)) continue;
+        if (!(bound[i] <= node_limit) || !((moved_children >> i) & 1u)) continue;
         Entry x = w.child[i] >= 0 ? Entry{w.child[i], 0, bound[i]} : Entry{w.first[i], w.count[i], bound[i]};
         if (x.count == 0 && w.child[i] < 0) continue;  // an empty slot
         wide_tree::insert_farthest_first(kept, k, x, [](const Entry& y) { return y.d2; });

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "test_helpers.h"
 
@@ -441,4 +442,158 @@ TEST(SurfaceDistanceBatch, RefitFollowsLargeMovesExactly) {
   const Vec3 q(0.3, 7.0, -1.0);
   EXPECT_EQ(copy.closest(q).distance, sd.closest(q).distance);
   EXPECT_EQ(copy.vertex_normals().size(), m.vertices.size());
+}
+
+namespace {
+
+/// Every field of two answers bit for bit (the tie rules included).
+void expect_same_hits(const std::vector<SurfaceHit>& a, const std::vector<SurfaceHit>& b, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  int differing = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const bool same = a[i].distance == b[i].distance && a[i].face == b[i].face && a[i].point == b[i].point &&
+                      a[i].barycentric == b[i].barycentric && a[i].nearest_vertex == b[i].nearest_vertex &&
+                      a[i].nearest_vertex_distance == b[i].nearest_vertex_distance && a[i].outside == b[i].outside;
+    if (!same && ++differing <= 5)
+      ADD_FAILURE() << what << ": point " << i << " face " << a[i].face << " vs " << b[i].face << ", distance "
+                    << a[i].distance << " vs " << b[i].distance << ", nearest vertex " << a[i].nearest_vertex << " vs "
+                    << b[i].nearest_vertex << ", outside " << a[i].outside << " vs " << b[i].outside;
+  }
+  EXPECT_EQ(differing, 0) << what;
+}
+
+}  // namespace
+
+TEST(SurfaceDistanceSince, EqualsAFreshBatchAfterLocalGlobalAndUndoneMoves) {
+  // A grid (queries above its vertices and edge midpoints: exact ties between the faces around them)
+  // beside a bumpy sphere. Generation after generation a patch moves, everything moves, a move is taken
+  // back (the positions of two generations ago), nothing moves, or some points move themselves (redo);
+  // each time closest_all_since() from the answers before must equal closest_all() bit for bit.
+  TriMesh m = test::concatenate(test::grid(6.0, 24), bumpy_sphere(21));
+  for (Vec3& v : m.vertices)
+    if (v.z() == 0.0) v.z() = -6.0;  // the grid below the sphere
+  SurfaceDistance sd(m);
+  std::vector<Vec3> points = random_points(700, 61, 7.0);
+  for (int i = 0; i <= 24; i += 3)
+    for (int j = 0; j <= 24; j += 4) {
+      points.push_back(Vec3(-3.0 + 0.25 * i, -3.0 + 0.25 * j, -5.2));          // above a grid vertex
+      points.push_back(Vec3(-3.0 + 0.25 * i + 0.125, -3.0 + 0.25 * j, -5.6));  // above an edge's midpoint
+    }
+  std::vector<int> hints(points.size());
+  for (size_t i = 0; i < hints.size(); ++i) hints[i] = static_cast<int>((7 * i) % m.vertices.size());
+
+  std::mt19937 rng(62);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (bool nearest : {false, true}) {
+    ClosestQuery q;
+    q.hint_vertices = hints;
+    q.nearest_vertex = nearest;
+    SurfaceDistance surface = sd;
+    std::vector<Vec3> x = m.vertices, before = x;
+    std::vector<SurfaceHit> since;
+    surface.closest_all(points, since, q);
+    std::uint64_t generation = surface.generation();
+    int incremental_steps = 0;
+    for (int step = 0; step < 12; ++step) {
+      std::vector<char> redo;
+      const std::vector<Vec3> previous = x;
+      const int kind = step % 6;
+      if (kind == 0 || kind == 3) {  // a patch of the sphere moves
+        const Vec3 centre = x[m.vertices.size() - 1 - static_cast<size_t>(step)];
+        for (Vec3& v : x)
+          if ((v - centre).norm() < 1.5) v += 0.3 * Vec3(u(rng), u(rng), u(rng));
+      } else if (kind == 1) {  // everything moves a little
+        for (Vec3& v : x) v += 0.02 * Vec3(u(rng), u(rng), u(rng));
+      } else if (kind == 2) {  // taken back to two generations ago
+        x = before;
+      } else if (kind == 4) {  // nothing moves, but some points do
+        redo.assign(points.size(), 0);
+        for (size_t i = 0; i < points.size(); i += 9) {
+          points[i] += Vec3(0.4, -0.2, 0.1);
+          redo[i] = 1;
+        }
+      } else {  // a few grid vertices (ties) move
+        for (int k = 0; k < 40; k += 3) x[static_cast<size_t>(k * 13)] += Vec3(0.0, 0.0, 0.05 * u(rng));
+      }
+      before = previous;
+      surface.refit(x);
+      surface.closest_all_since(points, since, generation, q, redo);
+      generation = surface.generation();
+      std::vector<SurfaceHit> fresh;
+      surface.closest_all(points, fresh, q);
+      expect_same_hits(since, fresh,
+                       "step " + std::to_string(step) + (nearest ? " with" : " without") + " the nearest vertex");
+      ++incremental_steps;
+    }
+    EXPECT_EQ(incremental_steps, 12);
+    // The answers are also the brute force's (the fresh batch is tested elsewhere; here once more).
+    TriMesh now{x, m.faces};
+    expect_batch_exact(now, surface, points, since, nearest);
+  }
+}
+
+TEST(SurfaceDistanceSince, GenerationCountsRefitsAndBadCallsAreInputErrors) {
+  const TriMesh m = bumpy_sphere(23);
+  SurfaceDistance sd(m);
+  EXPECT_EQ(sd.generation(), 0u);
+  sd.refit(m.vertices);
+  sd.update(m.vertices);
+  EXPECT_EQ(sd.generation(), 2u);
+  const SurfaceDistance copy = sd;
+  EXPECT_EQ(copy.generation(), 2u);
+
+  const std::vector<Vec3> points = random_points(50, 63, 6.0);
+  std::vector<SurfaceHit> hits;
+  sd.closest_all(points, {}, hits);
+  // Nothing moved (a refit to the same positions): the answers stand.
+  sd.refit(m.vertices);
+  std::vector<SurfaceHit> same = hits;
+  sd.closest_all_since(points, same, 2, ClosestQuery{});
+  expect_same_hits(same, hits, "no move");
+
+  ClosestQuery q;
+  std::vector<SurfaceHit> short_list(hits.begin(), hits.begin() + 10);
+  EXPECT_THROW(sd.closest_all_since(points, short_list, 2, q), InputError);  // not one per point
+  std::vector<SurfaceHit> ok = hits;
+  EXPECT_THROW(sd.closest_all_since(points, ok, sd.generation() + 1, q), InputError);  // a future generation
+  const std::vector<char> redo(3, 1);
+  EXPECT_THROW(sd.closest_all_since(points, ok, 2, q, redo), InputError);  // redo of the wrong size
+  ok[4].face = m.num_faces();
+  EXPECT_THROW(sd.closest_all_since(points, ok, 2, q), InputError);  // a face out of range
+  ok = hits;
+  ok[4].face = -1;  // never answered: searched in full
+  sd.closest_all_since(points, ok, 2, q);
+  expect_same_hits(ok, hits, "a point without an earlier answer");
+  std::vector<Vec3> bad_points = points;
+  bad_points[7].x() = std::nan("");
+  ok = hits;
+  EXPECT_THROW(sd.closest_all_since(bad_points, ok, 2, q), InputError);
+  EXPECT_THROW(SurfaceDistance().closest_all_since(points, ok, 0, q), InputError);  // empty surface
+}
+
+TEST(SurfaceDistanceSince, ANearestVertexThatMovedAwayIsSearchedAgain) {
+  // The closest face of the query is a large triangle below it that does not move; its nearest vertex
+  // is a corner of a small triangle A beside it, which moves away. The new nearest vertex is then a
+  // corner of an unmoved small triangle B, which only a full search finds.
+  TriMesh m;
+  m.vertices = {Vec3(-10, -10, 0), Vec3(10, -10, 0),   Vec3(0, 10, 0),        // large, below
+                Vec3(0.5, 0, 1),   Vec3(1.5, 0, 1.2),  Vec3(1.0, 1, 1.2),     // A: (0.5, 0, 1) nearest
+                Vec3(-0.8, 0, 1),  Vec3(-1.8, 0, 1.2), Vec3(-1.3, -1, 1.2)};  // B: (-0.8, 0, 1) next
+  m.faces = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}};
+  SurfaceDistance sd(m);
+  const std::vector<Vec3> points = {Vec3(0, 0, 0.5)};
+  ClosestQuery q;
+  q.nearest_vertex = true;
+  std::vector<SurfaceHit> hits;
+  sd.closest_all(points, hits, q);
+  ASSERT_EQ(hits[0].face, 0);
+  ASSERT_EQ(hits[0].nearest_vertex, 3);
+  const std::uint64_t since = sd.generation();
+  std::vector<Vec3> x = m.vertices;
+  for (int v = 3; v < 6; ++v) x[static_cast<size_t>(v)] += Vec3(8, 0, 5);  // A goes far away
+  sd.refit(x);
+  sd.closest_all_since(points, hits, since, q);
+  EXPECT_EQ(hits[0].face, 0);
+  EXPECT_EQ(hits[0].nearest_vertex, 6);
+  EXPECT_NEAR(hits[0].nearest_vertex_distance, (Vec3(-0.8, 0, 1) - points[0]).norm(), 1e-15);
 }

@@ -10,6 +10,7 @@
 #include <crownlink/mesh/mesh_topology.h>
 #include <crownlink/mesh/tri_mesh.h>
 
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <span>
@@ -133,6 +134,20 @@ class SurfaceDistance {
   void closest_all(std::span<const Vec3> points, std::vector<SurfaceHit>& out, const ClosestQuery& query) const;
   /// closest_all() with hint_vertices = `hints` (empty = none) and the nearest vertex.
   void closest_all(std::span<const Vec3> points, std::span<const int> hints, std::vector<SurfaceHit>& out) const;
+  /// closest_all() again after the surface moved, from the answers it gave before: `out` (#points) holds
+  /// this object's closest_all() (or closest_all_since()) answers for the same points at generation
+  /// `since`, with the same query.nearest_vertex. A point flagged in `redo` (empty = none; e.g. one that
+  /// moved itself), or whose closest face (or nearest vertex) has a corner that moved since, is searched
+  /// again in full, starting at its old face; every other one only against the triangles that moved since,
+  /// which cannot have come nearer elsewhere. Each answer is again exactly closest_all()'s (the same ties,
+  /// the side from the current pseudonormals). Costs next to nothing where little moved. Throws
+  /// InputError as closest_all() does, when out or redo is not #points long, when `since` is later than
+  /// generation(), or when an old answer's face is out of range.
+  void closest_all_since(std::span<const Vec3> points, std::vector<SurfaceHit>& out, std::uint64_t since,
+                         const ClosestQuery& query, std::span<const char> redo = {}) const;
+  /// How many update() / refit() calls this surface (or the one it was copied from) has had: answers
+  /// computed now belong to this generation (closest_all_since()).
+  [[nodiscard]] std::uint64_t generation() const { return generation_; }
 
   /// The mesh vertex nearest to p (exact; through the triangle hierarchy, plus any unreferenced vertex).
   [[nodiscard]] Neighbor nearest_vertex(const Vec3& p) const;
@@ -165,8 +180,15 @@ class SurfaceDistance {
     void operator()(Accel* a) const;
   };
 
+  struct MovedSince;  // closest_all_since()'s marks of what moved (closest_point.cpp)
+
   void refit_geometry();
-  void solve(const Vec3& p, int hint_vertex, int hint_face, bool want_nearest, Hit& hit) const;
+  /// Records which positions differ from `next` (changed_at_), bumps the generation.
+  void mark_moved(std::span<const Vec3> next);
+  /// The exact closest point of p; with `moved`, hit already holds the answer of an earlier generation
+  /// and only the moved triangles (and vertices) are tested against it.
+  void solve(const Vec3& p, int hint_vertex, int hint_face, bool want_nearest, Hit& hit,
+             const MovedSince* moved = nullptr) const;
   [[nodiscard]] Vec3 pseudonormal(int face, const Vec3& barycentric) const;
   [[nodiscard]] Vec3 vertex_pseudonormal(int v) const;
 
@@ -175,6 +197,8 @@ class SurfaceDistance {
   MeshTopology topology_;
   SurfaceDistanceOptions options_;
   std::vector<Vec3> face_normals_;
+  std::uint64_t generation_ = 0;
+  std::vector<std::uint64_t> changed_at_;  // per vertex: the generation of its last change (0 = never)
   std::unique_ptr<Accel, AccelDeleter> accel_;
 };
 
