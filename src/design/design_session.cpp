@@ -522,6 +522,10 @@ struct DesignSession::Impl {
     t.dmffd_abutment_ms += r.dmffd_ms - before.dmffd_ms;
     t.smoothing_ms += r.smoothing_ms - before.smoothing_ms;
     const auto t0 = Clock::now();
+    // The solve measured its judged crown vertices on the meter's surface: the meter starts from those
+    // answers and searches again only what moved after that evaluation.
+    if (const ThicknessSolveResult* sr = l.solve_result(); sr && meter)
+      meter->seed(sr->judged_vertices, sr->judged_hits, crown.vertices, sr->hits_surface, sr->hits_generation);
     thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
     ++thickness_serial;
     t.thickness_ms += ms_since(t0);

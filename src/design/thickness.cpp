@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
 #include <utility>
@@ -189,7 +190,11 @@ const ThicknessField& CrownThicknessMeter::measure(std::span<const Vec3> crown_v
   if (warm) q.hint_faces = previous_faces_;
   q.nearest_vertex = options_.nearest_vertex;
   q.max_threads = options_.max_threads;
-  surface_.closest_all(crown_vertices, hits_, q);
+  if (has_seeds_) {
+    measure_from_seeds(crown_vertices, q);
+  } else {
+    surface_.closest_all(crown_vertices, hits_, q);
+  }
 
   if (field_.value.size() != n) field_ = empty_field(n, ThicknessMethod::PointToSurface);
   previous_faces_.resize(n);
@@ -206,6 +211,76 @@ const ThicknessField& CrownThicknessMeter::measure(std::span<const Vec3> crown_v
     previous_faces_[i] = h.face;
   }
   return field_;
+}
+
+void CrownThicknessMeter::seed(std::span<const int> vertices, std::span<const SurfaceHit> hits,
+                               std::span<const Vec3> crown_vertices, const SurfaceDistance* surface,
+                               std::uint64_t generation) {
+  const size_t n = identity_.size();
+  check_crown_size(crown_vertices, n);
+  if (vertices.size() != hits.size())
+    throw InputError("CrownThicknessMeter::seed: " + std::to_string(hits.size()) + " hits for " +
+                     std::to_string(vertices.size()) + " vertices");
+  if (surface != &surface_) return;  // answers of another surface say nothing about this one
+  if (generation > surface_.generation())
+    throw InputError("CrownThicknessMeter::seed: generation " + std::to_string(generation) +
+                     " is later than the surface's " + std::to_string(surface_.generation()));
+  const int nf = static_cast<int>(surface_.faces().size());
+  for (size_t k = 0; k < vertices.size(); ++k) {
+    if (vertices[k] < 0 || static_cast<size_t>(vertices[k]) >= n)
+      throw InputError("CrownThicknessMeter::seed: crown vertex " + std::to_string(vertices[k]) + " out of range");
+    if (hits[k].face < 0 || hits[k].face >= nf)
+      throw InputError("CrownThicknessMeter::seed: the hit of crown vertex " + std::to_string(vertices[k]) +
+                       " has face " + std::to_string(hits[k].face) + " out of range");
+  }
+  seeded_.assign(n, 0);
+  seed_points_.resize(n);
+  hits_.resize(n);
+  for (size_t k = 0; k < vertices.size(); ++k) {
+    const size_t v = static_cast<size_t>(vertices[k]);
+    seeded_[v] = 1;
+    seed_points_[v] = crown_vertices[v];
+    hits_[v] = hits[k];
+  }
+  seed_generation_ = generation;
+  has_seeds_ = true;
+}
+
+void CrownThicknessMeter::measure_from_seeds(std::span<const Vec3> crown_vertices, const ClosestQuery& query) {
+  // Group 0: seeded crown vertices that have not moved (from their seeds, since the seeds' generation);
+  // group 1: the others (in full, with their hints). Each group is one batch on compact arrays.
+  has_seeds_ = false;
+  const size_t n = identity_.size();
+  for (std::vector<int>& g : group_) g.clear();
+  for (size_t i = 0; i < n; ++i) {
+    const bool reuse =
+        seeded_[i] && std::memcmp(seed_points_[i].data(), crown_vertices[i].data(), sizeof(double) * 3) == 0;
+    group_[reuse ? 0 : 1].push_back(static_cast<int>(i));
+  }
+  hits_.resize(n);
+  for (int g = 0; g < 2; ++g) {
+    const std::vector<int>& members = group_[g];
+    if (members.empty()) continue;
+    group_points_.resize(members.size());
+    group_hits_.resize(members.size());
+    group_hints_.resize(members.size());
+    group_faces_.resize(members.size());
+    for (size_t k = 0; k < members.size(); ++k) {
+      const size_t i = static_cast<size_t>(members[k]);
+      group_points_[k] = crown_vertices[i];
+      group_hits_[k] = hits_[i];
+      group_hints_[k] = query.hint_vertices.empty() ? -1 : query.hint_vertices[i];
+      group_faces_[k] = query.hint_faces.empty() ? -1 : query.hint_faces[i];
+    }
+    ClosestQuery q = query;
+    q.hint_vertices = group_hints_;
+    q.hint_faces = query.hint_faces.empty() ? std::span<const int>{} : std::span<const int>(group_faces_);
+    if (g == 0)
+      surface_.closest_all_since(group_points_, group_hits_, seed_generation_, q);
+    else
+      surface_.closest_all(group_points_, group_hits_, q);
+    for (size_t k = 0; k < members.size(); ++k) hits_[static_cast<size_t>(members[k])] = group_hits_[k];
+  }
 }
 
 // ---- ranges and summary ---------------------------------------------------------------------------------

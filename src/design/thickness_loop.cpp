@@ -240,6 +240,9 @@ bool ThicknessLoop::finished() const {
 LoopResult ThicknessLoop::result() const {
   return state_->result;
 }
+const ThicknessSolveResult* ThicknessLoop::solve_result() const {
+  return state_->solve ? &state_->solve->result() : nullptr;
+}
 
 LoopResult run_thickness_loop(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment, Dmffd& local_dmffd,
                               const LoopContext& context, int max_iterations) {

@@ -666,6 +666,10 @@ SolveTask solve_body(ThicknessSolve::State& st) {
     result.above = current.above;
     result.all_in_range = current.below + current.above == 0;  // judged on thickness only
     result.rms_error = current.rms;
+    if (result.judged_vertices.size() != judged.size()) result.judged_vertices = judged;
+    result.judged_hits = hits;
+    result.hits_surface = in.abutment_surface;  // null with a surface of its own, gone after the solve
+    result.hits_generation = hits_generation;
   };
   for (int it = 0; it < max_iterations && current.crossing + current.below + current.above > 0; ++it) {
     if (it >= st.pause_at) {

@@ -412,3 +412,76 @@ TEST(CrownThicknessMeter, BadInput) {
   EXPECT_EQ(meter.measure(crown.vertices).value.size(), crown.vertices.size());  // on the surface: 0
   EXPECT_NEAR(meter.field().value[5], 0.0, 1e-12);
 }
+
+TEST(CrownThicknessMeter, SeededFromAnEarlierEvaluationMeasuresTheSame) {
+  // As in the design session: the thickness solve measures part of the crown on the meter's surface
+  // (the seeds), then moves part of the abutment; the meter's next measure() starts from those answers.
+  // It must equal a meter that was never seeded, bit for bit, also where crown vertices moved after
+  // seeding and with seeds of another surface (ignored).
+  const TriMesh crown = test::hemisphere(6.0, 24, 72);
+  const MeshTopology topology(crown);
+  const std::vector<Vec3> start = inner_shell(crown, 71);
+  const size_t n = crown.vertices.size();
+  for (int variant = 0; variant < 3; ++variant) {
+    CrownThicknessMeter seeded(start, crown.faces, topology), plain(start, crown.faces, topology);
+    (void)seeded.measure(crown.vertices);
+    (void)plain.measure(crown.vertices);
+    // The "solve": an evaluation of every other crown vertex at a bumped state, on the meter's surface.
+    std::vector<Vec3> evaluated = start;
+    for (Vec3& v : evaluated) v += 0.05 * std::sin(1.1 * v.x() + 0.4 * v.y()) * Vec3(0.2, 0.1, 1.0);
+    SurfaceDistance& surface = seeded.abutment_surface();
+    surface.refit(evaluated);
+    std::vector<int> judged;
+    std::vector<Vec3> points;
+    for (size_t i = 0; i < n; i += 2) {
+      judged.push_back(static_cast<int>(i));
+      points.push_back(crown.vertices[i]);
+    }
+    std::vector<SurfaceHit> hits;
+    ClosestQuery q;
+    q.nearest_vertex = false;
+    surface.closest_all(points, hits, q);
+    const std::uint64_t generation = surface.generation();
+    // Then a patch of the abutment moves again, and (variant 1) some crown vertices move.
+    std::vector<Vec3> final_abutment = evaluated;
+    for (Vec3& v : final_abutment)
+      if (v.x() > 2.0) v += Vec3(0.0, 0.0, -0.15);
+    std::vector<Vec3> final_crown = crown.vertices;
+    if (variant == 1)
+      for (size_t i = 0; i < n; i += 6) final_crown[i] += Vec3(0.1, 0.0, 0.05);
+    if (variant == 2) {  // answers of another surface (the crown's own): they must not be used
+      const SurfaceDistance other(crown);
+      std::vector<SurfaceHit> foreign;
+      other.closest_all(points, foreign, q);
+      seeded.seed(judged, foreign, crown.vertices, &other, generation);  // a generation number of ours
+    } else {
+      seeded.seed(judged, hits, crown.vertices, &surface, generation);
+    }
+    const ThicknessField& a = seeded.measure(final_crown, final_abutment);
+    const ThicknessField& b = plain.measure(final_crown, final_abutment);
+    SCOPED_TRACE(variant);
+    EXPECT_EQ(a.value, b.value);
+    EXPECT_EQ(a.closest, b.closest);
+    EXPECT_EQ(a.closest_vertex, b.closest_vertex);
+    EXPECT_EQ(a.inside, b.inside);
+    for (size_t i = 0; i < n; ++i) EXPECT_EQ(seeded.hits()[i].face, plain.hits()[i].face) << i;
+    for (size_t i = 0; i < n; i += 37)
+      EXPECT_NEAR(std::abs(a.value[i]), brute_distance(final_abutment, crown.faces, final_crown[i]), 1e-12);
+  }
+}
+
+TEST(CrownThicknessMeter, BadSeedsAreInputErrors) {
+  const TriMesh crown = test::hemisphere(6.0, 8, 24);
+  CrownThicknessMeter meter(inner_shell(crown, 72), crown.faces, MeshTopology(crown));
+  SurfaceDistance& surface = meter.abutment_surface();
+  const std::vector<int> vertices = {0, 1};
+  std::vector<SurfaceHit> hits(2);
+  hits[0].face = hits[1].face = 0;
+  EXPECT_THROW(meter.seed(vertices, std::vector<SurfaceHit>(1), crown.vertices, &surface, 0), InputError);
+  EXPECT_THROW(meter.seed(vertices, hits, std::vector<Vec3>(3), &surface, 0), InputError);
+  EXPECT_THROW(meter.seed(std::vector<int>{0, crown.num_vertices()}, hits, crown.vertices, &surface, 0), InputError);
+  std::vector<SurfaceHit> bad_face = hits;
+  bad_face[1].face = crown.num_faces();
+  EXPECT_THROW(meter.seed(vertices, bad_face, crown.vertices, &surface, 0), InputError);
+  EXPECT_THROW(meter.seed(vertices, hits, crown.vertices, &surface, surface.generation() + 1), InputError);
+}

@@ -107,6 +107,17 @@ class CrownThicknessMeter {
   /// measure() against the abutment as it is (constructed or last measured).
   const ThicknessField& measure(std::span<const Vec3> crown_vertices);
 
+  /// Answers the next measure() may start from: hits[k] is the closest point of crown vertex
+  /// vertices[k] at crown_vertices[vertices[k]] (#V, mm), found by `surface` at its generation
+  /// `generation` (the thickness solve's last evaluation: ThicknessSolveResult). When `surface` is this
+  /// meter's own abutment surface, the next measure() searches those crown vertices, where they have not
+  /// moved, only against the abutment triangles that moved since (SurfaceDistance::closest_all_since),
+  /// and the others in full: the same values. Seeds of another surface are ignored. Throws InputError
+  /// when the sizes differ, a vertex or a hit's face is out of range, or the generation is later than
+  /// the surface's.
+  void seed(std::span<const int> vertices, std::span<const SurfaceHit> hits, std::span<const Vec3> crown_vertices,
+            const SurfaceDistance* surface, std::uint64_t generation);
+
   /// The last measured field (#V; empty before the first measure()).
   [[nodiscard]] const ThicknessField& field() const { return field_; }
   /// The last measure()'s closest points (#V): distance, point, face, barycentric (in faces()[face]),
@@ -124,11 +135,22 @@ class CrownThicknessMeter {
   [[nodiscard]] const std::vector<Triangle>& faces() const { return surface_.faces(); }
 
  private:
+  void measure_from_seeds(std::span<const Vec3> crown_vertices, const ClosestQuery& query);
+
   SurfaceDistance surface_;
   CrownThicknessMeterOptions options_;
   std::vector<int> identity_, previous_faces_;
   std::vector<SurfaceHit> hits_;
   ThicknessField field_;
+  // Seeds for the next measure(): per crown vertex a flag, the point its hit answers; their generation.
+  std::vector<char> seeded_;
+  std::vector<Vec3> seed_points_;
+  std::uint64_t seed_generation_ = 0;
+  bool has_seeds_ = false;
+  // Scratch of a seeded measure(): the two groups' crown vertices, points, hints and answers.
+  std::vector<int> group_[2], group_hints_, group_faces_;
+  std::vector<Vec3> group_points_;
+  std::vector<SurfaceHit> group_hits_;
 };
 
 /// A closed thickness interval, mm.

@@ -80,6 +80,9 @@ class ThicknessLoop {
   [[nodiscard]] bool finished() const;
   /// What the iterations so far did (timings summed over the run() calls).
   [[nodiscard]] LoopResult result() const;
+  /// The CrownLink variant's solve result (its judged vertices' closest points among it); null for the
+  /// paper's variant.
+  [[nodiscard]] const ThicknessSolveResult* solve_result() const;
 
  private:
   struct State;

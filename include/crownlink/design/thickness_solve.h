@@ -127,6 +127,14 @@ struct ThicknessSolveResult {
   int unplaced = 0;           ///< free vertices no ray placed on ∂E (filled from their neighbours)
   int refilled = 0;           ///< vertex re-fills around faces that crossed other faces (all rounds)
   int crossing_faces = 0;     ///< abutment faces still crossing other abutment faces at the end
+  /// The judged crown vertices' closest abutment points as last measured: judged_hits[k] is crown vertex
+  /// judged_vertices[k]'s, on `hits_surface` at its generation `hits_generation` (the state last
+  /// evaluated; a CrownThicknessMeter on that surface starts from them: CrownThicknessMeter::seed()).
+  /// hits_surface is input.abutment_surface (null without one: the solve's own surface is gone).
+  std::vector<int> judged_vertices;
+  std::vector<SurfaceHit> judged_hits;
+  const SurfaceDistance* hits_surface = nullptr;
+  std::uint64_t hits_generation = 0;
 };
 
 /// A solve_thickness() that can pause between correction rounds and go on later: the GUI's live drag
