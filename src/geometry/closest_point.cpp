@@ -445,7 +445,7 @@ void SurfaceDistance::update(std::vector<Vec3> positions) {
   check_finite(positions, "SurfaceDistance::update");
   mark_moved(positions);
   positions_ = std::move(positions);
-  refit_geometry();
+  refit_geometry(true);
 }
 
 void SurfaceDistance::refit(std::span<const Vec3> positions) {
@@ -455,7 +455,7 @@ void SurfaceDistance::refit(std::span<const Vec3> positions) {
   check_finite(positions, "SurfaceDistance::refit");
   mark_moved(positions);
   std::copy(positions.begin(), positions.end(), positions_.begin());
-  refit_geometry();
+  refit_geometry(true);
 }
 
 void SurfaceDistance::mark_moved(std::span<const Vec3> next) {
@@ -464,14 +464,29 @@ void SurfaceDistance::mark_moved(std::span<const Vec3> next) {
     if (std::memcmp(next[v].data(), positions_[v].data(), sizeof(double) * 3) != 0) changed_at_[v] = generation_;
 }
 
-void SurfaceDistance::refit_geometry() {
+void SurfaceDistance::refit_geometry(bool only_moved) {
   Accel& a = *accel_;
   a.invalidate();
   const int nf = static_cast<int>(faces_.size());
+  // Only what the last move changed (the triangles with a corner stamped now, the nodes above them),
+  // when that is at most a quarter of the triangles: everything else keeps the values a full refit
+  // would compute again from the same corners.
+  std::vector<int> moved_slots;
+  if (only_moved) {
+    for (int s = 0; s < nf; ++s) {
+      const Triangle& t = faces_[static_cast<size_t>(a.slot_face[static_cast<size_t>(s)])];
+      if (changed_at_[t[0]] == generation_ || changed_at_[t[1]] == generation_ || changed_at_[t[2]] == generation_)
+        moved_slots.push_back(s);
+    }
+    if (moved_slots.size() > static_cast<size_t>(nf) / 4) only_moved = false;
+  }
+  const int slots = only_moved ? static_cast<int>(moved_slots.size()) : nf;
+  auto slot_of = [&](int k) { return only_moved ? moved_slots[static_cast<size_t>(k)] : k; };
   // Per triangle (leaf order): corners, unit normal and the cylinder around its plane (independent: on
   // both cores for a large mesh).
-  parallel_chunks(nf, [&](int begin, int end) {
-    for (int s = begin; s < end; ++s) {
+  parallel_chunks(slots, [&](int begin, int end) {
+    for (int k = begin; k < end; ++k) {
+      const int s = slot_of(k);
       const int f = a.slot_face[static_cast<size_t>(s)];
       const Triangle& t = faces_[static_cast<size_t>(f)];
       const Vec3& x0 = positions_[t[0]];
@@ -521,7 +536,22 @@ void SurfaceDistance::refit_geometry() {
   // |(x - c) . n| <= |(c_i - c) . n| + tau_i |cos t| + rho_i sin t and a lateral distance
   // <= |lateral(c_i - c)| + tau_i sin t + rho_i, t the angle between n_i and n.
   a.node_area.resize(a.nodes.size());
+  std::vector<char> node_moved;  // only_moved: the nodes to refit (a moved triangle below them)
+  if (only_moved) {
+    std::vector<char> slot_moved(static_cast<size_t>(nf), 0);
+    for (int s : moved_slots) slot_moved[static_cast<size_t>(s)] = 1;
+    node_moved.assign(a.nodes.size(), 0);
+    for (size_t i = a.nodes.size(); i-- > 0;) {
+      const Node& nd = a.nodes[i];
+      node_moved[i] =
+          nd.count > 0
+              ? static_cast<char>(std::any_of(slot_moved.begin() + nd.first, slot_moved.begin() + nd.first + nd.count,
+                                              [](char m) { return m != 0; }))
+              : static_cast<char>(node_moved[i + 1] | node_moved[static_cast<size_t>(nd.right)]);
+    }
+  }
   for (int i = static_cast<int>(a.nodes.size()) - 1; i >= 0; --i) {
+    if (only_moved && !node_moved[static_cast<size_t>(i)]) continue;
     Node& n = a.nodes[static_cast<size_t>(i)];
     Vec3 area = Vec3::Zero(), centre = Vec3::Zero();
     if (n.count > 0) {
@@ -584,7 +614,7 @@ void SurfaceDistance::refit_geometry() {
     WideNode& wn = a.wide[w];
     for (int i = 0; i < 4; ++i) {
       const int b = a.wide_source[4 * w + static_cast<size_t>(i)];
-      if (b < 0) continue;
+      if (b < 0 || (only_moved && !node_moved[static_cast<size_t>(b)])) continue;
       const Node& n = a.nodes[static_cast<size_t>(b)];
       float fc[3], fn[3];
       float_cylinder(n.c, n.n, n.tau, n.rho, fc, fn, wn.tau[i], wn.rho[i]);

@@ -519,10 +519,15 @@ TEST(SurfaceDistanceSince, EqualsAFreshBatchAfterLocalGlobalAndUndoneMoves) {
       surface.refit(x);
       surface.closest_all_since(points, since, generation, q, redo);
       generation = surface.generation();
-      std::vector<SurfaceHit> fresh;
+      std::vector<SurfaceHit> fresh, rebuilt;
       surface.closest_all(points, fresh, q);
-      expect_same_hits(since, fresh,
-                       "step " + std::to_string(step) + (nearest ? " with" : " without") + " the nearest vertex");
+      const std::string what =
+          "step " + std::to_string(step) + (nearest ? " with" : " without") + " the nearest vertex";
+      expect_same_hits(since, fresh, what);
+      // A surface built afresh at these positions (a hierarchy of its own, not refitted): the refits,
+      // which redo only what moved when little did, left no stale bound.
+      SurfaceDistance(TriMesh{x, m.faces}).closest_all(points, rebuilt, q);
+      expect_same_hits(fresh, rebuilt, what + ", against a new surface");
       ++incremental_steps;
     }
     EXPECT_EQ(incremental_steps, 12);

@@ -182,7 +182,9 @@ class SurfaceDistance {
 
   struct MovedSince;  // closest_all_since()'s marks of what moved (closest_point.cpp)
 
-  void refit_geometry();
+  /// The tree's bounds and the face normals from positions_; with only_moved, just those of the
+  /// triangles whose corners moved in the last mark_moved() (when few did).
+  void refit_geometry(bool only_moved = false);
   /// Records which positions differ from `next` (changed_at_), bumps the generation.
   void mark_moved(std::span<const Vec3> next);
   /// The exact closest point of p; with `moved`, hit already holds the answer of an earlier generation
