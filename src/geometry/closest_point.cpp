@@ -458,6 +458,23 @@ void SurfaceDistance::refit(std::span<const Vec3> positions) {
   refit_geometry(true);
 }
 
+namespace {
+
+/// Per node of the binary tree (preorder): 1 when a slot below it is flagged in `slots` (#F), bottom-up.
+std::vector<char> nodes_holding(const std::vector<Node>& nodes, const std::vector<char>& slots) {
+  std::vector<char> flag(nodes.size(), 0);
+  for (size_t i = nodes.size(); i-- > 0;) {
+    const Node& nd = nodes[i];
+    flag[i] = nd.count > 0
+                  ? static_cast<char>(std::any_of(slots.begin() + nd.first, slots.begin() + nd.first + nd.count,
+                                                  [](char m) { return m != 0; }))
+                  : static_cast<char>(flag[i + 1] | flag[static_cast<size_t>(nd.right)]);
+  }
+  return flag;
+}
+
+}  // namespace
+
 void SurfaceDistance::mark_moved(std::span<const Vec3> next) {
   ++generation_;
   for (size_t v = 0; v < next.size(); ++v)  // bitwise: a position that is the same number gives the same answers
@@ -540,15 +557,7 @@ void SurfaceDistance::refit_geometry(bool only_moved) {
   if (only_moved) {
     std::vector<char> slot_moved(static_cast<size_t>(nf), 0);
     for (int s : moved_slots) slot_moved[static_cast<size_t>(s)] = 1;
-    node_moved.assign(a.nodes.size(), 0);
-    for (size_t i = a.nodes.size(); i-- > 0;) {
-      const Node& nd = a.nodes[i];
-      node_moved[i] =
-          nd.count > 0
-              ? static_cast<char>(std::any_of(slot_moved.begin() + nd.first, slot_moved.begin() + nd.first + nd.count,
-                                              [](char m) { return m != 0; }))
-              : static_cast<char>(node_moved[i + 1] | node_moved[static_cast<size_t>(nd.right)]);
-    }
+    node_moved = nodes_holding(a.nodes, slot_moved);
   }
   for (int i = static_cast<int>(a.nodes.size()) - 1; i >= 0; --i) {
     if (only_moved && !node_moved[static_cast<size_t>(i)]) continue;
@@ -848,6 +857,19 @@ std::vector<int> leaf_order(size_t n, const std::vector<int>& face_slot, const S
   return order;
 }
 
+/// body(i) for every point i, in `order`, in chunks on up to max_threads threads (0 = all).
+template <class Body>
+void for_each_in_order(const std::vector<int>& order, int max_threads, const Body& body) {
+  ChunkOptions chunks;
+  chunks.max_threads = max_threads;
+  parallel_chunks(
+      static_cast<int>(order.size()),
+      [&](int begin, int end) {
+        for (int k = begin; k < end; ++k) body(static_cast<size_t>(order[static_cast<size_t>(k)]));
+      },
+      chunks);
+}
+
 }  // namespace
 
 void SurfaceDistance::closest_all(std::span<const Vec3> points, std::vector<SurfaceHit>& out,
@@ -865,17 +887,8 @@ void SurfaceDistance::closest_all(std::span<const Vec3> points, std::vector<Surf
     if (f < 0 && v >= 0 && !topology_.vertex_faces(v).empty()) return topology_.vertex_faces(v)[0];
     return f;
   });
-  ChunkOptions chunks;
-  chunks.max_threads = query.max_threads;
-  parallel_chunks(
-      static_cast<int>(n),
-      [&](int begin, int end) {
-        for (int k = begin; k < end; ++k) {
-          const size_t i = static_cast<size_t>(order[static_cast<size_t>(k)]);
-          solve(points[i], hint_vertex(i), hint_face(i), query.nearest_vertex, out[i]);
-        }
-      },
-      chunks);
+  for_each_in_order(order, query.max_threads,
+                    [&](size_t i) { solve(points[i], hint_vertex(i), hint_face(i), query.nearest_vertex, out[i]); });
 }
 
 /// What moved since a generation: per triangle slot, and per wide node a bit per child whose subtree
@@ -920,16 +933,8 @@ void SurfaceDistance::closest_all_since(std::span<const Vec3> points, std::vecto
   const bool any_redo = std::any_of(redo.begin(), redo.end(), [](char r) { return r != 0; }) ||
                         std::any_of(out.begin(), out.end(), [](const SurfaceHit& h) { return h.face < 0; });
   if (!any && !any_redo) return;  // nothing moved: every answer stands
-  // Bottom-up over the binary tree (children follow their parent in preorder), then the wide nodes' bits.
-  std::vector<char> node_moved(a.nodes.size(), 0);
-  for (size_t i = a.nodes.size(); i-- > 0;) {
-    const Node& nd = a.nodes[i];
-    if (nd.count > 0)
-      node_moved[i] = static_cast<char>(std::any_of(
-          moved.slot.begin() + nd.first, moved.slot.begin() + nd.first + nd.count, [](char m) { return m; }));
-    else
-      node_moved[i] = static_cast<char>(node_moved[i + 1] | node_moved[static_cast<size_t>(nd.right)]);
-  }
+  // The nodes holding a moved triangle, then the wide nodes' bits.
+  const std::vector<char> node_moved = nodes_holding(a.nodes, moved.slot);
   moved.wide_children.assign(a.wide.size(), 0);
   for (size_t w = 0; w < a.wide.size(); ++w)
     for (int c = 0; c < 4; ++c) {
@@ -939,26 +944,17 @@ void SurfaceDistance::closest_all_since(std::span<const Vec3> points, std::vecto
 
   auto hint_vertex = [&](size_t i) { return query.hint_vertices.empty() ? -1 : query.hint_vertices[i]; };
   const std::vector<int> order = leaf_order(n, a.face_slot, [&](size_t i) { return out[i].face; });
-  ChunkOptions chunks;
-  chunks.max_threads = query.max_threads;
-  parallel_chunks(
-      static_cast<int>(n),
-      [&](int begin, int end) {
-        for (int k = begin; k < end; ++k) {
-          const size_t i = static_cast<size_t>(order[static_cast<size_t>(k)]);
-          SurfaceHit& h = out[i];
-          const int nearest = h.nearest_vertex;
-          const bool again =
-              (!redo.empty() && redo[i]) || h.face < 0 ||
-              moved.slot[static_cast<size_t>(a.face_slot[static_cast<size_t>(h.face)])] ||
-              (query.nearest_vertex && (nearest < 0 || changed_at_[static_cast<size_t>(nearest)] > since));
-          if (again)
-            solve(points[i], hint_vertex(i), h.face, query.nearest_vertex, h);
-          else
-            solve(points[i], -1, h.face, query.nearest_vertex, h, &moved);  // the old face re-tested exactly
-        }
-      },
-      chunks);
+  for_each_in_order(order, query.max_threads, [&](size_t i) {
+    SurfaceHit& h = out[i];
+    const int nearest = h.nearest_vertex;
+    const bool again = (!redo.empty() && redo[i]) || h.face < 0 ||
+                       moved.slot[static_cast<size_t>(a.face_slot[static_cast<size_t>(h.face)])] ||
+                       (query.nearest_vertex && (nearest < 0 || changed_at_[static_cast<size_t>(nearest)] > since));
+    if (again)
+      solve(points[i], hint_vertex(i), h.face, query.nearest_vertex, h);
+    else
+      solve(points[i], -1, h.face, query.nearest_vertex, h, &moved);  // the old face re-tested exactly
+  });
 }
 
 void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool want_nearest, Hit& hit,
