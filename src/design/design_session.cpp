@@ -24,6 +24,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <optional>
@@ -151,6 +152,10 @@ struct DesignSession::Impl {
   // The crown's thickness meter on the tooth's connectivity (made with the first abutment): the loop's
   // solves refit its abutment surface and measure_crown_thickness() warm-starts from its last faces.
   std::unique_ptr<CrownThicknessMeter> meter;
+  // The abutment's self-intersections as the last thickness solve left them, and the positions they
+  // belong to: crossing_warning() searches the whole mesh only when the abutment is elsewhere.
+  std::vector<Vec3> solved_positions;
+  SelfIntersections solved_crossings;
 
   StageTimings timings;
   std::vector<std::string> warnings, all_warnings;
@@ -225,6 +230,7 @@ struct DesignSession::Impl {
     curvature.reset();
     drag = Drag{};  // a paused loop points into the meter
     meter.reset();  // a new connectivity
+    solved_positions.clear();
     Document d;
     d.description = "load " + name;
     d.crown = tooth.vertices;
@@ -414,7 +420,10 @@ struct DesignSession::Impl {
 
   /// A warning when the abutment passes through itself (it could not be milled), else nothing.
   std::optional<std::string> crossing_warning(const std::string& what) const {
-    const SelfIntersections c = find_self_intersections(abutment);
+    const bool solved = solved_positions.size() == abutment.vertices.size() &&
+                        std::memcmp(solved_positions.data(), abutment.vertices.data(),
+                                    sizeof(Vec3) * solved_positions.size()) == 0;
+    const SelfIntersections c = solved ? solved_crossings : find_self_intersections(abutment);
     if (c.none()) return std::nullopt;
     std::ostringstream s;
     s << what << ": the abutment passes through itself at " << c.faces.size() << " faces (" << c.pairs.size()
@@ -524,8 +533,12 @@ struct DesignSession::Impl {
     const auto t0 = Clock::now();
     // The solve measured its judged crown vertices on the meter's surface: the meter starts from those
     // answers and searches again only what moved after that evaluation.
-    if (const ThicknessSolveResult* sr = l.solve_result(); sr && meter)
-      meter->seed(sr->judged_vertices, sr->judged_hits, crown.vertices, sr->hits_surface, sr->hits_generation);
+    if (const ThicknessSolveResult* sr = l.solve_result()) {
+      if (meter)
+        meter->seed(sr->judged_vertices, sr->judged_hits, crown.vertices, sr->hits_surface, sr->hits_generation);
+      solved_positions = abutment.vertices;
+      solved_crossings = sr->crossings;
+    }
     thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
     ++thickness_serial;
     t.thickness_ms += ms_since(t0);

@@ -13,6 +13,7 @@
 #include <crownlink/mesh/crossing_tracker.h>
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <coroutine>
@@ -661,6 +662,8 @@ SolveTask solve_body(ThicknessSolve::State& st) {
       else
         abutment = kept;
     }
+    result.crossings = crossings.update(abutment);  // mostly the evaluation's answer, reused
+    assert(static_cast<int>(result.crossings.faces.size()) == current.crossing);
     result.crossing_faces = current.crossing;
     result.below = current.below;
     result.above = current.above;

@@ -307,6 +307,38 @@ TEST(ThicknessSolve, PausingBetweenRoundsChangesNothing) {
   expect_same_result(solve.result(), whole_result, "at the end");
 }
 
+TEST(ThicknessSolve, TheResultsCrossingsAreThoseOfTheAbutmentItLeaves) {
+  // result().crossings stands in for a search of the whole abutment (the session's crossing warning):
+  // after every paused round and at the end it is exactly find_self_intersections() of the positions
+  // the solve left. Without the repair the cusp's abutment crosses itself, so the lists are not empty.
+  for (const int repair_rounds : {0, 8}) {
+    Shells s = shells(5.0, 3.0, 3.0);
+    cusp(s);
+    ThicknessSolveOptions options;
+    options.clearance = options.boundary_clearance = 0.0;  // about ten rounds (above)
+    options.crossing_repair_rounds = repair_rounds;
+    const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges, options);
+    ThicknessSolve solve(s.crown.vertices, s.abutment.vertices, input(s, targets), 30, options);
+    int runs = 0, crossing_states = 0;
+    bool finished = false;
+    while (!finished) {
+      finished = solve.run(1);
+      const SelfIntersections want = find_self_intersections(TriMesh{s.abutment.vertices, s.crown.faces});
+      const SelfIntersections& got = solve.result().crossings;
+      const std::string where = "repair rounds " + std::to_string(repair_rounds) + ", run " + std::to_string(runs);
+      EXPECT_EQ(got.pairs, want.pairs) << where;
+      EXPECT_EQ(got.folded_pairs, want.folded_pairs) << where;
+      EXPECT_EQ(got.folded_edges, want.folded_edges) << where;
+      EXPECT_EQ(got.faces, want.faces) << where;
+      EXPECT_EQ(static_cast<int>(got.faces.size()), solve.result().crossing_faces) << where;
+      crossing_states += want.pairs.empty() ? 0 : 1;
+      ASSERT_LT(++runs, 40);
+    }
+    EXPECT_GE(runs, 2) << "repair rounds " << repair_rounds;
+    if (repair_rounds == 0) EXPECT_GT(crossing_states, 0) << "the abutment never crossed itself: nothing compared";
+  }
+}
+
 TEST(ThicknessSolve, ABadPausedSolveThrowsWhenMade) {
   Shells s = shells(5.0, 3.0);
   std::vector<double> targets(3, 1.0);

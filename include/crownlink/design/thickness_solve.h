@@ -21,6 +21,7 @@
 #include <crownlink/design/thickness.h>
 #include <crownlink/frame/regions.h>
 #include <crownlink/mesh/mesh_topology.h>
+#include <crownlink/mesh/self_intersection.h>
 
 #include <functional>
 #include <memory>
@@ -135,6 +136,10 @@ struct ThicknessSolveResult {
   std::vector<SurfaceHit> judged_hits;
   const SurfaceDistance* hits_surface = nullptr;
   std::uint64_t hits_generation = 0;
+  /// find_self_intersections() of the abutment as the solve left it (at the end, or paused), from the
+  /// solve's own incremental search: the same pairs, folded edges and faces, without a search of the
+  /// whole mesh.
+  SelfIntersections crossings;
 };
 
 /// A solve_thickness() that can pause between correction rounds and go on later: the GUI's live drag
