@@ -154,6 +154,8 @@ struct DesignSession::Impl {
   std::unique_ptr<CrownThicknessMeter> meter;
   // The abutment's self-intersections as the last thickness solve left them, and the positions they
   // belong to: crossing_warning() searches the whole mesh only when the abutment is elsewhere.
+  // The crown's surface on the same connectivity, refitted by each solve instead of built.
+  std::unique_ptr<SurfaceDistance> crown_surface;
   std::vector<Vec3> solved_positions;
   SelfIntersections solved_crossings;
 
@@ -213,6 +215,7 @@ struct DesignSession::Impl {
     c.origin = tooth_frame.frame.origin;
     c.directions = directions;
     c.meter = meter.get();
+    c.crown_surface = crown_surface.get();
     return c;
   }
 
@@ -230,6 +233,7 @@ struct DesignSession::Impl {
     curvature.reset();
     drag = Drag{};  // a paused loop points into the meter
     meter.reset();  // a new connectivity
+    crown_surface.reset();
     solved_positions.clear();
     Document d;
     d.description = "load " + name;
@@ -308,6 +312,7 @@ struct DesignSession::Impl {
                                           drag_solve_options());
     if (!meter) {
       meter = std::make_unique<CrownThicknessMeter>(abutment.vertices, tooth.faces, topology);
+      crown_surface = std::make_unique<SurfaceDistance>(crown.vertices, tooth.faces, topology);
     }
     thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
     ++thickness_serial;

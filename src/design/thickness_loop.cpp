@@ -186,6 +186,7 @@ ThicknessLoop::ThicknessLoop(const std::vector<Vec3>& crown, std::vector<Vec3>& 
     st.input.abutment_surface = &c.meter->abutment_surface();
     st.input.warm_faces = c.meter->last_faces();
   }
+  st.input.crown_surface = c.crown_surface;
   State* s = &st;  // the state does not move (held by pointer)
   st.solve.emplace(crown, abutment, st.input, max_iterations, c.solve_options, [s](std::vector<Vec3>& a) {
     s->held = limit_reduction(a, s->context.reference, s->context.reference_normals,

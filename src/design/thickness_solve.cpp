@@ -188,7 +188,13 @@ SolveTask solve_body(ThicknessSolve::State& st) {
   const int nv = static_cast<int>(abutment.size());
   ThicknessSolveResult& result = st.result;
   auto t0 = Clock::now();
-  const SurfaceDistance crown_surface(crown, *in.faces, *in.topology);  // the crown does not move here
+  // The crown does not move here: its surface is built, or refitted, once.
+  std::optional<SurfaceDistance> own_crown_surface;
+  if (in.crown_surface)
+    in.crown_surface->refit(crown);
+  else
+    own_crown_surface.emplace(crown, *in.faces, *in.topology);
+  const SurfaceDistance& crown_surface = in.crown_surface ? *in.crown_surface : *own_crown_surface;
 
   std::vector<int> free_vertices, judged;
   for (int i = 0; i < nv; ++i)
@@ -687,6 +693,7 @@ SolveTask solve_body(ThicknessSolve::State& st) {
       const ThicknessSolveResult work_result = result;
       conclude();
       co_yield 0;
+      if (in.crown_surface) in.crown_surface->refit(crown);  // in case another solve refitted it meanwhile
       const double thickness_ms = result.thickness_ms, solve_ms = result.solve_ms;
       abutment = work;
       inward = work_inward;
@@ -857,6 +864,9 @@ ThicknessSolve::ThicknessSolve(const std::vector<Vec3>& crown, std::vector<Vec3>
   if (in.abutment_surface &&
       (in.abutment_surface->num_vertices() != nv || in.abutment_surface->faces().size() != in.faces->size()))
     throw InputError("thickness solve: the abutment surface given is not on the abutment's connectivity");
+  if (in.crown_surface &&
+      (in.crown_surface->num_vertices() != nv || in.crown_surface->faces().size() != in.faces->size()))
+    throw InputError("thickness solve: the crown surface given is not on the crown's connectivity");
   State& st = *state_;
   st.crown = &crown;
   st.abutment = &abutment;

@@ -193,6 +193,9 @@ TEST(ThicknessSolve, WarmFacesOfTheWrongSizeOrASurfaceOfAnotherMeshAreAnInputErr
   SurfaceDistance sphere(test::icosphere(3.0, 2));
   in.abutment_surface = &sphere;
   EXPECT_THROW(ThicknessSolve(s.crown.vertices, s.abutment.vertices, in, 5), InputError);
+  in.abutment_surface = nullptr;
+  in.crown_surface = &sphere;
+  EXPECT_THROW(ThicknessSolve(s.crown.vertices, s.abutment.vertices, in, 5), InputError);
 }
 
 TEST(ThicknessSolve, AnEllipsoidalCrownAlongItsSmoothedNormalsHasNoThinVertex) {
@@ -335,7 +338,9 @@ TEST(ThicknessSolve, TheResultsCrossingsAreThoseOfTheAbutmentItLeaves) {
       ASSERT_LT(++runs, 40);
     }
     EXPECT_GE(runs, 2) << "repair rounds " << repair_rounds;
-    if (repair_rounds == 0) EXPECT_GT(crossing_states, 0) << "the abutment never crossed itself: nothing compared";
+    if (repair_rounds == 0) {
+      EXPECT_GT(crossing_states, 0) << "the abutment never crossed itself: nothing compared";
+    }
   }
 }
 

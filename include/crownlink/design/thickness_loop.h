@@ -43,6 +43,9 @@ struct LoopContext {
   /// refits its abutment surface instead of building one and starts from its last closest faces, and
   /// measure_crown_thickness() measures with it. The answers are the same without it.
   CrownThicknessMeter* meter = nullptr;
+  /// Optional: a surface on these faces that the CrownLink variant's solve refits to the crown instead of
+  /// building one (the design session's). The answers are the same without it.
+  SurfaceDistance* crown_surface = nullptr;
 };
 
 /// What one run of the loop did.

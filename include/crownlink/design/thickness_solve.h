@@ -111,6 +111,10 @@ struct ThicknessSolveInput {
   /// each detection instead of building its own, e.g. CrownThicknessMeter::abutment_surface(); others may
   /// refit it between run() calls. The answers are the same (closest-point ties go to the lower face).
   SurfaceDistance* abutment_surface = nullptr;
+  /// Optional: a surface on these faces (at any positions) that the solve refits to the crown instead of
+  /// building its own (e.g. the design session's, kept from one drag to the next); refitted again after
+  /// each pause, so others may refit it between run() calls. The answers are the same.
+  SurfaceDistance* crown_surface = nullptr;
   /// Empty, or #V of the crown: each crown vertex's last known closest abutment face, the first
   /// detection's warm start (CrownThicknessMeter::last_faces()); read by the first run().
   std::span<const int> warm_faces;
