@@ -6,9 +6,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <numeric>
 #include <string>
+#include <thread>
+#include <utility>
 
 #include "wide_tree.h"
 
@@ -30,11 +33,14 @@ BallField::BallField(std::vector<Vec3> centres, std::vector<double> radii)
   for (const Vec3& c : centres_)
     if (!c.allFinite()) throw InputError("ball field: a centre is not finite");
 
-  // Median split along the box's widest axis, preorder nodes (the left child follows its parent).
+  // Median split along the box's widest axis, preorder nodes (the left child follows its parent). Below
+  // the root the two halves are built on two threads into node lists of their own, the right one
+  // appended after the left: the same tree as one thread builds.
   slot_ball_.resize(centres_.size());
   std::iota(slot_ball_.begin(), slot_ball_.end(), 0);
   struct Builder {
     BallField& f;
+    std::vector<Node>& nodes;
     // Axis: the centres' direction of least spread (the surface normal of a patch of crown vertices).
     void fit_cylinder(Node& n, int begin, int end, const Vec3& centre) {
       Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
@@ -49,34 +55,72 @@ BallField::BallField(std::vector<Vec3> centres, std::vector<double> radii)
       for (int s = begin; s < end; ++s) fit.add(f.centres_[f.slot_ball_[s]]);
       fit.store(n);
     }
-    void build(int begin, int end, int depth) {
-      const int id = static_cast<int>(f.nodes_.size());
-      f.nodes_.push_back(Node{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, {1, 0, 0}, 0.0, 0.0, 0.0, begin, 0, -1});
+    // Appends the node of slots [begin, end) (box and cylinder); returns its index and the middle of
+    // its split (-1 for a leaf, whose count is then set).
+    std::pair<int, int> make(int begin, int end, int depth) {
+      const int id = static_cast<int>(nodes.size());
+      nodes.push_back(Node{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, {1, 0, 0}, 0.0, 0.0, 0.0, begin, 0, -1});
       Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
       for (int s = begin; s < end; ++s) {
         lo = lo.cwiseMin(f.centres_[f.slot_ball_[s]]);
         hi = hi.cwiseMax(f.centres_[f.slot_ball_[s]]);
       }
       for (int k = 0; k < 3; ++k) {
-        f.nodes_[id].lo[k] = lo[k];
-        f.nodes_[id].hi[k] = hi[k];
+        nodes[id].lo[k] = lo[k];
+        nodes[id].hi[k] = hi[k];
       }
-      fit_cylinder(f.nodes_[id], begin, end, 0.5 * (lo + hi));
+      fit_cylinder(nodes[id], begin, end, 0.5 * (lo + hi));
       if (end - begin <= kLeafSize || depth + 1 >= kMaxDepth) {
-        f.nodes_[id].count = end - begin;
-        return;
+        nodes[id].count = end - begin;
+        return {id, -1};
       }
       int axis = 0;
       (hi - lo).maxCoeff(&axis);
       const int mid = begin + (end - begin) / 2;
       std::nth_element(f.slot_ball_.begin() + begin, f.slot_ball_.begin() + mid, f.slot_ball_.begin() + end,
                        [&](int a, int b) { return f.centres_[a][axis] < f.centres_[b][axis]; });
+      return {id, mid};
+    }
+    void build(int begin, int end, int depth) {
+      const auto [id, mid] = make(begin, end, depth);
+      if (mid < 0) return;
       build(begin, mid, depth + 1);
-      f.nodes_[id].right = static_cast<int>(f.nodes_.size());
+      nodes[id].right = static_cast<int>(nodes.size());
       build(mid, end, depth + 1);
     }
   };
-  if (!centres_.empty()) Builder{*this}.build(0, static_cast<int>(centres_.size()), 0);
+  const int n = static_cast<int>(centres_.size());
+  if (n > 0) {
+    Builder root{*this, nodes_};
+    const auto [id, mid] = n < 4096 || std::thread::hardware_concurrency() < 2 ? std::pair{-1, -1} : root.make(0, n, 0);
+    if (id < 0) {
+      root.build(0, n, 0);
+    } else if (mid >= 0) {  // the halves write disjoint slot ranges and node lists of their own
+      std::vector<Node> right_nodes;
+      std::exception_ptr right_error;
+      std::thread right_half([&, mid = mid] {
+        try {
+          Builder{*this, right_nodes}.build(mid, n, 1);
+        } catch (...) {
+          right_error = std::current_exception();
+        }
+      });
+      try {
+        root.build(0, mid, 1);
+      } catch (...) {
+        right_half.join();
+        throw;
+      }
+      right_half.join();
+      if (right_error) std::rethrow_exception(right_error);
+      const int base = static_cast<int>(nodes_.size());
+      nodes_[0].right = base;
+      for (Node& r : right_nodes) {
+        if (r.right >= 0) r.right += base;
+        nodes_.push_back(r);
+      }
+    }
+  }
   ball_slot_.resize(slot_ball_.size());
   for (size_t s = 0; s < slot_ball_.size(); ++s) ball_slot_[static_cast<size_t>(slot_ball_[s])] = static_cast<int>(s);
   slot_xyzr_.resize(4 * centres_.size());

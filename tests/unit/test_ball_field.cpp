@@ -13,11 +13,12 @@ BallField two_balls() {
   return BallField({Vec3(0, 0, 0), Vec3(3, 0, 0)}, {1.0, 2.0});
 }
 
-/// 2,000 balls on and around a sphere of radius 5 (as the crown's balls are), radii in [0, 2) and, with
+/// `count` balls on and around a sphere of radius 5 (as the crown's balls are), radii in [0, 2) and, with
 /// `some_large`, every tenth in [0, 6).
-void random_balls(std::mt19937& rng, bool some_large, std::vector<Vec3>& centres, std::vector<double>& radii) {
+void random_balls(std::mt19937& rng, bool some_large, std::vector<Vec3>& centres, std::vector<double>& radii,
+                  int count = 2000) {
   std::uniform_real_distribution<double> u(-1.0, 1.0), ur(0.0, 2.0);
-  for (int k = 0; k < 2000; ++k) {
+  for (int k = 0; k < count; ++k) {
     Vec3 d(u(rng), u(rng), u(rng));
     if (d.norm() < 1e-3) d = Vec3(1, 0, 0);
     centres.push_back(5.0 * d.normalized() + 0.2 * Vec3(u(rng), u(rng), u(rng)));
@@ -66,35 +67,37 @@ TEST(BallField, BadInputIsAnInputError) {
 TEST(BallField, TreeSearchEqualsTheBruteForceOverEveryBall) {
   // 2,000 balls of mixed radii on and around a sphere (as the crown's balls are), queried inside,
   // outside and far away with several slacks: the kd-tree's pruning by the node's largest radius must
-  // never skip the attaining ball.
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::vector<Vec3> centres;
-  std::vector<double> radii;
-  random_balls(rng, true, centres, radii);
-  BallField f(centres, radii);
-  f.radius(17) = 4.0;  // a radius changed after construction
-  radii[17] = 4.0;
-  f.update_max();
-  for (int q = 0; q < 3000; ++q) {
-    const Vec3 x = (q % 3 == 0 ? 9.0 : 6.0) * Vec3(u(rng), u(rng), u(rng));
-    const double slack = q % 4 == 0 ? 0.0 : 0.5 * (q % 4);
-    double best = slack;
-    int arg = -1;
-    for (int k = 0; k < 2000; ++k) {
-      const double phi = (x - centres[k]).norm() - radii[k];
-      if (phi < best) {
-        best = phi;
-        arg = k;
+  // never skip the attaining ball. With 6,000 the tree's two halves are built on two threads.
+  for (const int count : {2000, 6000}) {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<Vec3> centres;
+    std::vector<double> radii;
+    random_balls(rng, true, centres, radii, count);
+    BallField f(centres, radii);
+    f.radius(17) = 4.0;  // a radius changed after construction
+    radii[17] = 4.0;
+    f.update_max();
+    for (int q = 0; q < 3000; ++q) {
+      const Vec3 x = (q % 3 == 0 ? 9.0 : 6.0) * Vec3(u(rng), u(rng), u(rng));
+      const double slack = q % 4 == 0 ? 0.0 : 0.5 * (q % 4);
+      double best = slack;
+      int arg = -1;
+      for (int k = 0; k < count; ++k) {
+        const double phi = (x - centres[k]).norm() - radii[k];
+        if (phi < best) {
+          best = phi;
+          arg = k;
+        }
       }
-    }
-    const BallField::Nearest n = f.nearest(x, slack);
-    ASSERT_EQ(n.found, arg >= 0) << "query " << q;
-    if (arg >= 0) {
-      EXPECT_EQ(n.phi, best) << "query " << q;
-      EXPECT_EQ(n.centre, centres[arg]) << "query " << q;
-    } else {
-      EXPECT_EQ(n.phi, slack);
+      const BallField::Nearest n = f.nearest(x, slack);
+      ASSERT_EQ(n.found, arg >= 0) << "query " << q;
+      if (arg >= 0) {
+        EXPECT_EQ(n.phi, best) << "query " << q;
+        EXPECT_EQ(n.centre, centres[arg]) << "query " << q;
+      } else {
+        EXPECT_EQ(n.phi, slack);
+      }
     }
   }
 }
