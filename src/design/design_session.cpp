@@ -425,9 +425,9 @@ struct DesignSession::Impl {
 
   /// A warning when the abutment passes through itself (it could not be milled), else nothing.
   std::optional<std::string> crossing_warning(const std::string& what) const {
-    const bool solved = solved_positions.size() == abutment.vertices.size() &&
-                        std::memcmp(solved_positions.data(), abutment.vertices.data(),
-                                    sizeof(Vec3) * solved_positions.size()) == 0;
+    const bool solved =
+        solved_positions.size() == abutment.vertices.size() &&
+        std::memcmp(solved_positions.data(), abutment.vertices.data(), sizeof(Vec3) * solved_positions.size()) == 0;
     const SelfIntersections c = solved ? solved_crossings : find_self_intersections(abutment);
     if (c.none()) return std::nullopt;
     std::ostringstream s;
