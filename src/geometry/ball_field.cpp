@@ -222,21 +222,28 @@ inline double ball_phi_below(const double* c, const Vec3& p, double best) {
   if (d2 > reach * reach) return std::numeric_limits<double>::infinity();
   return std::sqrt(d2) - c[3];
 }
-/// Pushes onto `stack` the children of the wide node `w` whose lower bound of φ (d − r_max, d the larger
-/// of (px, py, pz)'s distances to the child's box and to its cylinder) is below `keep_below`, each as
-/// entry(i, bound). Without a branch on the bounds: which children a query keeps is not predictable, and
-/// mispredicted branches cost a third of the instructions the search executes. Unsorted: with a good hint
-/// the search mostly proves the best ball it has, in any order.
+/// True when a child at squared distance d2 (float, the larger of the distances to its box and to its
+/// cylinder) with largest radius r_max may hold a ball with φ below keep_below: d − r_max < keep_below,
+/// tested as d2 < (keep_below + r_max)^2 without a square root (whose latency the search waited on).
+inline bool may_hold_below(float d2, float r_max, float keep_below) {
+  const float t = keep_below + r_max;
+  return (t > 0.0f) & (d2 < t * t);
+}
+/// Pushes onto `stack` the children of the wide node `w` that may hold a ball with φ below `keep_below`
+/// (may_hold_below), each as entry(i, d2). Without a branch on the bounds: which children a query keeps is
+/// not predictable, and mispredicted branches cost a third of the instructions the search executes.
+/// Unsorted: with a good hint the search mostly proves the best ball it has, in any order.
 template <class WideNode, class Entry, class MakeEntry>
 void push_kept_children(const WideNode& w, float px, float py, float pz, float keep_below, Entry* stack, int& top,
                         const MakeEntry& entry) {
-  float lb[4];
+  float d2[4];
   for (int i = 0; i < 4; ++i) {  // four children at once (the loop vectorizes)
-    lb[i] = std::sqrt(wide_tree::box_cylinder_bound2(w, i, px, py, pz)) - w.r_max[i];
+    d2[i] = wide_tree::box_cylinder_bound2(w, i, px, py, pz);
   }
   for (int i = 0; i < 4; ++i) {
-    const int keep = static_cast<int>(lb[i] < keep_below) & static_cast<int>((w.child[i] >= 0) | (w.count[i] > 0));
-    stack[top] = entry(i, lb[i]);
+    const int keep = static_cast<int>(may_hold_below(d2[i], w.r_max[i], keep_below)) &
+                     static_cast<int>((w.child[i] >= 0) | (w.count[i] > 0));
+    stack[top] = entry(i, d2[i]);
     top += keep;  // an entry not kept is overwritten by the next
   }
 }
@@ -316,25 +323,26 @@ BallField::Nearest BallField::nearest(const Vec3& x, double slack, int hint) con
       for (int s = first; s < first + count; ++s) test_slot(s);
     };
     struct Entry {
-      int id;     // a wide node (count 0) or the first slot of a leaf
-      int count;  // balls of a leaf; 0 for a wide node
-      float lb;   // lower bound of φ in it (less the allowance)
+      int id;       // a wide node (count 0) or the first slot of a leaf
+      int count;    // balls of a leaf; 0 for a wide node
+      float d2;     // its squared distance bound (see may_hold_below)
+      float r_max;  // its largest radius
     };
     Entry stack[4 * kMaxDepth + 8];
     int top = 0;
-    stack[top++] = {0, 0, -std::numeric_limits<float>::infinity()};
+    stack[top++] = {0, 0, 0.0f, std::numeric_limits<float>::infinity()};  // the root: always visited
     float keep_below = limit();
     while (top > 0) {
       const Entry e = stack[--top];
-      if (!(e.lb < keep_below)) continue;
+      if (!may_hold_below(e.d2, e.r_max, keep_below)) continue;
       if (e.count > 0) {
         test_leaf(e.id, e.count);
         keep_below = limit();
         continue;
       }
       const WideNode& w = wide_[static_cast<size_t>(e.id)];
-      push_kept_children(w, px, py, pz, keep_below, stack, top, [&](int i, float lb) {
-        return w.child[i] >= 0 ? Entry{w.child[i], 0, lb} : Entry{w.first[i], w.count[i], lb};
+      push_kept_children(w, px, py, pz, keep_below, stack, top, [&](int i, float d2) {
+        return w.child[i] >= 0 ? Entry{w.child[i], 0, d2, w.r_max[i]} : Entry{w.first[i], w.count[i], d2, w.r_max[i]};
       });
     }
   }
