@@ -1081,6 +1081,7 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
     Entry stack[4 * kMaxDepth + 8];
     int top = 0;
     stack[top++] = {0, 0, 0.0f};
+    const bool warm = hint_face >= 0;  // started from a face near the answer (or the answer itself)
     while (top > 0) {
       const Entry e = stack[--top];
       if (e.d2 > node_limit) continue;
@@ -1093,10 +1094,22 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
       for (int i = 0; i < 4; ++i) {  // four children at once (the loop vectorizes)
         bound[i] = wide_tree::box_cylinder_bound2(w, i, px, py, pz);
       }
-      // Push the kept children farthest first, so that the nearest is visited next.
+      const unsigned moved_children = moved ? moved->wide_children[static_cast<size_t>(e.id)] : 0xFu;
+      if (warm) {
+        // From a warm start the search mostly proves the face it has, in any order: the kept children
+        // unsorted, without a branch on the bounds (which are kept is not predictable).
+        for (int i = 0; i < 4; ++i) {
+          const int keep = static_cast<int>(bound[i] <= node_limit) & static_cast<int>((moved_children >> i) & 1u) &
+                           static_cast<int>((w.child[i] >= 0) | (w.count[i] > 0));  // not an empty slot
+          stack[top] = w.child[i] >= 0 ? Entry{w.child[i], 0, bound[i]} : Entry{w.first[i], w.count[i], bound[i]};
+          top += keep;  // an entry not kept is overwritten by the next
+        }
+        continue;
+      }
+      // Else the kept children farthest first, so that the nearest is visited next (it mostly holds a
+      // nearer face than the seeds).
       Entry kept[4];
       int k = 0;
-      const unsigned moved_children = moved ? moved->wide_children[static_cast<size_t>(e.id)] : 0xFu;
       for (int i = 0; i < 4; ++i) {
         if (!(bound[i] <= node_limit) || !((moved_children >> i) & 1u)) continue;
         Entry x = w.child[i] >= 0 ? Entry{w.child[i], 0, bound[i]} : Entry{w.first[i], w.count[i], bound[i]};
