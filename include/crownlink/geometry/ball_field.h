@@ -13,8 +13,9 @@ namespace crownlink {
 
 /// φ over #K balls (centres in mm, radii in mm >= 0). Const queries may run on several threads at once.
 ///
-/// The balls sit in a kd-tree whose nodes carry their largest radius; a query visits the nodes nearest
-/// first and skips a node when d(x, node) − r_max(node) already reaches the best φ found (or the slack),
+/// The balls sit in a kd-tree whose nodes carry their largest radius; a query visits the nodes (in any
+/// order: with a good hint it mostly proves the ball it has) and skips a node when d(x, node) − r_max(node)
+/// already reaches the best φ found (or the slack), tested on squares without a square root,
 /// d the larger of the distances to the box and to a cylinder around the node's centres: the exact
 /// minimum without collecting every ball within r_max + slack.
 class BallField {

@@ -87,8 +87,9 @@ struct ClosestQuery {
 /// in O(#V + #F) by update() / refit(): per node an axis-aligned box and a cylinder around its patch, per
 /// triangle a cylinder around its plane (axis = face normal, half-height and radius from its corners), as
 /// tight lower bounds of the distance (mm). At most 8 triangles per leaf. A query starts
-/// with an achieved distance from its hints, then visits the tree nearest child first and skips every
-/// box or triangle whose lower bound exceeds the best distance achieved so far. Nothing that could hold the
+/// with an achieved distance from its hints, then visits the tree (nearest child first when cold; in any
+/// order from a hint face, which is mostly the answer already) and skips every box or triangle whose
+/// lower bound exceeds the best distance achieved so far. Nothing that could hold the
 /// closest point is skipped, so the result is the brute force over all triangles (ties aside). See
 /// docs/algorithms/thickness.md.
 class SurfaceDistance {
