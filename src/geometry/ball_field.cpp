@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <exception>
 #include <limits>
 #include <numeric>
 #include <string>
@@ -95,30 +94,12 @@ BallField::BallField(std::vector<Vec3> centres, std::vector<double> radii)
     const auto [id, mid] = n < 4096 || std::thread::hardware_concurrency() < 2 ? std::pair{-1, -1} : root.make(0, n, 0);
     if (id < 0) {
       root.build(0, n, 0);
-    } else if (mid >= 0) {  // the halves write disjoint slot ranges and node lists of their own
-      std::vector<Node> right_nodes;
-      std::exception_ptr right_error;
-      std::thread right_half([&, mid = mid] {
-        try {
-          Builder{*this, right_nodes}.build(mid, n, 1);
-        } catch (...) {
-          right_error = std::current_exception();
-        }
-      });
-      try {
-        root.build(0, mid, 1);
-      } catch (...) {
-        right_half.join();
-        throw;
-      }
-      right_half.join();
-      if (right_error) std::rethrow_exception(right_error);
-      const int base = static_cast<int>(nodes_.size());
-      nodes_[0].right = base;
-      for (Node& r : right_nodes) {
-        if (r.right >= 0) r.right += base;
-        nodes_.push_back(r);
-      }
+    } else if (mid >= 0) {  // the halves write disjoint slot ranges
+      wide_tree::build_halves_on_two_threads(
+          nodes_, [&, mid = mid](std::vector<Node>&) { root.build(0, mid, 1); },
+          [&, mid = mid](std::vector<Node>& right) {
+            Builder{*this, right}.build(mid, n, 1);
+          });
     }
   }
   ball_slot_.resize(slot_ball_.size());

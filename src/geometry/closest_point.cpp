@@ -303,30 +303,11 @@ void build_tree(std::vector<Node>& nodes, std::vector<int>& items, const std::ve
   } else {
     nodes.emplace_back();
     const int mid = root.split(0, n);
-    std::vector<Node> right_nodes;
-    right_nodes.reserve(nodes.capacity() / 2 + 1);
-    std::exception_ptr right_error;
-    std::thread right_half([&] {
-      try {
-        Builder{right_nodes, work}.build(mid, n, 1);
-      } catch (...) {
-        right_error = std::current_exception();
-      }
-    });
-    try {
-      root.build(0, mid, 1);
-    } catch (...) {
-      right_half.join();
-      throw;
-    }
-    right_half.join();
-    if (right_error) std::rethrow_exception(right_error);
-    const int base = static_cast<int>(nodes.size());
-    nodes[0].right = base;
-    for (Node& r : right_nodes) {
-      if (r.right >= 0) r.right += base;
-      nodes.push_back(r);
-    }
+    wide_tree::build_halves_on_two_threads(
+        nodes, [&](std::vector<Node>&) { root.build(0, mid, 1); },
+        [&](std::vector<Node>& right) {
+          Builder{right, work}.build(mid, n, 1);
+        });
   }
   for (size_t i = 0; i < items.size(); ++i) items[i] = work[i].face;
 }
