@@ -152,10 +152,10 @@ struct DesignSession::Impl {
   // The crown's thickness meter on the tooth's connectivity (made with the first abutment): the loop's
   // solves refit its abutment surface and measure_crown_thickness() warm-starts from its last faces.
   std::unique_ptr<CrownThicknessMeter> meter;
-  // The abutment's self-intersections as the last thickness solve left them, and the positions they
-  // belong to: crossing_warning() searches the whole mesh only when the abutment is elsewhere.
   // The crown's surface on the same connectivity, refitted by each solve instead of built.
   std::unique_ptr<SurfaceDistance> crown_surface;
+  // The abutment's self-intersections as the last thickness solve left them, and the positions they
+  // belong to: crossing_warning() searches the whole mesh only when the abutment is elsewhere.
   std::vector<Vec3> solved_positions;
   SelfIntersections solved_crossings;
 
