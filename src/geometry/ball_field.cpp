@@ -211,21 +211,19 @@ inline bool may_hold_below(float d2, float r_max, float keep_below) {
   return (t > 0.0f) & (d2 < t * t);
 }
 /// Pushes onto `stack` the children of the wide node `w` that may hold a ball with φ below `keep_below`
-/// (may_hold_below), each as entry(i, d2). Without a branch on the bounds: which children a query keeps is
-/// not predictable, and mispredicted branches cost a third of the instructions the search executes.
-/// Unsorted: with a good hint the search mostly proves the best ball it has, in any order.
-template <class WideNode, class Entry, class MakeEntry>
-void push_kept_children(const WideNode& w, float px, float py, float pz, float keep_below, Entry* stack, int& top,
-                        const MakeEntry& entry) {
+/// (may_hold_below), each with its squared distance bound and largest radius. Without a branch on the
+/// bounds: which children a query keeps is not predictable, and mispredicted branches cost a third of the
+/// instructions the search executes. Unsorted: with a good hint the search mostly proves the best ball it
+/// has, in any order.
+template <class WideNode, class Stack>
+void push_kept_children(const WideNode& w, float px, float py, float pz, float keep_below, Stack& stack) {
   float d2[4];
   for (int i = 0; i < 4; ++i) {  // four children at once (the loop vectorizes)
     d2[i] = wide_tree::box_cylinder_bound2(w, i, px, py, pz);
   }
   for (int i = 0; i < 4; ++i) {
-    const int keep = static_cast<int>(may_hold_below(d2[i], w.r_max[i], keep_below)) &
-                     static_cast<int>((w.child[i] >= 0) | (w.count[i] > 0));
-    stack[top] = entry(i, d2[i]);
-    top += keep;  // an entry not kept is overwritten by the next
+    const bool keep = may_hold_below(d2[i], w.r_max[i], keep_below) & ((w.child[i] >= 0) | (w.count[i] > 0));
+    stack.push_if(keep, w.child[i] >= 0 ? w.child[i] : w.first[i], w.child[i] >= 0 ? 0 : w.count[i], d2[i], w.r_max[i]);
   }
 }
 }  // namespace
@@ -252,24 +250,17 @@ int BallField::any_ball_holding(const Vec3& x) const {
   const double allowance = 4e-6 * (1.0 + magnitude_ + x.cwiseAbs().maxCoeff());
   const float px = static_cast<float>(x[0]), py = static_cast<float>(x[1]), pz = static_cast<float>(x[2]);
   const float keep_below = wide_tree::round_up(allowance);
-  struct Entry {
-    int id;     // a wide node (count 0) or the first slot of a leaf
-    int count;  // balls of a leaf; 0 for a wide node
-  };
-  Entry stack[4 * kMaxDepth + 8];
-  int top = 0;
-  stack[top++] = {0, 0};
-  while (top > 0) {
-    const Entry e = stack[--top];
-    if (e.count > 0) {
-      for (int s = e.id; s < e.id + e.count; ++s)
+  wide_tree::QueryStack<4 * kMaxDepth + 8> stack;  // entries: a wide node (count 0) or a leaf's slots
+  stack.push(0, 0, 0.0f);
+  while (stack.top > 0) {
+    const int top = --stack.top;
+    const int id = stack.id[top], count = stack.count[top];
+    if (count > 0) {
+      for (int s = id; s < id + count; ++s)
         if (holds(s)) return slot_ball_[static_cast<size_t>(s)];
       continue;
     }
-    const WideNode& w = wide_[static_cast<size_t>(e.id)];
-    push_kept_children(w, px, py, pz, keep_below, stack, top, [&](int i, float) {
-      return w.child[i] >= 0 ? Entry{w.child[i], 0} : Entry{w.first[i], w.count[i]};
-    });
+    push_kept_children(wide_[static_cast<size_t>(id)], px, py, pz, keep_below, stack);
   }
   return -1;
 }
@@ -303,28 +294,21 @@ BallField::Nearest BallField::nearest(const Vec3& x, double slack, int hint) con
     auto test_leaf = [&](int first, int count) {
       for (int s = first; s < first + count; ++s) test_slot(s);
     };
-    struct Entry {
-      int id;       // a wide node (count 0) or the first slot of a leaf
-      int count;    // balls of a leaf; 0 for a wide node
-      float d2;     // its squared distance bound (see may_hold_below)
-      float r_max;  // its largest radius
-    };
-    Entry stack[4 * kMaxDepth + 8];
-    int top = 0;
-    stack[top++] = {0, 0, 0.0f, std::numeric_limits<float>::infinity()};  // the root: always visited
+    // Entries: a wide node (count 0) or a leaf's slots, with its squared distance bound (see
+    // may_hold_below) and its largest radius.
+    wide_tree::QueryStack<4 * kMaxDepth + 8> stack;
+    stack.push(0, 0, 0.0f, std::numeric_limits<float>::infinity());  // the root: always visited
     float keep_below = limit();
-    while (top > 0) {
-      const Entry e = stack[--top];
-      if (!may_hold_below(e.d2, e.r_max, keep_below)) continue;
-      if (e.count > 0) {
-        test_leaf(e.id, e.count);
+    while (stack.top > 0) {
+      const int top = --stack.top;
+      if (!may_hold_below(stack.d2[top], stack.r[top], keep_below)) continue;
+      const int id = stack.id[top], count = stack.count[top];
+      if (count > 0) {
+        test_leaf(id, count);
         keep_below = limit();
         continue;
       }
-      const WideNode& w = wide_[static_cast<size_t>(e.id)];
-      push_kept_children(w, px, py, pz, keep_below, stack, top, [&](int i, float d2) {
-        return w.child[i] >= 0 ? Entry{w.child[i], 0, d2, w.r_max[i]} : Entry{w.first[i], w.count[i], d2, w.r_max[i]};
-      });
+      push_kept_children(wide_[static_cast<size_t>(id)], px, py, pz, keep_below, stack);
     }
   }
   if (best_slot >= 0) {

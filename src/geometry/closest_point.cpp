@@ -1058,31 +1058,31 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
       int count;  // triangles of a leaf; 0 for a wide node
       float d2;
     };
-    Entry stack[4 * kMaxDepth + 8];
-    int top = 0;
-    stack[top++] = {0, 0, 0.0f};
+    wide_tree::QueryStack<4 * kMaxDepth + 8> stack;
+    stack.push(0, 0, 0.0f);
     const bool warm = hint_face >= 0;  // started from a face near the answer (or the answer itself)
-    while (top > 0) {
-      const Entry e = stack[--top];
-      if (e.d2 > node_limit) continue;
-      if (e.count > 0) {
-        visit_leaf(e.id, e.count);
+    while (stack.top > 0) {
+      const int top = --stack.top;
+      const float d2 = stack.d2[top];
+      if (d2 > node_limit) continue;
+      const int id = stack.id[top], count = stack.count[top];
+      if (count > 0) {
+        visit_leaf(id, count);
         continue;
       }
-      const WideNode& w = a.wide[static_cast<size_t>(e.id)];
+      const WideNode& w = a.wide[static_cast<size_t>(id)];
       float bound[4];
       for (int i = 0; i < 4; ++i) {  // four children at once (the loop vectorizes)
         bound[i] = wide_tree::box_cylinder_bound2(w, i, px, py, pz);
       }
-      const unsigned moved_children = moved ? moved->wide_children[static_cast<size_t>(e.id)] : 0xFu;
+      const unsigned moved_children = moved ? moved->wide_children[static_cast<size_t>(id)] : 0xFu;
       if (warm) {
         // From a warm start the search mostly proves the face it has, in any order: the kept children
         // unsorted, without a branch on the bounds (which are kept is not predictable).
         for (int i = 0; i < 4; ++i) {
-          const int keep = static_cast<int>(bound[i] <= node_limit) & static_cast<int>((moved_children >> i) & 1u) &
-                           static_cast<int>((w.child[i] >= 0) | (w.count[i] > 0));  // not an empty slot
-          stack[top] = w.child[i] >= 0 ? Entry{w.child[i], 0, bound[i]} : Entry{w.first[i], w.count[i], bound[i]};
-          top += keep;  // an entry not kept is overwritten by the next
+          const bool keep = (bound[i] <= node_limit) & static_cast<bool>((moved_children >> i) & 1u) &
+                            ((w.child[i] >= 0) | (w.count[i] > 0));  // not an empty slot
+          stack.push_if(keep, w.child[i] >= 0 ? w.child[i] : w.first[i], w.child[i] >= 0 ? 0 : w.count[i], bound[i]);
         }
         continue;
       }
@@ -1096,7 +1096,7 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
         if (x.count == 0 && w.child[i] < 0) continue;  // an empty slot
         wide_tree::insert_farthest_first(kept, k, x, [](const Entry& y) { return y.d2; });
       }
-      for (int j = 0; j < k; ++j) stack[top++] = kept[j];
+      for (int j = 0; j < k; ++j) stack.push(kept[j].id, kept[j].count, kept[j].d2);
     }
   }
   if (want_nearest)

@@ -135,6 +135,27 @@ void build_halves_on_two_threads(std::vector<Node>& nodes, const BuildLeft& buil
   }
 }
 
+/// A query's traversal stack: entries (id, count, d2, r) in one array per field, each pushed and popped
+/// as itself. (An entry struct stored field by field and loaded whole cannot be forwarded from the
+/// stores: every pop waited for them to reach the cache.) Capacity is the caller's to bound.
+template <int Capacity>
+struct QueryStack {
+  int id[Capacity], count[Capacity];
+  float d2[Capacity], r[Capacity];
+  int top = 0;
+
+  void push(int i, int c, float d, float radius = 0.0f) { push_if(true, i, c, d, radius); }
+  /// Writes the entry on top and keeps it only when `keep`, without a branch (an entry not kept is
+  /// overwritten by the next).
+  void push_if(bool keep, int i, int c, float d, float radius = 0.0f) {
+    id[top] = i;
+    count[top] = c;
+    d2[top] = d;
+    r[top] = radius;
+    top += static_cast<int>(keep);
+  }
+};
+
 /// Inserts e into kept[0, k) ordered by descending key(e) and increments k: pushed onto a stack in that
 /// order, the nearest child is visited next.
 template <class Entry, class Key>
