@@ -91,11 +91,17 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
   // (every tooth) by a counting sort over the cells' linear index, which keeps that order; otherwise
   // by sorting the entries.
   CellKey first = {INT64_MAX, INT64_MAX, INT64_MAX}, last = {INT64_MIN, INT64_MIN, INT64_MIN};
-  std::vector<CellKey> lo_cell(static_cast<size_t>(nf));  // the cell of each face's box's low corner
+  // The cells of each face's box's low and high corners, computed once (a division and a floor per
+  // coordinate, which the bucketing passes below would otherwise repeat).
+  std::vector<CellKey> lo_cell(static_cast<size_t>(nf)), hi_cell(static_cast<size_t>(nf));
+  parallel_for(nf, [&](int f) {
+    if (degenerate[f]) return;
+    lo_cell[static_cast<size_t>(f)] = cell_of(box[f].lo);
+    hi_cell[static_cast<size_t>(f)] = cell_of(box[f].hi);
+  });
   for (int f = 0; f < nf; ++f) {
     if (degenerate[f]) continue;
-    const CellKey lo = cell_of(box[f].lo), hi = cell_of(box[f].hi);
-    lo_cell[static_cast<size_t>(f)] = lo;
+    const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
     for (int k = 0; k < 3; ++k) {
       first[k] = std::min(first[k], lo[k]);
       last[k] = std::max(last[k], hi[k]);
@@ -114,7 +120,7 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
     };
     std::vector<int> count(static_cast<size_t>(grid_cells) + 1, 0);
     auto for_each_cell = [&](int f, auto&& body) {
-      const CellKey lo = cell_of(box[f].lo), hi = cell_of(box[f].hi);
+      const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
       for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
         for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
           for (std::int64_t z = lo[2]; z <= hi[2]; ++z) body(linear(CellKey{x, y, z}));
@@ -153,7 +159,7 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
     entries.reserve(static_cast<size_t>(counted) * 4);
     for (int f = 0; f < nf; ++f) {
       if (degenerate[f]) continue;
-      const CellKey lo = cell_of(box[f].lo), hi = cell_of(box[f].hi);
+      const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
       for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
         for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
           for (std::int64_t z = lo[2]; z <= hi[2]; ++z) entries.push_back({CellKey{x, y, z}, f});
