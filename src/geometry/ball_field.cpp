@@ -216,7 +216,8 @@ inline bool may_hold_below(float d2, float r_max, float keep_below) {
 /// instructions the search executes. Unsorted: with a good hint the search mostly proves the best ball it
 /// has, in any order.
 template <class WideNode, class Stack>
-void push_kept_children(const WideNode& w, float px, float py, float pz, float keep_below, Stack& stack) {
+[[gnu::always_inline]] inline void push_kept_children(const WideNode& w, float px, float py, float pz, float keep_below,
+                                                      Stack& stack) {
   float d2[4];
   for (int i = 0; i < 4; ++i) {  // four children at once (the loop vectorizes)
     d2[i] = wide_tree::box_cylinder_bound2(w, i, px, py, pz);
