@@ -808,16 +808,16 @@ void SurfaceDistance::closest_all(std::span<const Vec3> points, std::span<const 
 
 namespace {
 
-/// Throws InputError unless `hints` is empty or #points entries in [-1, limit).
-void check_hint_span(std::span<const int> hints, size_t n, int limit, const char* what) {
+/// Throws InputError (naming the query `caller`) unless `hints` is empty or #points entries in [-1, limit).
+void check_hint_span(std::span<const int> hints, size_t n, int limit, const char* what, const char* caller) {
   if (hints.empty()) return;
   if (hints.size() != n)
-    throw InputError(std::string("SurfaceDistance::closest_all: ") + std::to_string(hints.size()) + " " + what +
-                     " for " + std::to_string(n) + " points");
+    throw InputError(std::string(caller) + ": " + std::to_string(hints.size()) + " " + what + " for " +
+                     std::to_string(n) + " points");
   for (int h : hints)
     if (h < -1 || h >= limit)
-      throw InputError(std::string("SurfaceDistance::closest_all: ") + what + " " + std::to_string(h) +
-                       " out of range [-1, " + std::to_string(limit) + ")");
+      throw InputError(std::string(caller) + ": " + what + " " + std::to_string(h) + " out of range [-1, " +
+                       std::to_string(limit) + ")");
 }
 
 /// The points in the tree's leaf order of their seed faces (a counting sort; `seed(i)` = a face or -1):
@@ -856,8 +856,8 @@ void SurfaceDistance::closest_all(std::span<const Vec3> points, std::vector<Surf
                                   const ClosestQuery& query) const {
   if (empty()) throw InputError("SurfaceDistance::closest_all on an empty surface");
   const size_t n = points.size();
-  check_hint_span(query.hint_vertices, n, num_vertices(), "hint vertices");
-  check_hint_span(query.hint_faces, n, static_cast<int>(faces_.size()), "hint faces");
+  check_hint_span(query.hint_vertices, n, num_vertices(), "hint vertices", "SurfaceDistance::closest_all");
+  check_hint_span(query.hint_faces, n, static_cast<int>(faces_.size()), "hint faces", "SurfaceDistance::closest_all");
   check_finite(points, "SurfaceDistance::closest_all");
   out.resize(n);
   auto hint_vertex = [&](size_t i) { return query.hint_vertices.empty() ? -1 : query.hint_vertices[i]; };
@@ -891,7 +891,7 @@ void SurfaceDistance::closest_all_since(std::span<const Vec3> points, std::vecto
   if (since > generation_)
     throw InputError("SurfaceDistance::closest_all_since: generation " + std::to_string(since) +
                      " is later than the surface's " + std::to_string(generation_));
-  check_hint_span(query.hint_vertices, n, num_vertices(), "hint vertices");
+  check_hint_span(query.hint_vertices, n, num_vertices(), "hint vertices", "SurfaceDistance::closest_all_since");
   check_finite(points, "SurfaceDistance::closest_all_since");
   const int nf = static_cast<int>(faces_.size());
   for (size_t i = 0; i < n; ++i)

@@ -565,6 +565,30 @@ TEST(SurfaceDistanceSince, GenerationCountsRefitsAndBadCallsAreInputErrors) {
   EXPECT_THROW(sd.closest_all_since(points, ok, 2, q, redo), InputError);  // redo of the wrong size
   ok[4].face = m.num_faces();
   EXPECT_THROW(sd.closest_all_since(points, ok, 2, q), InputError);  // a face out of range
+  // Bad hints are refused by the query that was called, by name.
+  auto message = [&](const ClosestQuery& bad, bool since) {
+    std::vector<SurfaceHit> answers = hits;
+    try {
+      if (since)
+        sd.closest_all_since(points, answers, 2, bad);
+      else
+        sd.closest_all(points, answers, bad);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  const std::vector<int> three_hints(3, 0);
+  std::vector<int> far_hint(points.size(), 0);
+  far_hint[7] = m.num_vertices();
+  ClosestQuery short_hints, out_of_range;
+  short_hints.hint_vertices = three_hints;
+  out_of_range.hint_vertices = far_hint;
+  EXPECT_EQ(message(short_hints, true), "SurfaceDistance::closest_all_since: 3 hint vertices for 50 points");
+  EXPECT_EQ(message(out_of_range, true), "SurfaceDistance::closest_all_since: hint vertices " +
+                                             std::to_string(m.num_vertices()) + " out of range [-1, " +
+                                             std::to_string(m.num_vertices()) + ")");
+  EXPECT_EQ(message(short_hints, false), "SurfaceDistance::closest_all: 3 hint vertices for 50 points");
   ok = hits;
   ok[4].face = -1;  // never answered: searched in full
   sd.closest_all_since(points, ok, 2, q);
