@@ -297,7 +297,7 @@ BallField::Nearest BallField::nearest(const Vec3& x, double slack, int hint) con
     };
     // Entries: a wide node (count 0) or a leaf's slots, with its squared distance bound (see
     // may_hold_below) and its largest radius.
-    wide_tree::QueryStack<4 * kMaxDepth + 8> stack;
+    wide_tree::QueryStack<4 * kMaxDepth + 8, /*Radii=*/true> stack;
     stack.push(0, 0, 0.0f, std::numeric_limits<float>::infinity());  // the root: always visited
     float keep_below = limit();
     while (stack.top > 0) {

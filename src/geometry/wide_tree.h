@@ -135,13 +135,14 @@ void build_halves_on_two_threads(std::vector<Node>& nodes, const BuildLeft& buil
   }
 }
 
-/// A query's traversal stack: entries (id, count, d2, r) in one array per field, each pushed and popped
-/// as itself. (An entry struct stored field by field and loaded whole cannot be forwarded from the
-/// stores: every pop waited for them to reach the cache.) Capacity is the caller's to bound.
-template <int Capacity>
+/// A query's traversal stack: entries (id, count, d2 and, with Radii, r) in one array per field, each
+/// pushed and popped as itself. (An entry struct stored field by field and loaded whole cannot be
+/// forwarded from the stores: every pop waited for them to reach the cache.) Capacity is the caller's to
+/// bound.
+template <int Capacity, bool Radii = false>
 struct QueryStack {
   int id[Capacity], count[Capacity];
-  float d2[Capacity], r[Capacity];
+  float d2[Capacity], r[Radii ? Capacity : 1];
   int top = 0;
 
   void push(int i, int c, float d, float radius = 0.0f) { push_if(true, i, c, d, radius); }
@@ -151,7 +152,7 @@ struct QueryStack {
     id[top] = i;
     count[top] = c;
     d2[top] = d;
-    r[top] = radius;
+    if constexpr (Radii) r[top] = radius;
     top += static_cast<int>(keep);
   }
 };
