@@ -7,6 +7,7 @@
 #include <crownlink/geometry/ball_field.h>
 #include <crownlink/geometry/closest_point.h>
 #include <crownlink/geometry/edge_geodesic.h>
+#include <crownlink/geometry/membrane.h>
 #include <crownlink/geometry/side_cache.h>
 #include <crownlink/geometry/spatial_index.h>
 #include <crownlink/geometry/vertex_normals.h>
@@ -321,7 +322,7 @@ SolveTask solve_body(ThicknessSolve::State& st) {
   // membrane between their placed neighbours (1-ring averaging), then go down to ∂E.
   // The averaging runs on a compact copy: the holes' positions, then their neighbours outside them, with
   // each hole's neighbours as indices into it (in the mesh's order, so the sums are the same). Hundreds of
-  // passes over a few thousand vertices then stay in cache; serial, as the result depends on the order.
+  // passes over a few thousand vertices then stay in cache (average_membrane).
   std::vector<int> slot_of(nv, -1);
   std::vector<Vec3> membrane_normal(nv, Vec3::Zero());  // valid for the holes of the fill in progress
   std::vector<Vec3> fill_points;
@@ -345,19 +346,9 @@ SolveTask solve_body(ThicknessSolve::State& st) {
       }
       fill_first.push_back(static_cast<int>(fill_neighbours.size()));
     }
-    for (int pass = 0; pass < options.fill_passes; ++pass) {
-      double moved2 = 0;  // the largest squared move (its root is the largest move: sqrt is monotone)
-      for (int k = 0; k < m; ++k) {
-        const int b = fill_first[k], e = fill_first[k + 1];
-        if (b == e) continue;
-        Vec3 avg = Vec3::Zero();
-        for (int n = b; n < e; ++n) avg += fill_points[fill_neighbours[n]];
-        avg /= static_cast<double>(e - b);
-        moved2 = std::max(moved2, (avg - fill_points[k]).squaredNorm());
-        fill_points[k] = avg;
-      }
-      if (std::sqrt(moved2) < 1e-4) break;
-    }
+    MembraneOptions membrane;
+    membrane.max_passes = std::max(options.fill_passes, 0);
+    average_membrane(fill_points, m, fill_first, fill_neighbours, membrane);
     for (int k = 0; k < m; ++k) {
       abutment[holes[k]] = fill_points[k];
       slot_of[holes[k]] = -1;

@@ -1,0 +1,133 @@
+// Gauss–Seidel membranes over free points. See membrane.h.
+#include <crownlink/core/exceptions.h>
+#include <crownlink/core/parallel.h>
+#include <crownlink/geometry/membrane.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace crownlink {
+namespace {
+
+/// One pass over `slots` (in this order): each moves to the mean of its neighbours as they are at that
+/// moment. Returns the largest squared move.
+double average_pass(std::span<Vec3> points, const std::vector<int>& slots, std::span<const int> first,
+                    std::span<const int> neighbours) {
+  double moved2 = 0;
+  for (int k : slots) {
+    const int b = first[k], e = first[k + 1];
+    if (b == e) continue;
+    Vec3 avg = Vec3::Zero();
+    for (int n = b; n < e; ++n) avg += points[neighbours[n]];
+    avg /= static_cast<double>(e - b);
+    moved2 = std::max(moved2, (avg - points[k]).squaredNorm());
+    points[k] = avg;
+  }
+  return moved2;
+}
+
+void check(std::span<const Vec3> points, int free_count, std::span<const int> first, std::span<const int> neighbours,
+           const MembraneOptions& options) {
+  const int np = static_cast<int>(points.size());
+  if (free_count < 0 || free_count > np)
+    throw InputError("average_membrane: " + std::to_string(free_count) + " free points of " + std::to_string(np));
+  if (static_cast<int>(first.size()) != free_count + 1 || first.front() != 0 ||
+      first.back() != static_cast<int>(neighbours.size()))
+    throw InputError("average_membrane: the neighbour ranges must be " + std::to_string(free_count + 1) +
+                     " offsets from 0 to " + std::to_string(neighbours.size()));
+  for (int k = 0; k < free_count; ++k)
+    if (first[k + 1] < first[k])
+      throw InputError("average_membrane: the neighbour range of free point " + std::to_string(k) +
+                       " ends before it starts");
+  for (int w : neighbours)
+    if (w < 0 || w >= np)
+      throw InputError("average_membrane: neighbour " + std::to_string(w) + " outside the " + std::to_string(np) +
+                       " points");
+  if (options.max_passes < 0) throw InputError("average_membrane: max_passes must be at least 0");
+  if (!(options.settled > 0.0)) throw InputError("average_membrane: settled must be above 0 mm");
+  if (options.max_threads < 0) throw InputError("average_membrane: max_threads must be at least 0");
+}
+
+}  // namespace
+
+MembraneResult average_membrane(std::span<Vec3> points, int free_count, std::span<const int> first,
+                                std::span<const int> neighbours, const MembraneOptions& options) {
+  check(points, free_count, first, neighbours, options);
+  const int m = free_count;
+  auto settled = [&](double moved2) { return std::sqrt(moved2) < options.settled; };  // sqrt is monotone
+
+  // The components (joined through free neighbours), largest first into the group holding fewer points.
+  std::vector<int> component(static_cast<size_t>(m), -1), sizes, stack;
+  for (int k0 = 0; k0 < m; ++k0) {
+    if (component[k0] >= 0) continue;
+    const int id = static_cast<int>(sizes.size());
+    sizes.push_back(0);
+    component[k0] = id;
+    stack.assign(1, k0);
+    while (!stack.empty()) {
+      const int k = stack.back();
+      stack.pop_back();
+      ++sizes[id];
+      for (int n = first[k]; n < first[k + 1]; ++n)
+        if (const int w = neighbours[n]; w < m && component[w] < 0) {
+          component[w] = id;
+          stack.push_back(w);
+        }
+    }
+  }
+  std::vector<int> by_size(sizes.size());
+  std::iota(by_size.begin(), by_size.end(), 0);
+  std::stable_sort(by_size.begin(), by_size.end(), [&](int a, int b) { return sizes[a] > sizes[b]; });
+  std::vector<int> group_of(sizes.size());
+  int load[2] = {0, 0};
+  for (int c : by_size) {
+    const int g = load[1] < load[0] ? 1 : 0;
+    group_of[c] = g;
+    load[g] += sizes[c];
+  }
+  const int threads =
+      options.max_threads > 0 ? options.max_threads : static_cast<int>(std::thread::hardware_concurrency());
+  // Two groups pay for their thread only when both are large (a pass over a thousand points takes a few
+  // microseconds; a thread's start, 60).
+  const bool two = threads >= 2 && m >= options.min_parallel && load[1] > 0 &&
+                   (options.max_threads >= 2 || std::min(load[0], load[1]) >= m / 4);
+  std::vector<int> slots[2];
+  for (int k = 0; k < m; ++k) slots[two ? group_of[component[k]] : 0].push_back(k);  // in point order
+
+  MembraneResult result;
+  if (!two) {
+    while (result.passes < options.max_passes) {
+      ++result.passes;
+      if (settled(average_pass(points, slots[0], first, neighbours))) break;
+    }
+    return result;
+  }
+  result.groups = 2;
+  int done[2] = {0, 0};         // passes each group ran
+  double last[2] = {0.0, 0.0};  // the largest squared move of its last pass
+  auto run_to = [&](int g, int passes, bool until_settled) {
+    while (done[g] < passes) {
+      last[g] = average_pass(points, slots[g], first, neighbours);
+      ++done[g];
+      if (until_settled && settled(last[g])) return;
+    }
+  };
+  parallel_for(
+      2, [&](int g) { run_to(g, options.max_passes, true); }, 1);
+  // The one loop ends at the first pass where every group is settled: not before the later group's first.
+  for (int target = std::max(done[0], done[1]);; ++target) {
+    if (done[0] < target || done[1] < target)
+      parallel_for(
+          2, [&](int g) { run_to(g, target, false); }, 1);
+    if (target >= options.max_passes || (settled(last[0]) && settled(last[1]))) {
+      result.passes = target;
+      return result;
+    }
+  }
+}
+
+}  // namespace crownlink
