@@ -63,17 +63,17 @@ const SelfIntersections& CrossingTracker::update(std::span<const Vec3> vertices)
       !valid_ || last_.truncated || moved_faces > options_.full_search_share * static_cast<double>(mesh_.faces.size());
   valid_ = false;  // until the new answer is complete (a throw leaves the tracker to search in full)
   if (full) {
-    last_ = find_self_intersections(mesh_, options_.search);
+    last_ = find_self_intersections(mesh_, options_.search, &scratch_);
     ++full_;
   } else {
-    SelfIntersections fresh = find_self_intersections_touching(mesh_, moved_face_, options_.search);
+    SelfIntersections fresh = find_self_intersections_touching(mesh_, moved_face_, options_.search, &scratch_);
     SelfIntersections next;
     next.pairs = merge(last_.pairs, fresh.pairs, moved_face_);
     next.folded_pairs = merge(last_.folded_pairs, fresh.folded_pairs, moved_face_);
     next.folded_edges = static_cast<int>(next.folded_pairs.size());
     if (fresh.truncated || static_cast<int>(next.pairs.size()) > options_.search.max_pairs) {
       // Which pairs a truncated answer lists depends on the search order: answer as a full search does.
-      last_ = find_self_intersections(mesh_, options_.search);
+      last_ = find_self_intersections(mesh_, options_.search, &scratch_);
       ++full_;
       valid_ = true;
       return last_;

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <string>
 
 namespace crownlink {
@@ -53,16 +54,41 @@ bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const
   return (s1 > eps && s2 > eps && s3 > eps) || (s1 < -eps && s2 < -eps && s3 < -eps);
 }
 
+namespace {}  // namespace
+
+/// The per-search arrays (#F or one per grid cell), kept between the searches of one scratch.
+struct SelfIntersectionScratch::Buffers {
+  std::vector<char> degenerate, wanted, done;
+  std::vector<Box> box;
+  std::vector<CellKey> lo_cell, hi_cell, cell_key;
+  std::vector<int> cell_face, count, fill;
+  std::vector<size_t> starts;
+  std::vector<Vec3> normals;
+  std::vector<std::array<float, 6>> fbox;
+  std::vector<std::vector<std::pair<int, int>>> found, folds;  // per cell (cleared, their capacity kept)
+};
+
+SelfIntersectionScratch::SelfIntersectionScratch() : buffers_(std::make_unique<Buffers>()) {}
+SelfIntersectionScratch::~SelfIntersectionScratch() = default;
+SelfIntersectionScratch::SelfIntersectionScratch(const SelfIntersectionScratch&) : SelfIntersectionScratch() {}
+SelfIntersectionScratch& SelfIntersectionScratch::operator=(const SelfIntersectionScratch&) {
+  return *this;
+}
+
 namespace {
 
-/// find_self_intersections(), or with `only` (#F) the pairs with at least one marked face.
-SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& options, const char* only) {
+/// find_self_intersections(), or with `only` (#F) the pairs with at least one marked face. The arrays
+/// live in `b` (every entry a search reads it writes first).
+SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& options, const char* only,
+                         SelfIntersectionScratch::Buffers& b) {
   if (options.max_pairs < 1) throw InputError("self-intersections: max_pairs must be at least 1");
   const int nf = mesh.num_faces();
   const std::vector<Vec3>& v = mesh.vertices;
   SelfIntersections result;
-  std::vector<char> degenerate(nf, 0);
-  std::vector<Box> box(nf);
+  std::vector<char>& degenerate = b.degenerate;
+  degenerate.assign(static_cast<size_t>(nf), 0);
+  std::vector<Box>& box = b.box;
+  box.resize(static_cast<size_t>(nf));
   double extent = 0.0;
   int counted = 0;
   for (int f = 0; f < nf; ++f) {
@@ -93,7 +119,9 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
   CellKey first = {INT64_MAX, INT64_MAX, INT64_MAX}, last = {INT64_MIN, INT64_MIN, INT64_MIN};
   // The cells of each face's box's low and high corners, computed once (a division and a floor per
   // coordinate, which the bucketing passes below would otherwise repeat).
-  std::vector<CellKey> lo_cell(static_cast<size_t>(nf)), hi_cell(static_cast<size_t>(nf));
+  std::vector<CellKey>&lo_cell = b.lo_cell, &hi_cell = b.hi_cell;
+  lo_cell.resize(static_cast<size_t>(nf));
+  hi_cell.resize(static_cast<size_t>(nf));
   parallel_for(nf, [&](int f) {
     if (degenerate[f]) return;
     lo_cell[static_cast<size_t>(f)] = cell_of(box[f].lo);
@@ -107,9 +135,12 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
       last[k] = std::max(last[k], hi[k]);
     }
   }
-  std::vector<int> cell_face;
-  std::vector<size_t> starts;
-  std::vector<CellKey> cell_key;
+  std::vector<int>& cell_face = b.cell_face;
+  std::vector<size_t>& starts = b.starts;
+  std::vector<CellKey>& cell_key = b.cell_key;
+  cell_face.clear();
+  starts.clear();
+  cell_key.clear();
   const double dims[3] = {static_cast<double>(last[0] - first[0] + 1), static_cast<double>(last[1] - first[1] + 1),
                           static_cast<double>(last[2] - first[2] + 1)};
   const double grid_cells = dims[0] * dims[1] * dims[2];
@@ -118,7 +149,8 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
     auto linear = [&](const CellKey& k) {
       return ((k[0] - first[0]) * ny + (k[1] - first[1])) * nz + (k[2] - first[2]);
     };
-    std::vector<int> count(static_cast<size_t>(grid_cells) + 1, 0);
+    std::vector<int>& count = b.count;
+    count.assign(static_cast<size_t>(grid_cells) + 1, 0);
     auto for_each_cell = [&](int f, auto&& body) {
       const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
       for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
@@ -128,7 +160,7 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
     // With `only`, just the cells a marked face touches get their faces (every pair with a marked face
     // meets in one of them; the other cells would be skipped below): a search after a small move then
     // buckets a few hundred faces instead of all of them.
-    std::vector<char> wanted;
+    std::vector<char>& wanted = b.wanted;
     if (only) {
       wanted.assign(static_cast<size_t>(grid_cells), 0);
       for (int f = 0; f < nf; ++f)
@@ -142,7 +174,8 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
         });
     for (size_t c = 1; c < count.size(); ++c) count[c] += count[c - 1];
     cell_face.resize(static_cast<size_t>(count.back()));
-    std::vector<int> fill(count.begin(), count.end() - 1);
+    std::vector<int>& fill = b.fill;
+    fill.assign(count.begin(), count.end() - 1);
     for (int f = 0; f < nf; ++f)
       if (!degenerate[f])
         for_each_cell(f, [&](std::int64_t c) {
@@ -191,9 +224,11 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
     return segment_crosses_triangle(corner(f, k), corner(f, (k + 1) % 3), corner(g, 0), corner(g, 1), corner(g, 2));
   };
   // The (unnormalized) normals of the faces bucketed, computed once: each face meets dozens of others.
-  std::vector<Vec3> normals(static_cast<size_t>(nf));
+  std::vector<Vec3>& normals = b.normals;
+  normals.resize(static_cast<size_t>(nf));
   {
-    std::vector<char> done(static_cast<size_t>(nf), 0);
+    std::vector<char>& done = b.done;
+    done.assign(static_cast<size_t>(nf), 0);
     for (int f : cell_face)
       if (!done[static_cast<size_t>(f)]) {
         done[static_cast<size_t>(f)] = 1;
@@ -228,7 +263,8 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
   // array were most of the search in crowded cells).
   auto below = [](double x) { return static_cast<float>(x - (std::abs(x) * 0x1p-22 + 1e-30)); };
   auto above = [](double x) { return static_cast<float>(x + (std::abs(x) * 0x1p-22 + 1e-30)); };
-  std::vector<std::array<float, 6>> fbox(static_cast<size_t>(nf));
+  std::vector<std::array<float, 6>>& fbox = b.fbox;
+  fbox.resize(static_cast<size_t>(nf));
   for (int f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k) {
       fbox[static_cast<size_t>(f)][k] = below(box[f].lo[k]);
@@ -236,8 +272,12 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
     }
 
   const int cells = static_cast<int>(starts.size()) - 1;
-  std::vector<std::vector<std::pair<int, int>>> found(cells);
-  std::vector<std::vector<std::pair<int, int>>> folds(cells);
+  std::vector<std::vector<std::pair<int, int>>>&found = b.found, &folds = b.folds;
+  for (auto* per_cell : {&found, &folds}) {
+    if (per_cell->size() > static_cast<size_t>(cells)) per_cell->resize(static_cast<size_t>(cells));
+    for (auto& list : *per_cell) list.clear();
+    per_cell->resize(static_cast<size_t>(cells));
+  }
   constexpr int kRun = 8;
   parallel_for(
       cells,
@@ -354,16 +394,20 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
 
 }  // namespace
 
-SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfIntersectionOptions& options) {
-  return search(mesh, options, nullptr);
+SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfIntersectionOptions& options,
+                                          SelfIntersectionScratch* scratch) {
+  SelfIntersectionScratch::Buffers local;
+  return search(mesh, options, nullptr, scratch ? scratch->buffers() : local);
 }
 
 SelfIntersections find_self_intersections_touching(const TriMesh& mesh, std::span<const char> only,
-                                                   const SelfIntersectionOptions& options) {
+                                                   const SelfIntersectionOptions& options,
+                                                   SelfIntersectionScratch* scratch) {
   if (static_cast<int>(only.size()) != mesh.num_faces())
     throw InputError("self-intersections: the face marks have " + std::to_string(only.size()) + " entries for " +
                      std::to_string(mesh.num_faces()) + " faces");
-  return search(mesh, options, only.data());
+  SelfIntersectionScratch::Buffers local;
+  return search(mesh, options, only.data(), scratch ? scratch->buffers() : local);
 }
 
 json::Value self_intersections_to_json(const SelfIntersections& s) {

@@ -55,6 +55,30 @@ TEST(SelfIntersections, TwoInterpenetratingSpheres) {
   EXPECT_EQ(sf.faces, s.faces);
 }
 
+TEST(SelfIntersections, AScratchKeptBetweenSearchesChangesNoAnswer) {
+  // One scratch through searches of different meshes (larger, smaller, with and without crossings, whole
+  // and touching some faces, the sorting path too): every answer as without it.
+  const TriMesh a = icosphere(1.0, 3), b = icosphere(1.0, 3, Vec3(0.93, 0.11, 0.07));
+  const TriMesh both = concatenate(a, b);
+  const TriMesh far = concatenate(both, icosphere(1.0, 1, Vec3(1e7, 1e7, 1e7)));
+  const TriMesh small = icosphere(2.0, 1);
+  std::vector<char> some(static_cast<size_t>(both.num_faces()), 0);
+  for (size_t f = 0; f < some.size(); f += 3) some[f] = 1;
+  auto same = [](const SelfIntersections& x, const SelfIntersections& y) {
+    return x.pairs == y.pairs && x.folded_pairs == y.folded_pairs && x.faces == y.faces &&
+           x.folded_edges == y.folded_edges && x.truncated == y.truncated;
+  };
+  SelfIntersectionScratch scratch;
+  for (int round = 0; round < 2; ++round) {
+    EXPECT_TRUE(same(find_self_intersections(both, {}, &scratch), find_self_intersections(both)));
+    EXPECT_TRUE(same(find_self_intersections(small, {}, &scratch), find_self_intersections(small)));
+    EXPECT_TRUE(
+        same(find_self_intersections_touching(both, some, {}, &scratch), find_self_intersections_touching(both, some)));
+    EXPECT_TRUE(same(find_self_intersections(far, {}, &scratch), find_self_intersections(far)));
+  }
+  EXPECT_FALSE(find_self_intersections(both, {}, &scratch).pairs.empty());
+}
+
 TEST(SelfIntersections, AFoldedSheetIsFound) {
   // A flat grid whose right half is folded back over and down through its left half. (Heights chosen
   // so no vertex lands exactly on the sheet, where the fold would only touch it.)

@@ -46,7 +46,8 @@ class CrossingTracker {
   CrossingTrackerOptions options_;
   std::vector<char> moved_vertex_, moved_face_;
   SelfIntersections last_;
-  bool valid_ = false;  // last_ answers mesh_.vertices
+  SelfIntersectionScratch scratch_;  // the searches' arrays, kept between updates
+  bool valid_ = false;               // last_ answers mesh_.vertices
   int full_ = 0, partial_ = 0, reused_ = 0;
 };
 

@@ -6,6 +6,7 @@
 #include <crownlink/core/json.h>
 #include <crownlink/mesh/tri_mesh.h>
 
+#include <memory>
 #include <span>
 #include <utility>
 #include <vector>
@@ -38,19 +39,39 @@ struct SelfIntersections {
   [[nodiscard]] bool none() const { return pairs.empty() && folded_edges == 0; }
 };
 
+/// Arrays the searches below can keep from call to call (a CrossingTracker keeps one): on a large mesh,
+/// allocating them (#F entries, or one per grid cell) and touching them the first time cost more than a
+/// search of a few moved faces. One search at a time per scratch; a copy starts empty.
+class SelfIntersectionScratch {
+ public:
+  SelfIntersectionScratch();
+  ~SelfIntersectionScratch();
+  SelfIntersectionScratch(const SelfIntersectionScratch&);
+  SelfIntersectionScratch& operator=(const SelfIntersectionScratch&);
+
+  struct Buffers;  // self_intersection.cpp
+  [[nodiscard]] Buffers& buffers() { return *buffers_; }
+
+ private:
+  std::unique_ptr<Buffers> buffers_;
+};
+
 /// Finds every pair of faces of `mesh` (#F triangles over #V vertices, mm) that cross each other.
 /// Candidates come from a uniform grid over the face bounding boxes, so the cost is about linear in #F
 /// for meshes of even edge length. Degenerate faces (a repeated corner) are skipped. Coplanar
 /// overlapping faces that share no vertex are not detected (they do not occur on measured or designed
 /// surfaces except through a flat fold, which `folded_edges` counts where the faces share an edge).
-SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfIntersectionOptions& options = {});
+/// `scratch` (may be null): arrays kept from an earlier search.
+SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfIntersectionOptions& options = {},
+                                          SelfIntersectionScratch* scratch = nullptr);
 
 /// find_self_intersections() restricted to the pairs with at least one face f marked (`only[f]` != 0,
 /// #F entries): what can change when the corners of the marked faces move (CrossingTracker). The
 /// grid is built over every face; only the cells holding a marked face are searched.
 /// @throws InputError as find_self_intersections(), or when `only` has not #F entries.
 SelfIntersections find_self_intersections_touching(const TriMesh& mesh, std::span<const char> only,
-                                                   const SelfIntersectionOptions& options = {});
+                                                   const SelfIntersectionOptions& options = {},
+                                                   SelfIntersectionScratch* scratch = nullptr);
 
 /// {"crossing_face_pairs", "folded_edges", "faces", "truncated"}: the counts, for reports.
 json::Value self_intersections_to_json(const SelfIntersections& s);
