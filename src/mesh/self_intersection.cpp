@@ -54,8 +54,6 @@ bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const
   return (s1 > eps && s2 > eps && s3 > eps) || (s1 < -eps && s2 < -eps && s3 < -eps);
 }
 
-namespace {}  // namespace
-
 /// The per-search arrays (#F or one per grid cell), kept between the searches of one scratch.
 struct SelfIntersectionScratch::Buffers {
   std::vector<char> degenerate, wanted, done;
