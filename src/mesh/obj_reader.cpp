@@ -79,13 +79,16 @@ ParsedMesh parse_obj(std::string_view data, const std::string& name) {
         const std::string_view index = t.substr(0, t.find('/'));
         std::int64_t k = 0;
         const auto [e, ec] = std::from_chars(index.data(), index.data() + index.size(), k);
-        if (index.empty() || ec != std::errc() || e != index.data() + index.size())
+        const bool whole = !index.empty() && e == index.data() + index.size();
+        if (whole && ec == std::errc::result_out_of_range)
+          throw fail("vertex index " + shown(index) + " is out of range; the OBJ is corrupt — re-export it");
+        if (!whole || ec != std::errc())
           throw fail(shown(t) + " in an 'f' line is not a vertex index; the OBJ is malformed — re-export it");
         const auto defined = static_cast<std::int64_t>(out.mesh.vertices.size());
         if (k == 0)
           throw fail("vertex index 0 in an 'f' line (OBJ indices start at 1); the OBJ is malformed — re-export it");
         if (k < 0) {
-          if (-k > defined)
+          if (k < -defined)  // not -k > defined: -k overflows for INT64_MIN
             throw fail("relative vertex index " + std::to_string(k) + " but only " + std::to_string(defined) +
                        " vertices are defined before it; the OBJ is corrupt — re-export it");
           k = defined + k;

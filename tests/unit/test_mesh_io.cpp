@@ -561,6 +561,11 @@ TEST(MeshIoErrors, ObjBadIndicesAndNumbers) {
   EXPECT_HAS(read_error("a.obj", tri + "f 0 1 2\n"), AllOf(HasSubstr("line 4"), HasSubstr("index 0")));
   EXPECT_HAS(read_error("a.obj", tri + "f -1 -2 -4\n"),
              AllOf(HasSubstr("relative vertex index -4"), HasSubstr("only 3")));
+  // The smallest int64: negating it overflowed (a UBSan finding of fuzz_obj).
+  EXPECT_HAS(read_error("a.obj", tri + "f 1 2 -9223372036854775808\n"),
+             AllOf(HasSubstr("relative vertex index -9223372036854775808"), HasSubstr("only 3")));
+  EXPECT_HAS(read_error("a.obj", tri + "f 1 2 -9223372036854775809\n"), HasSubstr("out of range"));
+  EXPECT_HAS(read_error("a.obj", tri + "f 1 2 99999999999999999999/1\n"), HasSubstr("out of range"));
   EXPECT_HAS(read_error("a.obj", tri + "f 1 2 x\n"), HasSubstr("not a vertex index"));
   EXPECT_HAS(read_error("a.obj", tri + "f 1 2 99999999999\n"), HasSubstr("out of range"));
   EXPECT_HAS(read_error("a.obj", "v 0 0\nf 1 1 1\n"), AllOf(HasSubstr("line 1"), HasSubstr("needs 3 coordinates")));
