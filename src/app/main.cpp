@@ -1,4 +1,6 @@
 // crownlink: the technician's application (GUI). See docs/user-guide.md.
+#include <crownlink/core/allocator.h>
+
 #include <cstdio>
 #include <exception>
 
@@ -6,6 +8,7 @@
 #include "app_options.h"
 
 int main(int argc, char** argv) {
+  crownlink::keep_freed_memory();  // the design loop reuses large arrays every update
   std::string error;
   const auto options = crownlink::app::parse_options(argc, argv, error);
   if (!options) {

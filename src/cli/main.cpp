@@ -1,5 +1,6 @@
 // crownlink-cli: the command-line front end of crownlink_core. Verbs register themselves (see
 // command_registry.h); main only dispatches and maps exceptions to exit codes.
+#include <crownlink/core/allocator.h>
 #include <crownlink/core/exceptions.h>
 
 #include <algorithm>
@@ -27,6 +28,7 @@ void print_usage(std::ostream& out) {
 
 int main(int argc, char** argv) {
   using namespace crownlink::cli;
+  crownlink::keep_freed_memory();  // the design loop reuses large arrays every update
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty()) {
     print_usage(std::cerr);

@@ -5,6 +5,7 @@
 //   build/tests/crownlink-bench --benchmark_filter='molar_16$'      # one tooth
 // Benchmark names are <row>/<tooth> (tooth names with '-' as '_'). RowOp::setup is untimed
 // (PauseTiming/ResumeTiming). A tooth is designed the first time one of its rows runs.
+#include <crownlink/core/allocator.h>
 #include <crownlink/design/bench_rows.h>
 #include <crownlink/mesh/refinement.h>
 
@@ -166,6 +167,7 @@ void register_benchmarks() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  crownlink::keep_freed_memory();  // as crownlink-cli and the app run
   register_benchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
