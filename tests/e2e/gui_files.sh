@@ -7,7 +7,7 @@
 #      design is back (landmarks, unmodified);
 #   2b. Flip Z: a click on the workflow panel's button flips the frame, Ctrl+Z takes it back;
 #   3. cancelling an engine job: G (generate the abutment), Esc while it runs -> no abutment, the history
-#      as before;
+#      as before (tried again, up to 8 times, when the job ends before the Esc arrives);
 #   4. drag and drop: a real XDND drop of the bundled incisor onto the window (tests/e2e/xdnd_drop.c,
 #      compiled here; the drop part is skipped with a message when no C compiler or Xlib is there) -> the
 #      incisor is open;
@@ -98,28 +98,36 @@ xdotool mousemove "$((vx + vw - 30))" "$((vy + 30))"; sleep 0.3
 echo "ok: the Flip Z button flipped the frame, Ctrl+Z took it back"
 
 # ---- 3. cancelling an engine job -----------------------------------------------------------------------
+# Generating the molar's abutment takes about 0.35 s on a fast idle machine (the bench of 2026-12-22),
+# and a job that ends before the Esc arrives is not cancelled. So the Esc goes out as soon as the status
+# line shows the job running; when the job won the race anyway (its abutment is there), Ctrl+Z takes it
+# back and the test tries again, up to 8 times. A run fails only when no attempt cancelled.
 history=$(status_value history)
-key g
-wait_status 30 busy=1
-# At once: generating the molar's abutment takes well under a second on a fast idle machine (0.7 s in
-# the bench of 2026-12-18 evening), and a job that ends before the Esc is not cancelled.
-key Escape
-# The status line shows cancelling=1 until the worker's step ends; on a loaded machine that can fall
-# between two polls, so the program's own "cancelled" message counts as having seen it.
-seen=0
-for _ in $(seq 100); do
-  if [ "$(status_value cancelling)" = 1 ] || grep -q "cancelled" "$work/app.log"; then seen=1; break; fi
-  sleep 0.1
+cancels() { grep -c "cancelled" "$work/app.log" 2>/dev/null || true; }
+cancelled=0
+for attempt in $(seq 1 8); do
+  before=$(cancels)
+  xdotool key --clearmodifiers g
+  for _ in $(seq 300); do [ "$(status_value busy)" = 1 ] && break; sleep 0.02; done
+  [ "$(status_value busy)" = 1 ] || [ "$(status_value abutment)" = 1 ] || fail "G started no job; status: $(cat "$status")"
+  xdotool key --clearmodifiers Escape
+  wait_status 600 busy=0 cancelling=0
+  # The message is logged when the UI thread takes the worker's result, a frame after busy=0.
+  for _ in $(seq 20); do [ "$(cancels)" -gt "$before" ] && break; sleep 0.1; done
+  if [ "$(cancels)" -gt "$before" ]; then
+    cancelled=$attempt
+    break
+  fi
+  [ "$(status_value abutment)" = 1 ] || fail "the job neither finished nor was cancelled; status: $(cat "$status")"
+  echo "note: attempt $attempt: the abutment job ended before the Esc; Ctrl+Z and again"
+  key ctrl+z
+  wait_status 60 busy=0 abutment=0 history="$history"
 done
-[ $seen = 1 ] || fail "Esc did not cancel the running job; status: $(cat "$status")"
-wait_status 600 busy=0 cancelling=0
+[ "$cancelled" -gt 0 ] || fail "Esc cancelled none of 8 abutment jobs; status: $(cat "$status")"
 [ "$(status_value abutment)" = 0 ] || fail "the abutment exists after Cancel"
 [ "$(status_value history)" = "$history" ] || fail "the history moved from $history to $(status_value history) after Cancel"
 [ "$(status_value landmarks)" = 1 ] || fail "Cancel lost the landmarks"
-# The message is logged when the UI thread takes the worker's result, a frame after busy=0.
-for _ in $(seq 50); do grep -q "cancelled" "$work/app.log" && break; sleep 0.1; done
-grep -q "cancelled" "$work/app.log" || fail "the program did not say the job was cancelled"
-echo "ok: G then Esc: the abutment job was cancelled and the design is as it was"
+echo "ok: G then Esc: the abutment job was cancelled (attempt $cancelled) and the design is as it was"
 
 # ---- 4. drag and drop (XDND) ---------------------------------------------------------------------------
 if cc -O1 -o "$work/xdnd_drop" "$src/tests/e2e/xdnd_drop.c" -lX11 2>"$work/cc.log"; then
