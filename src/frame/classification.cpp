@@ -26,29 +26,122 @@ Region classify_local_point(const Vec3& p, const LocalBox& box) {
   return tz <= t_other * (1.0 + 1e-12) ? Region::Occlusal : Region::Axial;
 }
 
+namespace {
+
+/// The margin's segments in a bounding-box tree, for the nearest segment of a point: the same minimum of
+/// the same per-segment formula as trying every segment (a minimum does not depend on the order), in
+/// O(log segments) instead of O(segments) per vertex (732 segments on the molar refined to 250k).
+class MarginSegments {
+ public:
+  MarginSegments(const TriMesh& mesh, const std::vector<int>& loop) {
+    const size_t n = loop.size();
+    for (size_t i = 0; i < n; ++i) {
+      const Vec3& a = mesh.vertices[loop[i]];
+      const Vec3& b = mesh.vertices[loop[(i + 1) % n]];
+      segments_.push_back({a, b - a});
+      magnitude_ = std::max({magnitude_, a.cwiseAbs().maxCoeff(), b.cwiseAbs().maxCoeff()});
+    }
+    std::vector<int> order(n);
+    for (size_t i = 0; i < n; ++i) order[i] = static_cast<int>(i);
+    build(order, 0, static_cast<int>(n));
+    std::vector<Segment> sorted;
+    sorted.reserve(n);
+    for (int i : order) sorted.push_back(segments_[static_cast<size_t>(i)]);
+    segments_ = std::move(sorted);
+  }
+
+  /// The smallest squared distance from p to a segment (the formula of the loop it replaces, exactly).
+  double nearest2(const Vec3& p) const {
+    double best = std::numeric_limits<double>::infinity();
+    // A box is skipped only when farther than the best by more than any rounding of the two distances.
+    const double slack = 1e-9 * (1.0 + magnitude_ + p.cwiseAbs().maxCoeff());
+    auto farther = [&](const Node& node) {
+      if (!(best < std::numeric_limits<double>::infinity())) return false;
+      const double reach = std::sqrt(best) + slack;
+      return node.box.squaredExteriorDistance(p) > reach * reach;
+    };
+    int stack[64];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& node = nodes_[static_cast<size_t>(stack[--top])];
+      if (farther(node)) continue;
+      if (node.left < 0) {
+        for (int i = node.first; i < node.first + node.count; ++i) {
+          const Segment& g = segments_[static_cast<size_t>(i)];
+          const double len2 = g.ab.squaredNorm();
+          const double s = len2 > 0 ? std::clamp((p - g.a).dot(g.ab) / len2, 0.0, 1.0) : 0.0;
+          best = std::min(best, (p - (g.a + s * g.ab)).squaredNorm());
+        }
+        continue;
+      }
+      const Node& l = nodes_[static_cast<size_t>(node.left)];
+      const Node& r = nodes_[static_cast<size_t>(node.right)];
+      const bool left_first = l.box.squaredExteriorDistance(p) <= r.box.squaredExteriorDistance(p);
+      assert(top + 2 <= 64);
+      stack[top++] = left_first ? node.right : node.left;  // the nearer child is popped first
+      stack[top++] = left_first ? node.left : node.right;
+    }
+    return best;
+  }
+
+ private:
+  struct Segment {
+    Vec3 a, ab;  // from a to a + ab
+  };
+  struct Node {
+    Eigen::AlignedBox3d box;
+    int left = -1, right = -1;  // children, or -1 for a leaf
+    int first = 0, count = 0;   // a leaf's segments in segments_ (after the build's reordering)
+  };
+  static constexpr int kLeafSize = 8;
+
+  /// Builds the node of order[begin, end) (median split along its boxes' widest axis); returns its index.
+  int build(std::vector<int>& order, int begin, int end) {
+    const int id = static_cast<int>(nodes_.size());
+    nodes_.emplace_back();
+    Eigen::AlignedBox3d box, centres;
+    for (int i = begin; i < end; ++i) {
+      const Segment& g = segments_[static_cast<size_t>(order[static_cast<size_t>(i)])];
+      box.extend(g.a);
+      box.extend(Vec3(g.a + g.ab));
+      centres.extend(Vec3(g.a + 0.5 * g.ab));
+    }
+    nodes_[static_cast<size_t>(id)].box = box;
+    if (end - begin <= kLeafSize) {
+      nodes_[static_cast<size_t>(id)].first = begin;
+      nodes_[static_cast<size_t>(id)].count = end - begin;
+      return id;
+    }
+    int axis = 0;
+    centres.sizes().maxCoeff(&axis);
+    const int mid = (begin + end) / 2;
+    std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end, [&](int x, int y) {
+      const Segment &gx = segments_[static_cast<size_t>(x)], &gy = segments_[static_cast<size_t>(y)];
+      return (2.0 * gx.a[axis] + gx.ab[axis]) < (2.0 * gy.a[axis] + gy.ab[axis]);
+    });
+    const int left = build(order, begin, mid);
+    const int right = build(order, mid, end);
+    nodes_[static_cast<size_t>(id)].left = left;
+    nodes_[static_cast<size_t>(id)].right = right;
+    // A leaf's first index refers to `order`; the constructor reorders the segments the same way.
+    return id;
+  }
+
+  std::vector<Segment> segments_;
+  std::vector<Node> nodes_;
+  double magnitude_ = 0.0;  // the largest coordinate, for the rounding slack
+};
+
+}  // namespace
+
 std::vector<double> distance_to_margin(const TriMesh& mesh, const MeshTopology& topology) {
   const int nv = mesh.num_vertices();
   std::vector<double> dist(static_cast<size_t>(nv), std::numeric_limits<double>::infinity());
   if (topology.boundary_loops().empty()) return dist;
-  const auto& loop = topology.boundary_loops().front();
-  const size_t n = loop.size();
-  // Every vertex against every margin segment (a few hundred): independent, on every core.
+  const MarginSegments margin(mesh, topology.boundary_loops().front());
   parallel_for(
-      nv,
-      [&](int v) {
-        const Vec3& p = mesh.vertices[v];
-        double best = std::numeric_limits<double>::infinity();
-        for (size_t i = 0; i < n; ++i) {
-          const Vec3& a = mesh.vertices[loop[i]];
-          const Vec3& b = mesh.vertices[loop[(i + 1) % n]];
-          const Vec3 ab = b - a;
-          const double len2 = ab.squaredNorm();
-          const double s = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-          best = std::min(best, (p - (a + s * ab)).squaredNorm());
-        }
-        dist[v] = std::sqrt(best);
-      },
-      256);
+      nv, [&](int v) { dist[v] = std::sqrt(margin.nearest2(mesh.vertices[v])); }, 256);
   return dist;
 }
 

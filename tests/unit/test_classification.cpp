@@ -1,12 +1,18 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/frame/classification.h>
 #include <crownlink/geometry/vertex_normals.h>
+#include <crownlink/mesh/mesh_io.h>
 #include <crownlink/mesh/mesh_topology.h>
+#include <crownlink/mesh/refinement.h>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
 
 #include "test_helpers.h"
 #include "test_helpers_frame.h"
@@ -118,6 +124,60 @@ TEST(Classification, DistanceToMarginPolylineIsExact) {
   const double rc = 2.0 * std::cos(M_PI / 64);
   EXPECT_NEAR(d[0], std::sqrt(rc * rc + 4.0), 1e-12);
   for (int v : t.boundary_loops().front()) EXPECT_EQ(d[v], 0.0);
+}
+
+namespace {
+
+/// Every vertex against every margin segment: distance_to_margin's definition (and its first code).
+std::vector<double> brute_force_distance_to_margin(const TriMesh& mesh, const MeshTopology& topology) {
+  std::vector<double> dist(mesh.vertices.size(), std::numeric_limits<double>::infinity());
+  if (topology.boundary_loops().empty()) return dist;
+  const auto& loop = topology.boundary_loops().front();
+  const size_t n = loop.size();
+  for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+    const Vec3& p = mesh.vertices[v];
+    double best = std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < n; ++i) {
+      const Vec3& a = mesh.vertices[loop[i]];
+      const Vec3& b = mesh.vertices[loop[(i + 1) % n]];
+      const Vec3 ab = b - a;
+      const double len2 = ab.squaredNorm();
+      const double s = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+      best = std::min(best, (p - (a + s * ab)).squaredNorm());
+    }
+    dist[v] = std::sqrt(best);
+  }
+  return dist;
+}
+
+int count_unequal(const std::vector<double>& a, const std::vector<double>& b) {
+  int unequal = static_cast<int>(a.size() != b.size());
+  for (size_t i = 0; i < std::min(a.size(), b.size()); ++i) unequal += a[i] != b[i];
+  return unequal;
+}
+
+}  // namespace
+
+TEST(Classification, DistanceToMarginEqualsTryingEverySegment) {
+  // The segment tree must give every vertex exactly the brute force's distance (not merely close: the
+  // margin band's <= and the landmark picks compare them): hemispheres with 8 to 2,000 margin segments
+  // (leaves of 8, deep trees), vertices far above and on the margin, a mesh far from the origin.
+  for (const int sides : {8, 64, 2000}) {
+    TriMesh m = test::hemisphere(3.0, 12, sides);
+    const MeshTopology t(m);
+    EXPECT_EQ(count_unequal(distance_to_margin(m, t), brute_force_distance_to_margin(m, t)), 0) << sides;
+    for (Vec3& x : m.vertices) x += Vec3(1000.0, -2000.0, 500.0);
+    EXPECT_EQ(count_unequal(distance_to_margin(m, t), brute_force_distance_to_margin(m, t)), 0) << sides;
+  }
+  const std::string molar_path = test::asset_dir() + "/teeth/molar-16.stl";
+  const TriMesh molar = read_mesh(molar_path).mesh;
+  for (const int target : {0, 60000}) {  // the bundled molar's crown, and refined (a longer margin)
+    const TriMesh m = target > 0 ? refine_longest_edges(molar, target).mesh : molar;
+    const MeshTopology t(m);
+    ASSERT_FALSE(t.boundary_loops().empty());
+    EXPECT_EQ(count_unequal(distance_to_margin(m, t), brute_force_distance_to_margin(m, t)), 0)
+        << m.num_vertices() << " vertices, " << t.boundary_loops().front().size() << " margin segments";
+  }
 }
 
 TEST(Classification, SteepOcclusalVerticesBecomeAxial) {
