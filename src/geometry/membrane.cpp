@@ -59,6 +59,21 @@ MembraneResult average_membrane(std::span<Vec3> points, int free_count, std::spa
   check(points, free_count, first, neighbours, options);
   const int m = free_count;
   auto settled = [&](double moved2) { return std::sqrt(moved2) < options.settled; };  // sqrt is monotone
+  const int threads =
+      options.max_threads > 0 ? options.max_threads : static_cast<int>(std::thread::hardware_concurrency());
+  auto one_loop = [&](const std::vector<int>& slots) {
+    MembraneResult result;
+    while (result.passes < options.max_passes) {
+      ++result.passes;
+      if (settled(average_pass(points, slots, first, neighbours))) break;
+    }
+    return result;
+  };
+  if (threads < 2 || m < options.min_parallel) {  // one loop whatever the components: skip finding them
+    std::vector<int> all(static_cast<size_t>(m));
+    std::iota(all.begin(), all.end(), 0);
+    return one_loop(all);
+  }
 
   // The components (joined through free neighbours), largest first into the group holding fewer points.
   std::vector<int> component(static_cast<size_t>(m), -1), sizes, stack;
@@ -89,23 +104,14 @@ MembraneResult average_membrane(std::span<Vec3> points, int free_count, std::spa
     group_of[c] = g;
     load[g] += sizes[c];
   }
-  const int threads =
-      options.max_threads > 0 ? options.max_threads : static_cast<int>(std::thread::hardware_concurrency());
   // Two groups pay for their thread only when both are large (a pass over a thousand points takes a few
   // microseconds; a thread's start, 60).
-  const bool two = threads >= 2 && m >= options.min_parallel && load[1] > 0 &&
-                   (options.max_threads >= 2 || std::min(load[0], load[1]) >= m / 4);
+  const bool two = load[1] > 0 && (options.max_threads >= 2 || std::min(load[0], load[1]) >= m / 4);
   std::vector<int> slots[2];
   for (int k = 0; k < m; ++k) slots[two ? group_of[component[k]] : 0].push_back(k);  // in point order
 
+  if (!two) return one_loop(slots[0]);
   MembraneResult result;
-  if (!two) {
-    while (result.passes < options.max_passes) {
-      ++result.passes;
-      if (settled(average_pass(points, slots[0], first, neighbours))) break;
-    }
-    return result;
-  }
   result.groups = 2;
   int done[2] = {0, 0};         // passes each group ran
   double last[2] = {0.0, 0.0};  // the largest squared move of its last pass
