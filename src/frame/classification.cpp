@@ -55,17 +55,22 @@ class MarginSegments {
     double best = std::numeric_limits<double>::infinity();
     // A box is skipped only when farther than the best by more than any rounding of the two distances.
     const double slack = 1e-9 * (1.0 + magnitude_ + p.cwiseAbs().maxCoeff());
-    auto farther = [&](const Node& node) {
+    auto farther = [&](double box2) {
       if (!(best < std::numeric_limits<double>::infinity())) return false;
       const double reach = std::sqrt(best) + slack;
-      return node.box.squaredExteriorDistance(p) > reach * reach;
+      return box2 > reach * reach;
     };
-    int stack[64];
+    struct Entry {
+      int node;
+      double box2;  // the node's box's squared distance from p, worked out once when it was pushed
+    };
+    Entry stack[64];
     int top = 0;
-    stack[top++] = 0;
+    stack[top++] = {0, 0.0};
     while (top > 0) {
-      const Node& node = nodes_[static_cast<size_t>(stack[--top])];
-      if (farther(node)) continue;
+      const Entry entry = stack[--top];
+      if (farther(entry.box2)) continue;
+      const Node& node = nodes_[static_cast<size_t>(entry.node)];
       if (node.left < 0) {
         for (int i = node.first; i < node.first + node.count; ++i) {
           const Segment& g = segments_[static_cast<size_t>(i)];
@@ -75,12 +80,12 @@ class MarginSegments {
         }
         continue;
       }
-      const Node& l = nodes_[static_cast<size_t>(node.left)];
-      const Node& r = nodes_[static_cast<size_t>(node.right)];
-      const bool left_first = l.box.squaredExteriorDistance(p) <= r.box.squaredExteriorDistance(p);
+      const Entry l{node.left, nodes_[static_cast<size_t>(node.left)].box.squaredExteriorDistance(p)};
+      const Entry r{node.right, nodes_[static_cast<size_t>(node.right)].box.squaredExteriorDistance(p)};
+      const bool left_first = l.box2 <= r.box2;
       assert(top + 2 <= 64);
-      stack[top++] = left_first ? node.right : node.left;  // the nearer child is popped first
-      stack[top++] = left_first ? node.left : node.right;
+      stack[top++] = left_first ? r : l;  // the nearer child is popped first
+      stack[top++] = left_first ? l : r;
     }
     return best;
   }
