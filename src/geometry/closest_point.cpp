@@ -1077,10 +1077,12 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
       }
       const unsigned moved_children = moved ? moved->wide_children[static_cast<size_t>(id)] : 0xFu;
       if (warm) {
-        // From a warm start the search mostly proves the face it has, in any order: the kept children
-        // unsorted, without a branch on the bounds (which are kept is not predictable).
+        // From a warm start the search mostly proves the face it has, in any order: every child pushed
+        // unsorted with its bound, which the pop tests. Keeping only those within the limit would make the
+        // stack's top, and so the next pop, wait for the bounds (square roots); this way the next node's
+        // loads start at once.
         for (int i = 0; i < 4; ++i) {
-          const bool keep = (bound[i] <= node_limit) & static_cast<bool>((moved_children >> i) & 1u) &
+          const bool keep = static_cast<bool>((moved_children >> i) & 1u) &
                             ((w.child[i] >= 0) | (w.count[i] > 0));  // not an empty slot
           stack.push_if(keep, w.child[i] >= 0 ? w.child[i] : w.first[i], w.child[i] >= 0 ? 0 : w.count[i], bound[i]);
         }
