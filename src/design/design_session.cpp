@@ -328,7 +328,7 @@ struct DesignSession::Impl {
     d.abutment_reference.clear();
     d.abutment_lattice.clear();
     Document previous = std::move(doc);
-    doc = d;
+    doc = std::move(d);
     try {
       rebuild_derived();
     } catch (...) {
@@ -336,9 +336,11 @@ struct DesignSession::Impl {
       rebuild_derived();
       throw;
     }
+    // What was just built from the new document stays: nothing derived refers into `doc` (it is copied
+    // from), so it is the same when the document moves into the history.
+    Document committed = std::move(doc);
     doc = std::move(previous);
-    commit(std::move(d));
-    rebuild_derived();
+    commit(std::move(committed));
     set_warnings(std::move(notes));
   }
 

@@ -366,6 +366,47 @@ TEST(DesignSession, FlipFrameZReversesZAndYIsUndoableAndSaved) {
   EXPECT_LT((s.frame().z - before.z).norm(), 1e-12);
 }
 
+TEST(DesignSession, NewLandmarksGiveWhatRebuildingTheirStepGivesAndBadOnesChangeNothing) {
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  // A landmark moved: the design built on the old frame is dropped, and the frame, box, classes, crown
+  // lattice and crown are those that undo + redo rebuild from the history for the same step.
+  const Vec3 a = s.landmark('A')->seed;
+  const Vec3 b = s.landmark('B')->seed;
+  s.set_landmark('A', a + 0.02 * (b - a));
+  ASSERT_FALSE(s.has_abutment());
+  ASSERT_TRUE(s.has_frame());
+  const LocalFrame frame = s.frame();
+  const LocalBox box = s.box();
+  const RegionLabels labels = s.labels();
+  const std::vector<Vec3> lattice = s.crown_lattice_points();
+  const std::vector<Vec3> crown = s.crown().vertices;
+  const long long revision = s.revision();
+  s.undo();
+  EXPECT_TRUE(s.has_abutment());
+  s.redo();
+  EXPECT_GT(s.revision(), revision);
+  EXPECT_EQ(s.frame().origin, frame.origin);
+  EXPECT_EQ(s.frame().x, frame.x);
+  EXPECT_EQ(s.frame().z, frame.z);
+  EXPECT_EQ(s.box().min, box.min);
+  EXPECT_EQ(s.box().max, box.max);
+  EXPECT_EQ(s.labels().region, labels.region);
+  EXPECT_EQ(s.labels().in_margin_band, labels.in_margin_band);
+  EXPECT_EQ(s.crown_lattice_points(), lattice);
+  EXPECT_EQ(s.crown().vertices, crown);
+  // Landmarks that give no frame (B on A: no X axis) throw and leave the session as it was.
+  s.undo();
+  const int position = s.history_position();
+  const std::vector<Vec3> abutment = s.abutment().vertices;
+  EXPECT_THROW(s.set_landmark('B', a), InputError);
+  EXPECT_EQ(s.history_position(), position);
+  EXPECT_TRUE(s.has_abutment());
+  EXPECT_EQ(s.abutment().vertices, abutment);
+  EXPECT_EQ(s.landmark('B')->seed, b);
+  EXPECT_FALSE(s.thickness().value.empty());
+}
+
 TEST(DesignSession, BrushPushMovesNoVertexFartherThanThePush) {
   if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
   DesignSession s = designed_molar();
