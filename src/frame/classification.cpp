@@ -90,6 +90,34 @@ class MarginSegments {
     return best;
   }
 
+  /// sqrt(nearest2(p)) <= radius, decided as that comparison decides it (each segment's sqrt(d2) against
+  /// radius: the same answer, as the square root does not change the order), ending at the first segment
+  /// within reach: a vertex far from the margin is decided at the boxes near the root.
+  bool within(const Vec3& p, double radius) const {
+    const double slack = 1e-9 * (1.0 + magnitude_ + p.cwiseAbs().maxCoeff());
+    const double reach2 = (radius + slack) * (radius + slack);
+    int stack[64];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& node = nodes_[static_cast<size_t>(stack[--top])];
+      if (node.box.squaredExteriorDistance(p) > reach2) continue;
+      if (node.left < 0) {
+        for (int i = node.first; i < node.first + node.count; ++i) {
+          const Segment& g = segments_[static_cast<size_t>(i)];
+          const double len2 = g.ab.squaredNorm();
+          const double s = len2 > 0 ? std::clamp((p - g.a).dot(g.ab) / len2, 0.0, 1.0) : 0.0;
+          if (std::sqrt((p - (g.a + s * g.ab)).squaredNorm()) <= radius) return true;
+        }
+        continue;
+      }
+      assert(top + 2 <= 64);
+      stack[top++] = node.right;
+      stack[top++] = node.left;
+    }
+    return false;
+  }
+
  private:
   struct Segment {
     Vec3 a, ab;  // from a to a + ab
@@ -150,6 +178,16 @@ std::vector<double> distance_to_margin(const TriMesh& mesh, const MeshTopology& 
   return dist;
 }
 
+std::vector<char> within_margin(const TriMesh& mesh, const MeshTopology& topology, double radius) {
+  const int nv = mesh.num_vertices();
+  std::vector<char> within(static_cast<size_t>(nv), 0);
+  if (topology.boundary_loops().empty()) return within;
+  const MarginSegments margin(mesh, topology.boundary_loops().front());
+  parallel_for(
+      nv, [&](int v) { within[v] = margin.within(mesh.vertices[v], radius) ? 1 : 0; }, 256);
+  return within;
+}
+
 RegionLabels classify_regions(const TriMesh& mesh, const MeshTopology& topology, const LocalFrame& frame,
                               const LocalBox& box, const ClassifyOptions& options) {
   if (topology.num_vertices() != mesh.num_vertices())
@@ -170,11 +208,7 @@ RegionLabels classify_regions(const TriMesh& mesh, const MeshTopology& topology,
   const int nv = mesh.num_vertices();
   labels.region.resize(static_cast<size_t>(nv));
   for (int v = 0; v < nv; ++v) labels.region[v] = classify_local_point(frame.to_local(mesh.vertices[v]), box);
-  labels.in_margin_band.assign(static_cast<size_t>(nv), 0);
-  if (!topology.boundary_loops().empty()) {
-    const auto dist = distance_to_margin(mesh, topology);
-    for (int v = 0; v < nv; ++v) labels.in_margin_band[v] = dist[v] <= options.margin_band ? 1 : 0;
-  }
+  labels.in_margin_band = within_margin(mesh, topology, options.margin_band);
   if (options.steep_occlusal_angle < 180) {
     const std::vector<Vec3> normals = vertex_normals(mesh);
     const Vec3 z = frame.dir_to_world(Vec3::UnitZ());

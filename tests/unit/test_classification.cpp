@@ -180,6 +180,41 @@ TEST(Classification, DistanceToMarginEqualsTryingEverySegment) {
   }
 }
 
+TEST(Classification, WithinMarginFlagsExactlyTheVerticesAtMostThatFarFromIt) {
+  // The margin band's flags without the distances must be the distances' `<=`, also at ties: radii that
+  // are some vertex's exact distance (it and every vertex as far must be in), 0 (the margin itself), one
+  // that holds everything, on hemispheres (also far from the origin) and the molar refined to 60k.
+  auto check = [](const TriMesh& m, const std::string& what) {
+    const MeshTopology t(m);
+    const std::vector<double> d = distance_to_margin(m, t);
+    std::vector<double> radii = {0.0, 0.25, 1.0, 2.0, 1e6};
+    for (size_t v = 0; v < d.size(); v += d.size() / 7 + 1) radii.push_back(d[v]);
+    for (const double r : radii) {
+      const std::vector<char> in = within_margin(m, t, r);
+      ASSERT_EQ(in.size(), d.size());
+      int unequal = 0, flagged = 0;
+      for (size_t v = 0; v < d.size(); ++v) {
+        unequal += (in[v] != 0) != (d[v] <= r);
+        flagged += in[v] != 0;
+      }
+      EXPECT_EQ(unequal, 0) << what << ", radius " << r;
+      EXPECT_GT(flagged, 0) << what << ", radius " << r;  // at least the margin's own vertices
+    }
+  };
+  for (const int sides : {8, 64, 2000}) {
+    TriMesh m = test::hemisphere(3.0, 12, sides);
+    check(m, std::to_string(sides) + " sides");
+    for (Vec3& x : m.vertices) x += Vec3(1000.0, -2000.0, 500.0);
+    check(m, std::to_string(sides) + " sides, far from the origin");
+  }
+  const TriMesh molar = read_mesh(test::asset_dir() + "/teeth/molar-16.stl").mesh;
+  check(refine_longest_edges(molar, 60000).mesh, "the molar refined to 60k");
+  // A closed mesh has no margin: nothing is within any radius of it.
+  const TriMesh closed = test::icosphere(1.0, 1);
+  const std::vector<char> none = within_margin(closed, MeshTopology(closed), 1e6);
+  EXPECT_EQ(std::count(none.begin(), none.end(), 1), 0);
+}
+
 TEST(Classification, SteepOcclusalVerticesBecomeAxial) {
   // On a dome over O the box calls occlusal the vertices up to 45-55° from the pole. With a 30° limit a
   // box-occlusal vertex stays occlusal exactly when its normal is within 30° of Z; axial ones stay axial;

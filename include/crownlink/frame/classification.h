@@ -53,6 +53,11 @@ struct ClassifyOptions {
 /// +inf for all vertices of a closed mesh. #V
 [[nodiscard]] std::vector<double> distance_to_margin(const TriMesh& mesh, const MeshTopology& topology);
 
+/// Per vertex 1 when distance_to_margin() <= radius (mm, >= 0), else 0: the same flags, without the
+/// distances (a vertex far from the margin is decided near the root of the segments' tree). All 0 for a
+/// closed mesh. #V
+[[nodiscard]] std::vector<char> within_margin(const TriMesh& mesh, const MeshTopology& topology, double radius);
+
 /// Counts of a labelling: occlusal, axial (they sum to #V), margin-band and transition-band vertices.
 struct RegionCounts {
   int occlusal = 0, axial = 0, margin = 0, transition = 0;
