@@ -1,4 +1,5 @@
 #include <crownlink/core/exceptions.h>
+#include <crownlink/core/parallel.h>
 #include <crownlink/deform/dmffd.h>
 
 #include <Eigen/Eigenvalues>
@@ -71,27 +72,34 @@ Dmffd::Dmffd(BernsteinLattice lattice, std::span<const Vec3> points, const Dmffd
   deg_ = lattice_.cells();
   stride_ = deg_[0] + deg_[1] + deg_[2] + 3;
   const size_t n = points.size();
-  basis_.assign(n * static_cast<size_t>(stride_), 0.0);
   params_.resize(n);
-  frozen_.assign(n, 0);
   constexpr double tol = 1e-9;
+  auto outside = [&](size_t v) { return (params_[v].array() < -tol).any() || (params_[v].array() > 1.0 + tol).any(); };
   for (size_t v = 0; v < n; ++v) {
     if (!finite(points[v])) throw InputError("DMFFD: point " + std::to_string(v) + " is not finite");
-    const Vec3 stu = lattice_.parameters(points[v]);  // Eq. 4.2
-    params_[v] = stu;
-    const bool outside = (stu.array() < -tol).any() || (stu.array() > 1.0 + tol).any();
-    if (outside) {
-      if (!options.freeze_outside)
-        throw InputError("DMFFD: point " + std::to_string(v) +
-                         " lies outside the lattice box; enlarge the box or its padding");
-      frozen_[v] = 1;
-      continue;  // zero weights: never moves
-    }
-    double* b = basis_.data() + v * static_cast<size_t>(stride_);
-    bernstein_values(deg_[0], stu.x(), b);
-    bernstein_values(deg_[1], stu.y(), b + deg_[0] + 1);
-    bernstein_values(deg_[2], stu.z(), b + deg_[0] + deg_[1] + 2);
+    params_[v] = lattice_.parameters(points[v]);  // Eq. 4.2
+    if (!options.freeze_outside && outside(v))
+      throw InputError("DMFFD: point " + std::to_string(v) +
+                       " lies outside the lattice box; enlarge the box or its padding");
   }
+  // The Bernstein values per point (independent: on every core).
+  basis_.assign(n * static_cast<size_t>(stride_), 0.0);
+  frozen_.assign(n, 0);
+  parallel_for(
+      static_cast<int>(n),
+      [&](int i) {
+        const auto v = static_cast<size_t>(i);
+        if (outside(v)) {
+          frozen_[v] = 1;
+          return;  // zero weights: never moves
+        }
+        const Vec3& stu = params_[v];
+        double* b = basis_.data() + v * static_cast<size_t>(stride_);
+        bernstein_values(deg_[0], stu.x(), b);
+        bernstein_values(deg_[1], stu.y(), b + deg_[0] + 1);
+        bernstein_values(deg_[2], stu.z(), b + deg_[0] + deg_[1] + 2);
+      },
+      4096);
   rest_ = lattice_.rest_control_points();
 }
 

@@ -274,6 +274,42 @@ TEST(Dmffd, OutsidePointsThrowOrFreeze) {
   EXPECT_LT(max_norm(pf, pr), 1e-9);
 }
 
+TEST(Dmffd, ManyPointsBindOnEveryCoreAsOneLoopDoes) {
+  // Enough points for the binding to run on several threads: outside points far apart in the order, the
+  // message naming the first of them, the frozen flags exactly theirs, a lattice at rest moving nothing,
+  // and a drag equal to the reference implementation's everywhere.
+  const TriMesh mesh = test::icosphere(3.0, 5);  // 10,242 vertices
+  ASSERT_GT(mesh.num_vertices(), 10000);
+  const BernsteinLattice lat = lattice_for(mesh.vertices, {6, 6, 6});
+  std::vector<Vec3> pts = mesh.vertices;
+  pts[500] = Vec3(100, 0, 0);
+  pts[9000] = Vec3(0, -100, 0);
+  try {
+    Dmffd d(lat, pts);
+    ADD_FAILURE() << "points outside the lattice were bound";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("point 500 lies outside"), std::string::npos) << e.what();
+  }
+  DmffdOptions o;
+  o.freeze_outside = true;
+  Dmffd d(lat, pts, o);
+  DmffdReference ref(lat, pts, o);
+  int frozen = 0;
+  for (int i = 0; i < d.num_points(); ++i) {
+    frozen += d.frozen(i);
+    EXPECT_EQ(d.displacement(i), Vec3::Zero()) << i;
+  }
+  EXPECT_EQ(frozen, 2);
+  EXPECT_TRUE(d.frozen(500) && d.frozen(9000));
+  std::vector<Vec3> pf = pts, pr = pts;
+  const std::vector<int> h{0, 4000, 10000};
+  const std::vector<Vec3> dv{Vec3(0.1, 0, 0), Vec3(0, 0.2, 0), Vec3(0, 0, -0.1)};
+  d.drag(h, dv, pf);
+  ref.drag(h, dv, pr);
+  EXPECT_LT(max_norm(pf, pr), 1e-9);
+  EXPECT_EQ(pf[500], pts[500]);
+}
+
 TEST(Dmffd, InputErrors) {
   const TriMesh mesh = test::icosphere(3.0, 1);
   const BernsteinLattice lat = lattice_for(mesh.vertices, {3, 3, 3});
