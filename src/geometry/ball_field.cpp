@@ -210,20 +210,18 @@ inline bool may_hold_below(float d2, float r_max, float keep_below) {
   const float t = keep_below + r_max;
   return (t > 0.0f) & (d2 < t * t);
 }
-/// Pushes onto `stack` the children of the wide node `w` that may hold a ball with φ below `keep_below`
-/// (may_hold_below), each with its squared distance bound and largest radius. Without a branch on the
-/// bounds: which children a query keeps is not predictable, and mispredicted branches cost a third of the
-/// instructions the search executes. Unsorted: with a good hint the search mostly proves the best ball it
-/// has, in any order.
+/// Pushes onto `stack` every non-empty child of the wide node `w`, each with its squared distance bound
+/// and largest radius; the search tests the bound (may_hold_below) when it pops the entry. Testing it
+/// before pushing, without a branch, made the stack's top, and so the next pop's loads, wait for the
+/// four bounds (square roots); testing it after, with the limit as it is then, expands the same nodes (a
+/// child that fails when pushed fails when popped: the limit only falls). Unsorted: with a good hint the
+/// search mostly proves the best ball it has, in any order.
 template <class WideNode, class Stack>
-[[gnu::always_inline]] inline void push_kept_children(const WideNode& w, float px, float py, float pz, float keep_below,
-                                                      Stack& stack) {
+[[gnu::always_inline]] inline void push_children(const WideNode& w, float px, float py, float pz, Stack& stack) {
   float d2[4];
-  for (int i = 0; i < 4; ++i) {  // four children at once (the loop vectorizes)
-    d2[i] = wide_tree::box_cylinder_bound2(w, i, px, py, pz);
-  }
+  for (int i = 0; i < 4; ++i) d2[i] = wide_tree::box_cylinder_bound2(w, i, px, py, pz);  // vectorizes
   for (int i = 0; i < 4; ++i) {
-    const bool keep = may_hold_below(d2[i], w.r_max[i], keep_below) & ((w.child[i] >= 0) | (w.count[i] > 0));
+    const bool keep = (w.child[i] >= 0) | (w.count[i] > 0);  // not an empty slot
     stack.push_if(keep, w.child[i] >= 0 ? w.child[i] : w.first[i], w.child[i] >= 0 ? 0 : w.count[i], d2[i], w.r_max[i]);
   }
 }
@@ -251,17 +249,19 @@ int BallField::any_ball_holding(const Vec3& x) const {
   const double allowance = 4e-6 * (1.0 + magnitude_ + x.cwiseAbs().maxCoeff());
   const float px = static_cast<float>(x[0]), py = static_cast<float>(x[1]), pz = static_cast<float>(x[2]);
   const float keep_below = wide_tree::round_up(allowance);
-  wide_tree::QueryStack<4 * kMaxDepth + 8> stack;  // entries: a wide node (count 0) or a leaf's slots
-  stack.push(0, 0, 0.0f);
+  // Entries: a wide node (count 0) or a leaf's slots, with its bound, tested when popped (push_children).
+  wide_tree::QueryStack<4 * kMaxDepth + 8, /*Radii=*/true> stack;
+  stack.push(0, 0, 0.0f, std::numeric_limits<float>::infinity());
   while (stack.top > 0) {
     const int top = --stack.top;
+    if (!may_hold_below(stack.d2[top], stack.r[top], keep_below)) continue;
     const int id = stack.id[top], count = stack.count[top];
     if (count > 0) {
       for (int s = id; s < id + count; ++s)
         if (holds(s)) return slot_ball_[static_cast<size_t>(s)];
       continue;
     }
-    push_kept_children(wide_[static_cast<size_t>(id)], px, py, pz, keep_below, stack);
+    push_children(wide_[static_cast<size_t>(id)], px, py, pz, stack);
   }
   return -1;
 }
@@ -309,7 +309,7 @@ BallField::Nearest BallField::nearest(const Vec3& x, double slack, int hint) con
         keep_below = limit();
         continue;
       }
-      push_kept_children(wide_[static_cast<size_t>(id)], px, py, pz, keep_below, stack);
+      push_children(wide_[static_cast<size_t>(id)], px, py, pz, stack);
     }
   }
   if (best_slot >= 0) {
