@@ -72,12 +72,8 @@ class MarginSegments {
       if (farther(entry.box2)) continue;
       const Node& node = nodes_[static_cast<size_t>(entry.node)];
       if (node.left < 0) {
-        for (int i = node.first; i < node.first + node.count; ++i) {
-          const Segment& g = segments_[static_cast<size_t>(i)];
-          const double len2 = g.ab.squaredNorm();
-          const double s = len2 > 0 ? std::clamp((p - g.a).dot(g.ab) / len2, 0.0, 1.0) : 0.0;
-          best = std::min(best, (p - (g.a + s * g.ab)).squaredNorm());
-        }
+        for (int i = node.first; i < node.first + node.count; ++i)
+          best = std::min(best, squared_distance(p, segments_[static_cast<size_t>(i)]));
         continue;
       }
       const Entry l{node.left, nodes_[static_cast<size_t>(node.left)].box.squaredExteriorDistance(p)};
@@ -103,12 +99,8 @@ class MarginSegments {
       const Node& node = nodes_[static_cast<size_t>(stack[--top])];
       if (node.box.squaredExteriorDistance(p) > reach2) continue;
       if (node.left < 0) {
-        for (int i = node.first; i < node.first + node.count; ++i) {
-          const Segment& g = segments_[static_cast<size_t>(i)];
-          const double len2 = g.ab.squaredNorm();
-          const double s = len2 > 0 ? std::clamp((p - g.a).dot(g.ab) / len2, 0.0, 1.0) : 0.0;
-          if (std::sqrt((p - (g.a + s * g.ab)).squaredNorm()) <= radius) return true;
-        }
+        for (int i = node.first; i < node.first + node.count; ++i)
+          if (std::sqrt(squared_distance(p, segments_[static_cast<size_t>(i)])) <= radius) return true;
         continue;
       }
       assert(top + 2 <= 64);
@@ -122,6 +114,12 @@ class MarginSegments {
   struct Segment {
     Vec3 a, ab;  // from a to a + ab
   };
+  /// |p - the nearest point of g|^2, mm^2: the one formula both searches use (and the loop they replace).
+  static double squared_distance(const Vec3& p, const Segment& g) {
+    const double len2 = g.ab.squaredNorm();
+    const double s = len2 > 0 ? std::clamp((p - g.a).dot(g.ab) / len2, 0.0, 1.0) : 0.0;
+    return (p - (g.a + s * g.ab)).squaredNorm();
+  }
   struct Node {
     Eigen::AlignedBox3d box;
     int left = -1, right = -1;  // children, or -1 for a leaf
