@@ -24,9 +24,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <sstream>
 
@@ -51,7 +53,29 @@ std::string mm(double v, int digits = 2) {
   return s.str();
 }
 
-/// The undoable document: everything a design is, nothing derived.
+/// A crown thickness field with the positions it was measured at, as a 64-bit key (positions_key).
+struct MeasuredThickness {
+  std::uint64_t key = 0;
+  ThicknessField field;
+};
+
+/// A key of the crown's and the abutment's positions, bit for bit (a word-wise mix; 2.3 ms at 250k
+/// vertices): a field measured at positions with the same key is the field measuring them again gives.
+std::uint64_t positions_key(const std::vector<Vec3>& crown, const std::vector<Vec3>& abutment) {
+  std::uint64_t h = 0x9E3779B97F4A7C15ull ^ (crown.size() * 0x100000001B3ull) ^ abutment.size();
+  for (const std::vector<Vec3>* points : {&crown, &abutment})
+    for (const Vec3& x : *points)
+      for (int k = 0; k < 3; ++k) {
+        std::uint64_t w = 0;
+        std::memcpy(&w, &x[k], sizeof w);
+        h = (h ^ w) * 0xFF51AFD7ED558CCDull;
+        h ^= h >> 32;
+      }
+  return h;
+}
+
+/// The undoable document: everything a design is, and nothing derived but the thickness it measured
+/// (a cache: it equals measuring the document's crown against its abutment).
 struct Document {
   std::string description;
   std::array<std::optional<LandmarkPick>, 4> landmarks;
@@ -61,10 +85,16 @@ struct Document {
   bool has_abutment = false;
   std::vector<Vec3> crown, abutment, abutment_reference;  // #V each (abutment ones when has_abutment)
   std::vector<Vec3> crown_lattice, abutment_lattice;      // control points P (world mm)
+  // The crown's thickness at this step (when it had an abutment), so that undo and redo need not measure
+  // it again; shared between the copies of the step. Not saved: a reopened session measures it.
+  std::shared_ptr<const MeasuredThickness> thickness;
 
   [[nodiscard]] size_t bytes() const {
+    const size_t field =
+        thickness ? thickness->field.value.size() * (sizeof(double) + sizeof(Vec3) + sizeof(int) + 1) : 0;
     return sizeof(Vec3) * (crown.size() + abutment.size() + abutment_reference.size() + crown_lattice.size() +
-                           abutment_lattice.size());
+                           abutment_lattice.size()) +
+           field;
   }
 };
 
@@ -149,6 +179,7 @@ struct DesignSession::Impl {
   std::vector<Vec3> reference_normals;
   AbutmentScale scale;
   ThicknessField thickness;
+  std::uint64_t thickness_key = 0;  // positions_key of the crown and abutment `thickness` was measured at
   // The crown's thickness meter on the tooth's connectivity (made with the first abutment): the loop's
   // solves refit its abutment surface and measure_crown_thickness() warm-starts from its last faces.
   std::unique_ptr<CrownThicknessMeter> meter;
@@ -249,6 +280,10 @@ struct DesignSession::Impl {
 
   /// Makes `d` the current document, as a new history step.
   void commit(Document d) {
+    // The field measured last goes with the step when it belongs to the step's positions.
+    d.thickness.reset();
+    if (d.has_abutment && !thickness.value.empty() && positions_key(d.crown, d.abutment) == thickness_key)
+      d.thickness = std::make_shared<const MeasuredThickness>(MeasuredThickness{thickness_key, thickness});
     history.resize(position);
     history.push_back(d);
     position = static_cast<int>(history.size());
@@ -275,6 +310,7 @@ struct DesignSession::Impl {
     abutment_dmffd.reset();
     local_dmffd.reset();
     thickness = {};
+    thickness_key = 0;
     ++thickness_serial;
     if (!std::all_of(doc.landmarks.begin(), doc.landmarks.end(), [](const auto& l) { return l.has_value(); })) return;
     Landmarks pts;
@@ -314,7 +350,11 @@ struct DesignSession::Impl {
       meter = std::make_unique<CrownThicknessMeter>(abutment.vertices, tooth.faces, topology);
       crown_surface = std::make_unique<SurfaceDistance>(crown.vertices, tooth.faces, topology);
     }
-    thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
+    thickness_key = positions_key(crown.vertices, abutment.vertices);
+    if (doc.thickness && doc.thickness->key == thickness_key)
+      thickness = doc.thickness->field;  // undo, redo: the step's own field
+    else
+      thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
     ++thickness_serial;
   }
 
@@ -547,6 +587,7 @@ struct DesignSession::Impl {
       solved_crossings = sr->crossings;
     }
     thickness = measure_crown_thickness(crown.vertices, abutment.vertices, loop_context());
+    thickness_key = positions_key(crown.vertices, abutment.vertices);
     ++thickness_serial;
     t.thickness_ms += ms_since(t0);
     return r.iterations - before.iterations;

@@ -3,6 +3,7 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/design/design_session.h>
 #include <crownlink/design/solids.h>
+#include <crownlink/design/thickness.h>
 #include <crownlink/geometry/vertex_normals.h>
 #include <crownlink/mesh/mesh_io.h>
 #include <crownlink/mesh/self_intersection.h>
@@ -405,6 +406,62 @@ TEST(DesignSession, NewLandmarksGiveWhatRebuildingTheirStepGivesAndBadOnesChange
   EXPECT_EQ(s.abutment().vertices, abutment);
   EXPECT_EQ(s.landmark('B')->seed, b);
   EXPECT_FALSE(s.thickness().value.empty());
+}
+
+TEST(DesignSession, UndoAndRedoGiveTheThicknessMeasuringGives) {
+  // Undo and redo restore each step's own thickness field instead of measuring it again: it must be
+  // exactly the field that step had, and what measuring its crown against its abutment gives.
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  auto expect_measured = [&](const std::string& when) {
+    const ThicknessField fresh = crown_thickness(s.crown(), s.abutment(), ThicknessMethod::PointToSurface);
+    const ThicknessField& f = s.thickness();
+    ASSERT_EQ(f.value.size(), fresh.value.size()) << when;
+    EXPECT_EQ(f.value, fresh.value) << when;
+    EXPECT_EQ(f.closest, fresh.closest) << when;
+    EXPECT_EQ(f.inside, fresh.inside) << when;
+  };
+  std::vector<ThicknessField> at(static_cast<size_t>(s.history_position()) + 1);  // the field of each step
+  auto record = [&](const std::string& what) {
+    expect_measured(what);
+    at.resize(static_cast<size_t>(s.history_position()) + 1);
+    at[static_cast<size_t>(s.history_position())] = s.thickness();
+  };
+  record("after generating");
+  const int generated = s.history_position();
+  Edit e;
+  e.anchor = Edit::Anchor::Landmark;
+  e.landmark = 'C';
+  e.kind = Edit::Kind::Normal;
+  e.normal = -0.4;
+  s.apply_edit(e);
+  record("after the edit");
+  ASSERT_NE(s.thickness().value, at[static_cast<size_t>(generated)].value);
+  DesignParams p = s.params();
+  p.d_axial = 1.22;  // a parameter change commits, then generates the abutment again: two steps
+  s.set_params(p);
+  record("after the parameter change");
+  const int last = s.history_position();
+  ASSERT_GE(last, generated + 2);
+  for (int round = 0; round < 2; ++round) {
+    while (s.history_position() > generated) {
+      s.undo();
+      const auto k = static_cast<size_t>(s.history_position());
+      expect_measured("after undo to step " + std::to_string(k));
+      if (!at[k].value.empty()) {
+        EXPECT_EQ(s.thickness().value, at[k].value) << k;
+        EXPECT_EQ(s.thickness().closest_vertex, at[k].closest_vertex) << k;
+      }
+    }
+    while (s.history_position() < last) {
+      s.redo();
+      const auto k = static_cast<size_t>(s.history_position());
+      expect_measured("after redo to step " + std::to_string(k));
+      if (!at[k].value.empty()) {
+        EXPECT_EQ(s.thickness().value, at[k].value) << k;
+      }
+    }
+  }
 }
 
 TEST(DesignSession, BrushPushMovesNoVertexFartherThanThePush) {
