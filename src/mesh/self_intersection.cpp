@@ -56,10 +56,12 @@ bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const
 
 /// The per-search arrays (#F or one per grid cell), kept between the searches of one scratch.
 struct SelfIntersectionScratch::Buffers {
-  std::vector<char> degenerate, wanted, done;
+  std::vector<char> degenerate, done;
+  std::vector<std::uint64_t> wanted;  // a bit per grid cell
+  std::vector<int> rank;
   std::vector<Box> box;
   std::vector<CellKey> lo_cell, hi_cell, cell_key;
-  std::vector<int> cell_face, count, fill;
+  std::vector<int> cell_face, count, fill, near, bucketed;  // bucketed: the faces with normals and float boxes
   std::vector<size_t> starts;
   std::vector<Vec3> normals;
   std::vector<std::array<float, 6>> fbox;
@@ -83,39 +85,44 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
   const int nf = mesh.num_faces();
   const std::vector<Vec3>& v = mesh.vertices;
   SelfIntersections result;
-  std::vector<char>& degenerate = b.degenerate;
-  degenerate.assign(static_cast<size_t>(nf), 0);
-  std::vector<Box>& box = b.box;
-  box.resize(static_cast<size_t>(nf));
-  double extent = 0.0;
-  int counted = 0;
-  for (int f = 0; f < nf; ++f) {
+  for (int f = 0; f < nf; ++f) {  // in order: the error names the first such face
     const Triangle& t = mesh.faces[f];
     for (int k = 0; k < 3; ++k)
       if (t[k] < 0 || t[k] >= mesh.num_vertices())
         throw InputError("self-intersections: face " + std::to_string(f) + " indexes a missing vertex");
-    if (t[0] == t[1] || t[1] == t[2] || t[2] == t[0]) {
-      degenerate[f] = 1;
-      continue;
-    }
-    box[f] = {v[t[0]].cwiseMin(v[t[1]]).cwiseMin(v[t[2]]), v[t[0]].cwiseMax(v[t[1]]).cwiseMax(v[t[2]])};
-    extent += (box[f].hi - box[f].lo).maxCoeff();
-    ++counted;
   }
+  std::vector<char>& degenerate = b.degenerate;
+  std::vector<Box>& box = b.box;
+  degenerate.resize(static_cast<size_t>(nf));
+  box.resize(static_cast<size_t>(nf));
+  parallel_for(nf, [&](int f) {
+    const Triangle& t = mesh.faces[f];
+    degenerate[f] = t[0] == t[1] || t[1] == t[2] || t[2] == t[0];
+    if (!degenerate[f])
+      box[f] = {v[t[0]].cwiseMin(v[t[1]]).cwiseMin(v[t[2]]), v[t[0]].cwiseMax(v[t[1]]).cwiseMax(v[t[2]])};
+  });
+  double extent = 0.0;  // summed in face order: the same grid whatever the threads
+  int counted = 0;
+  for (int f = 0; f < nf; ++f)
+    if (!degenerate[f]) {
+      extent += (box[f].hi - box[f].lo).maxCoeff();
+      ++counted;
+    }
   if (counted == 0) return result;
-  // Cells about twice a face's size: a face spans a few cells, a cell holds a few dozen faces.
-  const double cell = std::max(2.0 * extent / counted, 1e-9);
+  // Cells about twice a face's size: a face spans a few cells, a cell holds a few dozen faces. Any
+  // cell_of monotone in each coordinate gives the same pairs (the pair loop below relies on no more).
+  const double cell = std::max(2.0 * extent / counted, 1e-9), per_cell = 1.0 / cell;
   auto cell_of = [&](const Vec3& p) {
-    return CellKey{static_cast<std::int64_t>(std::floor(p.x() / cell)),
-                   static_cast<std::int64_t>(std::floor(p.y() / cell)),
-                   static_cast<std::int64_t>(std::floor(p.z() / cell))};
+    return CellKey{static_cast<std::int64_t>(std::floor(p.x() * per_cell)),
+                   static_cast<std::int64_t>(std::floor(p.y() * per_cell)),
+                   static_cast<std::int64_t>(std::floor(p.z() * per_cell))};
   };
   // Bucket the faces by cell: (cell, face) entries in (cell, face) order, as per-cell runs
   // [starts[c], starts[c + 1]) of cell_face, cell c being cell_key[c]. On a grid of manageable size
   // (every tooth) by a counting sort over the cells' linear index, which keeps that order; otherwise
   // by sorting the entries.
   CellKey first = {INT64_MAX, INT64_MAX, INT64_MAX}, last = {INT64_MIN, INT64_MIN, INT64_MIN};
-  // The cells of each face's box's low and high corners, computed once (a division and a floor per
+  // The cells of each face's box's low and high corners, computed once (a multiplication and a floor per
   // coordinate, which the bucketing passes below would otherwise repeat).
   std::vector<CellKey>&lo_cell = b.lo_cell, &hi_cell = b.hi_cell;
   lo_cell.resize(static_cast<size_t>(nf));
@@ -144,46 +151,91 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
   const double grid_cells = dims[0] * dims[1] * dims[2];
   if (grid_cells <= 8.0 * counted + 4096.0) {
     const std::int64_t ny = last[1] - first[1] + 1, nz = last[2] - first[2] + 1;
-    auto linear = [&](const CellKey& k) {
-      return ((k[0] - first[0]) * ny + (k[1] - first[1])) * nz + (k[2] - first[2]);
+    auto linear = [&](const CellKey& k) {  // >= 0
+      return static_cast<std::uint64_t>(((k[0] - first[0]) * ny + (k[1] - first[1])) * nz + (k[2] - first[2]));
     };
-    std::vector<int>& count = b.count;
-    count.assign(static_cast<size_t>(grid_cells) + 1, 0);
     auto for_each_cell = [&](int f, auto&& body) {
       const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
       for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
         for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
           for (std::int64_t z = lo[2]; z <= hi[2]; ++z) body(linear(CellKey{x, y, z}));
     };
-    // With `only`, just the cells a marked face touches get their faces (every pair with a marked face
-    // meets in one of them; the other cells would be skipped below): a search after a small move then
-    // buckets a few hundred faces instead of all of them.
-    std::vector<char>& wanted = b.wanted;
+    auto key_of = [&](std::int64_t lin) {
+      return CellKey{first[0] + lin / (ny * nz), first[1] + (lin / nz) % ny, first[2] + lin % nz};
+    };
     if (only) {
-      wanted.assign(static_cast<size_t>(grid_cells), 0);
+      // Just the cells a marked face touches get their faces (every pair with a marked face meets in one
+      // of them; the other cells would be skipped below). Those cells as a bitmap, numbered in grid order
+      // by the set bits before them, and the same counting sort over their numbers: a search after a
+      // small move costs a pass over the faces' cell ranges, not the passes over every grid cell below.
+      std::vector<std::uint64_t>& wanted = b.wanted;
+      std::vector<int>& rank = b.rank;  // per bitmap word, the set bits before it
+      const size_t words = static_cast<size_t>(grid_cells) / 64 + 1;
+      wanted.assign(words, 0);
+      CellKey wanted_lo = last, wanted_hi = first;  // the cells' bounding box
       for (int f = 0; f < nf; ++f)
-        if (!degenerate[f] && only[f]) for_each_cell(f, [&](std::int64_t c) { wanted[static_cast<size_t>(c)] = 1; });
-    }
-    auto bucketed = [&](std::int64_t c) { return !only || wanted[static_cast<size_t>(c)] != 0; };
-    for (int f = 0; f < nf; ++f)
-      if (!degenerate[f])
-        for_each_cell(f, [&](std::int64_t c) {
-          if (bucketed(c)) ++count[static_cast<size_t>(c) + 1];
+        if (!degenerate[f] && only[f]) {
+          for_each_cell(f, [&](std::uint64_t c) { wanted[c / 64] |= std::uint64_t{1} << (c % 64); });
+          for (int k = 0; k < 3; ++k) {
+            wanted_lo[k] = std::min(wanted_lo[k], lo_cell[static_cast<size_t>(f)][k]);
+            wanted_hi[k] = std::max(wanted_hi[k], hi_cell[static_cast<size_t>(f)][k]);
+          }
+        }
+      // The faces that may touch a wanted cell: their cells overlap the wanted cells' box.
+      std::vector<int>& near = b.near;
+      near.clear();
+      for (int f = 0; f < nf; ++f) {
+        if (degenerate[f]) continue;
+        const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
+        if (lo[0] <= wanted_hi[0] && wanted_lo[0] <= hi[0] && lo[1] <= wanted_hi[1] && wanted_lo[1] <= hi[1] &&
+            lo[2] <= wanted_hi[2] && wanted_lo[2] <= hi[2])
+          near.push_back(f);
+      }
+      rank.resize(words + 1);
+      rank[0] = 0;
+      for (size_t w = 0; w < words; ++w) rank[w + 1] = rank[w] + std::popcount(wanted[w]);
+      // The number of wanted cell c, or -1.
+      auto number = [&](std::uint64_t c) {
+        const std::uint64_t word = wanted[c / 64], bit = std::uint64_t{1} << (c % 64);
+        return (word & bit) != 0 ? rank[c / 64] + std::popcount(word & (bit - 1)) : -1;
+      };
+      std::vector<int>& count = b.count;
+      count.assign(static_cast<size_t>(rank[words]) + 1, 0);
+      for (int f : near)
+        for_each_cell(f, [&](std::uint64_t c) {
+          if (const int n = number(c); n >= 0) ++count[static_cast<size_t>(n) + 1];
         });
-    for (size_t c = 1; c < count.size(); ++c) count[c] += count[c - 1];
-    cell_face.resize(static_cast<size_t>(count.back()));
-    std::vector<int>& fill = b.fill;
-    fill.assign(count.begin(), count.end() - 1);
-    for (int f = 0; f < nf; ++f)
-      if (!degenerate[f])
-        for_each_cell(f, [&](std::int64_t c) {
-          if (bucketed(c)) cell_face[static_cast<size_t>(fill[static_cast<size_t>(c)]++)] = f;
+      for (size_t n = 1; n < count.size(); ++n) count[n] += count[n - 1];
+      cell_face.resize(static_cast<size_t>(count.back()));
+      std::vector<int>& fill = b.fill;
+      fill.assign(count.begin(), count.end() - 1);
+      for (int f : near)
+        for_each_cell(f, [&](std::uint64_t c) {
+          if (const int n = number(c); n >= 0) cell_face[static_cast<size_t>(fill[static_cast<size_t>(n)]++)] = f;
         });
-    for (size_t c = 0; c + 1 < count.size(); ++c) {
-      if (count[c + 1] == count[c]) continue;
-      starts.push_back(static_cast<size_t>(count[c]));
-      const std::int64_t lin = static_cast<std::int64_t>(c);
-      cell_key.push_back({first[0] + lin / (ny * nz), first[1] + (lin / nz) % ny, first[2] + lin % nz});
+      size_t n = 0;  // the wanted cells in grid order; each holds the marked face that set its bit
+      for (size_t w = 0; w < words; ++w)
+        for (std::uint64_t bits = wanted[w]; bits != 0; bits &= bits - 1, ++n) {
+          assert(count[n + 1] > count[n]);
+          starts.push_back(static_cast<size_t>(count[n]));
+          cell_key.push_back(key_of(static_cast<std::int64_t>(64 * w + static_cast<size_t>(std::countr_zero(bits)))));
+        }
+    } else {
+      std::vector<int>& count = b.count;
+      count.assign(static_cast<size_t>(grid_cells) + 1, 0);
+      for (int f = 0; f < nf; ++f)
+        if (!degenerate[f]) for_each_cell(f, [&](std::uint64_t c) { ++count[c + 1]; });
+      for (size_t c = 1; c < count.size(); ++c) count[c] += count[c - 1];
+      cell_face.resize(static_cast<size_t>(count.back()));
+      std::vector<int>& fill = b.fill;
+      fill.assign(count.begin(), count.end() - 1);
+      for (int f = 0; f < nf; ++f)
+        if (!degenerate[f]) for_each_cell(f, [&](std::uint64_t c) { cell_face[static_cast<size_t>(fill[c]++)] = f; });
+      for (size_t c = 0; c + 1 < count.size(); ++c) {
+        if (count[c + 1] == count[c]) continue;
+        starts.push_back(static_cast<size_t>(count[c]));
+        cell_key.push_back(key_of(static_cast<std::int64_t>(c)));
+      }
     }
   } else {
     std::vector<std::pair<CellKey, int>> entries;
@@ -221,17 +273,40 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
   auto edge_crosses = [&](int f, int k, int g) {  // edge k → k+1 of f against face g
     return segment_crosses_triangle(corner(f, k), corner(f, (k + 1) % 3), corner(g, 0), corner(g, 1), corner(g, 2));
   };
-  // The (unnormalized) normals of the faces bucketed, computed once: each face meets dozens of others.
+  // Per face bucketed, computed once (each meets dozens of others): its (unnormalized) normal, and its
+  // box again as floats rounded outward (moved by more than half a float ulp first) for the cells' pair
+  // loops: a float test that says "apart" is right, so only the pairs it passes are tested in double, and
+  // a fixed run of eight boxes at a time vectorizes (the double tests through the box array were most of
+  // the search in crowded cells).
   std::vector<Vec3>& normals = b.normals;
+  std::vector<std::array<float, 6>>& fbox = b.fbox;
   normals.resize(static_cast<size_t>(nf));
+  fbox.resize(static_cast<size_t>(nf));
   {
     std::vector<char>& done = b.done;
-    done.assign(static_cast<size_t>(nf), 0);
-    for (int f : cell_face)
-      if (!done[static_cast<size_t>(f)]) {
-        done[static_cast<size_t>(f)] = 1;
-        normals[static_cast<size_t>(f)] = (corner(f, 1) - corner(f, 0)).cross(corner(f, 2) - corner(f, 0));
+    std::vector<int>& bucketed = b.bucketed;
+    bucketed.clear();
+    if (only) {
+      done.assign(static_cast<size_t>(nf), 0);
+      for (int f : cell_face)
+        if (!done[static_cast<size_t>(f)]) {
+          done[static_cast<size_t>(f)] = 1;
+          bucketed.push_back(f);
+        }
+    } else {  // every face but the degenerate ones
+      for (int f = 0; f < nf; ++f)
+        if (!degenerate[f]) bucketed.push_back(f);
+    }
+    auto below = [](double x) { return static_cast<float>(x - (std::abs(x) * 0x1p-22 + 1e-30)); };
+    auto above = [](double x) { return static_cast<float>(x + (std::abs(x) * 0x1p-22 + 1e-30)); };
+    parallel_for(static_cast<int>(bucketed.size()), [&](int i) {
+      const int f = bucketed[static_cast<size_t>(i)];
+      normals[static_cast<size_t>(f)] = (corner(f, 1) - corner(f, 0)).cross(corner(f, 2) - corner(f, 0));
+      for (int k = 0; k < 3; ++k) {
+        fbox[static_cast<size_t>(f)][k] = below(box[f].lo[k]);
+        fbox[static_cast<size_t>(f)][3 + k] = above(box[f].hi[k]);
       }
+    });
   }
   auto normal = [&](int f) -> const Vec3& { return normals[static_cast<size_t>(f)]; };
   // The corners of g not shared with f all on one side of f's plane, beyond rounding.
@@ -254,20 +329,6 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
     }
     return above == 0 || below == 0;
   };
-
-  // The boxes again as floats rounded outward (moved by more than half a float ulp first), for the
-  // cells' pair loops: a float test that says "apart" is right, so only the pairs it passes are tested
-  // in double, and a fixed run of eight boxes at a time vectorizes (the double tests through the box
-  // array were most of the search in crowded cells).
-  auto below = [](double x) { return static_cast<float>(x - (std::abs(x) * 0x1p-22 + 1e-30)); };
-  auto above = [](double x) { return static_cast<float>(x + (std::abs(x) * 0x1p-22 + 1e-30)); };
-  std::vector<std::array<float, 6>>& fbox = b.fbox;
-  fbox.resize(static_cast<size_t>(nf));
-  for (int f = 0; f < nf; ++f)
-    for (int k = 0; k < 3; ++k) {
-      fbox[static_cast<size_t>(f)][k] = below(box[f].lo[k]);
-      fbox[static_cast<size_t>(f)][3 + k] = above(box[f].hi[k]);
-    }
 
   const int cells = static_cast<int>(starts.size()) - 1;
   std::vector<std::vector<std::pair<int, int>>>&found = b.found, &folds = b.folds;

@@ -39,6 +39,41 @@ TEST(SelfIntersectionsTouching, ArePairsOfTheFullSearchWithAMarkedFace) {
   EXPECT_THROW(find_self_intersections_touching(both, std::vector<char>(3, 1)), InputError);
 }
 
+TEST(SelfIntersectionsTouching, APatchOfMarkedFacesFindsEveryPairAndFoldOfIt) {
+  // Marked faces in one patch of a large mesh: the search buckets only the faces near the patch, and
+  // must still find each crossing and fold with a marked face, the faces just outside the patch too.
+  const TriMesh spheres = concatenate(icosphere(1.0, 4), icosphere(1.0, 4, Vec3(0.93, 0.11, 0.07)));
+  TriMesh m = concatenate(spheres, grid(2.0, 16));
+  const size_t ns = spheres.vertices.size();
+  for (size_t i = ns; i < m.vertices.size(); ++i) {
+    Vec3& p = m.vertices[i];
+    p += Vec3(-1.0, -1.0, 0.6);       // x, y in [-1, 1] at z = 0.6: through the spheres
+    if (p.x() > 0.0) p.x() = -p.x();  // the grid's right half folded flat onto its left half
+  }
+  const SelfIntersections all = find_self_intersections(m);
+  ASSERT_GT(all.folded_pairs.size(), 10U);
+  for (const double radius : {0.15, 0.3, 0.6}) {
+    // On the spheres' crossing circle; where the fold line meets the first sphere; the grid across it.
+    for (const Vec3& at : {Vec3(0.40, 0.05, 0.91), Vec3(0.0, 0.8, 0.6), Vec3(-0.8, 0.0, 0.6)}) {
+      std::vector<char> only(static_cast<size_t>(m.num_faces()), 0);
+      for (int f = 0; f < m.num_faces(); ++f)
+        for (int k = 0; k < 3; ++k)
+          if ((m.vertices[static_cast<size_t>(m.faces[f][k])] - at).norm() < radius) only[static_cast<size_t>(f)] = 1;
+      SelfIntersections want;
+      for (const auto& p : all.pairs)
+        if (only[static_cast<size_t>(p.first)] || only[static_cast<size_t>(p.second)]) want.pairs.push_back(p);
+      for (const auto& p : all.folded_pairs)
+        if (only[static_cast<size_t>(p.first)] || only[static_cast<size_t>(p.second)]) want.folded_pairs.push_back(p);
+      const std::string where = "radius " + std::to_string(radius) + " at x " + std::to_string(at.x());
+      ASSERT_FALSE(want.pairs.empty() && want.folded_pairs.empty()) << where;
+      const SelfIntersections got = find_self_intersections_touching(m, only);
+      EXPECT_EQ(got.pairs, want.pairs) << where;
+      EXPECT_EQ(got.folded_pairs, want.folded_pairs) << where;
+      EXPECT_EQ(got.folded_edges, static_cast<int>(want.folded_pairs.size())) << where;
+    }
+  }
+}
+
 TEST(CrossingTracker, EveryAnswerOfARandomWalkEqualsAFullSearch) {
   // Two spheres crossing, then patches of vertices pushed around, a sphere moved away and back, and
   // steps that move nothing; a grid folded over and back gives folded edges. The tracker must follow

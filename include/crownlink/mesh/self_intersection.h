@@ -67,7 +67,9 @@ SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfInterse
 
 /// find_self_intersections() restricted to the pairs with at least one face f marked (`only[f]` != 0,
 /// #F entries): what can change when the corners of the marked faces move (CrossingTracker). The
-/// grid is built over every face; only the cells holding a marked face are searched.
+/// grid is laid over every face, but only the faces near a marked one are bucketed, into the cells a
+/// marked face touches, and only those cells are searched: after a small move the cost is a pass over
+/// the faces' boxes and the marked faces' neighbourhood.
 /// @throws InputError as find_self_intersections(), or when `only` has not #F entries.
 SelfIntersections find_self_intersections_touching(const TriMesh& mesh, std::span<const char> only,
                                                    const SelfIntersectionOptions& options = {},
