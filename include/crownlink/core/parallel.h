@@ -1,7 +1,9 @@
 #pragma once
 /// @file parallel.h
-/// parallel_for and parallel_chunks: independent loop iterations on the machine's cores (std::thread, no
-/// pool kept).
+/// parallel_for and parallel_chunks: independent loop iterations on the machine's cores. They run on a
+/// few worker threads the process keeps (started at the first loop; starting a thread costs about 40 us
+/// here, and an update runs about 90 loops); a loop that finds the workers busy (another thread's loop,
+/// or a loop inside a loop) starts threads of its own, as before the workers existed.
 #include <algorithm>
 #include <atomic>
 #include <exception>
@@ -10,6 +12,33 @@
 #include <vector>
 
 namespace crownlink {
+namespace detail {
+
+/// Runs job(context, t) for t in [1, threads) on the kept worker threads and job(context, 0) on the calling
+/// thread, and returns when all of them have returned; `job` must not throw. False, with nothing run,
+/// when the workers cannot take it: busy with another loop (of another thread, or the one this loop is
+/// inside), or not startable. Thread safe.
+bool run_on_workers(int threads, void (*job)(void*, int), void* context);
+
+/// run_on_workers() for a callable, else threads started for this loop (the first `threads` - 1 of them
+/// that can be started; a thread that cannot be is left out, so `run` must share the work itself when
+/// fewer run).
+template <class Run>
+void run_threads(int threads, Run& run) {
+  auto job = [](void* context, int t) { (*static_cast<Run*>(context))(t); };
+  if (run_on_workers(threads, job, &run)) return;
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<size_t>(threads - 1));
+  try {
+    for (int t = 1; t < threads; ++t) pool.emplace_back(run, t);
+  } catch (const std::system_error&) {
+    // No more threads available: the ones started and the calling thread share the work.
+  }
+  run(0);  // the calling thread takes the first part
+  for (std::thread& th : pool) th.join();
+}
+
+}  // namespace detail
 
 /// Runs body(i) for every i in [0, n), in contiguous blocks on up to 8 hardware threads, one per
 /// `min_per_thread` iterations at least (small loops run on the calling thread). The iterations must be
@@ -23,19 +52,21 @@ void parallel_for(int n, const Body& body, int min_per_thread = 2048) {
     for (int i = 0; i < n; ++i) body(i);
     return;
   }
-  std::vector<std::thread> pool;
   std::vector<std::exception_ptr> errors(threads);
-  auto run = [&](int t) {
-    try {
-      const long begin = static_cast<long>(n) * t / threads, end = static_cast<long>(n) * (t + 1) / threads;
-      for (long i = begin; i < end; ++i) body(static_cast<int>(i));
-    } catch (...) {
-      errors[t] = std::current_exception();
+  // Blocks in turn from an atomic counter: each block once, whichever threads run (a thread that could
+  // not be started leaves its block to the others).
+  std::atomic<int> next{0};
+  auto run = [&](int) {
+    for (int t; (t = next.fetch_add(1, std::memory_order_relaxed)) < threads;) {
+      try {
+        const long begin = static_cast<long>(n) * t / threads, end = static_cast<long>(n) * (t + 1) / threads;
+        for (long i = begin; i < end; ++i) body(static_cast<int>(i));
+      } catch (...) {
+        errors[t] = std::current_exception();
+      }
     }
   };
-  for (int t = 1; t < threads; ++t) pool.emplace_back(run, t);
-  run(0);  // the calling thread takes the first block
-  for (std::thread& th : pool) th.join();
+  detail::run_threads(threads, run);
   for (const std::exception_ptr& e : errors)
     if (e) std::rethrow_exception(e);
 }
@@ -76,15 +107,7 @@ void parallel_chunks(int n, const Body& body, const ChunkOptions& options = {}) 
       next.store(n, std::memory_order_relaxed);  // the others stop after their chunk
     }
   };
-  std::vector<std::thread> pool;
-  pool.reserve(static_cast<size_t>(threads - 1));
-  try {
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
-  } catch (const std::system_error&) {
-    // No more threads available: the ones started and the calling thread share the work.
-  }
-  work(0);
-  for (std::thread& th : pool) th.join();
+  detail::run_threads(threads, work);
   for (const std::exception_ptr& e : errors)
     if (e) std::rethrow_exception(e);
 }
