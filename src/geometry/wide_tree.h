@@ -3,13 +3,12 @@
 // hierarchy, BallField's kd-tree) share. Both are a binary tree in preorder (the left child follows its
 // parent, `right` indexes the right child, leaves have count > 0) collapsed into 4-wide nodes whose
 // children's bounds are floats rounded outward.
+#include <crownlink/core/parallel.h>
 #include <crownlink/mesh/tri_mesh.h>
 
 #include <algorithm>
 #include <cmath>
-#include <exception>
 #include <limits>
-#include <thread>
 #include <vector>
 
 namespace crownlink::wide_tree {
@@ -103,7 +102,7 @@ int wide_children(const std::vector<Node>& nodes, int b, int kids[4]) {
   return k;
 }
 
-/// The two subtrees below a preorder tree's root (nodes[0], already made), built on two threads:
+/// The two subtrees below a preorder tree's root (nodes[0], already made), built on two threads (parallel_for):
 /// build_left(nodes) appends the left one to `nodes`, build_right(list) builds the right one into a list
 /// of its own, which is then appended with its `right` indices moved: the same tree one thread builds.
 /// The two must write disjoint data otherwise. Rethrows the first exception of either.
@@ -111,22 +110,15 @@ template <class Node, class BuildLeft, class BuildRight>
 void build_halves_on_two_threads(std::vector<Node>& nodes, const BuildLeft& build_left, const BuildRight& build_right) {
   std::vector<Node> right_nodes;
   right_nodes.reserve(nodes.capacity() / 2 + 1);
-  std::exception_ptr right_error;
-  std::thread right_half([&] {
-    try {
-      build_right(right_nodes);
-    } catch (...) {
-      right_error = std::current_exception();
-    }
-  });
-  try {
-    build_left(nodes);
-  } catch (...) {
-    right_half.join();
-    throw;
-  }
-  right_half.join();
-  if (right_error) std::rethrow_exception(right_error);
+  parallel_for(
+      2,
+      [&](int half) {
+        if (half == 0)
+          build_left(nodes);
+        else
+          build_right(right_nodes);
+      },
+      1);
   const int base = static_cast<int>(nodes.size());
   nodes[0].right = base;
   for (Node& r : right_nodes) {
