@@ -3,6 +3,7 @@
 
 #include <condition_variable>
 #include <cstdint>
+#include <exception>
 #include <mutex>
 #include <pthread.h>
 
@@ -39,12 +40,18 @@ class Workers {
       ++generation_;
     }
     work_.notify_all();
-    job(context, 0);
+    std::exception_ptr error;
+    try {
+      job(context, 0);
+    } catch (...) {  // not expected (parallel_for's parts catch), but the other parts use `context` still
+      error = std::current_exception();
+    }
     {
       std::unique_lock<std::mutex> lock(mutex_);
       done_.wait(lock, [&] { return remaining_ == 0; });
     }
     busy_.store(false, std::memory_order_release);
+    if (error) std::rethrow_exception(error);
     return true;
   }
 
