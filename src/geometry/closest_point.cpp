@@ -762,6 +762,36 @@ Vec3 SurfaceDistance::pseudonormal(int face, const Vec3& bary) const {
   return n;
 }
 
+bool SurfaceDistance::outside_at(const Vec3& p, const Vec3& point, int face, const Vec3& barycentric) const {
+  const Vec3 d = p - point;
+  const Triangle& t = faces_[face];
+  int zeros = 0, live_slot = -1;
+  for (int k = 0; k < 3; ++k) {
+    if (barycentric[k] == 0.0)
+      ++zeros;
+    else
+      live_slot = k;
+  }
+  if (zeros == 2) {
+    // At a corner, the angle-weighted normal's side without its angles (three arctangents a face): when
+    // d lies clearly on the same side of every face around the corner (unit normals, by more than 1e-9
+    // |d|, far above the rounding of the weighted sum, of its normalization and of the dot products), the
+    // weighted sum's dot product has that sign too. Otherwise (a saddle corner, d nearly in a face's
+    // plane) the pseudonormal decides, as everywhere else.
+    const double margin = 1e-9 * d.norm();
+    int above = 0, below = 0, around = 0;
+    for (int f : topology_.vertex_faces(t[live_slot])) {
+      const double s = d.dot(face_normals_[static_cast<size_t>(f)]);
+      above += s > margin;
+      below += s < -margin;
+      ++around;
+    }
+    if (around > 0 && above == around) return true;
+    if (around > 0 && below == around) return false;
+  }
+  return d.dot(pseudonormal(face, barycentric)) >= 0.0;
+}
+
 SurfaceDistance::Hit SurfaceDistance::closest(const Vec3& p) const {
   if (empty()) throw InputError("SurfaceDistance::closest on an empty surface");
   Hit hit;
@@ -1111,7 +1141,7 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
   hit.face = best_face;
   hit.nearest_vertex = want_nearest ? vertex : -1;
   hit.nearest_vertex_distance = want_nearest ? std::sqrt(vertex2) : kInf;
-  hit.outside = (p - hit.point).dot(pseudonormal(best_face, hit.barycentric)) >= 0.0;
+  hit.outside = outside_at(p, hit.point, best_face, hit.barycentric);
 }
 
 }  // namespace crownlink

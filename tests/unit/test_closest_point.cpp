@@ -1,5 +1,6 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/geometry/closest_point.h>
+#include <crownlink/mesh/mesh_topology.h>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -280,6 +281,53 @@ TEST(SurfaceDistance, SideOfASphereAndOfABox) {
     EXPECT_TRUE(sd.closest(Vec3(3, 3, 3)).outside);
     EXPECT_TRUE(sd.closest(Vec3(3, 3, 0.1)).outside);
   }
+}
+
+TEST(SurfaceDistance, TheSideAtACornerIsTheAngleWeightedNormalsSide) {
+  // At a corner the side is decided from the faces around it when they all agree, else by the
+  // angle-weighted pseudonormal: either way it must be the pseudonormal's side. A bumpy sphere has
+  // convex corners (every face agrees) and saddle ones (they do not) seen from both sides.
+  const TriMesh m = bumpy_sphere(5);
+  const SurfaceDistance sd(m);
+  const MeshTopology topology(m);
+  std::vector<Vec3> normals;
+  for (const Triangle& t : m.faces)
+    normals.push_back((m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).normalized());
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), depth(-0.6, 0.6);
+  int corners = 0, agreeing = 0, mixed = 0, inside = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const int v = std::uniform_int_distribution<int>(0, m.num_vertices() - 1)(rng);
+    const Vec3 q = m.vertices[static_cast<size_t>(v)] * (1.0 + depth(rng) / 4.0) + 0.3 * Vec3(u(rng), u(rng), u(rng));
+    const SurfaceHit hit = sd.closest(q);
+    int zeros = 0, live = -1;
+    for (int k = 0; k < 3; ++k) {
+      if (hit.barycentric[k] == 0.0)
+        ++zeros;
+      else
+        live = k;
+    }
+    if (zeros != 2) continue;
+    const int corner = m.faces[static_cast<size_t>(hit.face)][live];
+    ++corners;
+    int above = 0, below = 0;
+    for (int f : topology.vertex_faces(corner)) {
+      if (normals[static_cast<size_t>(f)].dot(q - hit.point) > 0)
+        ++above;
+      else
+        ++below;
+    }
+    if (above == 0 || below == 0)
+      ++agreeing;
+    else
+      ++mixed;
+    inside += !hit.outside;
+    ASSERT_EQ(hit.outside, sd.outside_of_vertex(q, corner)) << "query " << q.transpose() << " corner " << corner;
+  }
+  EXPECT_GT(agreeing, 1000);  // 1,232 of 1,388 corner hits here
+  EXPECT_GT(mixed, 100);      // the pseudonormal's own cases are covered too
+  EXPECT_GT(inside, 300);     // from both sides
+  EXPECT_GT(corners - inside, 300);
 }
 
 TEST(SurfaceDistance, UpdateFollowsTheDeformedMesh) {

@@ -194,6 +194,9 @@ class SurfaceDistance {
              const MovedSince* moved = nullptr) const;
   [[nodiscard]] Vec3 pseudonormal(int face, const Vec3& barycentric) const;
   [[nodiscard]] Vec3 vertex_pseudonormal(int v) const;
+  /// SurfaceHit::outside of p at its closest point on `face`: (p − point) · pseudonormal(face,
+  /// barycentric) >= 0, at a corner decided from the faces around it when they all agree.
+  [[nodiscard]] bool outside_at(const Vec3& p, const Vec3& point, int face, const Vec3& barycentric) const;
 
   std::vector<Vec3> positions_;
   std::vector<Triangle> faces_;
