@@ -773,7 +773,7 @@ bool SurfaceDistance::outside_at(const Vec3& p, const Vec3& point, int face, con
       live_slot = k;
   }
   if (zeros == 2) {
-    // At a corner, the angle-weighted normal's side without its angles (three arctangents a face): when
+    // At a corner, the angle-weighted normal's side without its angles (an arctangent per face): when
     // d lies clearly on the same side of every face around the corner (unit normals, by more than 1e-9
     // |d|, far above the rounding of the weighted sum, of its normalization and of the dot products), the
     // weighted sum's dot product has that sign too. Otherwise (a saddle corner, d nearly in a face's
