@@ -227,16 +227,29 @@ SolveTask solve_body(ThicknessSolve::State& st) {
   }
 
   const double tol = std::max(options.tolerance, 1e-6);
+  // How far the ray y + t·g (t >= 0) stays inside ball k, which holds y: the larger root of
+  // |y + t·g − c_k|² = r_k², in the form without cancellation.
+  auto exit_from_ball = [&](const Vec3& y, const Vec3& g, int k) {
+    const Vec3 e = y - phi.centre(k);
+    const double a = g.squaredNorm(), b = e.dot(g), c = e.squaredNorm() - phi.radius(k) * phi.radius(k);
+    if (!(c < 0.0) || !(a > 0.0)) return 0.0;  // y on the sphere (rounding) or no direction
+    const double root = std::sqrt(b * b - a * c);
+    return b > 0.0 ? -c / (b + root) : (root - b) / a;
+  };
   // Along the ray x + h·g: x itself when it is in no ball, else the first h in (0, ahead] where φ
-  // turns non-negative (sphere tracing: φ is 1-Lipschitz, so a step of −φ cannot cross ∂E), then
-  // bisection. False (out untouched) when there is none.
+  // turns non-negative. From each point inside the balls the ray goes on to just past where it leaves
+  // the deepest ball holding it: the segment lies inside that ball, so φ < 0 on it, and it is at least
+  // the sphere-tracing step −φ (the ball B(y, −φ) lies inside the deepest ball). Where it is outside
+  // every ball, that is the crossing, to `past`. (Sphere tracing and bisection stopped anywhere in a
+  // last bracket of tol, after about six queries on a molar; this takes about two.) After 32 balls it
+  // steps at least 4·tol and bisects back, so that a ray grazing ∂E ends too. False (out untouched)
+  // when there is no such h.
   // `hint` (in/out): a ball tried first by each query (BallField::nearest), left at the last ball found
   // holding a point of the ray; `start` = φ(x) when the caller knows it (the queries are most of the cost).
   auto to_boundary = [&](const Vec3& x, const Vec3& g, double ahead, Vec3& out, int& hint, bool stop_at_medial = true,
                          std::optional<BallField::Nearest> start = std::nullopt) {
     const BallField::Nearest at_x = start ? *start : phi.nearest(x, 0.0, hint);
-    double f = at_x.phi;
-    if (f >= 0) {
+    if (at_x.phi >= 0) {
       out = x;
       return true;
     }
@@ -244,16 +257,20 @@ SolveTask solve_body(ThicknessSolve::State& st) {
     // The ray must not pass the medial surface: once the ball that holds it deepest lies ahead of it
     // (the far side of a cusp or a thin wall), its own offset is behind it and it would land on the far
     // side's, folding the abutment.
-    double lo = 0.0, h = 0.0;  // φ < 0 at lo
-    while (f < 0) {
-      lo = h;
-      h += std::max(-f, 4.0 * tol);
+    // Just past a sphere: far below tol, far above the rounding of x + h·g (coordinates of tens of mm).
+    const double past = 1e-3 * tol;
+    double lo = 0.0, h = 0.0;  // φ < 0 on [0, lo)
+    int deepest = at_x.ball;
+    for (int balls = 1;; ++balls) {
+      const double inside = exit_from_ball(x + h * g, g, deepest);
+      lo = h + inside;
+      h += std::max(inside + past, balls > 32 ? 4.0 * tol : 0.0);
       if (h > ahead) return false;
       const BallField::Nearest n = phi.nearest(x + h * g, 0.0, hint);
       const Vec3 from_centre = x + h * g - n.centre;
       if (stop_at_medial && n.found && from_centre.dot(g) < -0.5 * from_centre.norm()) return false;
-      f = n.phi;
-      if (f < 0) hint = n.ball;
+      if (n.phi >= 0) break;
+      hint = deepest = n.ball;
     }
     double hi = h;  // φ >= 0 at hi
     while (hi - lo > tol) {

@@ -13,7 +13,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
-#include <tuple>
+#include <optional>
 
 #include "test_helpers.h"
 
@@ -188,10 +188,11 @@ TEST(DesignSession, EndDragKeepsALiveLoopThatFinishedAndItIsTheScriptedEditsAbut
 }
 
 TEST(DesignSession, EndDragFinishesALiveLoopThatPausedAtItsCap) {
-  // When the last update_drag's loop paused at its live cap, end_drag runs that same loop on instead of
-  // solving again: the committed abutment is the scripted edit's (the same crown, the same start).
-  // On the bundled incisor 0.8 mm out at A takes four rounds (the live drag shows two); 0.4 mm in at D
-  // ends in exactly two (the loop then ended, nothing is left for end_drag).
+  // When the last update_drag's loop paused at its live cap (two rounds), end_drag runs that same loop
+  // on instead of solving again: the committed abutment is the scripted edit's (the same crown, the same
+  // start). Two cases on the bundled incisor, found among a few edits by their scripted round counts
+  // (which move with any change to the solve): one that takes more than two rounds (the live drag shows
+  // two, end_drag the rest), one that takes exactly two (the loop then ended, nothing is left for it).
   const std::string incisor = test::asset_dir() + "/teeth/incisor-11.stl";
   if (!std::filesystem::exists(incisor)) GTEST_SKIP() << incisor << " not generated yet";
   auto designed = [&] {
@@ -201,19 +202,37 @@ TEST(DesignSession, EndDragFinishesALiveLoopThatPausedAtItsCap) {
     s.generate_abutment();
     return s;
   };
-  for (const auto& [landmark, amount, live_rounds, rounds] :
-       std::vector<std::tuple<char, double, int, int>>{{'A', 0.8, 2, 4}, {'D', -0.4, 2, 2}}) {
-    DesignSession scripted = designed(), live = designed();
+  auto edit_at = [](char landmark, double amount) {
     Edit e;
     e.anchor = Edit::Anchor::Landmark;
     e.landmark = landmark;
     e.normal = amount;
+    return e;
+  };
+  constexpr int kLiveRounds = 2;  // update_drag's cap (DesignSession::update_drag)
+  std::optional<std::pair<Edit, int>> longer, exactly_live;
+  {
+    DesignSession probe = designed();
+    for (const auto& [landmark, amount] : std::vector<std::pair<char, double>>{
+             {'A', 1.2}, {'D', -0.4}, {'A', 0.8}, {'D', -0.8}, {'C', 0.4}, {'A', 1.0}, {'C', 0.2}, {'A', 1.4}}) {
+      probe.apply_edit(edit_at(landmark, amount));
+      const int rounds = probe.last_timings().iterations;
+      probe.undo();
+      if (rounds > kLiveRounds && !longer) longer.emplace(edit_at(landmark, amount), rounds);
+      if (rounds == kLiveRounds && !exactly_live) exactly_live.emplace(edit_at(landmark, amount), rounds);
+      if (longer && exactly_live) break;
+    }
+  }
+  ASSERT_TRUE(longer) << "no candidate edit takes more than " << kLiveRounds << " rounds: add one";
+  ASSERT_TRUE(exactly_live) << "no candidate edit takes exactly " << kLiveRounds << " rounds: add one";
+  for (const auto& [e, rounds] : {*longer, *exactly_live}) {
+    DesignSession scripted = designed(), live = designed();
     scripted.apply_edit(e);
-    const int v = live.landmark(landmark)->vertex;
+    const int v = live.landmark(e.landmark)->vertex;
     live.begin_drag(v);
-    live.update_drag(amount * vertex_normals(live.crown())[static_cast<size_t>(v)]);
-    const std::string where = std::string("edit at ") + landmark;
-    EXPECT_EQ(live.last_timings().iterations, live_rounds) << where;
+    live.update_drag(e.normal * vertex_normals(live.crown())[static_cast<size_t>(v)]);
+    const std::string where = std::string("edit at ") + e.landmark + " by " + std::to_string(e.normal) + " mm";
+    EXPECT_EQ(live.last_timings().iterations, kLiveRounds) << where;
     live.end_drag();
     EXPECT_EQ(live.last_timings().iterations, rounds) << where;  // the live rounds and the rest, once
     EXPECT_EQ(scripted.last_timings().iterations, rounds) << where;

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "test_helpers.h"
 
@@ -155,6 +156,47 @@ TEST(ThicknessSolve, ConcentricShellsReachTheTargetEverywhere) {
   EXPECT_LE(m.max, 1.5);
   EXPECT_LT(m.worst_error, 0.02);
   EXPECT_LT(r.rms_error, 0.01);
+}
+
+TEST(ThicknessSolve, ARayTiltedFromTheNormalLandsOnTheBoundaryOfTheBallsNotWithinTheTolerance) {
+  // Rays 30 degrees off the shells' normals: each leaves its own ball inside its neighbours' and goes
+  // on, leaving one ball after another, to where it leaves the union: on ∂E to about 2e-6 mm (`past`).
+  // Sphere tracing with bisection (before) stopped anywhere in its last bracket of 0.002 mm (tol): none
+  // of these vertices was within 1e-5 mm.
+  Shells s = shells(5.0, 3.0);
+  for (size_t i = 0; i < s.rays.size(); ++i) {
+    const Vec3 n = s.crown.vertices[i].normalized();
+    Vec3 t = Vec3::UnitZ().cross(n);
+    if (t.norm() < 0.1) t = Vec3::UnitX();
+    s.rays[i] = (n + std::tan(M_PI / 6) * t.normalized()).normalized();
+  }
+  const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
+  ThicknessSolveOptions placement_only;  // the rays' points as they are: nothing relaxed or repaired
+  placement_only.relax_passes = 0;
+  placement_only.untangle_passes = 0;
+  placement_only.crossing_repair_rounds = 0;
+  const ThicknessSolveResult r =
+      solve_thickness(s.crown.vertices, s.abutment.vertices, input(s, targets), 0, placement_only);
+  EXPECT_EQ(r.unplaced, 0);
+  // φ by brute force over every ball.
+  auto phi = [&](const Vec3& x) {
+    double f = std::numeric_limits<double>::infinity();
+    for (size_t j = 0; j < targets.size(); ++j)
+      if (std::isfinite(targets[j])) f = std::min(f, (x - s.crown.vertices[j]).norm() - targets[j]);
+    return f;
+  };
+  int on_boundary = 0, placed = 0;
+  double worst = 0.0;
+  for (size_t i = 0; i < s.abutment.vertices.size(); ++i) {
+    if (s.fixed[i] || s.abutment.vertices[i] == s.crown.vertices[i]) continue;  // at the crown: outside the balls
+    ++placed;
+    const double f = phi(s.abutment.vertices[i]);
+    worst = std::max(worst, std::abs(f));
+    on_boundary += std::abs(f) < 1e-5 ? 1 : 0;
+  }
+  ASSERT_GT(placed, 1000);
+  EXPECT_LT(worst, 1e-5) << on_boundary << " of " << placed << " within 1e-5 mm of ∂E (tolerance "
+                         << placement_only.tolerance << " mm)";
 }
 
 TEST(ThicknessSolve, TooThinShellsRetreat) {

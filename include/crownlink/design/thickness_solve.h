@@ -8,9 +8,10 @@
 /// exactly that the abutment stays outside every ball B(c_j, lo_j), so every valid abutment lies inside
 /// E = {x inside the crown : |x − c_j| ≥ r_j for all j} and no abutment brings c_j nearer than
 /// d(c_j, E) (thickness_bound.h measures it). The solve builds the abutment on ∂E with r_j = lo_j plus
-/// a small clearance: each abutment vertex along the ray from its crown vertex (sphere tracing on
-/// φ(x) = min_j |x − c_j| − r_j, then bisection), relaxed along ∂E (1-ring centroid, projected back) so
-/// the mesh does not fold where rays converge; then rounds in which crown vertices still too thin
+/// a small clearance: each abutment vertex along the ray from its crown vertex, at the first point of
+/// the ray in no ball (from the exit of one ball B(c_j, r_j) to the next, exact), relaxed along ∂E
+/// (1-ring centroid, projected back onto φ(x) = min_j |x − c_j| − r_j = 0) so the mesh does not fold
+/// where rays converge; then rounds in which crown vertices still too thin
 /// (chords of the triangles) get larger balls and crown vertices too thick pull the nearest abutment
 /// vertex to their nearest point of ∂E. The abutment must not pass through itself (it could not be
 /// milled): where rays from the two flanks of a cusp crossed before reaching ∂E, the crossing faces
@@ -42,7 +43,7 @@ struct ThicknessSolveOptions {
   /// Width of the ramp from `boundary_clearance` to `clearance`, mm of edge-path distance to the other
   /// region (also the ramp of the initial abutment's depth field).
   double boundary_ramp = 0.8;
-  double tolerance = 0.002;   ///< mm: bisection tolerance of a projection onto ∂E
+  double tolerance = 0.002;   ///< mm: how near ∂E a projection onto it ends (a ray's point is exact)
   int relax_passes = 4;       ///< relaxations of the abutment along ∂E after the first projection
   int untangle_passes = 30;   ///< at most this many more, on faces turned over against their crown face
   double relax_weight = 0.5;  ///< how far a relaxation moves a vertex toward its 1-ring centroid
