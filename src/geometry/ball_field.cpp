@@ -17,7 +17,9 @@
 namespace crownlink {
 namespace {
 
-constexpr int kLeafSize = 8;
+// Balls per leaf: 16 measured 4-5 % faster updates than 8 on the bundled teeth and the technician's crown
+// (fewer wide nodes per query near ∂E, where a leaf's balls are near-ties), the same on the others; 32 slower.
+constexpr int kLeafSize = 16;
 constexpr int kMaxDepth = 64;
 
 }  // namespace
