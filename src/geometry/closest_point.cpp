@@ -126,7 +126,9 @@ TrianglePoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3
 
 namespace {
 
-constexpr int kLeafSize = 8;      // triangles per leaf
+// Triangles per leaf: the leaf's float bounds are one vectorized loop, and 32 per leaf made the exact
+// thickness of the six teeth 4-14 % faster than 8 (fewer wide nodes per query); 16 and 48 less, 64 slower.
+constexpr int kLeafSize = 32;
 constexpr int kMaxDepth = 120;    // the traversal stack; a median split is log2(#F) deep
 constexpr double kSlack = 1e-12;  // relative slack of every prune test (rounding)
 
