@@ -9,8 +9,10 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cassert>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <mutex>
 #include <numeric>
@@ -1052,6 +1054,20 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
       const float lx = ex - z * tb.n[0][s], ly = ey - z * tb.n[1][s], lz = ez - z * tb.n[2][s];
       const float dr = std::max(std::sqrt(lx * lx + ly * ly + lz * lz) - tb.rho[s], 0.0f);
       bound[j] = dz * dz + dr * dr;
+    }
+    if (!moved && !want_nearest) {
+      // The slots the limit keeps, as bits (one vectorized compare), each tested again against the limit
+      // as it is when its turn comes: the same triangles, in the same order, as the loop below.
+      static_assert(kLeafSize <= 32, "a leaf's slots are the bits of one 32-bit word");
+      std::uint32_t kept = 0;
+      for (int j = 0; j < kLeafSize; ++j) kept |= static_cast<std::uint32_t>(!(bound[j] > face_limit)) << j;
+      if (count < 32) kept &= (std::uint32_t{1} << count) - 1;
+      for (; kept != 0; kept &= kept - 1) {
+        const int j = std::countr_zero(kept);
+        if (bound[j] > face_limit) continue;
+        offer_face(first + j);
+      }
+      return;
     }
     for (int j = 0; j < count; ++j) {
       const int s = first + j;
