@@ -1,4 +1,5 @@
 // The Table 1 rows (see bench_rows.h and docs/performance.md).
+#include <crownlink/core/exceptions.h>
 #include <crownlink/deform/bernstein_lattice.h>
 #include <crownlink/deform/dmffd.h>
 #include <crownlink/deform/dmffd_reference.h>
@@ -13,6 +14,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -340,11 +342,37 @@ std::string cpu_model() {
 
 }  // namespace
 
+double reference_workload_ms(int runs) {
+  if (runs < 1) throw InputError("reference_workload_ms: runs must be at least 1");
+  // Sattolo's shuffle with a fixed LCG: next[] is one cycle through every slot, the same on every host.
+  constexpr std::uint32_t kSlots = 1u << 21;
+  std::vector<std::uint32_t> next(kSlots);
+  std::iota(next.begin(), next.end(), 0u);
+  std::uint64_t lcg = 0x9E3779B97F4A7C15ull;
+  for (std::uint32_t i = kSlots - 1; i > 0; --i) {
+    lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
+    std::swap(next[i], next[static_cast<std::uint32_t>((lcg >> 33) % i)]);
+  }
+  volatile double sink = 0;  // the results are used: nothing is optimized away
+  double best = std::numeric_limits<double>::infinity();
+  for (int r = 0; r < runs; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    double x = 1.0;
+    for (int i = 0; i < 1000000; ++i) x = std::sqrt(x + 2.0) / 1.0000001;
+    std::uint32_t k = 0;
+    for (int i = 0; i < (1 << 19); ++i) k = next[k];
+    best = std::min(best, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    sink = sink + x + k;
+  }
+  return best;
+}
+
 BenchReport run_bench(const BenchOptions& options) {
   namespace fs = std::filesystem;
   BenchReport report;
   report.nproc = static_cast<int>(std::thread::hardware_concurrency());
   report.cpu_model = cpu_model();
+  report.reference_start_ms = reference_workload_ms();
   const int repeats = options.quick ? 3 : std::max(1, options.repeats);
   auto say = [&](const std::string& s) {
     if (options.progress) options.progress(s);
@@ -485,6 +513,7 @@ BenchReport run_bench(const BenchOptions& options) {
         std::find_if(report.teeth.begin(), report.teeth.end(), [](const ToothRow& r) { return r.name == "molar-16"; });
     run_scaling(*molar, *it);
   }
+  report.reference_end_ms = reference_workload_ms();
   return report;
 }
 
@@ -494,6 +523,12 @@ json::Value to_json(const BenchReport& report) {
   machine["nproc"] = report.nproc;
   machine["cpu_model"] = report.cpu_model;
   machine["timing"] = "wall-clock median, ms";
+  // The host's speed at the start and the end (bench::reference_workload_ms): rows of two runs compare
+  // only when these agree.
+  json::Value reference = json::Value::object();
+  reference["start_ms"] = report.reference_start_ms;
+  reference["end_ms"] = report.reference_end_ms;
+  machine["reference_workload"] = std::move(reference);
   j["machine"] = std::move(machine);
   json::Value teeth = json::Value::array();
   for (const ToothRow& r : report.teeth) {

@@ -1,5 +1,7 @@
 // The benchmark rows (design/bench_rows.h): a run measures every row of both bundled teeth and, at a
 // scaling size, designs the refined molar and measures its whole update; the JSON has every key.
+#include <crownlink/core/exceptions.h>
+#include <crownlink/core/json.h>
 #include <crownlink/design/bench_rows.h>
 
 #include <gtest/gtest.h>
@@ -39,4 +41,16 @@ TEST(BenchRows, ARunMeasuresEveryRowAndTheUpdateAtAScalingSize) {
   for (const char* key : {"vertices", "triangles", "dmffd_crown_ms", "thickness_ms", "generate_ms", "lffd_update_ms"})
     EXPECT_TRUE(row.at(key).is_number()) << key;
   EXPECT_TRUE(r.notes.empty()) << r.notes.front();
+  // The host's speed before and after the rows, in the JSON's machine object.
+  EXPECT_GT(r.reference_start_ms, 0);
+  EXPECT_GT(r.reference_end_ms, 0);
+  const json::Value& reference = j.at("machine").at("reference_workload");
+  EXPECT_EQ(reference.at("start_ms").as_number(), r.reference_start_ms);
+  EXPECT_EQ(reference.at("end_ms").as_number(), r.reference_end_ms);
+}
+
+TEST(BenchRows, TheReferenceWorkloadNeedsARunAndIsNotOptimizedAway) {
+  EXPECT_THROW((void)bench::reference_workload_ms(0), InputError);
+  // 10^6 dependent square roots and 2^19 dependent loads take well over a millisecond on any host.
+  EXPECT_GT(bench::reference_workload_ms(1), 1.0);
 }

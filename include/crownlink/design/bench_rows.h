@@ -99,6 +99,9 @@ struct ScalingRow {
 struct BenchReport {
   int nproc = 0;
   std::string cpu_model;
+  /// reference_workload_ms() at the start and at the end of the run (ms; -1: not measured). The host's
+  /// speed, not the code's: compare two runs' rows only when these agree (docs/performance.md).
+  double reference_start_ms = -1, reference_end_ms = -1;
   std::vector<ToothRow> teeth;
   std::vector<ScalingRow> scaling;
   std::vector<std::string> notes;  ///< skipped teeth and the like
@@ -123,7 +126,14 @@ struct BenchOptions {
   std::function<void(const std::string&)> progress;
 };
 
-/// Measures every row. Teeth that fail to design are skipped with a note.
+/// A fixed single-thread workload none of CrownLink's code is in, so that its time measures the host and
+/// not a commit: a dependent chain of 10^6 square roots and divisions, then 2^19 steps of a walk
+/// through a random cycle over 2^21 ints (8 MB: cache misses). Best of `runs`, ms (about 30 each here).
+/// @throws InputError when runs < 1.
+[[nodiscard]] double reference_workload_ms(int runs = 5);
+
+/// Measures every row, with the reference workload before and after. Teeth that fail to design are
+/// skipped with a note.
 BenchReport run_bench(const BenchOptions& options);
 
 /// The JSON of DESIGN.md: {"machine": {...}, "teeth": [...], "scaling": [...]}.
