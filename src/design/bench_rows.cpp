@@ -353,16 +353,27 @@ double reference_workload_ms(int runs) {
     lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
     std::swap(next[i], next[static_cast<std::uint32_t>((lcg >> 33) % i)]);
   }
+  // On every hardware thread at once (the rows run on all of them): one copy of the work each, from its
+  // own start on the cycle. The time of the batch.
+  const int threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  std::vector<double> results(static_cast<size_t>(threads));
+  auto work = [&](int t) {
+    double x = 1.0 + t;
+    for (int i = 0; i < 1000000; ++i) x = std::sqrt(x + 2.0) / 1.0000001;
+    std::uint32_t k = static_cast<std::uint32_t>(t) * (kSlots / static_cast<std::uint32_t>(threads));
+    for (int i = 0; i < (1 << 19); ++i) k = next[k];
+    results[static_cast<size_t>(t)] = x + k;
+  };
   volatile double sink = 0;  // the results are used: nothing is optimized away
   double best = std::numeric_limits<double>::infinity();
   for (int r = 0; r < runs; ++r) {
     const auto t0 = std::chrono::steady_clock::now();
-    double x = 1.0;
-    for (int i = 0; i < 1000000; ++i) x = std::sqrt(x + 2.0) / 1.0000001;
-    std::uint32_t k = 0;
-    for (int i = 0; i < (1 << 19); ++i) k = next[k];
+    std::vector<std::thread> others;
+    for (int t = 1; t < threads; ++t) others.emplace_back(work, t);
+    work(0);
+    for (std::thread& th : others) th.join();
     best = std::min(best, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    sink = sink + x + k;
+    for (double v : results) sink = sink + v;
   }
   return best;
 }

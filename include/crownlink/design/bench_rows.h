@@ -126,9 +126,10 @@ struct BenchOptions {
   std::function<void(const std::string&)> progress;
 };
 
-/// A fixed single-thread workload none of CrownLink's code is in, so that its time measures the host and
-/// not a commit: a dependent chain of 10^6 square roots and divisions, then 2^19 steps of a walk
-/// through a random cycle over 2^21 ints (8 MB: cache misses). Best of `runs`, ms (about 30 each here).
+/// A fixed workload none of CrownLink's code is in, so that its time measures the host and not a commit:
+/// on every hardware thread at once (as the rows run), a dependent chain of 10^6 square roots and
+/// divisions, then 2^19 steps of a walk through a random cycle over 2^21 ints (8 MB, shared: cache
+/// misses). Best of `runs`, ms (about 20 each here).
 /// @throws InputError when runs < 1.
 [[nodiscard]] double reference_workload_ms(int runs = 5);
 
