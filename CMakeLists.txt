@@ -82,6 +82,10 @@ endif()
 add_executable(crownlink-requirement-feasibility tools/requirement_feasibility/requirement_feasibility.cpp)
 target_link_libraries(crownlink-requirement-feasibility PRIVATE crownlink_core)
 target_compile_options(crownlink-requirement-feasibility PRIVATE ${CROWNLINK_WARNINGS})
+# The design engine's outcome summed over 16 states per crown, for judging a solve change (docs/algorithms/lffd.md)
+add_executable(crownlink-edit-sweep tools/edit_sweep/edit_sweep.cpp)
+target_link_libraries(crownlink-edit-sweep PRIVATE crownlink_core)
+target_compile_options(crownlink-edit-sweep PRIVATE ${CROWNLINK_WARNINGS})
 
 # ---- tests, benchmarks, fuzzers ------------------------------------------------------------------------
 if(CROWNLINK_BUILD_TESTS)

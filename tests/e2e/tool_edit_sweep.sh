@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# End-to-end test of `crownlink-edit-sweep` (tools/edit_sweep): on the bundled molar it sums 16 states
+# (the generated abutment and 15 single edits) with no crown vertex too thin; a file it cannot read
+# exits 2 with one line naming it, after the good files' lines; no arguments exit 2 with the usage.
+# Env: CROWNLINK_BUILD_DIR (holds crownlink-edit-sweep), CROWNLINK_SOURCE_DIR. Exit 77 = skip.
+set -u
+
+TOOL="${CROWNLINK_BUILD_DIR:-}/crownlink-edit-sweep"
+if [[ ! -x "$TOOL" ]]; then
+  echo "skip: $TOOL not built"
+  exit 77
+fi
+MOLAR="${CROWNLINK_SOURCE_DIR:-}/assets/teeth/molar-16.stl"
+if [[ ! -f "$MOLAR" ]]; then
+  echo "skip: $MOLAR not generated yet"
+  exit 77
+fi
+
+WORK="$(mktemp -d)"
+trap 'rm -rf "$WORK"' EXIT
+failures=0
+fail() {
+  echo "FAIL: $*"
+  failures=$((failures + 1))
+}
+
+"$TOOL" "$MOLAR" "$WORK/missing.stl" >"$WORK/out" 2>"$WORK/err"
+rc=$?
+[[ $rc -eq 2 ]] || fail "a missing file: exit $rc (expected 2)"
+[[ $(wc -l <"$WORK/err") -eq 1 ]] || fail "a missing file: expected one line on stderr, got: $(cat "$WORK/err")"
+grep -q "missing.stl" "$WORK/err" || fail "the error does not name the file: $(cat "$WORK/err")"
+line="$(grep -F "$MOLAR" "$WORK/out")"
+[[ -n "$line" ]] || fail "no line for the molar: $(cat "$WORK/out")"
+[[ "$line" == *"16 states"* ]] || fail "the molar's line does not count 16 states: $line"
+thin="$(sed -n 's/.*too thin *\([0-9]*\).*/\1/p' <<<"$line")"
+thick="$(sed -n 's/.*too thick *\([0-9]*\).*/\1/p' <<<"$line")"
+[[ "$thin" == "0" ]] || fail "the molar has crown vertices too thin: '$thin' ($line)"
+[[ -n "$thick" && "$thick" -gt 0 ]] || fail "no too-thick count: $line"
+grep -q "^total" "$WORK/out" || fail "no total line for two files: $(cat "$WORK/out")"
+
+"$TOOL" >"$WORK/out" 2>"$WORK/err"
+rc=$?
+[[ $rc -eq 2 ]] || fail "no arguments: exit $rc (expected 2)"
+grep -q "usage: crownlink-edit-sweep" "$WORK/err" || fail "no usage line: $(cat "$WORK/err")"
+[[ ! -s "$WORK/out" ]] || fail "no arguments: something on stdout"
+
+if [[ $failures -gt 0 ]]; then
+  echo "$failures failure(s)"
+  exit 1
+fi
+echo "ok: the molar's 16 states ($thick too thick, none too thin), a missing file and no arguments"
