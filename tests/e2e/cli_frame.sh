@@ -2,22 +2,11 @@
 # End-to-end test of `crownlink-cli frame`: landmarks from a file, --auto, sidecar seeds, --json output;
 # bad seeds, degenerate picks, bad files and bad usage exit 2 with one line on stderr and write nothing.
 # Env: CROWNLINK_BUILD_DIR (holds crownlink-cli), CROWNLINK_SOURCE_DIR. Exit 77 = skip.
-set -u
+source "$(dirname "$0")/lib/cli_test.sh"
 
 CLI="${CROWNLINK_BUILD_DIR:-}/crownlink-cli"
-if [[ ! -x "$CLI" ]]; then
-  echo "skip: $CLI not built"
-  exit 77
-fi
+cli_test_need "$CLI"
 SRC="${CROWNLINK_SOURCE_DIR:-}"
-
-WORK="$(mktemp -d)"
-trap 'rm -rf "$WORK"' EXIT
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
 
 # An open elliptic dome (12 x 10 mm outline, 6 mm tall), ASCII STL, margin on z = 0, bulk above it.
 awk 'BEGIN {
@@ -126,8 +115,4 @@ else
   echo "note: $TEETH absent, real crowns not run"
 fi
 
-if [[ $failures -gt 0 ]]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "cli_frame: all checks passed"
+cli_test_end "cli_frame: all checks passed"

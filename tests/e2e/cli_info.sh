@@ -2,23 +2,11 @@
 # End-to-end test of `crownlink-cli info`: good files exit 0 and print the facts (human and --json);
 # bad files and bad usage exit 2 with exactly one line on stderr and nothing on stdout.
 # Env: CROWNLINK_BUILD_DIR (holds crownlink-cli), CROWNLINK_SOURCE_DIR. Exit 77 = skip.
-set -u
+source "$(dirname "$0")/lib/cli_test.sh"
 
 CLI="${CROWNLINK_BUILD_DIR:-}/crownlink-cli"
-if [[ ! -x "$CLI" ]]; then
-  echo "skip: $CLI not built"
-  exit 77
-fi
+cli_test_need "$CLI"
 SRC="${CROWNLINK_SOURCE_DIR:-}"
-
-WORK="$(mktemp -d)"
-trap 'rm -rf "$WORK"' EXIT
-failures=0
-
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
 
 # expect_ok FILE [ARGS...]: exit 0, something on stdout, nothing on stderr.
 expect_ok() {
@@ -145,8 +133,4 @@ if [[ -n "$SRC" ]]; then
   done
 fi
 
-if [[ $failures -gt 0 ]]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "cli_info: all checks passed"
+cli_test_end "cli_info: all checks passed"

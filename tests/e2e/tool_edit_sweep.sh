@@ -3,26 +3,15 @@
 # (the generated abutment and 15 single edits) with no crown vertex too thin; a file it cannot read
 # exits 2 with one line naming it, after the good files' lines; no arguments exit 2 with the usage.
 # Env: CROWNLINK_BUILD_DIR (holds crownlink-edit-sweep), CROWNLINK_SOURCE_DIR. Exit 77 = skip.
-set -u
+source "$(dirname "$0")/lib/cli_test.sh"
 
 TOOL="${CROWNLINK_BUILD_DIR:-}/crownlink-edit-sweep"
-if [[ ! -x "$TOOL" ]]; then
-  echo "skip: $TOOL not built"
-  exit 77
-fi
+cli_test_need "$TOOL"
 MOLAR="${CROWNLINK_SOURCE_DIR:-}/assets/teeth/molar-16.stl"
 if [[ ! -f "$MOLAR" ]]; then
   echo "skip: $MOLAR not generated yet"
   exit 77
 fi
-
-WORK="$(mktemp -d)"
-trap 'rm -rf "$WORK"' EXIT
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
 
 "$TOOL" "$MOLAR" "$WORK/missing.stl" >"$WORK/out" 2>"$WORK/err"
 rc=$?
@@ -44,8 +33,4 @@ rc=$?
 grep -q "usage: crownlink-edit-sweep" "$WORK/err" || fail "no usage line: $(cat "$WORK/err")"
 [[ ! -s "$WORK/out" ]] || fail "no arguments: something on stdout"
 
-if [[ $failures -gt 0 ]]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "ok: the molar's 16 states ($thick too thick, none too thin), a missing file and no arguments"
+cli_test_end "ok: the molar's 16 states ($thick too thick, none too thin), a missing file and no arguments"
