@@ -18,6 +18,7 @@ option(CROWNLINK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSani
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(CrownLinkDependencies)
+include(CrownLinkHostSimd)  # before any target: -mavx2 for all of them, or for none
 
 if(MSVC)
   set(CROWNLINK_WARNINGS /W4)
@@ -41,6 +42,7 @@ target_compile_options(crownlink_core PRIVATE ${CROWNLINK_WARNINGS})
 target_compile_definitions(crownlink_core PUBLIC
   CROWNLINK_ASSET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/assets"
   CROWNLINK_SHARED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared")
+target_compile_definitions(crownlink_core PRIVATE CROWNLINK_SIMD_NAME="${CROWNLINK_SIMD_NAME}")
 set_target_properties(crownlink_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # The inner loops of the distance queries bound four children (or eight triangles) at once: GCC's
 # vectorizer turns their min/max/abs/sqrt into vector instructions only when sqrt need not set errno and

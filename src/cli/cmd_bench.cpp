@@ -24,7 +24,8 @@ std::string fmt(double x, const char* f = "%.3f") {
 }
 
 void print_human(const bench::BenchReport& r, std::ostream& out) {
-  out << "machine: " << r.cpu_model << ", " << r.nproc << " logical CPUs (wall-clock medians, ms)\n"
+  out << "machine: " << r.cpu_model << ", " << r.nproc << " logical CPUs, built for " << r.simd
+      << " (wall-clock medians, ms)\n"
       << "reference workload (the host's speed; compare runs only when these agree): "
       << fmt(r.reference_start_ms, "%.2f") << " ms at the start, " << fmt(r.reference_end_ms, "%.2f")
       << " ms at the end\n\n";

@@ -383,6 +383,7 @@ BenchReport run_bench(const BenchOptions& options) {
   BenchReport report;
   report.nproc = static_cast<int>(std::thread::hardware_concurrency());
   report.cpu_model = cpu_model();
+  report.simd = CROWNLINK_SIMD_NAME;
   report.reference_start_ms = reference_workload_ms();
   const int repeats = options.quick ? 3 : std::max(1, options.repeats);
   auto say = [&](const std::string& s) {
@@ -533,6 +534,7 @@ json::Value to_json(const BenchReport& report) {
   json::Value machine = json::Value::object();
   machine["nproc"] = report.nproc;
   machine["cpu_model"] = report.cpu_model;
+  machine["simd"] = report.simd;
   machine["timing"] = "wall-clock median, ms";
   // The host's speed at the start and the end (bench::reference_workload_ms): rows of two runs compare
   // only when these agree.

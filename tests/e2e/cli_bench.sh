@@ -37,6 +37,7 @@ j = json.load(open(sys.argv[1]))
 for k in ("machine", "teeth", "scaling"):
     assert k in j, f"missing {k}"
 assert "nproc" in j["machine"] and "cpu_model" in j["machine"], j["machine"]
+assert j["machine"].get("simd") in ("avx2", "baseline"), j["machine"]
 keys = ["name", "vertices", "triangles", "dmffd_crown_ms", "dmffd_crown_brush_ms", "dmffd_abutment_ms",
         "thickness_ms", "thickness_nearest_ms", "smoothing_ms", "iterations", "lffd_update_ms",
         "baseline_dmffd_crown_ms", "speedup"]

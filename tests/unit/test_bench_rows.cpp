@@ -47,6 +47,9 @@ TEST(BenchRows, ARunMeasuresEveryRowAndTheUpdateAtAScalingSize) {
   const json::Value& reference = j.at("machine").at("reference_workload");
   EXPECT_EQ(reference.at("start_ms").as_number(), r.reference_start_ms);
   EXPECT_EQ(reference.at("end_ms").as_number(), r.reference_end_ms);
+  // What the build targets (CROWNLINK_HOST_SIMD), so that two runs' rows are compared knowingly.
+  EXPECT_TRUE(r.simd == "avx2" || r.simd == "baseline") << r.simd;
+  EXPECT_EQ(j.at("machine").at("simd").as_string(), r.simd);
 }
 
 TEST(BenchRows, TheReferenceWorkloadNeedsARunAndIsNotOptimizedAway) {
