@@ -1,7 +1,7 @@
 # CROWNLINK_HOST_SIMD: compile everything for AVX2 when the compiler takes -mavx2 and the build host runs
 # AVX2 code (scripts/run and scripts/test build on the machine that runs the programs). The distance
-# queries' float bounds then take eight lanes instead of four: the molar's exact thickness 8.6 -> 7.7 ms,
-# its update 104.5 -> 100.5 ms (docs/performance.md). -mavx2 alone does not enable FMA, and GCC does not
+# queries' float bounds then take eight lanes instead of four: the molar's exact thickness 8.5 -> 7.7 ms,
+# its update 104 -> 100 ms in paired bench runs (docs/performance.md). -mavx2 alone does not enable FMA, and GCC does not
 # reassociate without -ffast-math, so every computed value is the same as without it (the designs are
 # byte-identical). Every target gets the flag, so Eigen's alignment agrees across translation units.
 # Set it OFF for a binary meant to run on other machines. Sets CROWNLINK_SIMD_NAME ("avx2" or "baseline").

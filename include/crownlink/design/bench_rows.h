@@ -100,7 +100,8 @@ struct BenchReport {
   int nproc = 0;
   std::string cpu_model;
   /// The instruction set the build targets: "avx2" (CROWNLINK_HOST_SIMD on a host that runs it) or
-  /// "baseline" (x86-64's SSE2); the same values either way, not the same speed.
+  /// "baseline" (the compiler's default target: SSE2 on x86-64); the same values either way, not the same
+  /// speed.
   std::string simd;
   /// reference_workload_ms() at the start and at the end of the run (ms; -1: not measured). The host's
   /// speed, not the code's: compare two runs' rows only when these agree (docs/performance.md).
