@@ -1010,13 +1010,22 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
 
   // 1. Seeds: an achieved distance from the hints, so that the traversal prunes from the start. The hint
   // face (a warm start: usually the answer or next to it) alone when given, else the hint vertex's faces.
-  if (hint_face >= 0) test_slot(a.face_slot[static_cast<size_t>(hint_face)]);
+  // The seeds' slots (up to kMaxSeeds): testing one again in its leaf cannot change the answer (the same
+  // distance and face), so the leaves skip them.
+  constexpr int kMaxSeeds = 16;
+  int seeds[kMaxSeeds];
+  int num_seeds = 0;
+  auto seed_slot = [&](int s) {
+    test_slot(s);
+    if (num_seeds < kMaxSeeds) seeds[num_seeds++] = s;
+  };
+  if (hint_face >= 0) seed_slot(a.face_slot[static_cast<size_t>(hint_face)]);
   if (want_nearest && hint_vertex >= 0) offer_vertex(hint_vertex, positions_[static_cast<size_t>(hint_vertex)]);
   // Since an earlier answer (`moved`): its face and vertex, which did not move, are still the nearest of
   // everything that did not move; only what moved is searched below.
   if (want_nearest && old_vertex >= 0) offer_vertex(old_vertex, positions_[static_cast<size_t>(old_vertex)]);
   if (hint_vertex >= 0 && hint_face < 0) {
-    for (int f : topology_.vertex_faces(hint_vertex)) test_slot(a.face_slot[static_cast<size_t>(f)]);
+    for (int f : topology_.vertex_faces(hint_vertex)) seed_slot(a.face_slot[static_cast<size_t>(f)]);
   }
 
   // 2. The hierarchy, nearest child first, on the wide float nodes. A child is skipped when its bound
@@ -1055,13 +1064,17 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
       const float dr = std::max(std::sqrt(lx * lx + ly * ly + lz * lz) - tb.rho[s], 0.0f);
       bound[j] = dz * dz + dr * dr;
     }
+    static_assert(kLeafSize <= 32, "a leaf's slots are the bits of one 32-bit word");
+    std::uint32_t seeded = 0;  // this chunk's seed slots: tested (and their corners offered) already
+    for (int k = 0; k < num_seeds; ++k)
+      if (const unsigned j = static_cast<unsigned>(seeds[k] - first); j < 32u) seeded |= std::uint32_t{1} << j;
     if (!moved && !want_nearest) {
       // The slots the limit keeps, as bits (one vectorized compare), each tested again against the limit
       // as it is when its turn comes: the same triangles, in the same order, as the loop below.
-      static_assert(kLeafSize <= 32, "a leaf's slots are the bits of one 32-bit word");
       std::uint32_t kept = 0;
       for (int j = 0; j < kLeafSize; ++j) kept |= static_cast<std::uint32_t>(!(bound[j] > face_limit)) << j;
       if (count < 32) kept &= (std::uint32_t{1} << count) - 1;
+      kept &= ~seeded;
       for (; kept != 0; kept &= kept - 1) {
         const int j = std::countr_zero(kept);
         if (bound[j] > face_limit) continue;
@@ -1071,6 +1084,7 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
     }
     for (int j = 0; j < count; ++j) {
       const int s = first + j;
+      if ((seeded >> j) & 1u) continue;
       if (moved && !moved->slot[static_cast<size_t>(s)]) continue;  // not nearer than the earlier answer
       if (want_nearest) {
         const double* c = &a.corners[9 * static_cast<size_t>(s)];
