@@ -44,7 +44,7 @@ target_compile_definitions(crownlink_core PUBLIC
   CROWNLINK_SHARED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared")
 target_compile_definitions(crownlink_core PRIVATE CROWNLINK_SIMD_NAME="${CROWNLINK_SIMD_NAME}")
 set_target_properties(crownlink_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
-# The inner loops of the distance queries bound four children (or eight triangles) at once: GCC's
+# The inner loops of the distance queries bound four children (or a leaf's triangles) at once: GCC's
 # vectorizer turns their min/max/abs/sqrt into vector instructions only when sqrt need not set errno and
 # FP exceptions need not trap. Neither flag changes a computed value (no reassociation, not fast-math);
 # docs/performance.md measures what they bring.

@@ -86,7 +86,7 @@ struct ClosestQuery {
 /// The search is a bounding-volume hierarchy over the triangles, built once per connectivity and refitted
 /// in O(#V + #F) by update() / refit(): per node an axis-aligned box and a cylinder around its patch, per
 /// triangle a cylinder around its plane (axis = face normal, half-height and radius from its corners), as
-/// tight lower bounds of the distance (mm). At most 8 triangles per leaf. A query starts
+/// tight lower bounds of the distance (mm). At most 32 triangles per leaf. A query starts
 /// with an achieved distance from its hints, then visits the tree (nearest child first when cold; in any
 /// order from a hint face, which is mostly the answer already) and skips every box or triangle whose
 /// lower bound exceeds the best distance achieved so far. Nothing that could hold the
