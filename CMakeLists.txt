@@ -51,6 +51,16 @@ set_target_properties(crownlink_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(crownlink_core PRIVATE -fno-math-errno -fno-trapping-math)
 endif()
+# Every program linking the core first checks that the CPU runs what the build targets (a clear message
+# instead of "Illegal instruction" when an AVX2 build is copied to a CPU without AVX2). Its object is a
+# source of every consumer, so the linker keeps it (an archive member nothing refers to would be dropped).
+add_library(crownlink_simd_guard OBJECT src/startup/simd_guard.cpp)
+target_compile_options(crownlink_simd_guard PRIVATE ${CROWNLINK_WARNINGS})
+if(CROWNLINK_SIMD_NAME STREQUAL "avx2")
+  target_compile_options(crownlink_simd_guard PRIVATE -mno-avx)  # after -mavx2: the check itself runs anywhere
+  target_compile_definitions(crownlink_simd_guard PRIVATE CROWNLINK_SIMD_GUARD_AVX2)
+endif()
+target_sources(crownlink_core INTERFACE $<TARGET_OBJECTS:crownlink_simd_guard>)
 
 # ---- crownlink-cli -------------------------------------------------------------------------------------
 file(GLOB CROWNLINK_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)

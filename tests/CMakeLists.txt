@@ -40,7 +40,9 @@ foreach(script ${CROWNLINK_E2E_TESTS})
   set_tests_properties(e2e.${name} PROPERTIES
     # XDG_STATE_HOME: a GUI test that sets no CROWNLINK_STATE_DIR of its own still keeps its recovery
     # files (src/app/recovery.h) out of the user's home.
-    ENVIRONMENT "CROWNLINK_BUILD_DIR=${CMAKE_BINARY_DIR};CROWNLINK_SOURCE_DIR=${CMAKE_SOURCE_DIR};XDG_STATE_HOME=${CMAKE_BINARY_DIR}/e2e-state/${name}"
+    # CROWNLINK_SIMD, CROWNLINK_SANITIZED: what the build targets (cmake/CrownLinkHostSimd.cmake) and
+    # whether it has the sanitizers, for simd_guard.sh.
+    ENVIRONMENT "CROWNLINK_BUILD_DIR=${CMAKE_BINARY_DIR};CROWNLINK_SOURCE_DIR=${CMAKE_SOURCE_DIR};XDG_STATE_HOME=${CMAKE_BINARY_DIR}/e2e-state/${name};CROWNLINK_SIMD=${CROWNLINK_SIMD_NAME};CROWNLINK_SANITIZED=$<BOOL:${CROWNLINK_SANITIZE}>"
     TIMEOUT 600 SKIP_RETURN_CODE 77)
 endforeach()
 
