@@ -480,7 +480,8 @@ SolveTask solve_body(ThicknessSolve::State& st) {
   };
   auto relax = [&](int passes) { relax_list(free_vertices, passes, false); };
   // Faces turned over against their crown face (rays that reach ∂E out of order): relax their
-  // vertices and 1-rings again until none is left or `untangle_passes` run out.
+  // vertices and 1-rings again until none is left, `untangle_passes` run out, or `untangle_patience`
+  // passes in a row did not turn fewer faces than the best pass; the abutment then returns to the best.
   // A pass moves only the tangled vertices, so only their faces are tested again.
   std::vector<char> mark(nv, 0);
   std::vector<int> tangled;
@@ -496,27 +497,42 @@ SolveTask solve_body(ThicknessSolve::State& st) {
     const Vec3 n = (abutment[t[1]] - abutment[t[0]]).cross(abutment[t[2]] - abutment[t[0]]);
     turned[f] = !(n.dot(crown_normal[f]) > 0);
   };
+  std::vector<Vec3> untangle_best;  // the abutment at the pass with the fewest turned faces
   auto untangle = [&](int passes) {
     if (passes <= 0) return;
     for (int f = 0; f < nf; ++f) test_turned(f);
+    const bool keep_best = options.untangle_patience > 0;  // else every pass is kept as it comes
+    int best_turned = std::numeric_limits<int>::max(), since_best = 0, now_turned = 0;
     for (int pass = 0; pass < passes; ++pass) {
       std::fill(mark.begin(), mark.end(), 0);
       tangled.clear();
+      now_turned = 0;
       for (int f = 0; f < nf; ++f) {
         if (!turned[f]) continue;
+        ++now_turned;
         const Triangle& t = (*in.faces)[f];
         for (int c = 0; c < 3; ++c) {
           mark[t[c]] = 1;
           for (int w : in.topology->neighbors(t[c])) mark[w] = 1;
         }
       }
+      if (now_turned == 0) return;
+      if (keep_best && now_turned < best_turned) {
+        best_turned = now_turned;
+        since_best = 0;
+        untangle_best = abutment;
+      } else if (keep_best && ++since_best >= options.untangle_patience) {
+        break;
+      }
       for (int i : free_vertices)
         if (mark[i]) tangled.push_back(i);
-      if (tangled.empty()) return;
+      if (tangled.empty()) break;  // every turned face has only fixed vertices
       relax_list(tangled, 1, true);
       for (int i : tangled)
         for (int f : in.topology->vertex_faces(i)) test_turned(f);
+      if (pass + 1 == passes) now_turned = static_cast<int>(std::count(turned.begin(), turned.end(), 1));
     }
+    if (now_turned > best_turned) abutment = untangle_best;
   };
   // Where the abutment passes through itself (rays from the two flanks of a cusp that crossed before
   // reaching ∂E), the crossing faces and the rings around them are filled again from the vertices

@@ -190,14 +190,14 @@ TEST(DesignSession, EndDragKeepsALiveLoopThatFinishedAndItIsTheScriptedEditsAbut
 TEST(DesignSession, EndDragFinishesALiveLoopThatPausedAtItsCap) {
   // When the last update_drag's loop paused at its live cap (two rounds), end_drag runs that same loop
   // on instead of solving again: the committed abutment is the scripted edit's (the same crown, the same
-  // start). Two cases on the bundled incisor, found among a few edits by their scripted round counts
+  // start). Two cases on the bundled molar, found among a few edits by their scripted round counts
   // (which move with any change to the solve): one that takes more than two rounds (the live drag shows
   // two, end_drag the rest), one that takes exactly two (the loop then ended, nothing is left for it).
-  const std::string incisor = test::asset_dir() + "/teeth/incisor-11.stl";
-  if (!std::filesystem::exists(incisor)) GTEST_SKIP() << incisor << " not generated yet";
+  const std::string molar = test::asset_dir() + "/teeth/molar-16.stl";
+  if (!std::filesystem::exists(molar)) GTEST_SKIP() << molar << " not generated yet";
   auto designed = [&] {
     DesignSession s;
-    s.load_tooth(incisor);
+    s.load_tooth(molar);
     s.auto_landmarks();
     s.generate_abutment();
     return s;
@@ -214,7 +214,7 @@ TEST(DesignSession, EndDragFinishesALiveLoopThatPausedAtItsCap) {
   {
     DesignSession probe = designed();
     for (const auto& [landmark, amount] : std::vector<std::pair<char, double>>{
-             {'A', 1.2}, {'D', -0.4}, {'A', 0.8}, {'D', -0.8}, {'C', 0.4}, {'A', 1.0}, {'C', 0.2}, {'A', 1.4}}) {
+             {'D', -0.6}, {'A', -1.2}, {'D', -0.8}, {'B', -1.2}, {'D', -0.4}, {'D', -1.0}, {'C', -1.4}, {'A', 1.2}}) {
       probe.apply_edit(edit_at(landmark, amount));
       const int rounds = probe.last_timings().iterations;
       probe.undo();

@@ -72,6 +72,26 @@ void cusp(Shells& s) {
   s.rays = smoothed_normal_field(s.crown, s.topology);
 }
 
+/// Abutment faces turned over against their crown face (the normals more than 90 degrees apart).
+int turned_faces(const Shells& s) {
+  int n = 0;
+  for (const Triangle& f : s.crown.faces) {
+    auto normal = [&](const std::vector<Vec3>& x) { return Vec3((x[f[1]] - x[f[0]]).cross(x[f[2]] - x[f[0]])); };
+    n += normal(s.abutment.vertices).dot(normal(s.crown.vertices)) > 0.0 ? 0 : 1;
+  }
+  return n;
+}
+
+/// The shells' rays tilted 30 degrees about the vertical: they reach ∂E out of order, turning faces over.
+void tilt_rays(Shells& s) {
+  for (size_t i = 0; i < s.rays.size(); ++i) {
+    const Vec3 n = s.crown.vertices[i].normalized();
+    Vec3 t = Vec3::UnitZ().cross(n);
+    if (t.norm() < 0.1) t = Vec3::UnitX();
+    s.rays[i] = (n + std::tan(M_PI / 6) * t.normalized()).normalized();
+  }
+}
+
 }  // namespace
 
 TEST(ThicknessTargets, TheMinimumPlusTheClearanceRampingToTheBoundaryClearance) {
@@ -164,12 +184,7 @@ TEST(ThicknessSolve, ARayTiltedFromTheNormalLandsOnTheBoundaryOfTheBallsNotWithi
   // Sphere tracing with bisection (before) stopped anywhere in its last bracket of 0.002 mm (tol): none
   // of these vertices was within 1e-5 mm.
   Shells s = shells(5.0, 3.0);
-  for (size_t i = 0; i < s.rays.size(); ++i) {
-    const Vec3 n = s.crown.vertices[i].normalized();
-    Vec3 t = Vec3::UnitZ().cross(n);
-    if (t.norm() < 0.1) t = Vec3::UnitX();
-    s.rays[i] = (n + std::tan(M_PI / 6) * t.normalized()).normalized();
-  }
+  tilt_rays(s);
   const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
   ThicknessSolveOptions placement_only;  // the rays' points as they are: nothing relaxed or repaired
   placement_only.relax_passes = 0;
@@ -401,4 +416,36 @@ TEST(ThicknessSolve, AnErrorInsideARunIsThrownAndTheSolveCannotGoOn) {
   EXPECT_THROW(solve.run(1), InputError);
   EXPECT_THROW(solve.run(1), SolveError);
   EXPECT_FALSE(solve.finished());
+}
+
+TEST(ThicknessSolve, UntanglingKeepsItsBestPass) {
+  // Turned faces after placing (and relaxing) the abutment, with no correction round and no repair:
+  // without untangling, untangled pass after pass as each comes (untangle_patience 0), and by default
+  // (it stops after three passes without a new fewest and returns to its best pass).
+  auto turned_after = [](void (*shape)(Shells&), int relax_passes, int untangle_passes, int patience) {
+    Shells s = shells(5.0, 3.0, 3.0);
+    shape(s);
+    ThicknessSolveOptions o;
+    o.crossing_repair_rounds = 0;
+    o.relax_passes = relax_passes;
+    o.untangle_passes = untangle_passes;
+    o.untangle_patience = patience;
+    const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges, o);
+    (void)solve_thickness(s.crown.vertices, s.abutment.vertices, input(s, targets), 0, o);
+    return turned_faces(s);
+  };
+  const int patience = ThicknessSolveOptions{}.untangle_patience;
+  ASSERT_GT(patience, 0);
+  // Under the cusp the rays cross, and the passes turn more faces over than back (904 -> 1,337 when
+  // measured): the default leaves no more than it found.
+  const int found = turned_after(cusp, 4, 0, patience);
+  const int plain = turned_after(cusp, 4, 30, 0);
+  const int kept = turned_after(cusp, 4, 30, patience);
+  ASSERT_GT(found, 0) << "the cusp turns no face over: the case tests nothing";
+  EXPECT_GT(plain, found) << "the passes no longer turn faces over under the cusp: the case tests nothing";
+  EXPECT_LE(kept, found);
+  // Tilted rays (44 turned faces when measured): untangling turns them back.
+  const int tilted_found = turned_after(tilt_rays, 0, 0, patience);
+  ASSERT_GT(tilted_found, 0) << "the tilted rays turn no face over: the case tests nothing";
+  EXPECT_LT(turned_after(tilt_rays, 0, 30, patience), tilted_found / 4);
 }

@@ -5,8 +5,10 @@
 // to where a ray lands, so one design per tooth says little about a change. This sums over 16 states per
 // crown: the generated abutment, then 15 single edits, each undone before the next (landmarks A, B, C, D
 // and the highest occlusal vertex, -0.4, +0.4 and +0.8 mm along the normal). Per crown and in total: the
-// judged crown vertices too thick and too thin, and the states whose abutment crosses itself. Landmarks
-// automatic, as `design --auto`. Exit 2 when a crown cannot be read or designed.
+// judged crown vertices too thick and too thin, the states whose abutment crosses itself, and the
+// abutment faces turned over against their crown face (folds: the normal of abutment face f points
+// against crown face f's, the solve's untangling works on them). Landmarks automatic, as `design --auto`.
+// Exit 2 when a crown cannot be read or designed.
 #include <crownlink/core/allocator.h>
 #include <crownlink/design/design_session.h>
 #include <crownlink/design/edits.h>
@@ -21,11 +23,12 @@ using namespace crownlink;
 namespace {
 
 struct Tally {
-  long too_thick = 0, too_thin = 0, crossing_states = 0, states = 0;
+  long too_thick = 0, too_thin = 0, crossing_states = 0, turned_faces = 0, states = 0;
   void add(const Tally& o) {
     too_thick += o.too_thick;
     too_thin += o.too_thin;
     crossing_states += o.crossing_states;
+    turned_faces += o.turned_faces;
     states += o.states;
   }
 };
@@ -44,6 +47,13 @@ Tally sweep(const std::string& path) {
     for (const std::string& w : s.warnings())
       crossing = crossing || w.find("passes through itself") != std::string::npos;
     t.crossing_states += crossing ? 1 : 0;
+    const TriMesh &crown = s.crown(), &abutment = s.abutment();  // one connectivity
+    for (const Triangle& f : abutment.faces) {
+      auto normal = [&](const TriMesh& m) {
+        return Vec3((m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]));
+      };
+      t.turned_faces += normal(abutment).dot(normal(crown)) > 0.0 ? 0 : 1;
+    }
     ++t.states;
   };
   count();
@@ -65,8 +75,8 @@ Tally sweep(const std::string& path) {
 }
 
 void print(const char* name, const Tally& t, double seconds) {
-  std::printf("%-48s %2ld states: too thick %7ld  too thin %5ld  crossing %2ld states  %.1f s\n", name, t.states,
-              t.too_thick, t.too_thin, t.crossing_states, seconds);
+  std::printf("%-48s %2ld states: too thick %7ld  too thin %5ld  crossing %2ld states  turned faces %6ld  %.1f s\n",
+              name, t.states, t.too_thick, t.too_thin, t.crossing_states, t.turned_faces, seconds);
 }
 
 }  // namespace

@@ -43,9 +43,13 @@ struct ThicknessSolveOptions {
   /// Width of the ramp from `boundary_clearance` to `clearance`, mm of edge-path distance to the other
   /// region (also the ramp of the initial abutment's depth field).
   double boundary_ramp = 0.8;
-  double tolerance = 0.002;   ///< mm: how near ∂E a projection onto it ends (a ray's point is exact)
-  int relax_passes = 4;       ///< relaxations of the abutment along ∂E after the first projection
-  int untangle_passes = 30;   ///< at most this many more, on faces turned over against their crown face
+  double tolerance = 0.002;  ///< mm: how near ∂E a projection onto it ends (a ray's point is exact)
+  int relax_passes = 4;      ///< relaxations of the abutment along ∂E after the first projection
+  int untangle_passes = 30;  ///< at most this many more, on faces turned over against their crown face
+  /// Untangling stops after this many passes in a row without fewer turned faces than its best so far,
+  /// and returns to its best pass: a pass can turn more faces over than it turns back (the correction
+  /// rounds' untangling mostly did; docs/algorithms/lffd.md). <= 0: every pass, kept as it comes.
+  int untangle_patience = 3;
   double relax_weight = 0.5;  ///< how far a relaxation moves a vertex toward its 1-ring centroid
   int fill_passes = 500;      ///< 1-ring averaging passes filling vertices no ray placed
   int patience = 3;           ///< correction rounds without a better state before stopping
