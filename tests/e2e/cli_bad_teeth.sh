@@ -4,19 +4,14 @@
 # size of an arch, with a hole besides its margin, a closed cube, each exit 2 with its exact one-line
 # message on stderr and nothing written; the molar with every face flipped is turned outward by the reader
 # and said so (`info`). Env: CROWNLINK_BUILD_DIR, CROWNLINK_SOURCE_DIR. Exit 77 = skip.
-set -u
+source "$(dirname "$0")/lib/cli_test.sh"
 
 CLI="${CROWNLINK_BUILD_DIR:-}/crownlink-cli"
-[[ -x "$CLI" ]] || { echo "skip: $CLI not built"; exit 77; }
+cli_test_need "$CLI"
 command -v python3 >/dev/null || { echo "skip: python3 missing"; exit 77; }
 SRC="${CROWNLINK_SOURCE_DIR:-.}"
 molar="$SRC/assets/teeth/molar-16.stl"
 [[ -f "$molar" ]] || { echo "FAIL: $molar missing"; exit 1; }
-
-WORK="$(mktemp -d)"
-trap 'rm -rf "$WORK"' EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
 # The variants of the molar, written by a small STL rewriter.
 python3 - "$molar" "$WORK" <<'PY' || { echo "FAIL: could not write the test meshes"; exit 1; }
@@ -88,8 +83,4 @@ rc=$?
 grep -qF -- "- $WORK/flipped.stl: the open mesh faced inward" "$WORK/info" ||
   fail "info flipped.stl does not say the faces were turned: $(grep -A3 warnings "$WORK/info")"
 
-if [[ $failures -gt 0 ]]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "PASS"
+cli_test_end "PASS"

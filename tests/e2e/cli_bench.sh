@@ -2,24 +2,23 @@
 # crownlink-cli bench --json --quick --plot: runs and prints the JSON of DESIGN.md ("machine", "teeth" with
 # every row key for both bundled teeth, "scaling") and writes the scaling plot (a 960 x 600 PNG). Skips (77) without the CLI or python3, or when the quick run
 # takes longer than 110 s (a loaded machine), so that the test stays under 2 minutes.
-set -u
+CLI_TEST_FAIL_FAST=1
+source "$(dirname "$0")/lib/cli_test.sh"
 cli="${CROWNLINK_BUILD_DIR:-}/crownlink-cli"
-[[ -x "$cli" ]] || { echo "SKIP: no crownlink-cli in CROWNLINK_BUILD_DIR"; exit 77; }
+cli_test_need "$cli"
 command -v python3 > /dev/null || { echo "SKIP: no python3"; exit 77; }
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
 
 # A --plot into a missing folder is refused before any measuring (exit 2, one line naming the folder).
-"$cli" bench --quick --plot "$tmp/missing/plot.png" > /dev/null 2> "$tmp/err0.txt"
+"$cli" bench --quick --plot "$WORK/missing/plot.png" > /dev/null 2> "$WORK/err0.txt"
 rc=$?
-[[ $rc -eq 2 ]] && grep -q "does not exist" "$tmp/err0.txt" || { echo "FAIL: --plot into a missing folder: exit $rc: $(cat "$tmp/err0.txt")"; exit 1; }
+[[ $rc -eq 2 ]] && grep -q "does not exist" "$WORK/err0.txt" || fail "--plot into a missing folder: exit $rc: $(cat "$WORK/err0.txt")"
 
-timeout 110 "$cli" bench --json --quick --plot "$tmp/plot.png" > "$tmp/bench.json" 2> "$tmp/err.txt"
+timeout 110 "$cli" bench --json --quick --plot "$WORK/plot.png" > "$WORK/bench.json" 2> "$WORK/err.txt"
 rc=$?
 [[ $rc -eq 124 ]] && { echo "SKIP: bench --quick took longer than 110 s"; exit 77; }
-[[ $rc -eq 0 ]] || { echo "FAIL: exit $rc: $(cat "$tmp/err.txt")"; exit 1; }
+[[ $rc -eq 0 ]] || fail "exit $rc: $(cat "$WORK/err.txt")"
 
-python3 - "$tmp/bench.json" "$tmp/plot.png" <<'PY'
+python3 - "$WORK/bench.json" "$WORK/plot.png" <<'PY'
 import json, math, struct, sys
 png = open(sys.argv[2], "rb").read()
 assert png[:8] == b"\x89PNG\r\n\x1a\n" and png[12:16] == b"IHDR", "the scaling plot is not a PNG"

@@ -1,54 +1,53 @@
 #!/usr/bin/env bash
 # crownlink-cli design end to end: bad inputs exit 2 and write nothing; a real design writes the four
 # watertight STL files and report.json and exits 0 (in range) or 3 (out of range, reported).
-set -u
-cli="$CROWNLINK_BUILD_DIR/crownlink-cli"
-src="$CROWNLINK_SOURCE_DIR"
+CLI_TEST_FAIL_FAST=1  # later steps read the earlier steps' files
+source "$(dirname "$0")/lib/cli_test.sh"
+cli="${CROWNLINK_BUILD_DIR:-}/crownlink-cli"
+cli_test_need "$cli"
+src="${CROWNLINK_SOURCE_DIR:-}"
 molar="$src/assets/teeth/molar-16.stl"
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
 
 expect_bad() {  # expect exit 2, one stderr line, and no output folder
   local what=$1; shift
-  "$cli" design "$@" > "$tmp/out.txt" 2> "$tmp/err.txt"
+  "$cli" design "$@" > "$WORK/out.txt" 2> "$WORK/err.txt"
   local rc=$?
-  [[ $rc -eq 2 ]] || fail "$what: exit $rc, expected 2 ($(cat "$tmp/err.txt"))"
-  [[ $(wc -l < "$tmp/err.txt") -eq 1 ]] || fail "$what: stderr is not one line: $(cat "$tmp/err.txt")"
-  [[ ! -e "$tmp/never" ]] || fail "$what: wrote $tmp/never"
-  echo "ok: $what -> $(cat "$tmp/err.txt")"
+  [[ $rc -eq 2 ]] || fail "$what: exit $rc, expected 2 ($(cat "$WORK/err.txt"))"
+  [[ $(wc -l < "$WORK/err.txt") -eq 1 ]] || fail "$what: stderr is not one line: $(cat "$WORK/err.txt")"
+  [[ ! -e "$WORK/never" ]] || fail "$what: wrote $WORK/never"
+  echo "ok: $what -> $(cat "$WORK/err.txt")"
 }
 
-echo '{"cement_gap": -0.05}' > "$tmp/neg.json"
-echo '{"axial_range": [1.5, 1.0]}' > "$tmp/range.json"
-echo '{"local_lattice": 200}' > "$tmp/lattice.json"
-echo '{"transition_band": -1}' > "$tmp/band.json"
-echo '[{"at": "E", "normal": 0.5}]' > "$tmp/edit.json"
-echo '[{"at": "A", "normal": ' > "$tmp/broken.json"
-expect_bad "missing file" /nonexistent.stl --auto --out "$tmp/never"
-expect_bad "no landmarks option" "$molar" --out "$tmp/never"
+echo '{"cement_gap": -0.05}' > "$WORK/neg.json"
+echo '{"axial_range": [1.5, 1.0]}' > "$WORK/range.json"
+echo '{"local_lattice": 200}' > "$WORK/lattice.json"
+echo '{"transition_band": -1}' > "$WORK/band.json"
+echo '[{"at": "E", "normal": 0.5}]' > "$WORK/edit.json"
+echo '[{"at": "A", "normal": ' > "$WORK/broken.json"
+expect_bad "missing file" /nonexistent.stl --auto --out "$WORK/never"
+expect_bad "no landmarks option" "$molar" --out "$WORK/never"
 expect_bad "no --out" "$molar" --auto
-expect_bad "negative cement gap" "$molar" --auto --params "$tmp/neg.json" --out "$tmp/never"
-expect_bad "range lo > hi" "$molar" --auto --params "$tmp/range.json" --out "$tmp/never"
-expect_bad "lattice 200" "$molar" --auto --params "$tmp/lattice.json" --out "$tmp/never"
-expect_bad "negative transition band" "$molar" --auto --params "$tmp/band.json" --out "$tmp/never"
-expect_bad "unknown landmark in edits" "$molar" --auto --edits "$tmp/edit.json" --out "$tmp/never"
-expect_bad "malformed edits JSON" "$molar" --auto --edits "$tmp/broken.json" --out "$tmp/never"
+expect_bad "negative cement gap" "$molar" --auto --params "$WORK/neg.json" --out "$WORK/never"
+expect_bad "range lo > hi" "$molar" --auto --params "$WORK/range.json" --out "$WORK/never"
+expect_bad "lattice 200" "$molar" --auto --params "$WORK/lattice.json" --out "$WORK/never"
+expect_bad "negative transition band" "$molar" --auto --params "$WORK/band.json" --out "$WORK/never"
+expect_bad "unknown landmark in edits" "$molar" --auto --edits "$WORK/edit.json" --out "$WORK/never"
+expect_bad "malformed edits JSON" "$molar" --auto --edits "$WORK/broken.json" --out "$WORK/never"
 
-"$cli" design "$molar" --auto --edits "$src/assets/edits/standard.json" --out "$tmp/design" > "$tmp/log.txt" 2>&1
+"$cli" design "$molar" --auto --edits "$src/assets/edits/standard.json" --out "$WORK/design" > "$WORK/log.txt" 2>&1
 rc=$?
-cat "$tmp/log.txt"
+cat "$WORK/log.txt"
 [[ $rc -eq 0 || $rc -eq 3 ]] || fail "design exit $rc"
 for f in crown abutment inner_crown crown_solid; do
-  [[ -s "$tmp/design/$f.stl" ]] || fail "missing $f.stl"
+  [[ -s "$WORK/design/$f.stl" ]] || fail "missing $f.stl"
 done
-[[ -s "$tmp/design/report.json" ]] || fail "missing report.json"
-grep -q '"all_in_range"' "$tmp/design/report.json" || fail "report has no all_in_range"
-if [[ $rc -eq 0 ]]; then grep -q '"all_in_range": true' "$tmp/design/report.json" || fail "exit 0 but not all in range"; fi
-if [[ $rc -eq 3 ]]; then grep -q '"all_in_range": false' "$tmp/design/report.json" || fail "exit 3 but all in range"; fi
-grep -q '"abutment": "closed, outward' "$tmp/design/report.json" || fail "abutment not watertight and outward"
-grep -q '"crown_solid": "closed, outward' "$tmp/design/report.json" || fail "crown solid not watertight and outward"
-"$cli" info "$tmp/design/crown_solid.stl" > /dev/null || fail "crown_solid.stl does not read back"
+[[ -s "$WORK/design/report.json" ]] || fail "missing report.json"
+grep -q '"all_in_range"' "$WORK/design/report.json" || fail "report has no all_in_range"
+if [[ $rc -eq 0 ]]; then grep -q '"all_in_range": true' "$WORK/design/report.json" || fail "exit 0 but not all in range"; fi
+if [[ $rc -eq 3 ]]; then grep -q '"all_in_range": false' "$WORK/design/report.json" || fail "exit 3 but all in range"; fi
+grep -q '"abutment": "closed, outward' "$WORK/design/report.json" || fail "abutment not watertight and outward"
+grep -q '"crown_solid": "closed, outward' "$WORK/design/report.json" || fail "crown solid not watertight and outward"
+"$cli" info "$WORK/design/crown_solid.stl" > /dev/null || fail "crown_solid.stl does not read back"
 # The minimum half of the requirement: after the standard edits no judged vertex is thinner than its
 # region's minimum (the erosion loop keeps the abutment out of every minimum ball); and the report's
 # count of too-thick vertices no abutment could fix is consistent with its too-thick counts.
@@ -79,21 +78,21 @@ import json, sys
 s = json.load(sys.stdin)["self_intersections"]
 assert s["crossing_face_pairs"] == 0 and s["folded_edges"] == 0, s'
 }
-no_thin "$tmp/design/report.json" molar || fail "thickness below the minimum after the standard edits"
-no_crossings "$tmp/design" molar || fail "an exported surface passes through itself"
+no_thin "$WORK/design/report.json" molar || fail "thickness below the minimum after the standard edits"
+no_crossings "$WORK/design" molar || fail "an exported surface passes through itself"
 echo "ok: design exit $rc with four STL files and report.json"
 
 # A transition band (beyond the paper, off by default) changes the report only: the same four files, its
 # vertices in a row of their own, none of them thin.
-echo '{"transition_band": 1.0}' > "$tmp/band1.json"
-"$cli" design "$molar" --auto --edits "$src/assets/edits/standard.json" --params "$tmp/band1.json" \
-  --out "$tmp/banded" > "$tmp/banded.txt" 2>&1
+echo '{"transition_band": 1.0}' > "$WORK/band1.json"
+"$cli" design "$molar" --auto --edits "$src/assets/edits/standard.json" --params "$WORK/band1.json" \
+  --out "$WORK/banded" > "$WORK/banded.txt" 2>&1
 rc=$?
-[[ $rc -eq 0 || $rc -eq 3 ]] || { cat "$tmp/banded.txt"; fail "banded design exit $rc"; }
+[[ $rc -eq 0 || $rc -eq 3 ]] || { cat "$WORK/banded.txt"; fail "banded design exit $rc"; }
 for f in crown abutment inner_crown crown_solid; do
-  cmp -s "$tmp/design/$f.stl" "$tmp/banded/$f.stl" || fail "the transition band changed $f.stl"
+  cmp -s "$WORK/design/$f.stl" "$WORK/banded/$f.stl" || fail "the transition band changed $f.stl"
 done
-python3 - "$tmp/design/report.json" "$tmp/banded/report.json" <<'PY2' || fail "the banded report is wrong"
+python3 - "$WORK/design/report.json" "$WORK/banded/report.json" <<'PY2' || fail "the banded report is wrong"
 import json, sys
 plain, banded = (json.load(open(f)) for f in sys.argv[1:3])
 t, regions = banded["thickness"], banded["regions"]
@@ -109,12 +108,14 @@ PY2
 # The same on a real crown (an intraoral scan), when ../shared is beside the source tree.
 scan="$src/../shared/teeth/scan-molar-26.ply"
 if [[ -f "$scan" ]]; then
-  "$cli" design "$scan" --auto --edits "$src/assets/edits/standard.json" --out "$tmp/scan" > "$tmp/scan.txt" 2>&1
+  "$cli" design "$scan" --auto --edits "$src/assets/edits/standard.json" --out "$WORK/scan" > "$WORK/scan.txt" 2>&1
   rc=$?
-  [[ $rc -eq 0 || $rc -eq 3 ]] || { cat "$tmp/scan.txt"; fail "design of the scan exit $rc"; }
-  no_thin "$tmp/scan/report.json" scan || fail "thickness below the minimum on the scan after the standard edits"
+  [[ $rc -eq 0 || $rc -eq 3 ]] || { cat "$WORK/scan.txt"; fail "design of the scan exit $rc"; }
+  no_thin "$WORK/scan/report.json" scan || fail "thickness below the minimum on the scan after the standard edits"
   # Not asserted on the scan: its jagged gum line crosses (docs/algorithms/lffd.md, "Self-intersections").
-  no_crossings "$tmp/scan" scan || echo "known: the scan's exports cross themselves next to its jagged margin"
+  no_crossings "$WORK/scan" scan || echo "known: the scan's exports cross themselves next to its jagged margin"
 else
   echo "skipped the real crown: $scan is absent (../shared is not beside the source tree)"
 fi
+
+cli_test_end "ok: crownlink-cli design"
