@@ -9,6 +9,7 @@
 //
 // Only C library calls and no inline C++ library code here: an inline function this file shared with the
 // files built for AVX2 might be linked as their copy, with AVX2 instructions in it.
+#if defined(CROWNLINK_SIMD_GUARD_AVX2) && defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
 #include <cerrno>  // program_invocation_short_name (glibc)
 #include <cstring>
 #include <unistd.h>
@@ -25,17 +26,24 @@ void write_stderr(const char* text) {
   }
 }
 
+const char* program_name() {
+#if defined(__GLIBC__)
+  return program_invocation_short_name;
+#else
+  return "crownlink";
+#endif
+}
+
 __attribute__((constructor(101))) void check_cpu_runs_this_build() {
-#if defined(CROWNLINK_SIMD_GUARD_AVX2) && (defined(__x86_64__) || defined(__i386__))
   __builtin_cpu_init();  // constructors may run before libgcc's own CPU detection
   if (__builtin_cpu_supports("avx2")) return;
-  write_stderr(program_invocation_short_name);
+  write_stderr(program_name());
   write_stderr(
       ": this build of CrownLink uses AVX2 instructions (CROWNLINK_HOST_SIMD=ON found them on the machine that "
       "built it), and this CPU has no AVX2. Build CrownLink on this machine (scripts/run), or configure it with "
       "-DCROWNLINK_HOST_SIMD=OFF for a program that runs on any x86-64 CPU.\n");
   ::_exit(1);
-#endif
 }
 
 }  // namespace
+#endif  // otherwise the build targets what every CPU of its kind runs: nothing to check
