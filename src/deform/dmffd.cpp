@@ -63,6 +63,33 @@ struct TruncatedPinv {
   }
 };
 
+// Above this degree the power form loses digits: its coefficients grow like the binomials (measured: the
+// kernel's error is 4e-16 at degree 10 and 1.4e-15 at 16, against de Casteljau's values).
+constexpr int kMaxHornerDegree = 16;
+// Points per group of the power form's loops: four AVX2 vectors of doubles, so that four Horner chains
+// per axis overlap their latencies.
+constexpr int kPowerLanes = 16;
+
+// Row i: the power coefficients in x of C(d, i) (1/2 + x)^i (1/2 − x)^(d−i), the Bernstein polynomial b_i
+// at s = 1/2 + x ((d+1) × (d+1), row-major).
+std::vector<double> centred_powers(int d) {
+  std::vector<double> m(static_cast<size_t>((d + 1) * (d + 1)), 0.0);
+  for (int i = 0; i <= d; ++i) {
+    std::vector<double> p{1.0};       // the product so far, by powers of x
+    auto times = [&p](double sign) {  // p ← p · (1/2 + sign·x)
+      p.push_back(0.0);
+      for (size_t e = p.size() - 1; e > 0; --e) p[e] = 0.5 * p[e] + sign * p[e - 1];
+      p[0] *= 0.5;
+    };
+    for (int a = 0; a < i; ++a) times(1.0);
+    for (int a = i; a < d; ++a) times(-1.0);
+    double binomial = 1.0;
+    for (int a = 0; a < i; ++a) binomial = binomial * (d - a) / (a + 1);
+    for (int e = 0; e <= d; ++e) m[static_cast<size_t>(i * (d + 1) + e)] = binomial * p[static_cast<size_t>(e)];
+  }
+  return m;
+}
+
 }  // namespace
 
 Dmffd::Dmffd(BernsteinLattice lattice, std::span<const Vec3> points, const DmffdOptions& options)
@@ -101,6 +128,13 @@ Dmffd::Dmffd(BernsteinLattice lattice, std::span<const Vec3> points, const Dmffd
       },
       4096);
   rest_ = lattice_.rest_control_points();
+  if (std::max({deg_[0], deg_[1], deg_[2]}) <= kMaxHornerDegree) {
+    for (int a = 0; a < 3; ++a) {
+      to_powers_[a] = centred_powers(deg_[a]);
+      centred_[a].assign(n + kPowerLanes, 0.0);  // padded: a group of lanes past the end reads zeros
+      for (size_t v = 0; v < n; ++v) centred_[a][v] = params_[v][a] - 0.5;
+    }
+  }
 }
 
 DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displacements, std::vector<Vec3>& points) {
@@ -204,7 +238,9 @@ DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displ
   using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   using StridedMap = Eigen::Map<const RowMat, 0, Eigen::OuterStride<>>;
   constexpr int kBlock = 256;  // points per block: the block's scratch stays in L2
-  if (kernel_route && k <= 2) {
+  if (kernel_route && k <= 2 && !centred_[0].empty()) {
+    drag_by_powers(k, points);
+  } else if (kernel_route && k <= 2) {
     // ΔV(v) = Σ_q K(v, q) y_q, point by point (one or two handles: the interactive drag).
     const double* yv = y_.data();
     for (int v = 0; v < nv; ++v) {
@@ -270,6 +306,55 @@ DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displ
     }
   }
   return result;
+}
+
+void Dmffd::drag_by_powers(int k, std::vector<Vec3>& points) const {
+  assert(k >= 1 && k <= 2 && !centred_[0].empty());
+  // Each handle's kernel factor per axis, K_a(x) = Σ_i b_i(s_h) b_i(1/2 + x), in powers of x.
+  constexpr int kMaxTerms = kMaxHornerDegree + 1;
+  double coefficients[2][3][kMaxTerms] = {};
+  for (int h = 0; h < k; ++h) {
+    const double* b = hbasis_.data() + static_cast<size_t>(h) * stride_;
+    for (int a = 0, offset = 0; a < 3; offset += deg_[a] + 1, ++a) {
+      const int d = deg_[a];
+      for (int i = 0; i <= d; ++i)
+        for (int e = 0; e <= d; ++e)
+          coefficients[h][a][e] += b[offset + i] * to_powers_[a][static_cast<size_t>(i * (d + 1) + e)];
+    }
+  }
+  const double* yv = y_.data();
+  // kPowerLanes points at a time as fixed-size Eigen arrays (vectorized), on every core for a large mesh.
+  using Lanes = Eigen::Array<double, kPowerLanes, 1>;
+  const int nv = num_points();
+  auto run = [&](int begin, int end) {
+    for (int v0 = begin; v0 < end; v0 += kPowerLanes) {
+      Lanes x[3], d[3];
+      for (int a = 0; a < 3; ++a) {
+        x[a] = Eigen::Map<const Lanes>(centred_[a].data() + v0);
+        d[a].setZero();
+      }
+      for (int h = 0; h < k; ++h) {
+        Lanes w = Lanes::Ones();
+        for (int a = 0; a < 3; ++a) {
+          const double* c = coefficients[h][a];
+          Lanes acc = Lanes::Constant(c[deg_[a]]);
+          for (int e = deg_[a] - 1; e >= 0; --e) acc = acc * x[a] + c[e];  // Horner
+          w *= acc;
+        }
+        for (int a = 0; a < 3; ++a) d[a] += w * yv[3 * h + a];
+      }
+      for (int l = 0, lanes = std::min(kPowerLanes, end - v0); l < lanes; ++l) {
+        const auto v = static_cast<size_t>(v0 + l);
+        if (!frozen_[v]) points[v] += Vec3(d[0][l], d[1][l], d[2][l]);
+      }
+    }
+  };
+  ChunkOptions chunks;
+  chunks.chunk = 4096;  // a multiple of kPowerLanes
+  // Two threads from about 33k points: measured, they took 50k points from 0.18 to 0.13 ms and gave the
+  // molar's 13k (0.055 ms) nothing.
+  chunks.min_per_thread = 16384;
+  parallel_chunks(nv, run, chunks);
 }
 
 Vec3 Dmffd::displacement(int i) const {

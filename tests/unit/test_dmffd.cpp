@@ -131,6 +131,64 @@ TEST(Dmffd, ClosedFormMatchesDenseSvdBaseline) {
   }
 }
 
+// The kernel K(a, b) = Π_axis Σ_i b_i(s_a) b_i(s_b) from the de Casteljau values (the oracle of the
+// one- and two-handle drags, which evaluate it in power form).
+double kernel_by_values(const BernsteinLattice& lat, const Vec3& a, const Vec3& b) {
+  const Vec3 sa = lat.parameters(a), sb = lat.parameters(b);
+  double k = 1.0;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int d = lat.cells()[axis];
+    std::vector<double> ba(static_cast<size_t>(d + 1)), bb(static_cast<size_t>(d + 1));
+    bernstein_values(d, sa[axis], ba.data());
+    bernstein_values(d, sb[axis], bb.data());
+    double sum = 0.0;
+    for (int i = 0; i <= d; ++i) sum += ba[static_cast<size_t>(i)] * bb[static_cast<size_t>(i)];
+    k *= sum;
+  }
+  return k;
+}
+
+TEST(Dmffd, OneAndTwoHandleDragsMoveEveryPointByTheKernel) {
+  // ΔV(v) = Σ_h K(v, h) y_h with y = G⁻¹ ΔV_h, G_ab = K(a, b): on a mesh large enough for the drag to
+  // run on two threads, with a frozen point, on the crown's lattice, on the largest degree the power
+  // form takes (16) and on one above it (17: the Bernstein values' route), mixed degrees too.
+  TriMesh mesh = test::icosphere(6.0, 7, Vec3(0.3, -0.2, 1.0));  // 163,842 vertices
+  ASSERT_GT(mesh.num_vertices(), 2 * 32768);
+  std::vector<Vec3> pts = mesh.vertices;
+  pts.push_back(Vec3(100, 0, 0));  // outside: frozen
+  const int out = static_cast<int>(pts.size()) - 1;
+  DmffdOptions o;
+  o.freeze_outside = true;
+  for (const std::array<int, 3> cells : {std::array<int, 3>{10, 10, 10}, {16, 16, 16}, {17, 17, 17}, {16, 3, 9}}) {
+    SCOPED_TRACE(::testing::Message() << cells[0] << "x" << cells[1] << "x" << cells[2]);
+    const BernsteinLattice lat = lattice_for(mesh.vertices, cells);
+    for (const int k : {1, 2}) {
+      SCOPED_TRACE(::testing::Message() << k << " handles");
+      Dmffd d(lat, pts, o);
+      std::vector<Vec3> moved = pts;
+      const std::vector<int> h = k == 1 ? std::vector<int>{1234} : std::vector<int>{1234, 90000};
+      const std::vector<Vec3> dv = random_moves(k, 0.3, 7);
+      const DragResult r = d.drag(h, dv, moved);
+      ASSERT_EQ(r.rank, k);
+      Eigen::MatrixXd g(k, k), rhs(k, 3);
+      for (int a = 0; a < k; ++a) {
+        rhs.row(a) = dv[static_cast<size_t>(a)].transpose();
+        for (int b = 0; b < k; ++b) g(a, b) = kernel_by_values(lat, pts[h[a]], pts[h[b]]);
+      }
+      const Eigen::MatrixXd y = g.ldlt().solve(rhs);
+      double worst = 0.0;
+      for (int v = 0; v < out; v += 37) {
+        Vec3 expected = Vec3::Zero();
+        for (int a = 0; a < k; ++a) expected += kernel_by_values(lat, pts[v], pts[h[a]]) * y.row(a).transpose();
+        worst = std::max(worst, (moved[v] - pts[v] - expected).norm());
+      }
+      EXPECT_LT(worst, 1e-12);
+      for (int a = 0; a < k; ++a) EXPECT_LT((moved[h[a]] - pts[h[a]] - dv[static_cast<size_t>(a)]).norm(), 1e-12);
+      EXPECT_EQ(moved[out], pts[out]);
+    }
+  }
+}
+
 // k = 200 handles on a 3x3x3 lattice (64 control points): more handles than unknowns.
 TEST(Dmffd, ManyHandlesWithAffineTargetsAreReproducedExactly) {
   const TriMesh mesh = test::icosphere(4.0, 3);  // 642 vertices
