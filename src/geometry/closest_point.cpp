@@ -218,6 +218,7 @@ struct SurfaceDistance::Accel {
   std::vector<double> corners;            // per slot: the 3 corners, 9 doubles (mm), face order
   std::vector<int> unreferenced;          // vertices in no face (nearest-vertex candidates only)
   std::vector<Vec3> node_area;            // per node: twice its area-weighted normal (refit scratch)
+  std::vector<int> leaves, inner;         // the leaf nodes and the internal nodes, each in preorder
 
   std::mutex mutex;
   std::atomic<bool> normals_ready{false}, index_ready{false}, stats_ready{false};
@@ -238,7 +239,9 @@ struct SurfaceDistance::Accel {
         magnitude(o.magnitude),
         corners(o.corners),
         unreferenced(o.unreferenced),
-        node_area(o.node_area) {}
+        node_area(o.node_area),
+        leaves(o.leaves),
+        inner(o.inner) {}
   Accel& operator=(const Accel&) = delete;
 
   void invalidate() {
@@ -412,6 +415,8 @@ SurfaceDistance::SurfaceDistance(std::vector<Vec3> positions, std::vector<Triang
   std::iota(a.slot_face.begin(), a.slot_face.end(), 0);
   build_tree(a.nodes, a.slot_face, centroids);
   build_wide(a.nodes, a.wide, a.wide_source);
+  for (int i = 0; i < static_cast<int>(a.nodes.size()); ++i)
+    (a.nodes[static_cast<size_t>(i)].count > 0 ? a.leaves : a.inner).push_back(i);
   a.face_slot.resize(nf);
   for (size_t s = 0; s < nf; ++s) a.face_slot[static_cast<size_t>(a.slot_face[s])] = static_cast<int>(s);
   for (int v = 0; v < nv; ++v)
@@ -474,132 +479,155 @@ void SurfaceDistance::refit_geometry(bool only_moved) {
   // would compute again from the same corners.
   std::vector<int> moved_slots;
   if (only_moved) {
-    for (int s = 0; s < nf; ++s) {
+    for (int s = 0; s < nf && only_moved; ++s) {
       const Triangle& t = faces_[static_cast<size_t>(a.slot_face[static_cast<size_t>(s)])];
       if (changed_at_[t[0]] == generation_ || changed_at_[t[1]] == generation_ || changed_at_[t[2]] == generation_)
         moved_slots.push_back(s);
+      if (moved_slots.size() > static_cast<size_t>(nf) / 4) only_moved = false;
     }
-    if (moved_slots.size() > static_cast<size_t>(nf) / 4) only_moved = false;
   }
-  const int slots = only_moved ? static_cast<int>(moved_slots.size()) : nf;
-  auto slot_of = [&](int k) { return only_moved ? moved_slots[static_cast<size_t>(k)] : k; };
-  // Per triangle (leaf order): corners, unit normal and the cylinder around its plane (independent: on
-  // both cores for a large mesh).
-  parallel_chunks(slots, [&](int begin, int end) {
-    for (int k = begin; k < end; ++k) {
-      const int s = slot_of(k);
-      const int f = a.slot_face[static_cast<size_t>(s)];
-      const Triangle& t = faces_[static_cast<size_t>(f)];
-      const Vec3& x0 = positions_[t[0]];
-      const Vec3& x1 = positions_[t[1]];
-      const Vec3& x2 = positions_[t[2]];
-      double* c = &a.corners[9 * static_cast<size_t>(s)];
-      for (int k = 0; k < 3; ++k) {
-        c[k] = x0[k];
-        c[3 + k] = x1[k];
-        c[6 + k] = x2[k];
-      }
-      const Vec3 n = (x1 - x0).cross(x2 - x0);
-      const double len = n.norm();
-      const Vec3 unit = len > 0.0 ? Vec3(n / len) : Vec3::Zero();
-      face_normals_[static_cast<size_t>(f)] = unit;
-      const Vec3 axis = len > 0.0 ? unit : Vec3::UnitX();  // any unit axis gives a valid cylinder
-      const Vec3 centre = (x0 + x1 + x2) / 3.0;
-      double tau = 0.0, rho2 = 0.0;
-      for (const Vec3* x : {&x0, &x1, &x2}) {
-        const Vec3 e = *x - centre;
-        const double z = e.dot(axis);
-        tau = std::max(tau, std::abs(z));
-        rho2 = std::max(rho2, e.squaredNorm() - z * z);
-      }
-      // A hair of slack against rounding, relative to the size and to the coordinates' magnitude.
-      const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
-      TriBound b;  // in double, then as the queries' floats
-      for (int k = 0; k < 3; ++k) {
-        b.c[k] = centre[k];
-        b.n[k] = axis[k];
-      }
-      b.tau = tau * (1.0 + 1e-9) + pad;
-      b.rho = std::sqrt(std::max(rho2, 0.0)) * (1.0 + 1e-9) + pad;
-      float fc[3], fn[3], ftau, frho;
-      float_cylinder(b.c, b.n, b.tau, b.rho, fc, fn, ftau, frho);
-      for (int k = 0; k < 3; ++k) {
-        a.fbounds.c[k][static_cast<size_t>(s)] = fc[k];
-        a.fbounds.n[k][static_cast<size_t>(s)] = fn[k];
-      }
-      a.fbounds.tau[static_cast<size_t>(s)] = ftau;
-      a.fbounds.rho[static_cast<size_t>(s)] = frho;
+  // Per triangle (slot s, leaf order): corners, unit normal and the cylinder around its plane.
+  auto refit_slot = [&](int s) {
+    const int f = a.slot_face[static_cast<size_t>(s)];
+    const Triangle& t = faces_[static_cast<size_t>(f)];
+    const Vec3& x0 = positions_[t[0]];
+    const Vec3& x1 = positions_[t[1]];
+    const Vec3& x2 = positions_[t[2]];
+    double* c = &a.corners[9 * static_cast<size_t>(s)];
+    for (int k = 0; k < 3; ++k) {
+      c[k] = x0[k];
+      c[3 + k] = x1[k];
+      c[6 + k] = x2[k];
     }
-  });
+    const Vec3 n = (x1 - x0).cross(x2 - x0);
+    const double len = n.norm();
+    const Vec3 unit = len > 0.0 ? Vec3(n / len) : Vec3::Zero();
+    face_normals_[static_cast<size_t>(f)] = unit;
+    const Vec3 axis = len > 0.0 ? unit : Vec3::UnitX();  // any unit axis gives a valid cylinder
+    const Vec3 centre = (x0 + x1 + x2) / 3.0;
+    double tau = 0.0, rho2 = 0.0;
+    for (const Vec3* x : {&x0, &x1, &x2}) {
+      const Vec3 e = *x - centre;
+      const double z = e.dot(axis);
+      tau = std::max(tau, std::abs(z));
+      rho2 = std::max(rho2, e.squaredNorm() - z * z);
+    }
+    // A hair of slack against rounding, relative to the size and to the coordinates' magnitude.
+    const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
+    TriBound b;  // in double, then as the queries' floats
+    for (int k = 0; k < 3; ++k) {
+      b.c[k] = centre[k];
+      b.n[k] = axis[k];
+    }
+    b.tau = tau * (1.0 + 1e-9) + pad;
+    b.rho = std::sqrt(std::max(rho2, 0.0)) * (1.0 + 1e-9) + pad;
+    float fc[3], fn[3], ftau, frho;
+    float_cylinder(b.c, b.n, b.tau, b.rho, fc, fn, ftau, frho);
+    for (int k = 0; k < 3; ++k) {
+      a.fbounds.c[k][static_cast<size_t>(s)] = fc[k];
+      a.fbounds.n[k][static_cast<size_t>(s)] = fn[k];
+    }
+    a.fbounds.tau[static_cast<size_t>(s)] = ftau;
+    a.fbounds.rho[static_cast<size_t>(s)] = frho;
+  };
   // Boxes and cylinders bottom-up (children follow their parent in preorder). A leaf's cylinder is fitted
   // to its corners (axis = its area-weighted normal); an internal node's holds its children's cylinders:
   // a point c_i + a n_i + b u (|a| <= tau_i, b <= rho_i, u a unit vector normal to n_i) of child i has
   // |(x - c) . n| <= |(c_i - c) . n| + tau_i |cos t| + rho_i sin t and a lateral distance
   // <= |lateral(c_i - c)| + tau_i sin t + rho_i, t the angle between n_i and n.
   a.node_area.resize(a.nodes.size());
+  ChunkOptions leaf_chunks;  // a leaf holds up to kLeafSize triangles
+  leaf_chunks.chunk = 16;
+  leaf_chunks.min_per_thread = 64;
   std::vector<char> node_moved;  // only_moved: the nodes to refit (a moved triangle below them)
   if (only_moved) {
     std::vector<char> slot_moved(static_cast<size_t>(nf), 0);
     for (int s : moved_slots) slot_moved[static_cast<size_t>(s)] = 1;
     node_moved = nodes_holding(a.nodes, slot_moved);
   }
-  for (int i = static_cast<int>(a.nodes.size()) - 1; i >= 0; --i) {
-    if (only_moved && !node_moved[static_cast<size_t>(i)]) continue;
+  // A leaf's box, area-weighted normal and cylinder, from its triangles' corners.
+  auto refit_leaf = [&](int i) {
     Node& n = a.nodes[static_cast<size_t>(i)];
     Vec3 area = Vec3::Zero(), centre = Vec3::Zero();
-    if (n.count > 0) {
-      for (int k = 0; k < 3; ++k) {
-        n.lo[k] = kInf;
-        n.hi[k] = -kInf;
-      }
-      for (int s = n.first; s < n.first + n.count; ++s) {
-        const double* c = &a.corners[9 * static_cast<size_t>(s)];
-        for (int j = 0; j < 3; ++j)
-          for (int k = 0; k < 3; ++k) {
-            n.lo[k] = std::min(n.lo[k], c[3 * j + k]);
-            n.hi[k] = std::max(n.hi[k], c[3 * j + k]);
-          }
-        const Vec3 x0(c[0], c[1], c[2]), x1(c[3], c[4], c[5]), x2(c[6], c[7], c[8]);
-        area += (x1 - x0).cross(x2 - x0);
-      }
-      for (int k = 0; k < 3; ++k) centre[k] = 0.5 * (n.lo[k] + n.hi[k]);
-      const double len = area.norm();
-      const Vec3 axis = len > 0.0 ? Vec3(area / len) : Vec3::UnitX();
-      wide_tree::CylinderFit fit(centre, axis);
-      for (int s = n.first; s < n.first + n.count; ++s) {
-        const double* c = &a.corners[9 * static_cast<size_t>(s)];
-        for (int j = 0; j < 3; ++j) fit.add(Vec3(c[3 * j], c[3 * j + 1], c[3 * j + 2]));
-      }
-      fit.store(n);
-    } else {
-      const size_t li = static_cast<size_t>(i) + 1, ri = static_cast<size_t>(n.right);
-      const Node& l = a.nodes[li];
-      const Node& r = a.nodes[ri];
-      for (int k = 0; k < 3; ++k) {
-        n.lo[k] = std::min(l.lo[k], r.lo[k]);
-        n.hi[k] = std::max(l.hi[k], r.hi[k]);
-        centre[k] = 0.5 * (n.lo[k] + n.hi[k]);
-      }
-      area = a.node_area[li] + a.node_area[ri];
-      const double len = area.norm();
-      const Vec3 axis = len > 0.0 ? Vec3(area / len) : Vec3::UnitX();
-      double tau = 0.0, rho = 0.0;
-      for (const Node* ch : {&l, &r}) {
-        const Vec3 d = Vec3(ch->c[0], ch->c[1], ch->c[2]) - centre;
-        const double cos_t = std::min(1.0, std::abs(axis.dot(Vec3(ch->n[0], ch->n[1], ch->n[2]))));
-        const double sin_t = std::sqrt(std::max(0.0, 1.0 - cos_t * cos_t)) + 1e-12;
-        const double z = d.dot(axis);
-        tau = std::max(tau, std::abs(z) + ch->tau * cos_t + ch->rho * sin_t);
-        rho = std::max(rho, std::sqrt(std::max(0.0, d.squaredNorm() - z * z)) + ch->tau * sin_t + ch->rho);
-      }
-      const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
-      for (int k = 0; k < 3; ++k) {
-        n.c[k] = centre[k];
-        n.n[k] = axis[k];
-      }
-      n.tau = tau * (1.0 + 1e-9) + pad;
-      n.rho = rho * (1.0 + 1e-9) + pad;
+    for (int k = 0; k < 3; ++k) {
+      n.lo[k] = kInf;
+      n.hi[k] = -kInf;
     }
+    for (int s = n.first; s < n.first + n.count; ++s) {
+      const double* c = &a.corners[9 * static_cast<size_t>(s)];
+      for (int j = 0; j < 3; ++j)
+        for (int k = 0; k < 3; ++k) {
+          n.lo[k] = std::min(n.lo[k], c[3 * j + k]);
+          n.hi[k] = std::max(n.hi[k], c[3 * j + k]);
+        }
+      const Vec3 x0(c[0], c[1], c[2]), x1(c[3], c[4], c[5]), x2(c[6], c[7], c[8]);
+      area += (x1 - x0).cross(x2 - x0);
+    }
+    for (int k = 0; k < 3; ++k) centre[k] = 0.5 * (n.lo[k] + n.hi[k]);
+    const double len = area.norm();
+    const Vec3 axis = len > 0.0 ? Vec3(area / len) : Vec3::UnitX();
+    wide_tree::CylinderFit fit(centre, axis);
+    for (int s = n.first; s < n.first + n.count; ++s) {
+      const double* c = &a.corners[9 * static_cast<size_t>(s)];
+      for (int j = 0; j < 3; ++j) fit.add(Vec3(c[3 * j], c[3 * j + 1], c[3 * j + 2]));
+    }
+    fit.store(n);
+    a.node_area[static_cast<size_t>(i)] = area;
+  };
+  // Independent per triangle and per leaf: on both cores for a large mesh. A full refit takes a leaf's
+  // triangles and then the leaf while its corners are in cache. Then the internal nodes, from the last
+  // to the first (children follow their parent in preorder).
+  if (only_moved) {
+    parallel_chunks(static_cast<int>(moved_slots.size()), [&](int begin, int end) {
+      for (int k = begin; k < end; ++k) refit_slot(moved_slots[static_cast<size_t>(k)]);
+    });
+  }
+  parallel_chunks(
+      static_cast<int>(a.leaves.size()),
+      [&](int begin, int end) {
+        for (int leaf = begin; leaf < end; ++leaf) {
+          const int i = a.leaves[static_cast<size_t>(leaf)];
+          if (only_moved && !node_moved[static_cast<size_t>(i)]) continue;
+          if (!only_moved) {
+            const Node& n = a.nodes[static_cast<size_t>(i)];
+            for (int s = n.first; s < n.first + n.count; ++s) refit_slot(s);
+          }
+          refit_leaf(i);
+        }
+      },
+      leaf_chunks);
+  for (auto it = a.inner.rbegin(); it != a.inner.rend(); ++it) {
+    const int i = *it;
+    if (only_moved && !node_moved[static_cast<size_t>(i)]) continue;
+    Node& n = a.nodes[static_cast<size_t>(i)];
+    Vec3 centre = Vec3::Zero();
+    const size_t li = static_cast<size_t>(i) + 1, ri = static_cast<size_t>(n.right);
+    const Node& l = a.nodes[li];
+    const Node& r = a.nodes[ri];
+    for (int k = 0; k < 3; ++k) {
+      n.lo[k] = std::min(l.lo[k], r.lo[k]);
+      n.hi[k] = std::max(l.hi[k], r.hi[k]);
+      centre[k] = 0.5 * (n.lo[k] + n.hi[k]);
+    }
+    const Vec3 area = a.node_area[li] + a.node_area[ri];
+    const double len = area.norm();
+    const Vec3 axis = len > 0.0 ? Vec3(area / len) : Vec3::UnitX();
+    double tau = 0.0, rho = 0.0;
+    for (const Node* ch : {&l, &r}) {
+      const Vec3 d = Vec3(ch->c[0], ch->c[1], ch->c[2]) - centre;
+      const double cos_t = std::min(1.0, std::abs(axis.dot(Vec3(ch->n[0], ch->n[1], ch->n[2]))));
+      const double sin_t = std::sqrt(std::max(0.0, 1.0 - cos_t * cos_t)) + 1e-12;
+      const double z = d.dot(axis);
+      tau = std::max(tau, std::abs(z) + ch->tau * cos_t + ch->rho * sin_t);
+      rho = std::max(rho, std::sqrt(std::max(0.0, d.squaredNorm() - z * z)) + ch->tau * sin_t + ch->rho);
+    }
+    const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
+    for (int k = 0; k < 3; ++k) {
+      n.c[k] = centre[k];
+      n.n[k] = axis[k];
+    }
+    n.tau = tau * (1.0 + 1e-9) + pad;
+    n.rho = rho * (1.0 + 1e-9) + pad;
     a.node_area[static_cast<size_t>(i)] = area;
   }
   // The wide nodes' float copies of their children's bounds.
