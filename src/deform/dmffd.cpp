@@ -69,6 +69,10 @@ constexpr int kMaxHornerDegree = 16;
 // Points per group of the power form's loops: four AVX2 vectors of doubles, so that four Horner chains
 // per axis overlap their latencies.
 constexpr int kPowerLanes = 16;
+// Handles the power form takes: the design session's largest brush. Measured against the block products
+// of the stored values: 8 handles 0.39 -> 0.24 ms on the molar, 24 handles 0.84 -> 0.70 ms (250k points: 22 ->
+// 6.4 ms); beyond, the block products' cost grows more slowly.
+constexpr int kMaxPowerHandles = 24;
 
 // Row i: the power coefficients in x of C(d, i) (1/2 + x)^i (1/2 − x)^(d−i), the Bernstein polynomial b_i
 // at s = 1/2 + x ((d+1) × (d+1), row-major).
@@ -238,7 +242,7 @@ DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displ
   using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   using StridedMap = Eigen::Map<const RowMat, 0, Eigen::OuterStride<>>;
   constexpr int kBlock = 256;  // points per block: the block's scratch stays in L2
-  if (kernel_route && k <= 2 && !centred_[0].empty()) {
+  if (kernel_route && k <= kMaxPowerHandles && !centred_[0].empty()) {
     drag_by_powers(k, points);
   } else if (kernel_route && k <= 2) {
     // ΔV(v) = Σ_q K(v, q) y_q, point by point (one or two handles: the interactive drag).
@@ -309,10 +313,10 @@ DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displ
 }
 
 void Dmffd::drag_by_powers(int k, std::vector<Vec3>& points) const {
-  assert(k >= 1 && k <= 2 && !centred_[0].empty());
+  assert(k >= 1 && k <= kMaxPowerHandles && !centred_[0].empty());
   // Each handle's kernel factor per axis, K_a(x) = Σ_i b_i(s_h) b_i(1/2 + x), in powers of x.
   constexpr int kMaxTerms = kMaxHornerDegree + 1;
-  double coefficients[2][3][kMaxTerms] = {};
+  double coefficients[kMaxPowerHandles][3][kMaxTerms] = {};
   for (int h = 0; h < k; ++h) {
     const double* b = hbasis_.data() + static_cast<size_t>(h) * stride_;
     for (int a = 0, offset = 0; a < 3; offset += deg_[a] + 1, ++a) {

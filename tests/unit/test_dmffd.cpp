@@ -132,7 +132,7 @@ TEST(Dmffd, ClosedFormMatchesDenseSvdBaseline) {
 }
 
 // The kernel K(a, b) = Π_axis Σ_i b_i(s_a) b_i(s_b) from the de Casteljau values (the oracle of the
-// one- and two-handle drags, which evaluate it in power form).
+// drags with up to 24 handles, which evaluate it in power form).
 double kernel_by_values(const BernsteinLattice& lat, const Vec3& a, const Vec3& b) {
   const Vec3 sa = lat.parameters(a), sb = lat.parameters(b);
   double k = 1.0;
@@ -148,7 +148,7 @@ double kernel_by_values(const BernsteinLattice& lat, const Vec3& a, const Vec3& 
   return k;
 }
 
-TEST(Dmffd, OneAndTwoHandleDragsMoveEveryPointByTheKernel) {
+TEST(Dmffd, DragsOfUpTo24HandlesMoveEveryPointByTheKernel) {
   // ΔV(v) = Σ_h K(v, h) y_h with y = G⁻¹ ΔV_h, G_ab = K(a, b): on a mesh large enough for the drag to
   // run on two threads, with a frozen point, on the crown's lattice, on the largest degree the power
   // form takes (16) and on one above it (17: the Bernstein values' route), mixed degrees too.
@@ -162,11 +162,13 @@ TEST(Dmffd, OneAndTwoHandleDragsMoveEveryPointByTheKernel) {
   for (const std::array<int, 3> cells : {std::array<int, 3>{10, 10, 10}, {16, 16, 16}, {17, 17, 17}, {16, 3, 9}}) {
     SCOPED_TRACE(::testing::Message() << cells[0] << "x" << cells[1] << "x" << cells[2]);
     const BernsteinLattice lat = lattice_for(mesh.vertices, cells);
-    for (const int k : {1, 2}) {
+    Dmffd d(lat, pts, o);  // the drags follow each other: each is incremental, by the binding's kernel
+    std::vector<Vec3> moved = pts;
+    for (const int k : {1, 2, 5, 24}) {
       SCOPED_TRACE(::testing::Message() << k << " handles");
-      Dmffd d(lat, pts, o);
-      std::vector<Vec3> moved = pts;
-      const std::vector<int> h = k == 1 ? std::vector<int>{1234} : std::vector<int>{1234, 90000};
+      const std::vector<Vec3> before = moved;
+      std::vector<int> h;
+      for (int a = 0; a < k; ++a) h.push_back(1234 + a * (out - 1234) / k);  // spread over the sphere
       const std::vector<Vec3> dv = random_moves(k, 0.3, 7);
       const DragResult r = d.drag(h, dv, moved);
       ASSERT_EQ(r.rank, k);
@@ -177,13 +179,13 @@ TEST(Dmffd, OneAndTwoHandleDragsMoveEveryPointByTheKernel) {
       }
       const Eigen::MatrixXd y = g.ldlt().solve(rhs);
       double worst = 0.0;
-      for (int v = 0; v < out; v += 37) {
+      for (int v = 0; v < out; v += 211) {  // every lane of a group of 16, every chunk
         Vec3 expected = Vec3::Zero();
         for (int a = 0; a < k; ++a) expected += kernel_by_values(lat, pts[v], pts[h[a]]) * y.row(a).transpose();
-        worst = std::max(worst, (moved[v] - pts[v] - expected).norm());
+        worst = std::max(worst, (moved[v] - before[v] - expected).norm());
       }
       EXPECT_LT(worst, 1e-12);
-      for (int a = 0; a < k; ++a) EXPECT_LT((moved[h[a]] - pts[h[a]] - dv[static_cast<size_t>(a)]).norm(), 1e-12);
+      for (int a = 0; a < k; ++a) EXPECT_LT((moved[h[a]] - before[h[a]] - dv[static_cast<size_t>(a)]).norm(), 1e-12);
       EXPECT_EQ(moved[out], pts[out]);
     }
   }

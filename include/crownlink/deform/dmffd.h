@@ -4,10 +4,10 @@
 /// closed form of docs/algorithms/dmffd.md: dragging k handles (bound points) by ΔV_h moves the control
 /// points by the minimum-norm least-squares ΔP = B_h⁺ ΔV_h = B_hᵀ (B_h B_hᵀ)⁺ ΔV_h, and every bound point by
 /// B ΔP = Σ_q K(v, q) y_q with y = (B_h B_hᵀ)⁺ ΔV_h and the separable kernel
-/// K(a, b) = Π_axis Σ_i b_i(s_a) b_i(s_b). No #V × #P matrix is ever formed. For one or two handles each
-/// factor Σ_i b_i(s_h) b_i(s) is a polynomial of degree l in s, evaluated by Horner's rule from the point's
-/// s alone: about 33 multiply-adds per point on a 10x10x10 lattice, reading 24 bytes per point instead of
-/// its 33 Bernstein values. Positions in world mm.
+/// K(a, b) = Π_axis Σ_i b_i(s_a) b_i(s_b). No #V × #P matrix is ever formed. For up to 24 handles (a drag or
+/// a brush) each factor Σ_i b_i(s_h) b_i(s) is a polynomial of degree l in s, evaluated by Horner's rule
+/// from the point's s alone: about 33 multiply-adds per point and handle on a 10x10x10 lattice, reading 24
+/// bytes per point instead of its 33 Bernstein values. Positions in world mm.
 #include <crownlink/deform/bernstein_lattice.h>
 
 #include <span>
@@ -70,7 +70,7 @@ class Dmffd {
   [[nodiscard]] const DmffdOptions& options() const { return options_; }
 
  private:
-  /// Every point by the one or two handles of the last solve (hbasis_, y_), through the power form.
+  /// Every point by the k handles of the last solve (hbasis_, y_; k <= 24), through the power form.
   void drag_by_powers(int k, std::vector<Vec3>& points) const;
 
   BernsteinLattice lattice_;
@@ -79,7 +79,7 @@ class Dmffd {
   int stride_ = 0;             // (l+1)+(m+1)+(n+1)
   std::vector<double> basis_;  // #V × stride_: b_i(s_v), then b_j(t_v), then b_k(u_v)
   std::vector<Vec3> params_;   // #V (s,t,u)
-  // The one- and two-handle drags' Horner route (degrees up to kMaxHornerDegree): per axis the points'
+  // The Horner route of drags with up to 24 handles (degrees up to kMaxHornerDegree): per axis the points'
   // parameter less 1/2 (#V each), and the (d+1) × (d+1) row-major matrix whose row i holds the power
   // coefficients in x = s − 1/2 of b_i(s) = C(d, i) (1/2 + x)^i (1/2 − x)^(d−i).
   std::array<std::vector<double>, 3> centred_;
