@@ -35,6 +35,16 @@ double ms_since(Clock::time_point t0) {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+/// Twice the area-weighted normal of face t on positions x (unnormalized).
+Vec3 face_normal(std::span<const Vec3> x, const Triangle& t) {
+  return (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
+}
+
+/// A face is turned over when its abutment normal does not point to its crown normal's side.
+bool turned_over(const Vec3& abutment_normal, const Vec3& crown_normal) {
+  return !(abutment_normal.dot(crown_normal) > 0.0);
+}
+
 /// Edge-path distance from every vertex of region `to` to the nearest vertex of the other region, up to
 /// `radius` (+inf beyond): sources are the other region's vertices next to region `to`.
 std::vector<double> distance_to_other_region(const TriMesh& crown, const MeshTopology& topology,
@@ -487,16 +497,9 @@ SolveTask solve_body(ThicknessSolve::State& st) {
   std::vector<int> tangled;
   const int nf = static_cast<int>(in.faces->size());
   std::vector<Vec3> crown_normal(static_cast<size_t>(nf));  // unnormalized; the crown does not move here
-  for (int f = 0; f < nf; ++f) {
-    const Triangle& t = (*in.faces)[f];
-    crown_normal[f] = (crown[t[1]] - crown[t[0]]).cross(crown[t[2]] - crown[t[0]]);
-  }
+  for (int f = 0; f < nf; ++f) crown_normal[f] = face_normal(crown, (*in.faces)[f]);
   std::vector<char> turned(static_cast<size_t>(nf), 0);
-  auto test_turned = [&](int f) {
-    const Triangle& t = (*in.faces)[f];
-    const Vec3 n = (abutment[t[1]] - abutment[t[0]]).cross(abutment[t[2]] - abutment[t[0]]);
-    turned[f] = !(n.dot(crown_normal[f]) > 0);
-  };
+  auto test_turned = [&](int f) { turned[f] = turned_over(face_normal(abutment, (*in.faces)[f]), crown_normal[f]); };
   std::vector<Vec3> untangle_best;  // the abutment at the pass with the fewest turned faces
   auto untangle = [&](int passes) {
     if (passes <= 0) return;
@@ -921,6 +924,20 @@ bool ThicknessSolve::finished() const {
 }
 const ThicknessSolveResult& ThicknessSolve::result() const {
   return state_->result;
+}
+
+int count_turned_faces(std::span<const Vec3> crown, std::span<const Vec3> abutment, std::span<const Triangle> faces) {
+  if (crown.size() != abutment.size())
+    throw InputError("count_turned_faces: " + std::to_string(crown.size()) + " crown and " +
+                     std::to_string(abutment.size()) + " abutment vertices");
+  int n = 0;
+  for (const Triangle& t : faces) {
+    for (int c = 0; c < 3; ++c)
+      if (t[c] < 0 || static_cast<size_t>(t[c]) >= crown.size())
+        throw InputError("count_turned_faces: face vertex " + std::to_string(t[c]) + " out of range");
+    n += turned_over(face_normal(abutment, t), face_normal(crown, t)) ? 1 : 0;
+  }
+  return n;
 }
 
 ThicknessSolveResult solve_thickness(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment,

@@ -72,14 +72,8 @@ void cusp(Shells& s) {
   s.rays = smoothed_normal_field(s.crown, s.topology);
 }
 
-/// Abutment faces turned over against their crown face (the normals more than 90 degrees apart).
 int turned_faces(const Shells& s) {
-  int n = 0;
-  for (const Triangle& f : s.crown.faces) {
-    auto normal = [&](const std::vector<Vec3>& x) { return Vec3((x[f[1]] - x[f[0]]).cross(x[f[2]] - x[f[0]])); };
-    n += normal(s.abutment.vertices).dot(normal(s.crown.vertices)) > 0.0 ? 0 : 1;
-  }
-  return n;
+  return count_turned_faces(s.crown.vertices, s.abutment.vertices, s.crown.faces);
 }
 
 /// The shells' rays tilted 30 degrees about the vertical: they reach ∂E out of order, turning faces over.
@@ -416,6 +410,22 @@ TEST(ThicknessSolve, AnErrorInsideARunIsThrownAndTheSolveCannotGoOn) {
   EXPECT_THROW(solve.run(1), InputError);
   EXPECT_THROW(solve.run(1), SolveError);
   EXPECT_FALSE(solve.finished());
+}
+
+TEST(ThicknessSolve, CountTurnedFacesCountsFacesWhoseNormalsDisagree) {
+  // Two triangles over a square: the abutment a copy 1 mm lower, then one corner moved across the other
+  // triangle's diagonal (that face turns over), then a face collapsed to a line (counted: no side).
+  const std::vector<Vec3> crown = {{0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+  const std::vector<Triangle> faces = {{0, 1, 2}, {0, 2, 3}};
+  std::vector<Vec3> abutment = crown;
+  for (Vec3& v : abutment) v.z() -= 1.0;
+  EXPECT_EQ(count_turned_faces(crown, abutment, faces), 0);
+  abutment[3] = Vec3(1.5, -0.5, 0.0);  // face (0, 2, 3) now winds the other way
+  EXPECT_EQ(count_turned_faces(crown, abutment, faces), 1);
+  abutment[1] = Vec3(0.5, 0.5, 0.0);  // face (0, 1, 2): three collinear corners
+  EXPECT_EQ(count_turned_faces(crown, abutment, faces), 2);
+  EXPECT_THROW((void)count_turned_faces(crown, std::vector<Vec3>(3), faces), InputError);
+  EXPECT_THROW((void)count_turned_faces(crown, abutment, std::vector<Triangle>{{0, 1, 4}}), InputError);
 }
 
 TEST(ThicknessSolve, UntanglingKeepsItsBestPass) {

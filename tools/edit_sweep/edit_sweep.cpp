@@ -12,6 +12,7 @@
 #include <crownlink/core/allocator.h>
 #include <crownlink/design/design_session.h>
 #include <crownlink/design/edits.h>
+#include <crownlink/design/thickness_solve.h>
 
 #include <chrono>
 #include <cstdio>
@@ -47,13 +48,7 @@ Tally sweep(const std::string& path) {
     for (const std::string& w : s.warnings())
       crossing = crossing || w.find("passes through itself") != std::string::npos;
     t.crossing_states += crossing ? 1 : 0;
-    const TriMesh &crown = s.crown(), &abutment = s.abutment();  // one connectivity
-    for (const Triangle& f : abutment.faces) {
-      auto normal = [&](const TriMesh& m) {
-        return Vec3((m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]));
-      };
-      t.turned_faces += normal(abutment).dot(normal(crown)) > 0.0 ? 0 : 1;
-    }
+    t.turned_faces += count_turned_faces(s.crown().vertices, s.abutment().vertices, s.abutment().faces);
     ++t.states;
   };
   count();

@@ -98,6 +98,13 @@ struct ThicknessSolveOptions {
 /// the band above it, which the solve places at that target, are at one depth.
 [[nodiscard]] double margin_line_depth(const ThicknessRanges& ranges, const ThicknessSolveOptions& options = {});
 
+/// Faces turned over against their crown face: face f of `faces` whose normal on `abutment` (#V, mm)
+/// does not point to the side of its normal on `crown` (#V, mm; dot product <= 0, so a degenerate face
+/// counts too). These are the folds the solve's untangling works on (ThicknessSolveOptions::untangle_passes).
+/// Throws InputError when the sizes differ or a face indexes beyond them.
+[[nodiscard]] int count_turned_faces(std::span<const Vec3> crown, std::span<const Vec3> abutment,
+                                     std::span<const Triangle> faces);
+
 /// What the solve needs besides the two surfaces (all #V, crown vertex i ↔ abutment vertex i).
 struct ThicknessSolveInput {
   const MeshTopology* topology = nullptr;
