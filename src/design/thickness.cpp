@@ -26,17 +26,15 @@ ThicknessField empty_field(size_t n, ThicknessMethod method) {
   ThicknessField f;
   f.value.assign(n, kNaN);
   f.closest.assign(n, Vec3::Constant(kNaN));
-  f.closest_vertex.assign(n, -1);
   f.inside.assign(n, 0);
   f.method = method;
   return f;
 }
 
-/// Writes one vertex's entries from its distance, closest point, closest vertex and side.
-void store(ThicknessField& f, int i, double distance, const Vec3& point, int vertex, bool outside, WrongSide wrong) {
+/// Writes one vertex's entries from its distance, closest point and side.
+void store(ThicknessField& f, int i, double distance, const Vec3& point, bool outside, WrongSide wrong) {
   const bool bad = distance > 0.0 && (wrong == WrongSide::Inside ? !outside : outside);
   f.closest[i] = point;
-  f.closest_vertex[i] = vertex;
   f.inside[i] = bad ? 1 : 0;
   f.value[i] = bad ? -distance : distance;
 }
@@ -47,7 +45,7 @@ void measure_nearest(ThicknessField& f, const std::vector<Vec3>& points, int i, 
   const Vec3& p = points[i];
   const Neighbor n = other.vertex_index().nearest(p);
   const Vec3& x = other.positions()[n.index];
-  store(f, i, n.distance, x, n.index, (p - x).dot(other.vertex_normals()[n.index]) >= 0.0, wrong);
+  store(f, i, n.distance, x, (p - x).dot(other.vertex_normals()[n.index]) >= 0.0, wrong);
 }
 
 /// Measures the listed vertices (all when `subset` is empty): PointToSurface as one batch query (in
@@ -78,10 +76,13 @@ void measure_subset(ThicknessField& f, const std::vector<Vec3>& points, std::spa
     if (shared) hints.push_back(index(k));
   }
   std::vector<SurfaceHit> hits;
-  other.closest_all(all ? std::span<const Vec3>(points) : std::span<const Vec3>(batch), hints, hits);
+  ClosestQuery q;
+  q.hint_vertices = hints;
+  q.nearest_vertex = false;  // not part of a thickness field
+  other.closest_all(all ? std::span<const Vec3>(points) : std::span<const Vec3>(batch), hits, q);
   for (int k = 0; k < n; ++k) {
     const SurfaceHit& h = hits[static_cast<size_t>(k)];
-    store(f, index(k), h.distance, h.point, h.nearest_vertex, h.outside, wrong);
+    store(f, index(k), h.distance, h.point, h.outside, wrong);
   }
 }
 
@@ -143,8 +144,7 @@ ThicknessField abutment_thickness(const std::vector<Vec3>& abutment_vertices, co
 void update_abutment_thickness(ThicknessField& field, const std::vector<Vec3>& abutment_vertices,
                                const SurfaceDistance& crown, std::span<const int> vertices) {
   const size_t n = abutment_vertices.size();
-  if (field.value.size() != n || field.closest.size() != n || field.closest_vertex.size() != n ||
-      field.inside.size() != n)
+  if (field.value.size() != n || field.closest.size() != n || field.inside.size() != n)
     throw InputError("update_abutment_thickness: the field does not have " + std::to_string(n) + " entries");
   if (crown.empty()) throw InputError("update_abutment_thickness: the crown surface has no triangles");
   check_subset(vertices, n, "update_abutment_thickness");
@@ -198,16 +198,9 @@ const ThicknessField& CrownThicknessMeter::measure(std::span<const Vec3> crown_v
 
   if (field_.value.size() != n) field_ = empty_field(n, ThicknessMethod::PointToSurface);
   previous_faces_.resize(n);
-  const std::vector<Triangle>& faces = surface_.faces();
   for (size_t i = 0; i < n; ++i) {
     const SurfaceHit& h = hits_[i];
-    int vertex = h.nearest_vertex;
-    if (!options_.nearest_vertex) {
-      int k = 0;
-      h.barycentric.maxCoeff(&k);
-      vertex = faces[static_cast<size_t>(h.face)][k];
-    }
-    store(field_, static_cast<int>(i), h.distance, h.point, vertex, h.outside, WrongSide::Inside);
+    store(field_, static_cast<int>(i), h.distance, h.point, h.outside, WrongSide::Inside);
     previous_faces_[i] = h.face;
   }
   return field_;

@@ -92,7 +92,7 @@ ThicknessField measure_crown_thickness(const std::vector<Vec3>& crown, const std
     std::iota(hints.begin(), hints.end(), 0);
     ClosestQuery q;
     q.hint_vertices = hints;
-    q.nearest_vertex = false;  // closest_vertex is the closest face's dominant corner (below)
+    q.nearest_vertex = false;  // not part of a thickness field
     surface.closest_all(crown, own_hits, q);
   }
   const std::vector<SurfaceHit>& hits = *measured;
@@ -101,15 +101,11 @@ ThicknessField measure_crown_thickness(const std::vector<Vec3>& crown, const std
   f.method = ThicknessMethod::PointToSurface;
   f.value.resize(nv);
   f.closest.resize(nv);
-  f.closest_vertex.resize(nv);
   f.inside.resize(nv);
   for (int v = 0; v < nv; ++v) {
     const SurfaceHit& hit = hits[static_cast<size_t>(v)];
     f.value[v] = hit.distance;
     f.closest[v] = hit.point;
-    int corner = 0;
-    hit.barycentric.maxCoeff(&corner);
-    f.closest_vertex[v] = (*c.faces)[static_cast<size_t>(hit.face)][corner];
     f.inside[v] = hit.outside ? 0 : 1;  // the crown should be outside the abutment
   }
   return f;

@@ -469,7 +469,7 @@ TEST(DesignSession, UndoAndRedoGiveTheThicknessMeasuringGives) {
       expect_measured("after undo to step " + std::to_string(k));
       if (!at[k].value.empty()) {
         EXPECT_EQ(s.thickness().value, at[k].value) << k;
-        EXPECT_EQ(s.thickness().closest_vertex, at[k].closest_vertex) << k;
+        EXPECT_EQ(s.thickness().closest, at[k].closest) << k;
       }
     }
     while (s.history_position() < last) {

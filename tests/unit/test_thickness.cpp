@@ -74,7 +74,6 @@ TEST(Thickness, ConcentricSpheresPointToSurfaceIsTheGapUpToTheChordalError) {
     EXPECT_LE(f.value[i], kR1 - kR2 + e + 1e-12);
     EXPECT_EQ(f.inside[i], 0);
     EXPECT_NEAR((f.closest[i] - crown.vertices[i]).norm(), f.value[i], 1e-12);
-    EXPECT_GE(f.closest_vertex[i], 0);
     lo = std::min(lo, f.value[i]);
     hi = std::max(hi, f.value[i]);
   }
@@ -94,8 +93,12 @@ TEST(Thickness, NearestVertexOverestimatesByLessThanSixTenthsOfAnEdge) {
     EXPECT_GE(over, -1e-12);
     EXPECT_LE(over, 0.6 * edge);
     worst = std::max(worst, over);
-    EXPECT_NEAR((abutment.vertices[paper.closest_vertex[i]] - paper.closest[i]).norm(), 0.0, 0.0);
-    EXPECT_EQ(paper.closest_vertex[i], exact.closest_vertex[i]);
+    // The paper's closest point is the nearest abutment vertex (brute force; no ties on this sphere).
+    int nearest = 0;
+    for (int v = 1; v < abutment.num_vertices(); ++v)
+      if ((abutment.vertices[v] - crown.vertices[i]).norm() < (abutment.vertices[nearest] - crown.vertices[i]).norm())
+        nearest = v;
+    EXPECT_EQ(paper.closest[i], abutment.vertices[nearest]);
   }
   EXPECT_GT(worst, 0.01 * edge);  // the paper's measure does over-estimate
 }
@@ -147,7 +150,7 @@ TEST(Thickness, SharedConnectivityPrebuiltAndSubset) {
   for (int i = 0; i < static_cast<int>(some.value.size()); ++i) {
     const bool measured = i == 0 || i == 5 || i == 17;
     EXPECT_EQ(std::isnan(some.value[i]), !measured);
-    EXPECT_EQ(some.closest_vertex[i] >= 0, measured);
+    EXPECT_EQ(some.closest[i].allFinite(), measured);
     if (measured) {
       EXPECT_NEAR(some.value[i], all.value[i], 1e-12);
     }
@@ -182,7 +185,7 @@ TEST(Thickness, LargeFieldsMatchSingleQueries) {
   for (int i = 0; i < crown.num_vertices(); i += 7) {
     const SurfaceHit h = surface.closest(crown.vertices[i]);
     EXPECT_NEAR(f.value[i], h.distance, 1e-12);
-    EXPECT_EQ(f.closest_vertex[i], h.nearest_vertex);
+    EXPECT_EQ(f.closest[i], h.point);
   }
 }
 
@@ -362,7 +365,9 @@ void expect_meter_exact(const TriMesh& crown, int stride) {
                         .norm(),
                     0.0, 1e-9);
         if (nearest) {
-          EXPECT_EQ(f.closest_vertex[i], ref.closest_vertex[i]);
+          EXPECT_EQ(h.nearest_vertex, fresh.nearest_vertex(crown.vertices[i]).index) << i;
+        } else {
+          EXPECT_EQ(h.nearest_vertex, -1) << i;
         }
       }
       // The brute force once per motion (the nearest-vertex pass equals crown_thickness() above).
@@ -462,7 +467,6 @@ TEST(CrownThicknessMeter, SeededFromAnEarlierEvaluationMeasuresTheSame) {
     SCOPED_TRACE(variant);
     EXPECT_EQ(a.value, b.value);
     EXPECT_EQ(a.closest, b.closest);
-    EXPECT_EQ(a.closest_vertex, b.closest_vertex);
     EXPECT_EQ(a.inside, b.inside);
     for (size_t i = 0; i < n; ++i) EXPECT_EQ(seeded.hits()[i].face, plain.hits()[i].face) << i;
     for (size_t i = 0; i < n; i += 37)

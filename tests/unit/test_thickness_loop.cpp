@@ -156,15 +156,13 @@ TEST(ThicknessLoop, ASharedMeterChangesNoAnswer) {
     const ThicknessField b = measure_crown_thickness(shared.crown.vertices, *abutment, cs);
     EXPECT_EQ(a.value, b.value);
     EXPECT_EQ(a.closest, b.closest);
-    EXPECT_EQ(a.closest_vertex, b.closest_vertex);
     EXPECT_EQ(a.inside, b.inside);
   }
 }
 
-TEST(ThicknessLoop, MeasuredClosestVertexIsTheClosestFacesDominantCorner) {
-  // measure_crown_thickness names, per crown vertex, the corner of its closest abutment face with the
-  // largest barycentric weight, with and without the session's meter (which then skips the exact
-  // nearest-vertex search nothing reads).
+TEST(ThicknessLoop, MeasuredThicknessIsTheExactDistanceWithAndWithoutTheMeter) {
+  // measure_crown_thickness gives every crown vertex its exact closest abutment point, with and without
+  // the session's meter, on a bumped abutment whose closest points lie inside faces.
   Shells s = shells(5.0, 4.6);
   std::vector<Vec3> bumped = s.abutment.vertices;  // not concentric: the closest points lie off the corners
   for (Vec3& v : bumped) v += 0.08 * std::sin(3.0 * v.x() + 2.0 * v.y()) * v.normalized();
@@ -176,13 +174,11 @@ TEST(ThicknessLoop, MeasuredClosestVertexIsTheClosestFacesDominantCorner) {
   int off_corner = 0;
   for (const LoopContext* c : {&plain, &metered}) {
     const ThicknessField f = measure_crown_thickness(s.crown.vertices, bumped, *c);
-    ASSERT_EQ(f.closest_vertex.size(), s.crown.vertices.size());
+    ASSERT_EQ(f.value.size(), s.crown.vertices.size());
     for (size_t i = 0; i < s.crown.vertices.size(); ++i) {
       const SurfaceHit h = surface.closest(s.crown.vertices[i]);
-      int k = 0;
-      h.barycentric.maxCoeff(&k);
-      EXPECT_EQ(f.closest_vertex[i], s.abutment.faces[static_cast<size_t>(h.face)][k]) << "crown vertex " << i;
-      EXPECT_EQ(f.value[i], h.distance);
+      EXPECT_EQ(f.value[i], h.distance) << "crown vertex " << i;
+      EXPECT_EQ(f.closest[i], h.point) << "crown vertex " << i;
       if (h.barycentric.maxCoeff() < 1.0) ++off_corner;
     }
   }

@@ -36,10 +36,6 @@ struct ThicknessField {
   /// next to a ragged margin the open abutment's pseudonormal can give the wrong side.
   std::vector<double> value;
   std::vector<Vec3> closest;  ///< #V: the matching point on the other surface (a vertex for NearestVertex)
-  /// #V: the other surface's vertex nearest to this vertex (-1 = unmeasured); from CrownThicknessMeter
-  /// without nearest_vertex and from measure_crown_thickness, the corner of the closest face with the
-  /// largest barycentric weight instead.
-  std::vector<int> closest_vertex;
   /// #V: 1 when the vertex lies on the wrong side of the other surface (interpenetration): a crown vertex
   /// inside the abutment, or an abutment vertex outside the crown. `value` is then -distance (<= 0),
   /// except in the session's field (above).
@@ -76,9 +72,8 @@ void update_abutment_thickness(ThicknessField& field, const std::vector<Vec3>& a
 
 /// Options of a CrownThicknessMeter.
 struct CrownThicknessMeterOptions {
-  /// Fill ThicknessField::closest_vertex (and SurfaceHit::nearest_vertex) with the exact nearest abutment
-  /// vertex, as crown_thickness() does; costs about 1.2x. When false, closest_vertex is the corner of
-  /// the closest face with the largest barycentric weight and SurfaceHit::nearest_vertex is -1.
+  /// Fill SurfaceHit::nearest_vertex of hits() with the exact nearest abutment vertex; costs about 1.2x.
+  /// When false it is -1.
   bool nearest_vertex = false;
   /// Also start each crown vertex's search at its previous closest face (after the first measure()).
   bool warm_start = true;

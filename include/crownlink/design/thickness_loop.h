@@ -95,9 +95,7 @@ class ThicknessLoop {
 /// Crown-side exact thickness of every crown vertex (point to abutment surface), with the crown vertex i
 /// → abutment vertex i hint (shared connectivity).
 /// `value` is the unsigned distance and `inside` the side (the crown vertex inside the abutment), as the
-/// session shows and reports them; closest_vertex is the corner of the closest face with the largest
-/// barycentric weight (as CrownThicknessMeter without nearest_vertex; the exact nearest vertex would cost
-/// about 1.2x and nothing reads it). With context.meter its surface is refitted and each query
+/// session shows and reports them. With context.meter its surface is refitted and each query
 /// warm-started at the crown vertex's last closest face instead of a hierarchy built for the call: the
 /// same values.
 ThicknessField measure_crown_thickness(const std::vector<Vec3>& crown, const std::vector<Vec3>& abutment,
