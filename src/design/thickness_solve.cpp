@@ -40,6 +40,35 @@ Vec3 face_normal(std::span<const Vec3> x, const Triangle& t) {
   return (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
 }
 
+/// `vertices` reordered so that vertices near each other in space (at `points`) follow each other: by the
+/// Morton order of a 32 × 32 × 32 grid over their box, in index order within a cell (a counting sort).
+/// Loops whose iterations do not depend on each other run in this order, so that consecutive iterations
+/// read the same parts of the ball tree and of the crown's surface (a mesh's own vertex order may be
+/// anything: a refined mesh appends its new vertices in the order the edges were split).
+std::vector<int> spatial_order(std::span<const Vec3> points, const std::vector<int>& vertices) {
+  constexpr int kBits = 5, kCells = 1 << kBits;
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (int v : vertices) {
+    lo = lo.cwiseMin(points[v]);
+    hi = hi.cwiseMax(points[v]);
+  }
+  const Vec3 scale = (hi - lo).cwiseMax(Vec3::Constant(1e-9)).cwiseInverse() * (kCells - 1e-6);
+  std::vector<int> key(vertices.size()), start((size_t{1} << (3 * kBits)) + 1, 0);
+  for (size_t k = 0; k < vertices.size(); ++k) {
+    const Vec3 q = (points[vertices[k]] - lo).cwiseProduct(scale);
+    int code = 0;
+    for (int b = 0; b < kBits; ++b)
+      for (int a = 0; a < 3; ++a) code |= ((static_cast<int>(q[a]) >> b) & 1) << (3 * b + a);
+    key[k] = code;
+    ++start[static_cast<size_t>(code) + 1];
+  }
+  for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  std::vector<int> order(vertices.size());
+  for (size_t k = 0; k < vertices.size(); ++k)
+    order[static_cast<size_t>(start[static_cast<size_t>(key[k])]++)] = vertices[k];
+  return order;
+}
+
 /// A face is turned over when its abutment normal does not point to its crown normal's side.
 bool turned_over(const Vec3& abutment_normal, const Vec3& crown_normal) {
   return !(abutment_normal.dot(crown_normal) > 0.0);
@@ -210,6 +239,10 @@ SolveTask solve_body(ThicknessSolve::State& st) {
   std::vector<int> free_vertices, judged;
   for (int i = 0; i < nv; ++i)
     if (in.fixed.empty() || !in.fixed[i]) free_vertices.push_back(i);
+  // The free vertices in space order, for the loops over them whose iterations are independent (the
+  // placement, the relaxation and untangling, the re-projection): the same results in less time. The lists the
+  // membranes average keep the index order (Gauss–Seidel depends on it).
+  const std::vector<int> free_in_space = spatial_order(crown, free_vertices);
   std::vector<Vec3> centres;
   std::vector<double> radii;
   // Per abutment vertex, the ball its queries try first (BallField::nearest's hint): at first its own
@@ -332,10 +365,10 @@ SolveTask solve_body(ThicknessSolve::State& st) {
     placed[i] = 0;
     inward[i] = own;
   };
-  // In chunks, each on one thread: the vertex before in a chunk (mostly a neighbour in the mesh's order)
+  // In chunks, each on one thread: the vertex before in a chunk (a neighbour in space)
   // is the side test's donor, so most placements need no query of the crown (SideCache).
-  parallel_chunks(static_cast<int>(free_vertices.size()), [&](int begin, int end) {
-    for (int k = begin; k < end; ++k) place(free_vertices[k], k > begin ? free_vertices[k - 1] : -1);
+  parallel_chunks(static_cast<int>(free_in_space.size()), [&](int begin, int end) {
+    for (int k = begin; k < end; ++k) place(free_in_space[k], k > begin ? free_in_space[k - 1] : -1);
   });
   result.projected += static_cast<int>(free_vertices.size());
 
@@ -488,7 +521,7 @@ SolveTask solve_body(ThicknessSolve::State& st) {
       result.projected += static_cast<int>(list.size());
     }
   };
-  auto relax = [&](int passes) { relax_list(free_vertices, passes, false); };
+  auto relax = [&](int passes) { relax_list(free_in_space, passes, false); };
   // Faces turned over against their crown face (rays that reach ∂E out of order): relax their
   // vertices and 1-rings again until none is left, `untangle_passes` run out, or `untangle_patience`
   // passes in a row did not turn fewer faces than the best pass; the abutment then returns to the best.
@@ -527,7 +560,7 @@ SolveTask solve_body(ThicknessSolve::State& st) {
       } else if (keep_best && ++since_best >= options.untangle_patience) {
         break;
       }
-      for (int i : free_vertices)
+      for (int i : free_in_space)
         if (mark[i]) tangled.push_back(i);
       if (tangled.empty()) break;  // every turned face has only fixed vertices
       relax_list(tangled, 1, true);
@@ -768,8 +801,8 @@ SolveTask solve_body(ThicknessSolve::State& st) {
     }
     if (changed) {
       phi.update_max();
-      parallel_for(static_cast<int>(free_vertices.size()), [&](int k) {
-        const int i = free_vertices[k];
+      parallel_for(static_cast<int>(free_in_space.size()), [&](int k) {
+        const int i = free_in_space[k];
         Vec3 x;
         if (phi.project(x = abutment[i], 0.5, tol, &ball_hint[i])) abutment[i] = x;
       });
