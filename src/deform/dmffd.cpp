@@ -69,9 +69,10 @@ constexpr int kMaxHornerDegree = 16;
 // Points per group of the power form's loops: four AVX2 vectors of doubles, so that four Horner chains
 // per axis overlap their latencies.
 constexpr int kPowerLanes = 16;
-// Handles the power form takes: the design session's largest brush. Measured against the block products
-// of the stored values: 8 handles 0.39 -> 0.24 ms on the molar, 24 handles 0.84 -> 0.70 ms (250k points: 22 ->
-// 6.4 ms); beyond, the block products' cost grows more slowly.
+// Handles the power form takes: the design session's largest brush (kMaxBrushHandles). Measured against
+// the block products of the stored values: 8 handles 0.39 -> 0.24 ms on the molar, 24 handles 0.84 ->
+// 0.70 ms (250k points: 22 -> 6.4 ms). Larger handle sets (the paper-style brush of the benchmark, a few
+// hundred) keep the block products, not measured against the power form.
 constexpr int kMaxPowerHandles = 24;
 
 // Row i: the power coefficients in x of C(d, i) (1/2 + x)^i (1/2 − x)^(d−i), the Bernstein polynomial b_i
