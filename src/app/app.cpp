@@ -319,7 +319,8 @@ void App::flip_frame_z() {
 }
 
 void App::cancel_job() {
-  if (worker_.cancel()) state_.toasts.push_back("cancelling: the engine finishes its current step, then it is undone");
+  if (worker_.cancel())
+    state_.toasts.emplace_back("cancelling: the engine finishes its current step, then it is undone");
 }
 
 // ---- main loop -------------------------------------------------------------------------------------------

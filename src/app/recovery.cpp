@@ -66,7 +66,7 @@ std::string recovery_dir() {
   return {};
 }
 
-void Recovery::start(SessionWorker& worker, RecoveryOptions options) {
+void Recovery::start(SessionWorker& worker, const RecoveryOptions& options) {
   worker_ = &worker;
   dir_ = options.dir.empty() ? recovery_dir() : options.dir;
   enabled_ = options.enabled && !dir_.empty();

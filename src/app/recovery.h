@@ -39,7 +39,7 @@ class Recovery {
  public:
   /// Finds and claims an orphaned recovery file (the offer) and installs the autosave hook on `worker`.
   /// `worker` must outlive this object's use of it (declare the Recovery before the SessionWorker).
-  void start(SessionWorker& worker, RecoveryOptions options = {});
+  void start(SessionWorker& worker, const RecoveryOptions& options = {});
   /// The autosave (worker thread): writes the session when it changed since the last autosave, is not
   /// mid-drag and no further job is queued (a burst of jobs is saved once, after the last).
   void after_job(const DesignSession& session, bool more_queued);

@@ -119,9 +119,9 @@ RgbImage scaling_plot(const BenchReport& report, const ScalingPlotOptions& optio
                       {"L-FFD update after one drag", kUpdate, {}}};
   for (const ScalingRow& r : report.scaling) {
     if (r.vertices <= 0) continue;
-    if (r.dmffd_crown_ms > 0) series[0].points.push_back({r.vertices, r.dmffd_crown_ms});
-    if (r.thickness_ms > 0) series[1].points.push_back({r.vertices, r.thickness_ms});
-    if (r.lffd_update_ms > 0) series[2].points.push_back({r.vertices, r.lffd_update_ms});
+    if (r.dmffd_crown_ms > 0) series[0].points.emplace_back(r.vertices, r.dmffd_crown_ms);
+    if (r.thickness_ms > 0) series[1].points.emplace_back(r.vertices, r.thickness_ms);
+    if (r.lffd_update_ms > 0) series[2].points.emplace_back(r.vertices, r.lffd_update_ms);
   }
   if (std::none_of(std::begin(series), std::end(series), [](const Series& s) { return s.points.size() >= 2; }))
     throw InputError("scaling plot: the report has fewer than two measured scaling rows");

@@ -152,7 +152,7 @@ RowOp op_dmffd_crown_brush(const BenchTooth& t, int* handles_out) {
     if (d > kBrushMm) continue;
     const double w = 1.0 - (d / kBrushMm) * (d / kBrushMm);
     drag.handles.push_back(static_cast<int>(i));
-    drag.displacements.push_back(kDragMm * w * w * t.normal_a);
+    drag.displacements.emplace_back(kDragMm * w * w * t.normal_a);
   }
   if (handles_out) *handles_out = static_cast<int>(drag.handles.size());
   return alternating_drag<Dmffd>(points, t.session.frame(), {10, 10, 10}, std::move(drag));
@@ -171,7 +171,7 @@ RowOp op_dmffd_abutment(const BenchTooth& t, int* handles_out) {
   AlternatingDrag drag;
   for (size_t i = 0; i < k; ++i) {
     drag.handles.push_back(order[i]);
-    drag.displacements.push_back(0.1 * normals[static_cast<size_t>(order[i])]);
+    drag.displacements.emplace_back(0.1 * normals[static_cast<size_t>(order[i])]);
   }
   if (handles_out) *handles_out = static_cast<int>(k);
   return alternating_drag<Dmffd>(points, t.session.frame(), {5, 5, 5}, std::move(drag));

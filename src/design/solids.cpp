@@ -103,7 +103,7 @@ TriMesh close_loop(const TriMesh& open, const std::vector<int>& loop, const Vec3
     TriMesh closed = open;
     Vec3 centre = Vec3::Zero();
     for (int v : loop) centre += open.vertices[v];
-    closed.vertices.push_back(centre / static_cast<double>(n));
+    closed.vertices.emplace_back(centre / static_cast<double>(n));
     const int c = closed.num_vertices() - 1;
     for (int k = 0; k < n; ++k) closed.faces.push_back({loop[(k + 1) % n], loop[k], c});
     return closed;
@@ -140,7 +140,7 @@ TriMesh close_loop_without_crossings(const TriMesh& open, const std::vector<int>
   std::vector<int> bottom(static_cast<size_t>(n));
   for (int k = 0; k < n; ++k) {
     const Vec3& x = open.vertices[loop[k]];
-    walled.vertices.push_back(x - (x.dot(z) - base) * z);
+    walled.vertices.emplace_back(x - (x.dot(z) - base) * z);
     bottom[static_cast<size_t>(k)] = walled.num_vertices() - 1;
   }
   for (int k = 0; k < n; ++k) {

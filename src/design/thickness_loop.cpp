@@ -50,7 +50,7 @@ int paper_iteration(const std::vector<Vec3>& crown, const SurfaceDistance& crown
     const double len = dir.norm();
     dir = len > 1e-12 ? Vec3(dir / len) : Vec3(-crown_surface.vertex_normals()[hit.nearest_vertex]);
     handles.push_back(i);
-    moves.push_back(dir * (1.5 * (demand_thickness(range) - t)));  // Eq. 4.7, sign corrected
+    moves.emplace_back(dir * (1.5 * (demand_thickness(range) - t)));  // Eq. 4.7, sign corrected
   }
   result.thickness_ms += ms_since(t0);
   if (handles.empty()) return 0;

@@ -646,6 +646,7 @@ SolveTask solve_body(ThicknessSolve::State& st) {
   // The abutment surface is built once and refitted after every move; each query starts at the previous
   // answer's face (a warm start: the abutment moves little between rounds).
   std::vector<Vec3> judged_points;
+  judged_points.reserve(judged.size());
   for (int j : judged) judged_points.push_back(crown[j]);
   std::optional<SurfaceDistance> own_surface;
   if (!in.abutment_surface) own_surface.emplace(abutment, *in.faces, *in.topology);

@@ -49,7 +49,7 @@ Vec3 occlusal_direction(const TriMesh& mesh, const MeshTopology& topology, std::
       return n;
     }
     if (toward_bulk.norm() > 1e-9) {
-      notes.push_back("the margin loop encloses no area; the occlusal direction is margin centroid -> bulk");
+      notes.emplace_back("the margin loop encloses no area; the occlusal direction is margin centroid -> bulk");
       return toward_bulk.normalized();
     }
   }
@@ -57,7 +57,7 @@ Vec3 occlusal_direction(const TriMesh& mesh, const MeshTopology& topology, std::
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   for (const Vec3& v : mesh.vertices) cov += (v - bulk) * (v - bulk).transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-  notes.push_back(
+  notes.emplace_back(
       "the mesh has no margin loop: the occlusal direction is a guess (the shortest principal "
       "axis, sign arbitrary); check Z and flip it if needed");
   return canonical_sign(eig.eigenvectors().col(0));
@@ -244,7 +244,7 @@ AutoLandmarks auto_landmarks(const TriMesh& mesh, const MeshTopology& topology, 
                       fmt(major_is_bl ? ext_minor : ext_major, 2) + " mm, margin sectors " +
                       fmt(major_is_bl ? mar_major : mar_minor, 2) + " vs " +
                       fmt(major_is_bl ? mar_minor : mar_major, 2) + " mm above the margin centroid)");
-  out.notes.push_back(
+  out.notes.emplace_back(
       "automatic landmarks: shape alone cannot tell buccal from lingual or mesial from distal, "
       "so A/B and C/D may be swapped (X and Y then point the other way; Z is unaffected)");
   return out;

@@ -15,14 +15,14 @@ void finish(const TriMesh& mesh, const MeshTopology& topology, const FrameStepOp
   r.counts = count_regions(r.labels);
   r.notes.push_back("Z: " + r.frame.z_reason);
   if (!r.frame.origin_in_box)
-    r.notes.push_back("the origin O lies outside the crown's box: line CD projects beyond the crown; check C and D");
+    r.notes.emplace_back("the origin O lies outside the crown's box: line CD projects beyond the crown; check C and D");
   if (r.frame.ab_cd_angle_deg < 60.0) {
     char buf[160];
     std::snprintf(buf, sizeof buf,
                   "AB and CD meet at only %.0f degrees; buccolingual and mesiodistal picks "
                   "are usually near 90",
                   r.frame.ab_cd_angle_deg);
-    r.notes.push_back(buf);
+    r.notes.emplace_back(buf);
   }
 }
 

@@ -245,7 +245,7 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
       const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
       for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
         for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
-          for (std::int64_t z = lo[2]; z <= hi[2]; ++z) entries.push_back({CellKey{x, y, z}, f});
+          for (std::int64_t z = lo[2]; z <= hi[2]; ++z) entries.emplace_back(CellKey{x, y, z}, f);
     }
     std::sort(entries.begin(), entries.end());
     for (size_t i = 0; i < entries.size(); ++i) {
