@@ -1,8 +1,8 @@
 // PLY parser: ascii, binary_little_endian and binary_big_endian. The vertex element needs x, y, z (any scalar
 // type; other properties skipped); the face element needs a list property vertex_indices or vertex_index
 // (any count/index types; polygons fan-triangulated). Other elements are skipped. Header counts are never
-// trusted: binary element counts are checked against the bytes left before anything is allocated, and
-// ascii reservations are bounded by the bytes left.
+// trusted: binary element counts are checked against the bytes left before anything is allocated, ascii
+// reservations are bounded by the bytes left, and an element without properties is skipped, not counted out.
 #include <crownlink/core/exceptions.h>
 #include <crownlink/mesh/mesh_io.h>
 
@@ -454,6 +454,8 @@ ParsedMesh parse_ply(std::string_view data, const std::string& name) {
       const std::uint64_t bound = cur.remaining() / 2;
       if (e == vertex_el) out.mesh.vertices.reserve(std::min<std::uint64_t>(el.count, bound / 3));
       if (e == face_el) out.mesh.faces.reserve(std::min<std::uint64_t>(el.count, bound / 4));
+      // An item without properties takes no text: its count (up to 2^31 - 1) must not drive a loop.
+      if (el.properties.empty()) continue;
       for (item = 0; item < el.count; ++item) {
         Vec3 v = Vec3::Zero();
         corners.clear();

@@ -359,6 +359,36 @@ TEST(MeshIo, PlyIntegerCoordinatesAndVertexIndexName) {
   EXPECT_EQ(r.mesh.vertices[1], Vec3(10, 0, 0));
 }
 
+TEST(MeshIo, PlyElementsWithoutPropertiesAreSkipped) {
+  // Items without properties take no bytes, so their count is not bounded by the file's size. An ascii
+  // element of 2^31 - 1 such items was counted out one by one: 2 s of reading (15 s under ASan, a fuzzer's
+  // slow unit; tests/fuzz/regressions/ply/). In either encoding it reads as nothing, before or after the
+  // mesh's elements.
+  const std::string vertices = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
+  const std::string faces = "element face 1\nproperty list uchar int vertex_indices\n";
+  const std::string empty = "element empty 2147483647\n";
+  const std::string ascii_body = "0 0 0\n10 0 0\n0 10 0\n3 0 1 2\n";
+  std::string binary_body;
+  auto put_le32 = [&](std::uint32_t x) {
+    for (int k = 0; k < 4; ++k) binary_body.push_back(static_cast<char>((x >> (8 * k)) & 0xff));
+  };
+  for (const float c : {0.0f, 0.0f, 0.0f, 10.0f, 0.0f, 0.0f, 0.0f, 10.0f, 0.0f})
+    put_le32(std::bit_cast<std::uint32_t>(c));
+  binary_body.push_back(3);
+  for (const std::uint32_t i : {0u, 1u, 2u}) put_le32(i);
+  for (const bool ascii : {true, false}) {
+    const std::string format = ascii ? "format ascii 1.0\n" : "format binary_little_endian 1.0\n";
+    const std::string& body = ascii ? ascii_body : binary_body;
+    for (const std::string& header : {empty + vertices + faces, vertices + empty + faces, vertices + faces + empty}) {
+      SCOPED_TRACE(format + header);
+      const ReadResult r = read_bytes_as("tri.ply", "ply\n" + format + header + "end_header\n" + body);
+      EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
+      ASSERT_EQ(r.mesh.num_faces(), 1);
+      EXPECT_EQ(r.mesh.vertices[2], Vec3(0, 10, 0));
+    }
+  }
+}
+
 TEST(MeshIo, ObjRoundTripWithAllCornerForms) {
   const TriMesh m = tooth_sized_sphere();
   const ReadResult r = read_bytes_as("sphere.obj", obj(m));
