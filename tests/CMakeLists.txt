@@ -50,9 +50,21 @@ endforeach()
 # input that once failed (tests/fuzz/regressions/<name>/) go once through the fuzz target's
 # LLVMFuzzerTestOneInput. Normally a plain main() (fuzz/replay_main.cpp) drives the same source file, so
 # gcc builds replay them too; in the libFuzzer tree the fuzzers themselves replay (-runs=0).
+# With them the inputs the fuzzers found (fuzz/corpus-found.tar.xz, refreshed by scripts/fuzz-merge),
+# unpacked into the build tree at every configure.
 set(CROWNLINK_FUZZ_NAMES stl ply obj json design_inputs session)
+set(CROWNLINK_FUZZ_FOUND_ARCHIVE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus-found.tar.xz)
+set(CROWNLINK_FUZZ_FOUND ${CMAKE_BINARY_DIR}/fuzz-corpus-found)
+file(REMOVE_RECURSE ${CROWNLINK_FUZZ_FOUND})
+if(EXISTS ${CROWNLINK_FUZZ_FOUND_ARCHIVE})
+  file(ARCHIVE_EXTRACT INPUT ${CROWNLINK_FUZZ_FOUND_ARCHIVE} DESTINATION ${CROWNLINK_FUZZ_FOUND})
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CROWNLINK_FUZZ_FOUND_ARCHIVE})
+endif()
 foreach(name ${CROWNLINK_FUZZ_NAMES})
   set(inputs ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${name})
+  if(IS_DIRECTORY ${CROWNLINK_FUZZ_FOUND}/${name})
+    list(APPEND inputs ${CROWNLINK_FUZZ_FOUND}/${name})
+  endif()
   if(CROWNLINK_BUILD_FUZZ)
     add_test(NAME fuzz_replay.${name} COMMAND fuzz_${name} -runs=0 ${inputs})
   else()

@@ -307,6 +307,10 @@ ParsedMesh parse_ply(std::string_view data, const std::string& name) {
 
   ParsedMesh out;
   out.format = *encoding == Encoding::Ascii ? "ply-ascii" : "ply-binary";
+  for (const Element& el : elements)
+    if (el.properties.empty() && el.count > 0)
+      out.warnings.push_back(name + ": PLY header line " + std::to_string(el.header_line) + ": element '" + el.name +
+                             "' has " + std::to_string(el.count) + " items but no properties; skipped");
   const std::uint64_t num_vertices = elements[vertex_el].count;
   std::vector<std::int64_t> corners;  // polygon corners of the current face
   int short_faces = 0;

@@ -362,8 +362,8 @@ TEST(MeshIo, PlyIntegerCoordinatesAndVertexIndexName) {
 TEST(MeshIo, PlyElementsWithoutPropertiesAreSkipped) {
   // Items without properties take no bytes, so their count is not bounded by the file's size. An ascii
   // element of 2^31 - 1 such items was counted out one by one: 2 s of reading (15 s under ASan, a fuzzer's
-  // slow unit; tests/fuzz/regressions/ply/). In either encoding it reads as nothing, before or after the
-  // mesh's elements.
+  // slow unit; tests/fuzz/regressions/ply/). In either encoding it is skipped at once, with a warning that
+  // names it, before, between or after the mesh's elements.
   const std::string vertices = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
   const std::string faces = "element face 1\nproperty list uchar int vertex_indices\n";
   const std::string empty = "element empty 2147483647\n";
@@ -382,7 +382,10 @@ TEST(MeshIo, PlyElementsWithoutPropertiesAreSkipped) {
     for (const std::string& header : {empty + vertices + faces, vertices + empty + faces, vertices + faces + empty}) {
       SCOPED_TRACE(format + header);
       const ReadResult r = read_bytes_as("tri.ply", "ply\n" + format + header + "end_header\n" + body);
-      EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
+      ASSERT_EQ(r.warnings.size(), 1u);
+      EXPECT_NE(r.warnings[0].find("element 'empty' has 2147483647 items but no properties; skipped"),
+                std::string::npos)
+          << r.warnings[0];
       ASSERT_EQ(r.mesh.num_faces(), 1);
       EXPECT_EQ(r.mesh.vertices[2], Vec3(0, 10, 0));
     }
