@@ -90,7 +90,8 @@ std::vector<double> centred_powers(int d) {
     for (int a = i; a < d; ++a) times(-1.0);
     double binomial = 1.0;
     for (int a = 0; a < i; ++a) binomial = binomial * (d - a) / (a + 1);
-    for (int e = 0; e <= d; ++e) m[static_cast<size_t>(i * (d + 1) + e)] = binomial * p[static_cast<size_t>(e)];
+    const size_t row = static_cast<size_t>(i) * static_cast<size_t>(d + 1);
+    for (int e = 0; e <= d; ++e) m[row + static_cast<size_t>(e)] = binomial * p[static_cast<size_t>(e)];
   }
   return m;
 }
@@ -254,9 +255,9 @@ DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displ
       for (int a = 0; a < k; ++a) {
         const double* h = hb + static_cast<size_t>(a) * st;
         const double w = dot(b, h, sx) * dot(b + sx, h + sx, sy) * dot(b + sx + sy, h + sx + sy, sz);
-        d0 += w * yv[3 * a];
-        d1 += w * yv[3 * a + 1];
-        d2 += w * yv[3 * a + 2];
+        d0 += w * yv[3 * static_cast<size_t>(a)];
+        d1 += w * yv[3 * static_cast<size_t>(a) + 1];
+        d2 += w * yv[3 * static_cast<size_t>(a) + 2];
       }
       points[static_cast<size_t>(v)] += Vec3(d0, d1, d2);  // frozen points have zero weights
     }
@@ -275,17 +276,17 @@ DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displ
       kz_.noalias() = StridedMap(b + sx + sy, c, sz, Eigen::OuterStride<>(st)) * hz.transpose();
       kx_.array() *= ky_.array() * kz_.array();
       dv_block_.noalias() = kx_ * yv;
-      for (int r = 0; r < c; ++r) points[static_cast<size_t>(v0 + r)] += dv_block_.row(r).transpose();
+      for (int r = 0; r < c; ++r) points[static_cast<size_t>(v0) + r] += dv_block_.row(r).transpose();
     }
   } else {
     // ΔV(v) = B_v ΔP, Eq. 4.4 applied to ΔP: the x contraction for a block of points as one matrix product
     // T = B_x,block · ΔP(i; j, k, xyz), then the y and z contractions point by point.
     dp_mat_.resize(sx, static_cast<Eigen::Index>(sy) * sz * 3);
+    size_t p = 0;  // dp's flat index i + sx * (j + sy * kk): this loop runs in that order
     for (int kk = 0; kk < sz; ++kk)
       for (int j = 0; j < sy; ++j)
-        for (int i = 0; i < sx; ++i)
-          for (int cc = 0; cc < 3; ++cc)
-            dp_mat_(i, (j + sy * kk) * 3 + cc) = dp[static_cast<size_t>(i + sx * (j + sy * kk))][cc];
+        for (int i = 0; i < sx; ++i, ++p)
+          for (int cc = 0; cc < 3; ++cc) dp_mat_(i, (j + sy * kk) * 3 + cc) = dp[p][cc];
     for (int v0 = 0; v0 < nv; v0 += kBlock) {
       const int c = std::min(kBlock, nv - v0);
       const double* b = basis + static_cast<size_t>(v0) * st;
@@ -306,7 +307,7 @@ DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displ
           a1 += bz[kk] * c1;
           a2 += bz[kk] * c2;
         }
-        points[static_cast<size_t>(v0 + r)] += Vec3(a0, a1, a2);
+        points[static_cast<size_t>(v0) + r] += Vec3(a0, a1, a2);
       }
     }
   }
@@ -322,9 +323,10 @@ void Dmffd::drag_by_powers(int k, std::vector<Vec3>& points) const {
     const double* b = hbasis_.data() + static_cast<size_t>(h) * stride_;
     for (int a = 0, offset = 0; a < 3; offset += deg_[a] + 1, ++a) {
       const int d = deg_[a];
-      for (int i = 0; i <= d; ++i)
-        for (int e = 0; e <= d; ++e)
-          coefficients[h][a][e] += b[offset + i] * to_powers_[a][static_cast<size_t>(i * (d + 1) + e)];
+      for (int i = 0; i <= d; ++i) {
+        const double* powers = to_powers_[a].data() + static_cast<size_t>(i) * static_cast<size_t>(d + 1);
+        for (int e = 0; e <= d; ++e) coefficients[h][a][e] += b[offset + i] * powers[e];
+      }
     }
   }
   const double* yv = y_.data();
@@ -349,7 +351,7 @@ void Dmffd::drag_by_powers(int k, std::vector<Vec3>& points) const {
         for (int a = 0; a < 3; ++a) d[a] += w * yv[3 * h + a];
       }
       for (int l = 0, lanes = std::min(kPowerLanes, end - v0); l < lanes; ++l) {
-        const auto v = static_cast<size_t>(v0 + l);
+        const size_t v = static_cast<size_t>(v0) + l;
         if (!frozen_[v]) points[v] += Vec3(d[0][l], d[1][l], d[2][l]);
       }
     }

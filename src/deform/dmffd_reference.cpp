@@ -49,7 +49,7 @@ DmffdReference::DmffdReference(BernsteinLattice lattice, std::span<const Vec3> p
       frozen_[static_cast<size_t>(v)] = 1;
       continue;
     }
-    double bs[65], bt[65], bu[65];  // the binomial factors of Eq. 4.4, per axis
+    double bs[65] = {}, bt[65] = {}, bu[65] = {};  // the binomial factors of Eq. 4.4, per axis
     for (int i = 0; i <= l; ++i) bs[i] = bernstein(l, i, stu.x());
     for (int j = 0; j <= m; ++j) bt[j] = bernstein(m, j, stu.y());
     for (int k = 0; k <= n; ++k) bu[k] = bernstein(n, k, stu.z());

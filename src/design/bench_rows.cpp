@@ -72,8 +72,11 @@ BernsteinLattice crown_lattice(const std::vector<Vec3>& points, const LocalFrame
 /// A row that drags `drag` back and forth through a DMFFD of type D (Dmffd or the dense DmffdReference)
 /// over `points` (#V, mm) with a lattice of `cells` over their box in `frame`: one run = one drag.
 template <class D>
+// Sink parameters, moved into the row's state (tidy misses the moves in this template).
+// NOLINTBEGIN(performance-unnecessary-value-param)
 RowOp alternating_drag(std::vector<Vec3> points, const LocalFrame& frame, std::array<int, 3> cells,
                        AlternatingDrag drag) {
+  // NOLINTEND(performance-unnecessary-value-param)
   struct State {
     std::vector<Vec3> points;
     std::unique_ptr<D> dmffd;

@@ -1125,8 +1125,9 @@ void DesignSession::load(const std::string& path) {
   Impl& f = *fresh.impl_;
   f.start_tooth(std::move(tooth), s.at("tooth_name", path).as_string(path + ".tooth_name"),
                 s.find("tooth_path") ? s.at("tooth_path").as_string() : std::string(), {});
-  const size_t lattice_points = static_cast<size_t>((d.params.crown_lattice[0] + 1) * (d.params.crown_lattice[1] + 1) *
-                                                    (d.params.crown_lattice[2] + 1));
+  const std::array<int, 3>& cells = d.params.crown_lattice;
+  const size_t lattice_points =
+      (static_cast<size_t>(cells[0]) + 1) * (static_cast<size_t>(cells[1]) + 1) * (static_cast<size_t>(cells[2]) + 1);
   if (!d.crown_lattice.empty() && d.crown_lattice.size() != lattice_points)
     throw InputError(path + ".crown_lattice does not match params.crown_lattice");
   if (d.has_abutment && !d.abutment_lattice.empty() && d.abutment_lattice.size() != lattice_points)

@@ -246,8 +246,10 @@ void CrownThicknessMeter::measure_from_seeds(std::span<const Vec3> crown_vertice
   const size_t n = identity_.size();
   for (std::vector<int>& g : group_) g.clear();
   for (size_t i = 0; i < n; ++i) {
-    const bool reuse =
-        seeded_[i] && std::memcmp(seed_points_[i].data(), crown_vertices[i].data(), sizeof(double) * 3) == 0;
+    // Bitwise on purpose: the same bits give the same answers (a value compare would call -0 and 0 equal).
+    bool reuse = seeded_[i] != 0;
+    // NOLINTNEXTLINE(bugprone-suspicious-memory-comparison)
+    if (reuse) reuse = std::memcmp(seed_points_[i].data(), crown_vertices[i].data(), sizeof(double) * 3) == 0;
     group_[reuse ? 0 : 1].push_back(static_cast<int>(i));
   }
   hits_.resize(n);

@@ -504,10 +504,8 @@ SolveTask solve_body(ThicknessSolve::State& st) {
     Vec3 x = abutment[i] + options.relax_weight * (avg - abutment[i]);
     // Untangling keeps a centroid that lies in E (no ball entered; deeper, so thicker, never
     // thinner); the plain relaxation puts every vertex back on ∂E.
-    if (keep_in_e && !phi.inside(x, ball_hint[i]))
-      next[i] = x;
-    else if (phi.project(x, 0.5, tol, &ball_hint[i]) && inside_crown(x, i))
-      next[i] = x;
+    const bool kept_in_e = keep_in_e && !phi.inside(x, ball_hint[i]);
+    if (kept_in_e || (phi.project(x, 0.5, tol, &ball_hint[i]) && inside_crown(x, i))) next[i] = x;
   };
   auto relax_list = [&](const std::vector<int>& list, int passes, bool keep_in_e) {
     for (int pass = 0; pass < passes; ++pass) {

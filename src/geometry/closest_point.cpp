@@ -264,7 +264,7 @@ namespace {
 void build_tree(std::vector<Node>& nodes, std::vector<int>& items, const std::vector<Vec3>& centroids) {
   struct Item {
     Vec3 c;
-    int face;
+    int face = 0;
   };
   std::vector<Item> work(items.size());
   for (size_t i = 0; i < items.size(); ++i) work[i] = {centroids[static_cast<size_t>(items[i])], items[i]};
@@ -466,7 +466,9 @@ std::vector<char> nodes_holding(const std::vector<Node>& nodes, const std::vecto
 
 void SurfaceDistance::mark_moved(std::span<const Vec3> next) {
   ++generation_;
-  for (size_t v = 0; v < next.size(); ++v)  // bitwise: a position that is the same number gives the same answers
+  // Bitwise: a position that is the same number gives the same answers.
+  for (size_t v = 0; v < next.size(); ++v)
+    // NOLINTNEXTLINE(bugprone-suspicious-memory-comparison)
     if (std::memcmp(next[v].data(), positions_[v].data(), sizeof(double) * 3) != 0) changed_at_[v] = generation_;
 }
 
@@ -514,7 +516,7 @@ void SurfaceDistance::refit_geometry(bool only_moved) {
     }
     // A hair of slack against rounding, relative to the size and to the coordinates' magnitude.
     const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
-    TriBound b;  // in double, then as the queries' floats
+    TriBound b{};  // in double, then as the queries' floats
     for (int k = 0; k < 3; ++k) {
       b.c[k] = centre[k];
       b.n[k] = axis[k];
@@ -569,7 +571,7 @@ void SurfaceDistance::refit_geometry(bool only_moved) {
     wide_tree::CylinderFit fit(centre, axis);
     for (int s = n.first; s < n.first + n.count; ++s) {
       const double* c = &a.corners[9 * static_cast<size_t>(s)];
-      for (int j = 0; j < 3; ++j) fit.add(Vec3(c[3 * j], c[3 * j + 1], c[3 * j + 2]));
+      for (size_t j = 0; j < 3; ++j) fit.add(Vec3(c[3 * j], c[3 * j + 1], c[3 * j + 2]));
     }
     fit.store(n);
     a.node_area[static_cast<size_t>(i)] = area;
@@ -1084,7 +1086,7 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
     // All kLeafSize slots, whatever `count` (the arrays are padded): a fixed trip count vectorizes.
     float bound[kLeafSize];
     for (int j = 0; j < kLeafSize; ++j) {
-      const size_t s = static_cast<size_t>(first + j);
+      const size_t s = static_cast<size_t>(first) + static_cast<size_t>(j);
       const float ex = px - tb.c[0][s], ey = py - tb.c[1][s], ez = pz - tb.c[2][s];
       const float z = ex * tb.n[0][s] + ey * tb.n[1][s] + ez * tb.n[2][s];
       const float dz = std::max(std::abs(z) - tb.tau[s], 0.0f);

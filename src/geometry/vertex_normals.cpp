@@ -16,7 +16,7 @@ inline Vec3 corner_contribution(std::span<const Vec3> p, const Triangle& f, int 
   const Vec3& a = p[static_cast<size_t>(f[0])];
   const Vec3& b = p[static_cast<size_t>(f[1])];
   const Vec3& d = p[static_cast<size_t>(f[2])];
-  const Vec3 cr = (b - a).cross(d - a);       // 2·area·unit normal
+  Vec3 cr = (b - a).cross(d - a);             // 2·area·unit normal
   if (w == NormalWeighting::Area) return cr;  // area weight (factor 2 irrelevant after normalizing)
   const double len = cr.norm();
   if (!(len > 0.0)) return Vec3::Zero();

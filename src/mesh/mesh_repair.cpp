@@ -84,7 +84,7 @@ int vertex_fans(const TriMesh& mesh, int v, std::span<const int> star, std::vect
   if (n <= 1) return n;
   // (other vertex of an edge at v, local face): consecutive equal "other" => the faces share that edge.
   std::vector<std::pair<int, int>> spokes;
-  spokes.reserve(static_cast<size_t>(2 * n));
+  spokes.reserve(2 * static_cast<size_t>(n));
   for (int i = 0; i < n; ++i)
     for (int c : mesh.faces[star[i]])
       if (c != v) spokes.emplace_back(c, i);

@@ -105,7 +105,8 @@ Refinement refine_longest_edges(const TriMesh& mesh, int target_vertices) {
 
     const int m = out.num_vertices();
     result.parents.push_back({a, b});
-    out.vertices.push_back(0.5 * (out.vertices[static_cast<size_t>(a)] + out.vertices[static_cast<size_t>(b)]));
+    const Vec3 midpoint = 0.5 * (out.vertices[static_cast<size_t>(a)] + out.vertices[static_cast<size_t>(b)]);
+    out.vertices.push_back(midpoint);  // a value: push_back may reallocate what the sum reads
     // Face f = (x, y, z) with m on its edge x -> y becomes (x, m, z), and a new face g = (m, y, z).
     auto split_face = [&](int f, int x, int y, int z) {
       const int g = out.num_faces();
@@ -143,8 +144,10 @@ TriMesh apply_refinement(const TriMesh& companion, const Refinement& refinement)
   TriMesh out;
   out.vertices = companion.vertices;
   out.vertices.reserve(refinement.mesh.vertices.size());
-  for (const auto& [a, b] : refinement.parents)
-    out.vertices.push_back(0.5 * (out.vertices[static_cast<size_t>(a)] + out.vertices[static_cast<size_t>(b)]));
+  for (const auto& [a, b] : refinement.parents) {
+    const Vec3 midpoint = 0.5 * (out.vertices[static_cast<size_t>(a)] + out.vertices[static_cast<size_t>(b)]);
+    out.vertices.push_back(midpoint);
+  }
   out.faces = refinement.mesh.faces;
   return out;
 }

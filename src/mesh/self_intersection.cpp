@@ -367,9 +367,10 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
             // Sharing corner s, they cross beyond it only through the edge opposite s of one of them.
             crossing = edge_crosses(f, (fi[0] + 1) % 3, g) || edge_crosses(g, (gi[0] + 1) % 3, f);
           } else if (n == 2) {
-            const Vec3 nf_ = normal(f), ng = normal(g);
-            const double len = nf_.norm() * ng.norm();
-            if (len > 0 && nf_.dot(ng) < -options.fold_cosine * len) folds[c].push_back({f, g});
+            const Vec3& normal_f = normal(f);
+            const Vec3& normal_g = normal(g);
+            const double len = normal_f.norm() * normal_g.norm();
+            if (len > 0 && normal_f.dot(normal_g) < -options.fold_cosine * len) folds[c].push_back({f, g});
             return;
           } else {
             return;  // the same three vertices: a duplicate face, which mesh facts report
@@ -384,7 +385,7 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
         const int m = static_cast<int>(e - b);
         thread_local std::vector<float> lo[3], hi[3];
         thread_local std::vector<unsigned char> at;
-        at.assign(static_cast<size_t>(m + kRun), 0);
+        at.assign(static_cast<size_t>(m) + kRun, 0);
         for (int i = 0; i < m; ++i) {
           const CellKey& lc = lo_cell[static_cast<size_t>(cell_face[b + static_cast<size_t>(i)])];
           at[static_cast<size_t>(i)] = static_cast<unsigned char>(
@@ -392,8 +393,8 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
         }
         const unsigned char* ap = at.data();
         for (int k = 0; k < 3; ++k) {
-          lo[k].assign(static_cast<size_t>(m + kRun), std::numeric_limits<float>::infinity());
-          hi[k].assign(static_cast<size_t>(m + kRun), -std::numeric_limits<float>::infinity());
+          lo[k].assign(static_cast<size_t>(m) + kRun, std::numeric_limits<float>::infinity());
+          hi[k].assign(static_cast<size_t>(m) + kRun, -std::numeric_limits<float>::infinity());
           for (int i = 0; i < m; ++i) {
             const std::array<float, 6>& fb = fbox[static_cast<size_t>(cell_face[b + static_cast<size_t>(i)])];
             lo[k][static_cast<size_t>(i)] = fb[k];

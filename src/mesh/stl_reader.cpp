@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <bit>
 #include <charconv>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -70,7 +71,8 @@ ParsedMesh parse_binary(std::string_view data, const std::string& name) {
   for (std::uint64_t t = 0; t < count; ++t, p += kTriangleBytes) {
     const int base = out.mesh.num_vertices();
     for (int c = 0; c < 3; ++c) {
-      const char* q = p + 12 + 12 * c;  // skip the stored normal: it is recomputed where needed
+      const char* q =
+          p + 12 + 12 * static_cast<std::ptrdiff_t>(c);  // skip the stored normal: it is recomputed where needed
       const Vec3 v(get_f32_le(q), get_f32_le(q + 4), get_f32_le(q + 8));
       if (!v.allFinite())
         throw InputError(name + ": triangle " + std::to_string(t) +

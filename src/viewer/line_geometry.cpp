@@ -28,7 +28,10 @@ void append_box(std::vector<LineVertex>& out, const FrameAxes& f, const glm::vec
 void append_lattice(std::vector<LineVertex>& out, std::span<const glm::vec3> p, int nx, int ny, int nz,
                     const glm::vec4& color) {
   if (nx < 0 || ny < 0 || nz < 0) return;
-  const auto idx = [&](int i, int j, int k) { return static_cast<std::size_t>(i + (nx + 1) * (j + (ny + 1) * k)); };
+  const std::size_t row = static_cast<std::size_t>(nx) + 1, slab = row * (static_cast<std::size_t>(ny) + 1);
+  const auto idx = [&](int i, int j, int k) {
+    return static_cast<std::size_t>(i) + row * static_cast<std::size_t>(j) + slab * static_cast<std::size_t>(k);
+  };
   const std::size_t need = idx(nx, ny, nz) + 1;
   if (p.size() < need) return;
   for (int k = 0; k <= nz; ++k) {
@@ -46,7 +49,8 @@ std::vector<glm::vec3> regular_lattice(const FrameAxes& f, const glm::vec3& lo, 
                                        int nz) {
   std::vector<glm::vec3> p;
   if (nx < 1 || ny < 1 || nz < 1) return p;
-  p.reserve(static_cast<std::size_t>((nx + 1) * (ny + 1) * (nz + 1)));
+  p.reserve((static_cast<std::size_t>(nx) + 1) * (static_cast<std::size_t>(ny) + 1) *
+            (static_cast<std::size_t>(nz) + 1));
   for (int k = 0; k <= nz; ++k) {
     for (int j = 0; j <= ny; ++j) {
       for (int i = 0; i <= nx; ++i) {

@@ -221,11 +221,14 @@ void Renderer::init(const std::string& shader_dir) {
     glBindVertexArray(line_vao_);
     glBindBuffer(GL_ARRAY_BUFFER, line_vbo_);
     glEnableVertexAttribArray(0);
+    // OpenGL takes a buffer offset as a pointer: the integer-to-pointer casts are its API.
+    // NOLINTBEGIN(performance-no-int-to-ptr)
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(LineVertex),
                           reinterpret_cast<const void*>(offsetof(LineVertex, position)));
     glEnableVertexAttribArray(1);
     glVertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, sizeof(LineVertex),
                           reinterpret_cast<const void*>(offsetof(LineVertex, color)));
+    // NOLINTEND(performance-no-int-to-ptr)
     glBindVertexArray(0);
   }
   ready_ = true;

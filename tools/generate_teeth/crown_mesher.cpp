@@ -257,9 +257,11 @@ void place_ring(const CrownSurface& surface, const MeridianTable& table, double 
 void stitch_rings(const std::vector<int>& a_ids, const std::vector<double>& a_az, const std::vector<int>& b_ids,
                   const std::vector<double>& b_az, std::vector<Triangle>& faces) {
   const int n = static_cast<int>(a_ids.size()), m = static_cast<int>(b_ids.size());
+  if (n == 0 || m == 0) return;  // nothing to stitch
   auto az = [](const std::vector<double>& v, int i) {
     const int n_ = static_cast<int>(v.size());
-    return v[i % n_] + kTwoPi * (i / n_);
+    const int turns = i / n_;  // whole turns past the first
+    return v[i % n_] + kTwoPi * turns;
   };
   int i = 0, j = 0;
   while (i < n || j < m) {

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 
@@ -103,9 +104,9 @@ void draw_text(Canvas& canvas, int x, int y, const std::string& text, int magnif
   std::string copy = text;
   const int quads = stb_easy_font_print(0.0f, 0.0f, copy.data(), nullptr, buffer, sizeof buffer);
   for (int q = 0; q < quads; ++q) {
-    const float* v = reinterpret_cast<const float*>(buffer + q * 4 * 16);
+    const float* v = reinterpret_cast<const float*>(buffer + static_cast<std::ptrdiff_t>(q) * 4 * 16);
     float minx = v[0], maxx = v[0], miny = v[1], maxy = v[1];
-    for (int k = 1; k < 4; ++k) {
+    for (size_t k = 1; k < 4; ++k) {
       minx = std::min(minx, v[k * 4]);
       maxx = std::max(maxx, v[k * 4]);
       miny = std::min(miny, v[k * 4 + 1]);

@@ -265,8 +265,8 @@ class Molar16 final : public ToothShape {
     return dis_(z) - 0.07 * x - 0.035 * c * c + landmark_bulge(x, z, 0.3, 4.6);
   }
 
-  Cusp cusps_[4];
-  Ridge ridges_[3];
+  Cusp cusps_[4]{};
+  Ridge ridges_[3]{};
   double depth_[kCount][kCount] = {};
   Profile buc_{{-1.0, 4.65}, {0.0, 4.95}, {1.0, 5.26}, {2.2, 5.4}, {3.2, 5.32},
                {4.5, 5.0},   {6.0, 4.45}, {7.5, 3.65}, {9.0, 2.7}};
