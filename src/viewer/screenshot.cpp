@@ -1,20 +1,12 @@
+#include <crownlink/core/exceptions.h>
+#include <crownlink/core/png.h>
 #include <crownlink/viewer/screenshot.h>
 
+#include <algorithm>
+#include <cstddef>
 #include <cstring>
 
 #include "gl.h"
-
-#define STB_IMAGE_WRITE_IMPLEMENTATION
-#if defined(__GNUC__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#pragma GCC diagnostic ignored "-Wsign-compare"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#endif
-#include <stb/stb_image_write.h>
-#if defined(__GNUC__)
-#pragma GCC diagnostic pop
-#endif
 
 namespace crownlink::viewer {
 
@@ -35,13 +27,20 @@ std::vector<std::uint8_t> read_framebuffer_rgb(int width, int height) {
 
 bool write_png_rgb(const std::string& path, const std::vector<std::uint8_t>& rgb, int width, int height,
                    std::string* error) {
-  if (width <= 0 || height <= 0 ||
-      rgb.size() < static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3) {
+  const std::size_t bytes =
+      static_cast<std::size_t>(std::max(width, 0)) * static_cast<std::size_t>(std::max(height, 0)) * 3;
+  if (width <= 0 || height <= 0 || rgb.size() < bytes) {
     if (error != nullptr) *error = "no pixels to write";
     return false;
   }
-  if (stbi_write_png(path.c_str(), width, height, 3, rgb.data(), width * 3) == 0) {
-    if (error != nullptr) *error = "cannot write " + path;
+  RgbImage image;
+  image.width = width;
+  image.height = height;
+  image.rgb.assign(rgb.begin(), rgb.begin() + static_cast<std::ptrdiff_t>(bytes));
+  try {
+    write_png(path, image);  // atomically: a failed write leaves the previous file as it was
+  } catch (const Error& e) {
+    if (error != nullptr) *error = e.what();
     return false;
   }
   return true;

@@ -11,8 +11,8 @@ namespace crownlink::viewer {
 /// glReadPixels, as RGB rows from top to bottom.
 std::vector<std::uint8_t> read_framebuffer_rgb(int width, int height);
 
-/// Writes top-to-bottom RGB pixels as PNG. Returns false (and fills `error`) when the file cannot be
-/// written.
+/// Writes top-to-bottom RGB pixels as PNG (core/png.h, atomically: a failed write leaves the previous file). Returns
+/// false (and fills `error`) when the file cannot be written.
 bool write_png_rgb(const std::string& path, const std::vector<std::uint8_t>& rgb, int width, int height,
                    std::string* error = nullptr);
 
