@@ -23,6 +23,13 @@
 
 #include "wide_tree.h"
 
+// Without AVX, GCC notes that passing 32-byte vectors by value changes the ABI. That matters for functions
+// called across translation units; here only local lambdas pass them (closest_points_on_triangles), and
+// GCC reports it at the end of the file, so the note is off for the whole file.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
+
 namespace crownlink {
 namespace {
 
@@ -122,6 +129,89 @@ TrianglePoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3
   const double denom = 1.0 / (va + vb + vc);
   const double v = vb * denom, w = vc * denom;
   return make(p, a + v * ab + w * ac, 1.0 - v - w, v, w);
+}
+
+void closest_points_on_triangles(const Vec3& p, const double* const corners[4], int count, TrianglePoint out[4]) {
+  assert(count >= 1 && count <= 4);
+  // Four lanes as a GCC/Clang vector: lane-wise IEEE arithmetic and compares, selection by blends.
+  using Lanes = double __attribute__((vector_size(32)));
+  using Mask = std::int64_t __attribute__((vector_size(32)));  // a lane's test: all ones or zero
+  // Corner k of lane l; unused lanes repeat lane 0 (their results are not read).
+  auto load = [&](int k, int axis) {
+    Lanes x;
+    for (int l = 0; l < 4; ++l) x[l] = corners[l < count ? l : 0][3 * k + axis];
+    return x;
+  };
+  const Lanes ax = load(0, 0), ay = load(0, 1), az = load(0, 2);
+  const Lanes bx = load(1, 0), by = load(1, 1), bz = load(1, 2);
+  const Lanes cx = load(2, 0), cy = load(2, 1), cz = load(2, 2);
+  const Lanes px = Lanes{} + p.x(), py = Lanes{} + p.y(), pz = Lanes{} + p.z();
+  const Lanes zero = Lanes{}, one = Lanes{} + 1.0;
+  // Eigen sums a 3-vector's dot product and squared norm left to right: (x0 + x1) + x2.
+  auto dot = [](const Lanes& ux, const Lanes& uy, const Lanes& uz, const Lanes& vx, const Lanes& vy,
+                const Lanes& vz) -> Lanes { return (ux * vx + uy * vy) + uz * vz; };
+  const Lanes abx = bx - ax, aby = by - ay, abz = bz - az;
+  const Lanes acx = cx - ax, acy = cy - ay, acz = cz - az;
+  const Lanes bcx = cx - bx, bcy = cy - by, bcz = cz - bz;
+  // The scalar function's degenerate test (Eigen's cross product, squared norms, the largest edge): such
+  // lanes are handed to it below.
+  const Lanes nx = aby * acz - abz * acy, ny = abz * acx - abx * acz, nz = abx * acy - aby * acx;
+  const Lanes area2 = dot(nx, ny, nz, nx, ny, nz);
+  const Lanes ab2 = dot(abx, aby, abz, abx, aby, abz), ac2 = dot(acx, acy, acz, acx, acy, acz),
+              bc2 = dot(bcx, bcy, bcz, bcx, bcy, bcz);
+  Lanes scale = ab2 > ac2 ? ab2 : ac2;
+  scale = bc2 > scale ? bc2 : scale;
+  const Mask flat = !(area2 > 1e-24 * scale * scale);
+
+  const Lanes apx = px - ax, apy = py - ay, apz = pz - az;
+  const Lanes bpx = px - bx, bpy = py - by, bpz = pz - bz;
+  const Lanes cpx = px - cx, cpy = py - cy, cpz = pz - cz;
+  const Lanes d1 = dot(abx, aby, abz, apx, apy, apz), d2 = dot(acx, acy, acz, apx, apy, apz);
+  const Lanes d3 = dot(abx, aby, abz, bpx, bpy, bpz), d4 = dot(acx, acy, acz, bpx, bpy, bpz);
+  const Lanes d5 = dot(abx, aby, abz, cpx, cpy, cpz), d6 = dot(acx, acy, acz, cpx, cpy, cpz);
+  const Lanes vc = d1 * d4 - d3 * d2, vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
+
+  // Every region's parameters (a division by zero lands only in lanes of other regions).
+  const Lanes ab_v = d1 / (d1 - d3);                       // edge AB
+  const Lanes ac_w = d2 / (d2 - d6);                       // edge AC
+  const Lanes bc_w = (d4 - d3) / ((d4 - d3) + (d5 - d6));  // edge BC
+  const Lanes denom = one / (va + vb + vc);                // face
+  const Lanes face_v = vb * denom, face_w = vc * denom;
+  // The face's point, then each region in the reverse of the scalar function's order of tests, so that the
+  // first region whose test holds is the one a lane keeps.
+  Lanes qx = (ax + face_v * abx) + face_w * acx, qy = (ay + face_v * aby) + face_w * acy,
+        qz = (az + face_v * abz) + face_w * acz;
+  Lanes u = (one - face_v) - face_w, v = face_v, w = face_w;
+  auto pick = [&](const Mask& in, const Lanes& rx, const Lanes& ry, const Lanes& rz, const Lanes& ru, const Lanes& rv,
+                  const Lanes& rw) {
+    qx = in ? rx : qx;
+    qy = in ? ry : qy;
+    qz = in ? rz : qz;
+    u = in ? ru : u;
+    v = in ? rv : v;
+    w = in ? rw : w;
+  };
+  pick((va <= 0.0) & ((d4 - d3) >= 0.0) & ((d5 - d6) >= 0.0), bx + bc_w * bcx, by + bc_w * bcy, bz + bc_w * bcz, zero,
+       one - bc_w, bc_w);  // edge BC
+  pick((vb <= 0.0) & (d2 >= 0.0) & (d6 <= 0.0), ax + ac_w * acx, ay + ac_w * acy, az + ac_w * acz, one - ac_w, zero,
+       ac_w);                                                   // edge AC
+  pick((d6 >= 0.0) & (d5 <= d6), cx, cy, cz, zero, zero, one);  // corner C
+  pick((vc <= 0.0) & (d1 >= 0.0) & (d3 <= 0.0), ax + ab_v * abx, ay + ab_v * aby, az + ab_v * abz, one - ab_v, ab_v,
+       zero);                                                    // edge AB
+  pick((d3 >= 0.0) & (d4 <= d3), bx, by, bz, zero, one, zero);   // corner B
+  pick((d1 <= 0.0) & (d2 <= 0.0), ax, ay, az, one, zero, zero);  // corner A
+  const Lanes ex = px - qx, ey = py - qy, ez = pz - qz;
+  const Lanes dist2 = dot(ex, ey, ez, ex, ey, ez);
+  for (int l = 0; l < count; ++l) {
+    if (flat[l] != 0) {
+      const double* c = corners[l];
+      out[l] = closest_point_on_triangle(p, Vec3(c[0], c[1], c[2]), Vec3(c[3], c[4], c[5]), Vec3(c[6], c[7], c[8]));
+      continue;
+    }
+    out[l].point = Vec3(qx[l], qy[l], qz[l]);
+    out[l].barycentric = Vec3(u[l], v[l], w[l]);
+    out[l].squared_distance = dist2[l];
+  }
 }
 
 // ---- SurfaceDistance ------------------------------------------------------------------------------------
@@ -1081,6 +1171,26 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
       face_limit = threshold2(best2);
     }
   };
+  // offer_face() of `n` (1 to 4) slots at once, in their order; only without the nearest vertex.
+  auto offer_faces = [&](const int* slots, int n) {
+    assert(!want_nearest);
+    const double* corners[4];
+    for (int k = 0; k < n; ++k) corners[k] = &a.corners[9 * static_cast<size_t>(slots[k])];
+    TrianglePoint r[4];
+    closest_points_on_triangles(p, corners, n, r);
+    const double before = best2;
+    for (int k = 0; k < n; ++k) {
+      const int f = a.slot_face[static_cast<size_t>(slots[k])];
+      if (r[k].squared_distance < best2 || (r[k].squared_distance == best2 && f < best_face)) {
+        best2 = r[k].squared_distance;
+        best_face = f;
+        best_point = r[k];
+      }
+    }
+    if (best2 != before) node_limit = face_limit = threshold2(best2);
+  };
+  int pending[4];  // slots kept for offer_faces(), tested when there are four and after the traversal
+  int num_pending = 0;
   const FloatTriBounds& tb = a.fbounds;
   auto visit_chunk = [&](int first, int count) {
     // All kLeafSize slots, whatever `count` (the arrays are padded): a fixed trip count vectorizes.
@@ -1098,33 +1208,44 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
     std::uint32_t seeded = 0;  // this chunk's seed slots: tested (and their corners offered) already
     for (int k = 0; k < num_seeds; ++k)
       if (const unsigned j = static_cast<unsigned>(seeds[k] - first); j < 32u) seeded |= std::uint32_t{1} << j;
-    if (!moved && !want_nearest) {
-      // The slots the limit keeps, as bits (one vectorized compare), each tested again against the limit
-      // as it is when its turn comes: the same triangles, in the same order, as the loop below.
+    if (!want_nearest) {
+      // The slots the limit keeps, as bits (one vectorized compare), join the pending ones; every four are
+      // tested at once (closest_points_on_triangles: the same values as one by one), across leaves, and
+      // the limit tightens after each four. A slot tested so that the one-by-one order would have skipped
+      // lies beyond a limit above the best distance, so it cannot win or tie: the same answer.
       std::uint32_t kept = 0;
       for (int j = 0; j < kLeafSize; ++j) kept |= static_cast<std::uint32_t>(!(bound[j] > face_limit)) << j;
       if (count < 32) kept &= (std::uint32_t{1} << count) - 1;
       kept &= ~seeded;
+      if (moved) {  // since an earlier answer: only the triangles that moved can be nearer
+        std::uint32_t moved_slots = 0;
+        for (int j = 0; j < count; ++j)
+          moved_slots |= static_cast<std::uint32_t>(moved->slot[static_cast<size_t>(first + j)] != 0) << j;
+        kept &= moved_slots;
+      }
       for (; kept != 0; kept &= kept - 1) {
         const int j = std::countr_zero(kept);
         if (bound[j] > face_limit) continue;
-        offer_face(first + j);
+        pending[num_pending++] = first + j;
+        if (num_pending == 4) {
+          offer_faces(pending, 4);
+          num_pending = 0;
+        }
       }
       return;
     }
+    // With the nearest vertex: every slot's corners are offered, then its triangle within the limit.
     for (int j = 0; j < count; ++j) {
       const int s = first + j;
       if ((seeded >> j) & 1u) continue;
       if (moved && !moved->slot[static_cast<size_t>(s)]) continue;  // not nearer than the earlier answer
-      if (want_nearest) {
-        const double* c = &a.corners[9 * static_cast<size_t>(s)];
-        const Triangle& t = faces_[static_cast<size_t>(a.slot_face[static_cast<size_t>(s)])];
-        const double before = vertex2;
-        offer_vertex(t[0], Vec3(c[0], c[1], c[2]));
-        offer_vertex(t[1], Vec3(c[3], c[4], c[5]));
-        offer_vertex(t[2], Vec3(c[6], c[7], c[8]));
-        if (vertex2 != before) node_limit = threshold2(std::max(best2, vertex2));
-      }
+      const double* c = &a.corners[9 * static_cast<size_t>(s)];
+      const Triangle& t = faces_[static_cast<size_t>(a.slot_face[static_cast<size_t>(s)])];
+      const double before = vertex2;
+      offer_vertex(t[0], Vec3(c[0], c[1], c[2]));
+      offer_vertex(t[1], Vec3(c[3], c[4], c[5]));
+      offer_vertex(t[2], Vec3(c[6], c[7], c[8]));
+      if (vertex2 != before) node_limit = threshold2(std::max(best2, vertex2));
       if (bound[j] > face_limit) continue;
       offer_face(s);
     }
@@ -1193,6 +1314,7 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
       for (int j = 0; j < k; ++j) stack.push(kept[j].id, kept[j].count, kept[j].d2);
     }
   }
+  if (num_pending > 0) offer_faces(pending, num_pending);
   if (want_nearest)
     for (int v : a.unreferenced) offer_vertex(v, positions_[static_cast<size_t>(v)]);
 

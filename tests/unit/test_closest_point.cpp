@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 
@@ -117,6 +118,55 @@ TEST(ClosestPointOnTriangle, DegenerateTrianglesAreTheirSegments) {
   const TrianglePoint s = closest_point_on_triangle(Vec3(0, 0, 3), a, a, a);  // a point
   EXPECT_DOUBLE_EQ(s.squared_distance, 9.0);
   EXPECT_NEAR(s.barycentric.sum(), 1.0, 1e-15);
+}
+
+// The four-lane test (what the hierarchy's leaves use) against the scalar function, bit for bit: points
+// in every Voronoi region, triangles of every shape down to degenerate ones, one to four lanes.
+TEST(ClosestPointOnTriangle, FourAtOnceAreBitForBitTheScalarFunction) {
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(-2.0, 2.0), t(0.0, 1.0);
+  int regions[8] = {};  // by which barycentrics are 0 (a corner, an edge, the face), and degenerate lanes
+  long lanes = 0;
+  for (int round = 0; round < 20000; ++round) {
+    double corners[4][9];
+    const double* lane[4];
+    for (int l = 0; l < 4; ++l) {
+      double* c = corners[l];
+      for (int k = 0; k < 9; ++k) c[k] = u(rng);
+      const int shape = (round + l) % 6;
+      const double s = t(rng);
+      for (int k = 0; k < 3; ++k) {
+        if (shape == 3) c[6 + k] = c[k] + s * (c[3 + k] - c[k]);                   // collinear
+        if (shape == 4) c[3 + k] = c[k];                                           // two corners equal
+        if (shape == 5) c[6 + k] = c[k] + s * (c[3 + k] - c[k]) + 1e-13 * u(rng);  // a sliver
+      }
+      lane[l] = c;
+    }
+    Vec3 p(2.0 * u(rng), 2.0 * u(rng), 2.0 * u(rng));
+    if (round % 5 == 0) p = Vec3(lane[0][3], lane[0][4], lane[0][5]);  // on a corner
+    const int count = 1 + round % 4;
+    TrianglePoint four[4];
+    closest_points_on_triangles(p, lane, count, four);
+    for (int l = 0; l < count; ++l) {
+      const double* c = lane[l];
+      const Vec3 a(c[0], c[1], c[2]), b(c[3], c[4], c[5]), cc(c[6], c[7], c[8]);
+      const TrianglePoint one = closest_point_on_triangle(p, a, b, cc);
+      ++lanes;
+      ASSERT_EQ(std::memcmp(&one.squared_distance, &four[l].squared_distance, sizeof(double)), 0) << round << " " << l;
+      for (int k = 0; k < 3; ++k) {
+        ASSERT_EQ(std::memcmp(&one.point[k], &four[l].point[k], sizeof(double)), 0) << round << " " << l;
+        ASSERT_EQ(std::memcmp(&one.barycentric[k], &four[l].barycentric[k], sizeof(double)), 0) << round << " " << l;
+      }
+      const bool flat = !((b - a).cross(cc - a).squaredNorm() > 0.0);
+      const int zeros = (one.barycentric.array() == 0.0).count();
+      ++regions[flat ? 7 : zeros == 2 ? 0 : zeros == 1 ? 1 : 2];
+    }
+  }
+  EXPECT_EQ(lanes, 50000);
+  EXPECT_GT(regions[0], 1000);  // corners
+  EXPECT_GT(regions[1], 1000);  // edges
+  EXPECT_GT(regions[2], 1000);  // the face
+  EXPECT_GT(regions[7], 1000);  // degenerate triangles
 }
 
 TEST(TriangleCoveringRadius, MatchesDenseSamplingAndKnownShapes) {

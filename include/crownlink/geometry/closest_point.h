@@ -30,6 +30,13 @@ struct TrianglePoint {
 /// Degenerate (zero-area) triangles are handled as their longest segment.
 [[nodiscard]] TrianglePoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
 
+/// closest_point_on_triangle() for up to four triangles at once, without its branches: lane k of `out` (k <
+/// `count`, 1 to 4) is exactly, bit for bit, closest_point_on_triangle(p, a, b, c) of the triangle whose corners
+/// are `corners[k]` (nine doubles: a, b, c, mm), because every lane runs the scalar function's operations in its
+/// order (the seven Voronoi regions' formulas side by side, the region picked by the same tests). A
+/// degenerate triangle's lane is the scalar function's. SurfaceDistance tests a leaf's candidates this way.
+void closest_points_on_triangles(const Vec3& p, const double* const corners[4], int count, TrianglePoint out[4]);
+
 /// Covering radius of the triangle (a, b, c) by its corners, mm: the largest distance from a point of the
 /// triangle to its nearest corner. Acute or right: the circumradius. Obtuse at C (longest edge c = AB): the
 /// points of AB on the perpendicular bisectors of AC and BC, at b^2 c / (b^2 + c^2 - a^2) and
