@@ -1173,9 +1173,10 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
   };
   // offer_face() of `n` (1 to 4) slots at once, in their order; only without the nearest vertex.
   auto offer_faces = [&](const int* slots, int n) {
-    assert(!want_nearest);
-    const double* corners[4];
-    for (int k = 0; k < n; ++k) corners[k] = &a.corners[9 * static_cast<size_t>(slots[k])];
+    assert(!want_nearest && n >= 1 && n <= 4);
+    const double* corners[4] = {};
+    // Lane 0 is filled whatever n (the static analyzer cannot see that n >= 1).
+    for (int k = 0; k < std::max(n, 1); ++k) corners[k] = &a.corners[9 * static_cast<size_t>(slots[k])];
     TrianglePoint r[4];
     closest_points_on_triangles(p, corners, n, r);
     const double before = best2;
@@ -1220,7 +1221,8 @@ void SurfaceDistance::solve(const Vec3& p, int hint_vertex, int hint_face, bool 
       if (moved) {  // since an earlier answer: only the triangles that moved can be nearer
         std::uint32_t moved_slots = 0;
         for (int j = 0; j < count; ++j)
-          moved_slots |= static_cast<std::uint32_t>(moved->slot[static_cast<size_t>(first + j)] != 0) << j;
+          moved_slots |=
+              static_cast<std::uint32_t>(moved->slot[static_cast<size_t>(first) + static_cast<size_t>(j)] != 0) << j;
         kept &= moved_slots;
       }
       for (; kept != 0; kept &= kept - 1) {

@@ -4,6 +4,7 @@
 #include <crownlink/geometry/membrane.h>
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <numeric>
 #include <string>
@@ -29,6 +30,13 @@ double average_pass(std::span<Vec3> points, const std::vector<int>& slots, std::
   }
   return moved2;
 }
+
+/// A group's points for its own thread: x = its free points (local 0..slots), then the fixed points they
+/// read (global indices in `fixed`); first/neighbours in local indices.
+struct GroupCopy {
+  std::vector<Vec3> x;
+  std::vector<int> slots, first, neighbours, fixed;
+};
 
 void check(std::span<const Vec3> points, int free_count, std::span<const int> first, std::span<const int> neighbours,
            const MembraneOptions& options) {
@@ -111,16 +119,53 @@ MembraneResult average_membrane(std::span<Vec3> points, int free_count, std::spa
   for (int k = 0; k < m; ++k) slots[two ? group_of[component[k]] : 0].push_back(k);  // in point order
 
   if (!two) return one_loop(slots[0]);
+  // Each group runs on a compact copy of its own: its free points, then the fixed points they read (which
+  // no pass writes). In `points` the groups' free points interleave, so the two threads wrote to the same
+  // cache lines and made them bounce between the cores. The same values in the same order: the same sums.
+  std::vector<int> local_of(points.size(), -1);
+  GroupCopy copy[2];
+  for (int g = 0; g < 2; ++g) {
+    GroupCopy& c = copy[g];
+    const std::vector<int>& own = slots[g];
+    for (size_t i = 0; i < own.size(); ++i) {
+      local_of[static_cast<size_t>(own[i])] = static_cast<int>(i);
+      c.x.push_back(points[static_cast<size_t>(own[i])]);
+    }
+    c.first.push_back(0);
+    for (const int k : own) {
+      for (int n = first[k]; n < first[k + 1]; ++n) {
+        const int w = neighbours[n];
+        int& l = local_of[static_cast<size_t>(w)];
+        if (l < 0) {  // a fixed point (a free neighbour is in this group: numbered above)
+          assert(w >= m);
+          l = static_cast<int>(c.x.size());
+          c.x.push_back(points[static_cast<size_t>(w)]);
+          c.fixed.push_back(w);
+        }
+        c.neighbours.push_back(l);
+      }
+      c.first.push_back(static_cast<int>(c.neighbours.size()));
+    }
+    c.slots.resize(own.size());
+    std::iota(c.slots.begin(), c.slots.end(), 0);
+    for (const int k : own) local_of[static_cast<size_t>(k)] = -1;
+    for (const int w : c.fixed) local_of[static_cast<size_t>(w)] = -1;
+  }
   MembraneResult result;
   result.groups = 2;
   int done[2] = {0, 0};         // passes each group ran
   double last[2] = {0.0, 0.0};  // the largest squared move of its last pass
   auto run_to = [&](int g, int passes, bool until_settled) {
+    GroupCopy& c = copy[g];
     while (done[g] < passes) {
-      last[g] = average_pass(points, slots[g], first, neighbours);
+      last[g] = average_pass(c.x, c.slots, c.first, c.neighbours);
       ++done[g];
       if (until_settled && settled(last[g])) return;
     }
+  };
+  auto write_back = [&] {
+    for (int g = 0; g < 2; ++g)
+      for (size_t i = 0; i < slots[g].size(); ++i) points[static_cast<size_t>(slots[g][i])] = copy[g].x[i];
   };
   parallel_for(
       2, [&](int g) { run_to(g, options.max_passes, true); }, 1);
@@ -131,6 +176,7 @@ MembraneResult average_membrane(std::span<Vec3> points, int free_count, std::spa
           2, [&](int g) { run_to(g, target, false); }, 1);
     if (target >= options.max_passes || (settled(last[0]) && settled(last[1]))) {
       result.passes = target;
+      write_back();
       return result;
     }
   }

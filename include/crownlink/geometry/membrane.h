@@ -32,7 +32,8 @@ struct MembraneResult {
 ///
 /// Free points joined only through fixed ones do not see each other, and the result depends on the order
 /// only within such a component. So the components may run as two groups on two threads, each pass for
-/// pass as the one loop runs it, stopping where it stops (not before the pass where the later group first
+/// pass as the one loop runs it, each on a compact copy of its points (its writes and the other's never share a
+/// cache line), stopping where it stops (not before the pass where the later group first
 /// settles, then at the first pass where both are settled): the same values, bit for bit.
 /// @throws InputError when first does not have free_count + 1 entries rising from 0 to neighbours.size(),
 ///   a neighbour index is outside `points`, free_count is outside [0, #P], or an option is out of range.
