@@ -6,8 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
-#include <cstring>
+#include <cstdint>
 #include <random>
 #include <string>
 
@@ -123,6 +124,7 @@ TEST(ClosestPointOnTriangle, DegenerateTrianglesAreTheirSegments) {
 // The four-lane test (what the hierarchy's leaves use) against the scalar function, bit for bit: points
 // in every Voronoi region, triangles of every shape down to degenerate ones, one to four lanes.
 TEST(ClosestPointOnTriangle, FourAtOnceAreBitForBitTheScalarFunction) {
+  const auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
   std::mt19937 rng(31);
   std::uniform_real_distribution<double> u(-2.0, 2.0), t(0.0, 1.0);
   int regions[8] = {};  // by which barycentrics are 0 (a corner, an edge, the face), and degenerate lanes
@@ -152,10 +154,10 @@ TEST(ClosestPointOnTriangle, FourAtOnceAreBitForBitTheScalarFunction) {
       const Vec3 a(c[0], c[1], c[2]), b(c[3], c[4], c[5]), cc(c[6], c[7], c[8]);
       const TrianglePoint one = closest_point_on_triangle(p, a, b, cc);
       ++lanes;
-      ASSERT_EQ(std::memcmp(&one.squared_distance, &four[l].squared_distance, sizeof(double)), 0) << round << " " << l;
+      ASSERT_EQ(bits(one.squared_distance), bits(four[l].squared_distance)) << round << " " << l;
       for (int k = 0; k < 3; ++k) {
-        ASSERT_EQ(std::memcmp(&one.point[k], &four[l].point[k], sizeof(double)), 0) << round << " " << l;
-        ASSERT_EQ(std::memcmp(&one.barycentric[k], &four[l].barycentric[k], sizeof(double)), 0) << round << " " << l;
+        ASSERT_EQ(bits(one.point[k]), bits(four[l].point[k])) << round << " " << l;
+        ASSERT_EQ(bits(one.barycentric[k]), bits(four[l].barycentric[k])) << round << " " << l;
       }
       const bool flat = !((b - a).cross(cc - a).squaredNorm() > 0.0);
       const int zeros = (one.barycentric.array() == 0.0).count();
