@@ -214,6 +214,95 @@ void closest_points_on_triangles(const Vec3& p, const double* const corners[4], 
   }
 }
 
+/// Per triangle its unit normal (Eigen's (x1 - x0).cross(x2 - x0).normalized(), zero when degenerate) and a
+/// cylinder around its plane: centre c = the corners' mean, unit axis n = the normal (x when degenerate),
+/// half-height tau and radius rho such that every point x of the triangle has |(x - c) . n| <= tau and a
+/// lateral distance from the axis <= rho (a hair of slack against rounding), so that its distance from
+/// p is a lower bound of the triangle's; as floats that still hold it (wide_tree::float_cylinder). Four
+/// triangles at once in GCC/Clang vector lanes (corners[l][k]: corner k of lane l), each lane the IEEE
+/// operations of the scalar formulas in their order (Eigen sums left to right), so the normal is
+/// bit for bit Eigen's: the refit's cost was one long dependency chain of square roots per triangle.
+struct TriangleCylinders4 {
+  double normal[3][4];
+  float c[3][4], n[3][4], tau[4], rho[4];
+};
+TriangleCylinders4 triangle_cylinders4(const Vec3* const corners[4][3]) {
+  using Lanes = double __attribute__((vector_size(32)));
+  using Mask = std::int64_t __attribute__((vector_size(32)));
+  using Floats = float __attribute__((vector_size(16)));
+  auto load = [&](int k, int axis) {
+    Lanes x;
+    for (int l = 0; l < 4; ++l) x[l] = (*corners[l][k])[axis];
+    return x;
+  };
+  auto sqrt = [](Lanes x) {  // vsqrtpd: correctly rounded, as std::sqrt
+    for (int l = 0; l < 4; ++l) x[l] = std::sqrt(x[l]);
+    return x;
+  };
+  auto abs = [](const Lanes& x) {  // std::abs: the sign bit cleared
+    Mask bits;
+    std::memcpy(&bits, &x, sizeof bits);
+    bits &= Mask{} + 0x7fffffffffffffffLL;
+    Lanes r;
+    std::memcpy(&r, &bits, sizeof r);
+    return r;
+  };
+  auto max = [](const Lanes& x, const Lanes& y) -> Lanes { return x < y ? y : x; };  // std::max(x, y)
+  auto dot = [](const Lanes& ux, const Lanes& uy, const Lanes& uz, const Lanes& vx, const Lanes& vy,
+                const Lanes& vz) -> Lanes { return (ux * vx + uy * vy) + uz * vz; };
+  auto round_up = [&](const Lanes& x) {  // wide_tree::round_up
+    const Lanes up = max(x + (abs(x) * 0x1p-22 + 1e-30), Lanes{} - double{std::numeric_limits<float>::max()});
+    return __builtin_convertvector(up, Floats);
+  };
+  const Lanes zero = Lanes{}, one = Lanes{} + 1.0;
+  const Lanes x0[3] = {load(0, 0), load(0, 1), load(0, 2)};
+  const Lanes x1[3] = {load(1, 0), load(1, 1), load(1, 2)};
+  const Lanes x2[3] = {load(2, 0), load(2, 1), load(2, 2)};
+  const Lanes ux = x1[0] - x0[0], uy = x1[1] - x0[1], uz = x1[2] - x0[2];
+  const Lanes vx = x2[0] - x0[0], vy = x2[1] - x0[1], vz = x2[2] - x0[2];
+  const Lanes nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+  const Lanes len = sqrt(dot(nx, ny, nz, nx, ny, nz));
+  const Mask live = len > 0.0;
+  const Lanes unit[3] = {live ? nx / len : zero, live ? ny / len : zero, live ? nz / len : zero};
+  const Lanes axis[3] = {live ? unit[0] : one, live ? unit[1] : zero, live ? unit[2] : zero};
+  Lanes centre[3];
+  for (int k = 0; k < 3; ++k) centre[k] = ((x0[k] + x1[k]) + x2[k]) / 3.0;
+  Lanes tau = zero, rho2 = zero;
+  for (const Lanes* x : {x0, x1, x2}) {
+    const Lanes ex = x[0] - centre[0], ey = x[1] - centre[1], ez = x[2] - centre[2];
+    const Lanes z = dot(ex, ey, ez, axis[0], axis[1], axis[2]);
+    tau = max(tau, abs(z));
+    rho2 = max(rho2, dot(ex, ey, ez, ex, ey, ez) - z * z);
+  }
+  const Lanes pad = 1e-12 * (1.0 + max(max(abs(centre[0]), abs(centre[1])), abs(centre[2])));
+  const Lanes btau = tau * (1.0 + 1e-9) + pad;
+  const Lanes brho = sqrt(max(rho2, zero)) * (1.0 + 1e-9) + pad;
+  // wide_tree::float_cylinder
+  Lanes dc2 = zero, dn2 = zero, nn = zero;
+  TriangleCylinders4 out{};
+  for (int k = 0; k < 3; ++k) {
+    const Floats fc = __builtin_convertvector(centre[k], Floats), fn = __builtin_convertvector(axis[k], Floats);
+    const Lanes dc = centre[k] - __builtin_convertvector(fc, Lanes), dn = axis[k] - __builtin_convertvector(fn, Lanes);
+    const Lanes fnd = __builtin_convertvector(fn, Lanes);
+    dc2 += dc * dc;
+    dn2 += dn * dn;
+    nn += fnd * fnd;
+    for (int l = 0; l < 4; ++l) {
+      out.normal[k][l] = unit[k][l];
+      out.c[k][l] = fc[l];
+      out.n[k][l] = fn[l];
+    }
+  }
+  const Lanes dc = sqrt(dc2), dn = sqrt(dn2) + abs(sqrt(nn) - 1.0);
+  const Lanes grow = dc + 3.0 * (sqrt(btau * btau + brho * brho) + dc) * dn;
+  const Floats ftau = round_up((btau + grow) * (1.0 + 1e-7)), frho = round_up((brho + grow) * (1.0 + 1e-7));
+  for (int l = 0; l < 4; ++l) {
+    out.tau[l] = ftau[l];
+    out.rho[l] = frho[l];
+  }
+  return out;
+}
+
 // ---- SurfaceDistance ------------------------------------------------------------------------------------
 
 namespace {
@@ -228,16 +317,10 @@ constexpr double kSlack = 1e-12;  // relative slack of every prune test (roundin
 /// triangle slots [first, first + count); internal nodes have count 0.
 struct Node {
   double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};  // the box of the subtree's triangles
-  // A cylinder holding them too (as TriBound): much tighter than the box on a tilted, nearly flat patch,
-  // which is what a query 1-2 mm off the surface sees all around its closest point.
+  // A cylinder holding them too (as a triangle's, triangle_cylinders4): much tighter than the box on a tilted, nearly
+  // flat patch, which is what a query 1-2 mm off the surface sees all around its closest point.
   double c[3] = {0, 0, 0}, n[3] = {1, 0, 0}, tau = 0, rho = 0;
   int right = -1, first = 0, count = 0;
-};
-
-/// A cylinder around a triangle's plane: every point x of the triangle has |(x - c) . n| <= tau and a
-/// lateral distance from the axis <= rho. Its distance from p is a lower bound of the triangle's.
-struct TriBound {
-  double c[3], n[3], tau, rho;
 };
 
 /// The query layout. The binary hierarchy (double, what the refit computes) is collapsed into 4-wide
@@ -578,49 +661,32 @@ void SurfaceDistance::refit_geometry(bool only_moved) {
       if (moved_slots.size() > static_cast<size_t>(nf) / 4) only_moved = false;
     }
   }
-  // Per triangle (slot s, leaf order): corners, unit normal and the cylinder around its plane.
-  auto refit_slot = [&](int s) {
-    const int f = a.slot_face[static_cast<size_t>(s)];
-    const Triangle& t = faces_[static_cast<size_t>(f)];
-    const Vec3& x0 = positions_[t[0]];
-    const Vec3& x1 = positions_[t[1]];
-    const Vec3& x2 = positions_[t[2]];
-    double* c = &a.corners[9 * static_cast<size_t>(s)];
-    for (int k = 0; k < 3; ++k) {
-      c[k] = x0[k];
-      c[3 + k] = x1[k];
-      c[6 + k] = x2[k];
+  // Per triangle (slot, leaf order): its corners, unit normal and the float cylinder around its plane, for
+  // slots[0, count), four at a time (triangle_cylinders4; a last group of fewer repeats its first slot).
+  auto refit_slots = [&](const int* slots, int count) {
+    for (int k = 0; k < count; k += 4) {
+      const int lanes = std::min(4, count - k);
+      const Vec3* corners[4][3];
+      for (int l = 0; l < 4; ++l) {
+        const size_t s = static_cast<size_t>(slots[k + (l < lanes ? l : 0)]);
+        const Triangle& t = faces_[static_cast<size_t>(a.slot_face[s])];
+        for (int j = 0; j < 3; ++j) corners[l][j] = &positions_[t[j]];
+      }
+      const TriangleCylinders4 r = triangle_cylinders4(corners);
+      for (int l = 0; l < lanes; ++l) {
+        const size_t s = static_cast<size_t>(slots[k + l]);
+        double* c = &a.corners[9 * s];
+        for (int j = 0; j < 3; ++j)
+          for (int x = 0; x < 3; ++x) c[3 * j + x] = (*corners[l][j])[x];
+        face_normals_[static_cast<size_t>(a.slot_face[s])] = Vec3(r.normal[0][l], r.normal[1][l], r.normal[2][l]);
+        for (int x = 0; x < 3; ++x) {
+          a.fbounds.c[x][s] = r.c[x][l];
+          a.fbounds.n[x][s] = r.n[x][l];
+        }
+        a.fbounds.tau[s] = r.tau[l];
+        a.fbounds.rho[s] = r.rho[l];
+      }
     }
-    const Vec3 n = (x1 - x0).cross(x2 - x0);
-    const double len = n.norm();
-    const Vec3 unit = len > 0.0 ? Vec3(n / len) : Vec3::Zero();
-    face_normals_[static_cast<size_t>(f)] = unit;
-    const Vec3 axis = len > 0.0 ? unit : Vec3::UnitX();  // any unit axis gives a valid cylinder
-    const Vec3 centre = (x0 + x1 + x2) / 3.0;
-    double tau = 0.0, rho2 = 0.0;
-    for (const Vec3* x : {&x0, &x1, &x2}) {
-      const Vec3 e = *x - centre;
-      const double z = e.dot(axis);
-      tau = std::max(tau, std::abs(z));
-      rho2 = std::max(rho2, e.squaredNorm() - z * z);
-    }
-    // A hair of slack against rounding, relative to the size and to the coordinates' magnitude.
-    const double pad = 1e-12 * (1.0 + centre.cwiseAbs().maxCoeff());
-    TriBound b{};  // in double, then as the queries' floats
-    for (int k = 0; k < 3; ++k) {
-      b.c[k] = centre[k];
-      b.n[k] = axis[k];
-    }
-    b.tau = tau * (1.0 + 1e-9) + pad;
-    b.rho = std::sqrt(std::max(rho2, 0.0)) * (1.0 + 1e-9) + pad;
-    float fc[3], fn[3], ftau, frho;
-    float_cylinder(b.c, b.n, b.tau, b.rho, fc, fn, ftau, frho);
-    for (int k = 0; k < 3; ++k) {
-      a.fbounds.c[k][static_cast<size_t>(s)] = fc[k];
-      a.fbounds.n[k][static_cast<size_t>(s)] = fn[k];
-    }
-    a.fbounds.tau[static_cast<size_t>(s)] = ftau;
-    a.fbounds.rho[static_cast<size_t>(s)] = frho;
   };
   // Boxes and cylinders bottom-up (children follow their parent in preorder). A leaf's cylinder is fitted
   // to its corners (axis = its area-weighted normal); an internal node's holds its children's cylinders:
@@ -670,9 +736,8 @@ void SurfaceDistance::refit_geometry(bool only_moved) {
   // triangles and then the leaf while its corners are in cache. Then the internal nodes, from the last
   // to the first (children follow their parent in preorder).
   if (only_moved) {
-    parallel_chunks(static_cast<int>(moved_slots.size()), [&](int begin, int end) {
-      for (int k = begin; k < end; ++k) refit_slot(moved_slots[static_cast<size_t>(k)]);
-    });
+    parallel_chunks(static_cast<int>(moved_slots.size()),
+                    [&](int begin, int end) { refit_slots(moved_slots.data() + begin, end - begin); });
   }
   parallel_chunks(
       static_cast<int>(a.leaves.size()),
@@ -682,7 +747,12 @@ void SurfaceDistance::refit_geometry(bool only_moved) {
           if (only_moved && !node_moved[static_cast<size_t>(i)]) continue;
           if (!only_moved) {
             const Node& n = a.nodes[static_cast<size_t>(i)];
-            for (int s = n.first; s < n.first + n.count; ++s) refit_slot(s);
+            int slots[kLeafSize];
+            for (int first = n.first; first < n.first + n.count; first += kLeafSize) {
+              const int count = std::min(kLeafSize, n.first + n.count - first);
+              std::iota(slots, slots + count, first);
+              refit_slots(slots, count);
+            }
           }
           refit_leaf(i);
         }

@@ -544,6 +544,51 @@ TEST(SurfaceDistanceBatch, RefitFollowsLargeMovesExactly) {
   EXPECT_EQ(copy.vertex_normals().size(), m.vertices.size());
 }
 
+TEST(SurfaceDistanceBatch, RefitsGiveEigensFaceNormalsBitForBitAndExactAnswers) {
+  // The refit computes four triangles at a time in vector lanes (and a last group of fewer per leaf):
+  // each face normal must be Eigen's normalized cross product bit for bit, zero for a degenerate face,
+  // and the cylinders around the triangles must still bound them (the answers stay exact).
+  TriMesh m = bumpy_sphere(21);
+  SurfaceDistance sd(m);
+  auto expect_eigen_normals = [&](const std::string& what) {
+    int differing = 0;
+    for (size_t i = 0; i < m.faces.size(); ++i) {
+      const Triangle& f = m.faces[i];
+      const Vec3 n = (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]);
+      const double len = n.norm();
+      const Vec3 expected = len > 0.0 ? Vec3(n / len) : Vec3::Zero();
+      const Vec3& got = sd.face_normals()[i];
+      for (int k = 0; k < 3; ++k)
+        differing += std::bit_cast<std::uint64_t>(got[k]) != std::bit_cast<std::uint64_t>(expected[k]);
+    }
+    EXPECT_EQ(differing, 0) << what;
+  };
+  expect_eigen_normals("built");
+  // Queries near the surface, over corners and edges of the triangles (where a cylinder too small
+  // would skip the closest triangle for a neighbour a little farther away).
+  std::vector<Vec3> queries = random_points(100, 22, 6.0);
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> near(-0.4, 0.4);
+  for (size_t f = 0; f < m.faces.size(); f += 3)
+    for (int k = 0; k < 3; ++k)
+      queries.push_back(m.vertices[m.faces[f][k]] * 1.02 + Vec3(near(rng), near(rng), near(rng)) * 0.25);
+  std::normal_distribution<double> g(0.0, 0.05);
+  for (Vec3& v : m.vertices) v += Vec3(g(rng), g(rng), g(rng));
+  for (size_t f = 0; f < m.faces.size(); f += 37) m.vertices[m.faces[f][1]] = m.vertices[m.faces[f][0]];  // degenerate
+  sd.refit(m.vertices);  // every triangle moved: the full refit
+  expect_eigen_normals("full refit");
+  std::vector<SurfaceHit> hits;
+  ClosestQuery q;
+  q.nearest_vertex = false;
+  sd.closest_all(queries, hits, q);
+  expect_batch_exact(m, sd, queries, hits, false);
+  for (int v : {3, 50, 51, 400}) m.vertices[static_cast<size_t>(v)] += Vec3(0.2, -0.1, 0.3);
+  sd.refit(m.vertices);  // a few moved: only their triangles
+  expect_eigen_normals("partial refit");
+  sd.closest_all(queries, hits, q);
+  expect_batch_exact(m, sd, queries, hits, false);
+}
+
 namespace {
 
 /// Every field of two answers bit for bit (the tie rules included).
