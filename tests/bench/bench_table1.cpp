@@ -41,7 +41,7 @@ BenchTooth& tooth(const std::string& name) {
 }
 
 void run(benchmark::State& state, const RowOp& op) {
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark's loop variable
     if (op.setup) {
       state.PauseTiming();
       op.setup();

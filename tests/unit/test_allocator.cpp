@@ -42,7 +42,7 @@ TEST(Allocator, FreedLargeBlocksStayWithTheAllocator) {
   constexpr size_t bytes = size_t{16} << 20;
   const size_t free_before = mallinfo2().fordblks;
   void* block = std::malloc(bytes);
-  ASSERT_NE(block, nullptr);
+  if (block == nullptr) GTEST_FAIL() << "malloc of 16 MiB failed";
   std::memset(block, 1, bytes);
   std::free(block);
   EXPECT_GE(mallinfo2().fordblks, free_before + bytes) << "the freed block went back to the kernel";

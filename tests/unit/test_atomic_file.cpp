@@ -57,7 +57,7 @@ TEST(AtomicFile, WriteThatFailsMidwayKeepsThePreviousFile) {
   const std::string big(1 << 20, 'x');  // 1 MiB, four times the limit below: write() fails partway
   std::string message;
   {
-    FileSizeLimit limit(256 * 1024);
+    FileSizeLimit limit(rlim_t{256} * 1024);
     ASSERT_TRUE(limit.ok());
     try {
       write_file_atomically(path, big);

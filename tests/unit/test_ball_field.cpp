@@ -21,7 +21,7 @@ void random_balls(std::mt19937& rng, bool some_large, std::vector<Vec3>& centres
   for (int k = 0; k < count; ++k) {
     Vec3 d(u(rng), u(rng), u(rng));
     if (d.norm() < 1e-3) d = Vec3(1, 0, 0);
-    centres.push_back(5.0 * d.normalized() + 0.2 * Vec3(u(rng), u(rng), u(rng)));
+    centres.emplace_back(5.0 * d.normalized() + 0.2 * Vec3(u(rng), u(rng), u(rng)));
     radii.push_back(some_large && k % 10 == 0 ? 3.0 * ur(rng) : ur(rng));
   }
 }
@@ -118,7 +118,7 @@ TEST(BallField, FloatBoundsNeverSkipTheAnswerFarFromTheOrigin) {
   std::vector<Vec3> centres;
   std::vector<double> radii;
   for (int k = 0; k < 1500; ++k) {
-    centres.push_back(offset + 4.0 * Vec3(u(rng), u(rng), 0.3 * u(rng)));
+    centres.emplace_back(offset + 4.0 * Vec3(u(rng), u(rng), 0.3 * u(rng)));
     radii.push_back(ur(rng));
   }
   const BallField f(centres, radii);
@@ -128,7 +128,7 @@ TEST(BallField, FloatBoundsNeverSkipTheAnswerFarFromTheOrigin) {
     std::vector<Vec3> c;
     std::vector<double> r;
     for (int k = 0; k < 12; ++k) {
-      c.push_back(offset + Vec3(u(rng), u(rng), u(rng)));
+      c.emplace_back(offset + Vec3(u(rng), u(rng), u(rng)));
       r.push_back(0.5 + 0.1 * ur(rng));
     }
     Vec3 dir(u(rng), u(rng), u(rng));
@@ -184,7 +184,7 @@ TEST(BallField, CylinderBoundsNeverSkipTheAnswerOnATiltedPatch) {
   std::vector<Vec3> centres;
   std::vector<double> radii;
   for (int k = 0; k < 3000; ++k) {
-    centres.push_back(offset + 6.0 * u(rng) * e1 + 6.0 * u(rng) * e2 + 0.05 * u(rng) * normal);
+    centres.emplace_back(offset + 6.0 * u(rng) * e1 + 6.0 * u(rng) * e2 + 0.05 * u(rng) * normal);
     radii.push_back(ur(rng));
   }
   const BallField f(centres, radii);
@@ -202,10 +202,10 @@ TEST(BallField, CylinderBoundsNeverSkipTheAnswerOnATiltedPatch) {
   };
   std::vector<Vec3> queries;
   for (int k = 0; k < 3000; k += 7) {  // straight above and below each ball, just inside its sphere
-    for (double side : {1.0, -1.0}) queries.push_back(centres[k] + side * (radii[k] - 1e-9) * normal);
+    for (double side : {1.0, -1.0}) queries.emplace_back(centres[k] + side * (radii[k] - 1e-9) * normal);
   }
   for (int q = 0; q < 1000; ++q)  // anywhere near the patch
-    queries.push_back(offset + 7.0 * u(rng) * e1 + 7.0 * u(rng) * e2 + 2.0 * u(rng) * normal);
+    queries.emplace_back(offset + 7.0 * u(rng) * e1 + 7.0 * u(rng) * e2 + 2.0 * u(rng) * normal);
   for (size_t q = 0; q < queries.size(); ++q) {
     const auto [best, arg] = brute(queries[q]);
     const BallField::Nearest n = f.nearest(queries[q], 0.0);

@@ -228,9 +228,9 @@ TEST(SurfaceDistance, ExactFarFromTheOriginWhereFloatBoundsAreCoarse) {
     const double a = t(rng), b = t(rng) * (1.0 - a);
     const Vec3 on = a * m.vertices[f[0]] + b * m.vertices[f[1]] + (1.0 - a - b) * m.vertices[f[2]];
     const Vec3 n = (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]).normalized();
-    queries.push_back(on + (i % 3 == 0 ? 0.0 : off(rng)) * n);
+    queries.emplace_back(on + (i % 3 == 0 ? 0.0 : off(rng)) * n);
   }
-  for (const Vec3& q : random_points(100, 32, 7.0)) queries.push_back(q + far);
+  for (const Vec3& q : random_points(100, 32, 7.0)) queries.emplace_back(q + far);
   const SurfaceDistance sd(m);
   for (const Vec3& q : queries) {
     EXPECT_NEAR(sd.closest(q).distance, brute_force(m, q), 1e-9) << "query " << q.transpose();
@@ -269,6 +269,7 @@ TEST(SurfaceDistance, ExactOnAJaggedGridOfObtuseSlivers) {
   for (Vec3& v : m.vertices) v += Vec3(jitter(rng), jitter(rng), height(rng));
   std::vector<Vec3> queries;
   std::uniform_real_distribution<double> u(-0.5, 4.5), z(-0.4, 0.4);
+  queries.reserve(400);
   for (int i = 0; i < 400; ++i) queries.emplace_back(u(rng), u(rng), z(rng));
   expect_exact(m, queries);
   const SurfaceDistance sd(m);
@@ -396,7 +397,7 @@ TEST(SurfaceDistance, UpdateFollowsTheDeformedMesh) {
 
 TEST(SurfaceDistance, UnreferencedVertexIsANearestVertexButNotSurface) {
   TriMesh m = test::icosphere(1.0, 2);
-  m.vertices.push_back(Vec3(0, 0, 3));  // no face uses it
+  m.vertices.emplace_back(0, 0, 3);  // no face uses it
   const SurfaceDistance sd(m);
   const SurfaceHit a = sd.closest(Vec3(0, 0, 3.1));
   EXPECT_EQ(a.nearest_vertex, m.num_vertices() - 1);
@@ -494,16 +495,16 @@ TEST(SurfaceDistanceBatch, LongSliversAndFarQueries) {
   const int base = m.num_vertices();
   for (int k = 0; k < 20; ++k) {
     const double t = 0.3 * k;
-    m.vertices.push_back(Vec3(-20.0, std::cos(t), std::sin(t)));
-    m.vertices.push_back(Vec3(20.0, std::cos(t) + 1e-3, std::sin(t)));
-    m.vertices.push_back(Vec3(0.0, 1.5 * std::cos(t), 1.5 * std::sin(t) + 0.01));
+    m.vertices.emplace_back(-20.0, std::cos(t), std::sin(t));
+    m.vertices.emplace_back(20.0, std::cos(t) + 1e-3, std::sin(t));
+    m.vertices.emplace_back(0.0, 1.5 * std::cos(t), 1.5 * std::sin(t) + 0.01);
     m.faces.push_back({base + 3 * k, base + 3 * k + 1, base + 3 * k + 2});
   }
-  m.vertices.push_back(Vec3(0, 0, -5));  // unreferenced
+  m.vertices.emplace_back(0, 0, -5);  // unreferenced
   const SurfaceDistance sd(m);
   std::vector<Vec3> queries = random_points(600, 53, 9.0);
-  for (const Vec3& q : random_points(200, 54, 1.0)) queries.push_back(1000.0 * q.normalized());
-  for (const Vec3& q : random_points(200, 55, 1.0)) queries.push_back(q.normalized() * (1.0 + 1e-9));
+  for (const Vec3& q : random_points(200, 54, 1.0)) queries.emplace_back(1000.0 * q.normalized());
+  for (const Vec3& q : random_points(200, 55, 1.0)) queries.emplace_back(q.normalized() * (1.0 + 1e-9));
   std::vector<int> hints(queries.size());
   for (size_t i = 0; i < hints.size(); ++i) hints[i] = static_cast<int>(i % m.num_vertices());
   std::vector<SurfaceHit> hits;
@@ -571,7 +572,7 @@ TEST(SurfaceDistanceBatch, RefitsGiveEigensFaceNormalsBitForBitAndExactAnswers) 
   std::uniform_real_distribution<double> near(-0.4, 0.4);
   for (size_t f = 0; f < m.faces.size(); f += 3)
     for (int k = 0; k < 3; ++k)
-      queries.push_back(m.vertices[m.faces[f][k]] * 1.02 + Vec3(near(rng), near(rng), near(rng)) * 0.25);
+      queries.emplace_back(m.vertices[m.faces[f][k]] * 1.02 + Vec3(near(rng), near(rng), near(rng)) * 0.25);
   std::normal_distribution<double> g(0.0, 0.05);
   for (Vec3& v : m.vertices) v += Vec3(g(rng), g(rng), g(rng));
   for (size_t f = 0; f < m.faces.size(); f += 37) m.vertices[m.faces[f][1]] = m.vertices[m.faces[f][0]];  // degenerate
@@ -621,8 +622,8 @@ TEST(SurfaceDistanceSince, EqualsAFreshBatchAfterLocalGlobalAndUndoneMoves) {
   std::vector<Vec3> points = random_points(700, 61, 7.0);
   for (int i = 0; i <= 24; i += 3)
     for (int j = 0; j <= 24; j += 4) {
-      points.push_back(Vec3(-3.0 + 0.25 * i, -3.0 + 0.25 * j, -5.2));          // above a grid vertex
-      points.push_back(Vec3(-3.0 + 0.25 * i + 0.125, -3.0 + 0.25 * j, -5.6));  // above an edge's midpoint
+      points.emplace_back(-3.0 + 0.25 * i, -3.0 + 0.25 * j, -5.2);          // above a grid vertex
+      points.emplace_back(-3.0 + 0.25 * i + 0.125, -3.0 + 0.25 * j, -5.6);  // above an edge's midpoint
     }
   std::vector<int> hints(points.size());
   for (size_t i = 0; i < hints.size(); ++i) hints[i] = static_cast<int>((7 * i) % m.vertices.size());
@@ -658,7 +659,7 @@ TEST(SurfaceDistanceSince, EqualsAFreshBatchAfterLocalGlobalAndUndoneMoves) {
           redo[i] = 1;
         }
       } else {  // a few grid vertices (ties) move
-        for (int k = 0; k < 40; k += 3) x[static_cast<size_t>(k * 13)] += Vec3(0.0, 0.0, 0.05 * u(rng));
+        for (int k = 0; k < 40; k += 3) x[static_cast<size_t>(k) * 13] += Vec3(0.0, 0.0, 0.05 * u(rng));
       }
       before = previous;
       surface.refit(x);

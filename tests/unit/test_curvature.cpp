@@ -120,7 +120,7 @@ TEST(Curvature, RightAndEquilateralTrianglesUseTrueVoronoiCells) {
 
 TEST(Curvature, IsolatedVertexHasZeroCurvatureAndArea) {
   TriMesh m = test::icosphere(1.0, 1);
-  m.vertices.push_back({9, 9, 9});
+  m.vertices.emplace_back(9, 9, 9);
   const MeshTopology t(m);
   const GaussianCurvature g = gaussian_curvature(m, t);
   EXPECT_EQ(g.k.back(), 0.0);

@@ -489,7 +489,7 @@ TEST(DesignSession, BrushPushMovesNoVertexFartherThanThePush) {
   for (const double radius : {1.5, 6.0}) {
     const std::vector<Vec3> before = s.crown().vertices;
     const int v = s.landmark('D')->vertex;
-    const Vec3 centre = before[v];
+    const Vec3& centre = before[v];
     const Vec3 push = 0.3 * (centre - s.frame().origin).normalized();
     s.begin_drag(v, radius);
     s.update_drag(push);

@@ -155,7 +155,7 @@ TEST(Dmffd, DragsOfUpTo24HandlesMoveEveryPointByTheKernel) {
   TriMesh mesh = test::icosphere(6.0, 7, Vec3(0.3, -0.2, 1.0));  // 163,842 vertices
   ASSERT_GT(mesh.num_vertices(), 2 * 32768);
   std::vector<Vec3> pts = mesh.vertices;
-  pts.push_back(Vec3(100, 0, 0));  // outside: frozen
+  pts.emplace_back(100, 0, 0);  // outside: frozen
   const int out = static_cast<int>(pts.size()) - 1;
   DmffdOptions o;
   o.freeze_outside = true;
@@ -168,6 +168,7 @@ TEST(Dmffd, DragsOfUpTo24HandlesMoveEveryPointByTheKernel) {
       SCOPED_TRACE(::testing::Message() << k << " handles");
       const std::vector<Vec3> before = moved;
       std::vector<int> h;
+      h.reserve(static_cast<size_t>(k));
       for (int a = 0; a < k; ++a) h.push_back(1234 + a * (out - 1234) / k);  // spread over the sphere
       const std::vector<Vec3> dv = random_moves(k, 0.3, 7);
       const DragResult r = d.drag(h, dv, moved);
@@ -202,7 +203,8 @@ TEST(Dmffd, ManyHandlesWithAffineTargetsAreReproducedExactly) {
   const Vec3 t(0.1, -0.2, 0.3);
   const std::vector<int> h = random_handles(mesh.num_vertices(), 200, 7);
   std::vector<Vec3> dv;
-  for (int v : h) dv.push_back(a * mesh.vertices[v] + t - mesh.vertices[v]);
+  dv.reserve(h.size());
+  for (int v : h) dv.emplace_back(a * mesh.vertices[v] + t - mesh.vertices[v]);
   std::vector<Vec3> pts = mesh.vertices;
   const DragResult r = d.drag(h, dv, pts);
   EXPECT_EQ(r.handles, 200);
@@ -245,7 +247,7 @@ TEST(Dmffd, ManyHandlesWithInconsistentTargetsGiveTheBaselineLeastSquares) {
 TEST(Dmffd, CoincidentHandlesAverageWithoutBlowUp) {
   const TriMesh mesh = test::icosphere(4.0, 3);
   std::vector<Vec3> pts0 = mesh.vertices;
-  pts0.push_back(mesh.vertices[5] + Vec3(1e-10, -2e-10, 1e-10));  // nearly identical to vertex 5
+  pts0.emplace_back(mesh.vertices[5] + Vec3(1e-10, -2e-10, 1e-10));  // nearly identical to vertex 5
   const int near = static_cast<int>(pts0.size()) - 1;
   const Vec3 d1(0.4, 0.0, 0.0), d2(0.0, 0.0, 0.6);
   for (auto cells : {std::array<int, 3>{10, 10, 10}, std::array<int, 3>{3, 3, 3}}) {
@@ -311,7 +313,7 @@ TEST(Dmffd, OutsidePointsThrowOrFreeze) {
   const TriMesh mesh = test::icosphere(3.0, 2);
   const BernsteinLattice lat = lattice_for(mesh.vertices, {4, 4, 4});
   std::vector<Vec3> pts = mesh.vertices;
-  pts.push_back(Vec3(100, 0, 0));
+  pts.emplace_back(100, 0, 0);
   EXPECT_THROW(Dmffd(lat, pts), InputError);
   EXPECT_THROW(DmffdReference(lat, pts), InputError);
   DmffdOptions o;

@@ -44,13 +44,13 @@ TriMesh icosphere(double r, int subdivisions, const Vec3& c) {
 
 TriMesh hemisphere(double r, int rings, int segments) {
   TriMesh m;
-  m.vertices.push_back({0, 0, r});  // pole
+  m.vertices.emplace_back(0, 0, r);  // pole
   for (int i = 1; i <= rings; ++i) {
     const double theta = (M_PI / 2.0) * i / rings;  // from the pole
     for (int j = 0; j < segments; ++j) {
       const double phi = 2.0 * M_PI * j / segments;
-      m.vertices.push_back(
-          {r * std::sin(theta) * std::cos(phi), r * std::sin(theta) * std::sin(phi), r * std::cos(theta)});
+      m.vertices.emplace_back(r * std::sin(theta) * std::cos(phi), r * std::sin(theta) * std::sin(phi),
+                              r * std::cos(theta));
     }
   }
   auto ring = [&](int i, int j) { return 1 + (i - 1) * segments + (j % segments); };
@@ -107,7 +107,7 @@ TriMesh box(const Vec3& mn, const Vec3& mx, int n) {
 TriMesh grid(double size, int n) {
   TriMesh m;
   for (int i = 0; i <= n; ++i)
-    for (int j = 0; j <= n; ++j) m.vertices.push_back({size * j / n, size * i / n, 0.0});
+    for (int j = 0; j <= n; ++j) m.vertices.emplace_back(size * j / n, size * i / n, 0.0);
   auto id = [n](int i, int j) { return i * (n + 1) + j; };
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) {

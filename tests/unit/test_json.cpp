@@ -3,8 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
-#include <cstring>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -107,7 +108,7 @@ TEST(JsonRoundTrip, HardDoublesReadBackBitForBit) {
   for (double d : values) {
     const std::string text = json::dump(Value(d));
     const double back = json::parse(text).as_number();
-    EXPECT_EQ(std::memcmp(&back, &d, sizeof d), 0) << text;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(back), std::bit_cast<std::uint64_t>(d)) << text;
     EXPECT_EQ(std::signbit(back), std::signbit(d)) << text;
   }
   EXPECT_EQ(json::dump(Value(3)), "3");

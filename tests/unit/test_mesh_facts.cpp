@@ -125,7 +125,7 @@ TEST(MeshFacts, FlippedFaceAndFinAreSeen) {
   EXPECT_FALSE(f.has_volume);
 
   m = test::box(Vec3(0, 0, 0), Vec3(1, 1, 1));
-  m.vertices.push_back(Vec3(0.5, 0.5, 0.5));
+  m.vertices.emplace_back(0.5, 0.5, 0.5);
   m.faces.push_back({m.faces[0][1], m.faces[0][0], 8});
   f = compute_facts(m);
   EXPECT_FALSE(f.edge_manifold);
@@ -135,7 +135,7 @@ TEST(MeshFacts, FlippedFaceAndFinAreSeen) {
 
 TEST(MeshFacts, DegenerateAndUnusedAreCounted) {
   TriMesh m = test::grid(1.0, 1);
-  m.vertices.push_back(Vec3(5, 5, 5));
+  m.vertices.emplace_back(5, 5, 5);
   m.faces.push_back({0, 0, 1});
   const MeshFacts f = compute_facts(m);
   EXPECT_EQ(f.unused_vertices, 1);

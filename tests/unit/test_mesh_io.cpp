@@ -184,7 +184,7 @@ std::string read_error(const std::string& name, const std::string& bytes, const 
   try {
     read_mesh(path, options);
   } catch (const InputError& e) {
-    const std::string what = e.what();
+    std::string what = e.what();
     EXPECT_EQ(what.find('\n'), std::string::npos) << "message is not one line: " << what;
     EXPECT_HAS(what, HasSubstr(path)) << "message does not name the file";
     return what;
@@ -242,7 +242,7 @@ TEST(MeshIo, WrittenStlHasHeaderAndUnitNormals) {
   EXPECT_EQ(count, 12u);
   for (int f = 0; f < 12; ++f) {
     float n[3];
-    std::memcpy(n, bytes.data() + 84 + 50 * f, 12);
+    std::memcpy(n, bytes.data() + 84 + 50 * static_cast<std::ptrdiff_t>(f), 12);
     const Triangle& t = m.faces[f];
     const Vec3 expected = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).normalized();
     EXPECT_NEAR(Vec3(n[0], n[1], n[2]).dot(expected), 1.0, 1e-6);
@@ -338,7 +338,7 @@ TEST(MeshIo, PlyAsciiAndBigEndianWithExtraPropertiesAndElements) {
 TEST(MeshIo, PlyPolygonsAreFanTriangulated) {
   // A cube of 6 quads (8 vertices) must read as 12 triangles, closed, with volume 1000.
   TriMesh m;
-  for (int i = 0; i < 8; ++i) m.vertices.push_back(Vec3((i & 1) * 10.0, ((i >> 1) & 1) * 10.0, ((i >> 2) & 1) * 10.0));
+  for (int i = 0; i < 8; ++i) m.vertices.emplace_back((i & 1) * 10.0, ((i >> 1) & 1) * 10.0, ((i >> 2) & 1) * 10.0);
   const std::vector<std::vector<int>> quads = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
                                                {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (const std::string enc : {"ascii", "binary_big_endian"}) {
@@ -610,8 +610,8 @@ TEST(MeshIoErrors, ObjBadIndicesAndNumbers) {
 
 TEST(MeshIoCleaning, ZeroAreaFacesAreDroppedAndCounted) {
   TriMesh m = tooth_sized_sphere();
-  m.faces.push_back({0, 0, 1});                                 // repeated corner
-  m.vertices.push_back(0.5 * (m.vertices[0] + m.vertices[1]));  // collinear with 0 and 1
+  m.faces.push_back({0, 0, 1});                                    // repeated corner
+  m.vertices.emplace_back(0.5 * (m.vertices[0] + m.vertices[1]));  // collinear with 0 and 1
   m.faces.push_back({0, 1, m.num_vertices() - 1});
   const ReadResult r = read_bytes_as("degen.ply", ply(m, "binary_little_endian"));
   EXPECT_TRUE(contains_warning(r, "dropped 2 zero-area faces (1 with a repeated corner, 1 with collinear corners)"));
@@ -643,7 +643,7 @@ TEST(MeshIoCleaning, BowTieVertexIsSplit) {
 TEST(MeshIoCleaning, FinOnAnEdgeIsDroppedAndDuplicatesRemoved) {
   TriMesh m = test::box(Vec3(0, 0, 0), Vec3(10, 10, 10), 2);
   const Triangle f0 = m.faces[0];
-  m.vertices.push_back(Vec3(5, 5, 5));  // a fin inside the box on the edge (f0[0], f0[1])
+  m.vertices.emplace_back(5, 5, 5);  // a fin inside the box on the edge (f0[0], f0[1])
   m.faces.push_back({f0[0], f0[1], m.num_vertices() - 1});
   m.faces.push_back({f0[2], f0[1], f0[0]});  // duplicate of face 0 (reversed)
   const ReadResult r = read_bytes_as("fin.ply", ply(m, "binary_little_endian"));
@@ -659,7 +659,7 @@ TEST(MeshIoCleaning, TooManyNonManifoldFacesAreRejected) {
   TriMesh m;
   m.vertices = {{0, 0, 0}, {0, 0, 10}};
   for (int i = 0; i < 30; ++i) {
-    m.vertices.push_back(Vec3(10 * std::cos(i * 0.2), 10 * std::sin(i * 0.2), 5));
+    m.vertices.emplace_back(10 * std::cos(i * 0.2), 10 * std::sin(i * 0.2), 5);
     m.faces.push_back({0, 1, i + 2});
   }
   EXPECT_HAS(read_error("book.stl", stl_binary(m)),
@@ -728,9 +728,9 @@ TEST(MeshIoCleaning, WeldToleranceClosesCracks) {
   // Nudge the first corner of every triangle by ~1e-4 mm: exact welding leaves cracks.
   for (int f = 0; f < m.num_faces(); ++f) {
     float x;
-    std::memcpy(&x, bytes.data() + 84 + 50 * f + 12, 4);
+    std::memcpy(&x, bytes.data() + 84 + 50 * static_cast<std::ptrdiff_t>(f) + 12, 4);
     x += 1e-4f;
-    std::memcpy(bytes.data() + 84 + 50 * f + 12, &x, 4);
+    std::memcpy(bytes.data() + 84 + 50 * static_cast<std::ptrdiff_t>(f) + 12, &x, 4);
   }
   ReadOptions exact;
   exact.keep_largest_component = false;
@@ -744,7 +744,7 @@ TEST(MeshIoCleaning, WeldToleranceClosesCracks) {
 
 TEST(MeshIoCleaning, UnusedVerticesAreToldAndDropped) {
   TriMesh m = tooth_sized_sphere();
-  m.vertices.push_back(Vec3(100, 100, 100));
+  m.vertices.emplace_back(100, 100, 100);
   const ReadResult r = read_bytes_as("unused.obj", obj(m));
   EXPECT_TRUE(contains_warning(r, "1 vertices are used by no face"));
   EXPECT_EQ(r.mesh.num_vertices(), m.num_vertices() - 1);

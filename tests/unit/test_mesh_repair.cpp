@@ -30,8 +30,8 @@ TriMesh moebius(int n) {
     const double t = 2.0 * M_PI * i / n;
     for (int s : {-1, 1}) {
       const double w = 2.0 * s;
-      m.vertices.push_back(Vec3((10 + w * std::cos(t / 2)) * std::cos(t), (10 + w * std::cos(t / 2)) * std::sin(t),
-                                w * std::sin(t / 2)));
+      m.vertices.emplace_back((10 + w * std::cos(t / 2)) * std::cos(t), (10 + w * std::cos(t / 2)) * std::sin(t),
+                              w * std::sin(t / 2));
     }
   }
   for (int i = 0; i < n; ++i) {
@@ -100,7 +100,7 @@ TEST(MeshRepair, CountNonManifoldOnKnownCases) {
   EXPECT_EQ(c.non_manifold_vertices, 1);
   EXPECT_EQ(c.non_manifold_edges, 0);
   TriMesh fin = test::box(Vec3(0, 0, 0), Vec3(1, 1, 1));
-  fin.vertices.push_back(Vec3(0.5, 0.5, 0.5));
+  fin.vertices.emplace_back(0.5, 0.5, 0.5);
   fin.faces.push_back({fin.faces[0][0], fin.faces[0][1], 8});
   fin.faces.push_back(fin.faces[3]);
   c = count_non_manifold(fin);
@@ -153,7 +153,8 @@ TEST(MeshRepair, ExtraFaceKeepsTheOppositelyOrientedPair) {
 TEST(MeshRepair, OrientFlipsTheMinorityAndTurnsClosedMeshesOutward) {
   const TriMesh good = test::icosphere(3.0, 2);
   TriMesh m = good;
-  for (int f = 0; f < 10; ++f) std::swap(m.faces[f * 7][1], m.faces[f * 7][2]);
+  for (int f = 0; f < 10; ++f)
+    std::swap(m.faces[static_cast<size_t>(f) * 7][1], m.faces[static_cast<size_t>(f) * 7][2]);
   OrientResult r = orient_consistently(m);
   EXPECT_EQ(r.faces_flipped, 10);
   EXPECT_EQ(r.components, 1);

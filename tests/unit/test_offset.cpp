@@ -60,7 +60,7 @@ TriMesh sharp_groove() {
   for (int j = 0; j <= ny; ++j)
     for (int i = 0; i <= nx; ++i) {
       const double x = -0.5 + 0.007 + 0.02 * i, y = 0.1 * j;
-      m.vertices.push_back({x, y, x < 0 ? -4.0 * x : 3.3 * x});
+      m.vertices.emplace_back(x, y, x < 0 ? -4.0 * x : 3.3 * x);
     }
   auto id = [&](int i, int j) { return j * (nx + 1) + i; };
   for (int j = 0; j < ny; ++j)

@@ -90,7 +90,7 @@ TEST(Parallel, LoopsInsideLoopsRunEveryIterationOnce) {
       [&](int b, int e) {
         for (int i = b; i < e; ++i)
           parallel_for(
-              kInner, [&](int j) { seen[static_cast<size_t>(i * kInner + j)]++; }, 100);
+              kInner, [&](int j) { seen[static_cast<size_t>(i) * kInner + static_cast<size_t>(j)]++; }, 100);
       },
       o);
   for (size_t k = 0; k < seen.size(); ++k) ASSERT_EQ(seen[k].load(), 1) << k;
@@ -102,6 +102,7 @@ TEST(Parallel, LoopsFromSeveralThreadsAtOnceAndManyInARow) {
   // that workers are started while others wait and some sit a loop out.
   std::vector<std::thread> callers;
   std::atomic<int> wrong{0};
+  callers.reserve(4);
   for (int c = 0; c < 4; ++c)
     callers.emplace_back([&, c] {
       for (int loop = 0; loop < 300; ++loop) {

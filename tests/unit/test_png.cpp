@@ -118,7 +118,7 @@ Decoded decode(const std::string& png) {
         const int l = sym - 257;
         const int len = lbase[l] + bits(lextra[l]);
         const int d = code(5, 0);
-        const size_t dist = static_cast<size_t>(dbase[d] + bits(dextra[d]));
+        const size_t dist = static_cast<size_t>(dbase[d]) + static_cast<size_t>(bits(dextra[d]));
         EXPECT_LE(dist, raw.size());
         for (int k = 0; k < len; ++k) raw.push_back(raw[raw.size() - dist]);
       }

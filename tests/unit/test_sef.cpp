@@ -147,6 +147,7 @@ TEST(SefRealCrowns, DefaultCriterionLandsCloserToTheFeatureThanRawCurvature) {
       const int ref = al.picks[i].vertex;
       const auto disc = geodesic.ball({{ref, 0.0}}, 1.5);
       std::vector<int> clicks;
+      clicks.reserve(10);
       for (int k = 0; k < 10; ++k) clicks.push_back(disc[rng() % disc.size()].first);
       double click_error = 0;
       for (int v : clicks) click_error += (m.vertices[v] - m.vertices[ref]).norm();

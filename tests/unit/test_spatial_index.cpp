@@ -23,6 +23,7 @@ std::vector<Vec3> random_points(int n, unsigned seed, double extent = 10.0) {
 
 std::vector<double> brute_distances(const std::vector<Vec3>& pts, const Vec3& q) {
   std::vector<double> d;
+  d.reserve(pts.size());
   for (const Vec3& p : pts) d.push_back((p - q).norm());
   return d;
 }

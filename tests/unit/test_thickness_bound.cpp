@@ -30,7 +30,7 @@ TEST(ThicknessBound, OnAHemisphereItIsTheMinimum) {
   const MeshTopology topology(crown);
   const std::vector<double> lower(crown.vertices.size(), 1.0);
   std::vector<Vec3> inward;
-  for (const Vec3& v : crown.vertices) inward.push_back(-v.normalized());
+  for (const Vec3& v : crown.vertices) inward.emplace_back(-v.normalized());
   const std::vector<int> vertices = {0, nearest_vertex(crown, Vec3(3, 0, 4)), nearest_vertex(crown, Vec3(0, -4, 3))};
   const std::vector<double> least = least_possible_thickness(crown, topology, lower, inward, vertices);
   for (double t : least) EXPECT_NEAR(t, 1.0, 0.005);
@@ -135,7 +135,7 @@ TEST(ThicknessBound, AtAConvexCornerTheAxialVertexBelowTheEdgeIsForcedThick) {
   std::vector<double> lower(crown.vertices.size(), 1.0);
   std::vector<Vec3> inward;
   for (size_t v = 0; v < crown.vertices.size(); ++v) {
-    inward.push_back(-crown.vertices[v].normalized());
+    inward.emplace_back(-crown.vertices[v].normalized());
     if (crown.vertices[v].z() > 4.0 - 1e-9) {
       labels.region[v] = Region::Occlusal;
       lower[v] = 1.5;
