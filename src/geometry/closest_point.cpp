@@ -288,6 +288,7 @@ TriangleCylinders4 triangle_cylinders4(const Vec3* const corners[4][3]) {
     dn2 += dn * dn;
     nn += fnd * fnd;
     for (int l = 0; l < 4; ++l) {
+      // NOLINTNEXTLINE(clang-analyzer-core.uninitialized.Assign): the analyzer takes a vector select for a branch
       out.normal[k][l] = unit[k][l];
       out.c[k][l] = fc[l];
       out.n[k][l] = fn[l];
