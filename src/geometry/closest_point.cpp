@@ -24,8 +24,8 @@
 #include "wide_tree.h"
 
 // Without AVX, GCC notes that passing 32-byte vectors by value changes the ABI. That matters for functions
-// called across translation units; here only local lambdas pass them (closest_points_on_triangles), and
-// GCC reports it at the end of the file, so the note is off for the whole file.
+// called across translation units; here only local lambdas pass them (closest_points_on_triangles,
+// triangle_cylinders4), and GCC reports it at the end of the file, so the note is off for the whole file.
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wpsabi"
 #endif
