@@ -66,7 +66,7 @@ const SelfIntersections& CrossingTracker::update(std::span<const Vec3> vertices)
     last_ = find_self_intersections(mesh_, options_.search, &scratch_);
     ++full_;
   } else {
-    SelfIntersections fresh = find_self_intersections_touching(mesh_, moved_face_, options_.search, &scratch_);
+    SelfIntersections fresh = find_self_intersections_moved(mesh_, moved_face_, options_.search, scratch_);
     SelfIntersections next;
     next.pairs = merge(last_.pairs, fresh.pairs, moved_face_);
     next.folded_pairs = merge(last_.folded_pairs, fresh.folded_pairs, moved_face_);

@@ -66,6 +66,21 @@ struct SelfIntersectionScratch::Buffers {
   std::vector<Vec3> normals;
   std::vector<std::array<float, 6>> fbox;
   std::vector<std::vector<std::pair<int, int>>> found, folds;  // per cell (cleared, their capacity kept)
+  /// The grid of the last whole-mesh search, kept for find_self_intersections_moved(): its cells
+  /// (count: per cell by linear index, the start of its faces in cell_face) and the faces moved since
+  /// (`stale`: bucketed there at their old place; their current boxes and cells are in box, lo_cell and
+  /// hi_cell like every other face's).
+  struct KeptGrid {
+    bool valid = false;
+    int faces = 0;
+    double per_cell = 0.0;
+    CellKey first{}, last{};
+    std::vector<char> stale;
+    std::vector<int> stale_list;
+  } kept;
+  std::vector<int> moved_list, kept_cell_face;  // per search of find_self_intersections_moved()
+  std::vector<size_t> kept_starts;
+  std::vector<CellKey> kept_cell_key;
 };
 
 SelfIntersectionScratch::SelfIntersectionScratch() : buffers_(std::make_unique<Buffers>()) {}
@@ -77,187 +92,19 @@ SelfIntersectionScratch& SelfIntersectionScratch::operator=(const SelfIntersecti
 
 namespace {
 
-/// find_self_intersections(), or with `only` (#F) the pairs with at least one marked face. The arrays
-/// live in `b` (every entry a search reads it writes first).
-SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& options, const char* only,
-                         SelfIntersectionScratch::Buffers& b) {
-  if (options.max_pairs < 1) throw InputError("self-intersections: max_pairs must be at least 1");
+/// The pair phase of a search: every pair of faces (one of them marked when `only` is given) bucketed
+/// together in one of the cells [starts[c], starts[c + 1]) of `cell_face` (cell c is cell_key[c]), found
+/// in the cell holding the low corner of their boxes' overlap. b.box, b.lo_cell and b.degenerate hold
+/// every bucketed face's box, low cell and flag.
+SelfIntersections pairs_in_cells(const TriMesh& mesh, const SelfIntersectionOptions& options, const char* only,
+                                 SelfIntersectionScratch::Buffers& b, const std::vector<int>& cell_face,
+                                 const std::vector<size_t>& starts, const std::vector<CellKey>& cell_key) {
   const int nf = mesh.num_faces();
   const std::vector<Vec3>& v = mesh.vertices;
+  const std::vector<char>& degenerate = b.degenerate;
+  const std::vector<Box>& box = b.box;
+  const std::vector<CellKey>& lo_cell = b.lo_cell;
   SelfIntersections result;
-  for (int f = 0; f < nf; ++f) {  // in order: the error names the first such face
-    const Triangle& t = mesh.faces[f];
-    for (int k = 0; k < 3; ++k)
-      if (t[k] < 0 || t[k] >= mesh.num_vertices())
-        throw InputError("self-intersections: face " + std::to_string(f) + " indexes a missing vertex");
-  }
-  std::vector<char>& degenerate = b.degenerate;
-  std::vector<Box>& box = b.box;
-  degenerate.resize(static_cast<size_t>(nf));
-  box.resize(static_cast<size_t>(nf));
-  parallel_for(nf, [&](int f) {
-    const Triangle& t = mesh.faces[f];
-    degenerate[f] = t[0] == t[1] || t[1] == t[2] || t[2] == t[0];
-    if (!degenerate[f])
-      box[f] = {v[t[0]].cwiseMin(v[t[1]]).cwiseMin(v[t[2]]), v[t[0]].cwiseMax(v[t[1]]).cwiseMax(v[t[2]])};
-  });
-  double extent = 0.0;  // summed in face order: the same grid whatever the threads
-  int counted = 0;
-  for (int f = 0; f < nf; ++f)
-    if (!degenerate[f]) {
-      extent += (box[f].hi - box[f].lo).maxCoeff();
-      ++counted;
-    }
-  if (counted == 0) return result;
-  // Cells about twice a face's size: a face spans a few cells, a cell holds a few dozen faces. Any
-  // cell_of monotone in each coordinate gives the same pairs (the pair loop below relies on no more).
-  const double cell = std::max(2.0 * extent / counted, 1e-9), per_cell = 1.0 / cell;
-  auto cell_of = [&](const Vec3& p) {
-    return CellKey{static_cast<std::int64_t>(std::floor(p.x() * per_cell)),
-                   static_cast<std::int64_t>(std::floor(p.y() * per_cell)),
-                   static_cast<std::int64_t>(std::floor(p.z() * per_cell))};
-  };
-  // Bucket the faces by cell: (cell, face) entries in (cell, face) order, as per-cell runs
-  // [starts[c], starts[c + 1]) of cell_face, cell c being cell_key[c]. On a grid of manageable size
-  // (every tooth) by a counting sort over the cells' linear index, which keeps that order; otherwise
-  // by sorting the entries.
-  CellKey first = {INT64_MAX, INT64_MAX, INT64_MAX}, last = {INT64_MIN, INT64_MIN, INT64_MIN};
-  // The cells of each face's box's low and high corners, computed once (a multiplication and a floor per
-  // coordinate, which the bucketing passes below would otherwise repeat).
-  std::vector<CellKey>&lo_cell = b.lo_cell, &hi_cell = b.hi_cell;
-  lo_cell.resize(static_cast<size_t>(nf));
-  hi_cell.resize(static_cast<size_t>(nf));
-  parallel_for(nf, [&](int f) {
-    if (degenerate[f]) return;
-    lo_cell[static_cast<size_t>(f)] = cell_of(box[f].lo);
-    hi_cell[static_cast<size_t>(f)] = cell_of(box[f].hi);
-  });
-  for (int f = 0; f < nf; ++f) {
-    if (degenerate[f]) continue;
-    const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
-    for (int k = 0; k < 3; ++k) {
-      first[k] = std::min(first[k], lo[k]);
-      last[k] = std::max(last[k], hi[k]);
-    }
-  }
-  std::vector<int>& cell_face = b.cell_face;
-  std::vector<size_t>& starts = b.starts;
-  std::vector<CellKey>& cell_key = b.cell_key;
-  cell_face.clear();
-  starts.clear();
-  cell_key.clear();
-  const double dims[3] = {static_cast<double>(last[0] - first[0] + 1), static_cast<double>(last[1] - first[1] + 1),
-                          static_cast<double>(last[2] - first[2] + 1)};
-  const double grid_cells = dims[0] * dims[1] * dims[2];
-  if (grid_cells <= 8.0 * counted + 4096.0) {
-    const std::int64_t ny = last[1] - first[1] + 1, nz = last[2] - first[2] + 1;
-    auto linear = [&](const CellKey& k) {  // >= 0
-      return static_cast<std::uint64_t>(((k[0] - first[0]) * ny + (k[1] - first[1])) * nz + (k[2] - first[2]));
-    };
-    auto for_each_cell = [&](int f, auto&& body) {
-      const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
-      for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
-        for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
-          for (std::int64_t z = lo[2]; z <= hi[2]; ++z) body(linear(CellKey{x, y, z}));
-    };
-    auto key_of = [&](std::int64_t lin) {
-      return CellKey{first[0] + lin / (ny * nz), first[1] + (lin / nz) % ny, first[2] + lin % nz};
-    };
-    if (only) {
-      // Just the cells a marked face touches get their faces (every pair with a marked face meets in one
-      // of them; the other cells would be skipped below). Those cells as a bitmap, numbered in grid order
-      // by the set bits before them, and the same counting sort over their numbers: a search after a
-      // small move costs a pass over the faces' cell ranges, not the passes over every grid cell below.
-      std::vector<std::uint64_t>& wanted = b.wanted;
-      std::vector<int>& rank = b.rank;  // per bitmap word, the set bits before it
-      const size_t words = static_cast<size_t>(grid_cells) / 64 + 1;
-      wanted.assign(words, 0);
-      CellKey wanted_lo = last, wanted_hi = first;  // the cells' bounding box
-      for (int f = 0; f < nf; ++f)
-        if (!degenerate[f] && only[f]) {
-          for_each_cell(f, [&](std::uint64_t c) { wanted[c / 64] |= std::uint64_t{1} << (c % 64); });
-          for (int k = 0; k < 3; ++k) {
-            wanted_lo[k] = std::min(wanted_lo[k], lo_cell[static_cast<size_t>(f)][k]);
-            wanted_hi[k] = std::max(wanted_hi[k], hi_cell[static_cast<size_t>(f)][k]);
-          }
-        }
-      // The faces that may touch a wanted cell: their cells overlap the wanted cells' box.
-      std::vector<int>& near = b.near;
-      near.clear();
-      for (int f = 0; f < nf; ++f) {
-        if (degenerate[f]) continue;
-        const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
-        if (lo[0] <= wanted_hi[0] && wanted_lo[0] <= hi[0] && lo[1] <= wanted_hi[1] && wanted_lo[1] <= hi[1] &&
-            lo[2] <= wanted_hi[2] && wanted_lo[2] <= hi[2])
-          near.push_back(f);
-      }
-      rank.resize(words + 1);
-      rank[0] = 0;
-      for (size_t w = 0; w < words; ++w) rank[w + 1] = rank[w] + std::popcount(wanted[w]);
-      // The number of wanted cell c, or -1.
-      auto number = [&](std::uint64_t c) {
-        const std::uint64_t word = wanted[c / 64], bit = std::uint64_t{1} << (c % 64);
-        return (word & bit) != 0 ? rank[c / 64] + std::popcount(word & (bit - 1)) : -1;
-      };
-      std::vector<int>& count = b.count;
-      count.assign(static_cast<size_t>(rank[words]) + 1, 0);
-      for (int f : near)
-        for_each_cell(f, [&](std::uint64_t c) {
-          if (const int n = number(c); n >= 0) ++count[static_cast<size_t>(n) + 1];
-        });
-      for (size_t n = 1; n < count.size(); ++n) count[n] += count[n - 1];
-      cell_face.resize(static_cast<size_t>(count.back()));
-      std::vector<int>& fill = b.fill;
-      fill.assign(count.begin(), count.end() - 1);
-      for (int f : near)
-        for_each_cell(f, [&](std::uint64_t c) {
-          if (const int n = number(c); n >= 0) cell_face[static_cast<size_t>(fill[static_cast<size_t>(n)]++)] = f;
-        });
-      size_t n = 0;  // the wanted cells in grid order; each holds the marked face that set its bit
-      for (size_t w = 0; w < words; ++w)
-        for (std::uint64_t bits = wanted[w]; bits != 0; bits &= bits - 1, ++n) {
-          assert(count[n + 1] > count[n]);
-          starts.push_back(static_cast<size_t>(count[n]));
-          cell_key.push_back(key_of(static_cast<std::int64_t>(64 * w + static_cast<size_t>(std::countr_zero(bits)))));
-        }
-    } else {
-      std::vector<int>& count = b.count;
-      count.assign(static_cast<size_t>(grid_cells) + 1, 0);
-      for (int f = 0; f < nf; ++f)
-        if (!degenerate[f]) for_each_cell(f, [&](std::uint64_t c) { ++count[c + 1]; });
-      for (size_t c = 1; c < count.size(); ++c) count[c] += count[c - 1];
-      cell_face.resize(static_cast<size_t>(count.back()));
-      std::vector<int>& fill = b.fill;
-      fill.assign(count.begin(), count.end() - 1);
-      for (int f = 0; f < nf; ++f)
-        if (!degenerate[f]) for_each_cell(f, [&](std::uint64_t c) { cell_face[static_cast<size_t>(fill[c]++)] = f; });
-      for (size_t c = 0; c + 1 < count.size(); ++c) {
-        if (count[c + 1] == count[c]) continue;
-        starts.push_back(static_cast<size_t>(count[c]));
-        cell_key.push_back(key_of(static_cast<std::int64_t>(c)));
-      }
-    }
-  } else {
-    std::vector<std::pair<CellKey, int>> entries;
-    entries.reserve(static_cast<size_t>(counted) * 4);
-    for (int f = 0; f < nf; ++f) {
-      if (degenerate[f]) continue;
-      const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
-      for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
-        for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
-          for (std::int64_t z = lo[2]; z <= hi[2]; ++z) entries.emplace_back(CellKey{x, y, z}, f);
-    }
-    std::sort(entries.begin(), entries.end());
-    for (size_t i = 0; i < entries.size(); ++i) {
-      if (i == 0 || entries[i].first != entries[i - 1].first) {
-        starts.push_back(i);
-        cell_key.push_back(entries[i].first);
-      }
-      cell_face.push_back(entries[i].second);
-    }
-  }
-  starts.push_back(cell_face.size());
-
   auto shared = [&](int f, int g, std::array<int, 3>& fi, std::array<int, 3>& gi) {
     int n = 0;
     for (int a = 0; a < 3; ++a)
@@ -452,6 +299,332 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
   return result;
 }
 
+/// find_self_intersections(), or with `only` (#F) the pairs with at least one marked face. The arrays
+/// live in `b` (every entry a search reads it writes first).
+SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& options, const char* only,
+                         SelfIntersectionScratch::Buffers& b) {
+  if (options.max_pairs < 1) throw InputError("self-intersections: max_pairs must be at least 1");
+  const int nf = mesh.num_faces();
+  const std::vector<Vec3>& v = mesh.vertices;
+  SelfIntersections result;
+  b.kept.valid = false;           // until a whole-mesh search below keeps its grid
+  for (int f = 0; f < nf; ++f) {  // in order: the error names the first such face
+    const Triangle& t = mesh.faces[f];
+    for (int k = 0; k < 3; ++k)
+      if (t[k] < 0 || t[k] >= mesh.num_vertices())
+        throw InputError("self-intersections: face " + std::to_string(f) + " indexes a missing vertex");
+  }
+  std::vector<char>& degenerate = b.degenerate;
+  std::vector<Box>& box = b.box;
+  degenerate.resize(static_cast<size_t>(nf));
+  box.resize(static_cast<size_t>(nf));
+  parallel_for(nf, [&](int f) {
+    const Triangle& t = mesh.faces[f];
+    degenerate[f] = t[0] == t[1] || t[1] == t[2] || t[2] == t[0];
+    if (!degenerate[f])
+      box[f] = {v[t[0]].cwiseMin(v[t[1]]).cwiseMin(v[t[2]]), v[t[0]].cwiseMax(v[t[1]]).cwiseMax(v[t[2]])};
+  });
+  double extent = 0.0;  // summed in face order: the same grid whatever the threads
+  int counted = 0;
+  for (int f = 0; f < nf; ++f)
+    if (!degenerate[f]) {
+      extent += (box[f].hi - box[f].lo).maxCoeff();
+      ++counted;
+    }
+  if (counted == 0) return result;
+  // Cells about twice a face's size: a face spans a few cells, a cell holds a few dozen faces. Any
+  // cell_of monotone in each coordinate gives the same pairs (the pair loop below relies on no more).
+  const double cell = std::max(2.0 * extent / counted, 1e-9), per_cell = 1.0 / cell;
+  auto cell_of = [&](const Vec3& p) {
+    return CellKey{static_cast<std::int64_t>(std::floor(p.x() * per_cell)),
+                   static_cast<std::int64_t>(std::floor(p.y() * per_cell)),
+                   static_cast<std::int64_t>(std::floor(p.z() * per_cell))};
+  };
+  // Bucket the faces by cell: (cell, face) entries in (cell, face) order, as per-cell runs
+  // [starts[c], starts[c + 1]) of cell_face, cell c being cell_key[c]. On a grid of manageable size
+  // (every tooth) by a counting sort over the cells' linear index, which keeps that order; otherwise
+  // by sorting the entries.
+  CellKey first = {INT64_MAX, INT64_MAX, INT64_MAX}, last = {INT64_MIN, INT64_MIN, INT64_MIN};
+  // The cells of each face's box's low and high corners, computed once (a multiplication and a floor per
+  // coordinate, which the bucketing passes below would otherwise repeat).
+  std::vector<CellKey>&lo_cell = b.lo_cell, &hi_cell = b.hi_cell;
+  lo_cell.resize(static_cast<size_t>(nf));
+  hi_cell.resize(static_cast<size_t>(nf));
+  parallel_for(nf, [&](int f) {
+    if (degenerate[f]) return;
+    lo_cell[static_cast<size_t>(f)] = cell_of(box[f].lo);
+    hi_cell[static_cast<size_t>(f)] = cell_of(box[f].hi);
+  });
+  for (int f = 0; f < nf; ++f) {
+    if (degenerate[f]) continue;
+    const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
+    for (int k = 0; k < 3; ++k) {
+      first[k] = std::min(first[k], lo[k]);
+      last[k] = std::max(last[k], hi[k]);
+    }
+  }
+  std::vector<int>& cell_face = b.cell_face;
+  std::vector<size_t>& starts = b.starts;
+  std::vector<CellKey>& cell_key = b.cell_key;
+  cell_face.clear();
+  starts.clear();
+  cell_key.clear();
+  const double dims[3] = {static_cast<double>(last[0] - first[0] + 1), static_cast<double>(last[1] - first[1] + 1),
+                          static_cast<double>(last[2] - first[2] + 1)};
+  const double grid_cells = dims[0] * dims[1] * dims[2];
+  if (grid_cells <= 8.0 * counted + 4096.0) {
+    const std::int64_t ny = last[1] - first[1] + 1, nz = last[2] - first[2] + 1;
+    auto linear = [&](const CellKey& k) {  // >= 0
+      return static_cast<std::uint64_t>(((k[0] - first[0]) * ny + (k[1] - first[1])) * nz + (k[2] - first[2]));
+    };
+    auto for_each_cell = [&](int f, auto&& body) {
+      const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
+      for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
+        for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+          for (std::int64_t z = lo[2]; z <= hi[2]; ++z) body(linear(CellKey{x, y, z}));
+    };
+    auto key_of = [&](std::int64_t lin) {
+      return CellKey{first[0] + lin / (ny * nz), first[1] + (lin / nz) % ny, first[2] + lin % nz};
+    };
+    if (only) {
+      // Just the cells a marked face touches get their faces (every pair with a marked face meets in one
+      // of them; the other cells would be skipped below). Those cells as a bitmap, numbered in grid order
+      // by the set bits before them, and the same counting sort over their numbers: a search after a
+      // small move costs a pass over the faces' cell ranges, not the passes over every grid cell below.
+      std::vector<std::uint64_t>& wanted = b.wanted;
+      std::vector<int>& rank = b.rank;  // per bitmap word, the set bits before it
+      const size_t words = static_cast<size_t>(grid_cells) / 64 + 1;
+      wanted.assign(words, 0);
+      CellKey wanted_lo = last, wanted_hi = first;  // the cells' bounding box
+      for (int f = 0; f < nf; ++f)
+        if (!degenerate[f] && only[f]) {
+          for_each_cell(f, [&](std::uint64_t c) { wanted[c / 64] |= std::uint64_t{1} << (c % 64); });
+          for (int k = 0; k < 3; ++k) {
+            wanted_lo[k] = std::min(wanted_lo[k], lo_cell[static_cast<size_t>(f)][k]);
+            wanted_hi[k] = std::max(wanted_hi[k], hi_cell[static_cast<size_t>(f)][k]);
+          }
+        }
+      // The faces that may touch a wanted cell: their cells overlap the wanted cells' box.
+      std::vector<int>& near = b.near;
+      near.clear();
+      for (int f = 0; f < nf; ++f) {
+        if (degenerate[f]) continue;
+        const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
+        if (lo[0] <= wanted_hi[0] && wanted_lo[0] <= hi[0] && lo[1] <= wanted_hi[1] && wanted_lo[1] <= hi[1] &&
+            lo[2] <= wanted_hi[2] && wanted_lo[2] <= hi[2])
+          near.push_back(f);
+      }
+      rank.resize(words + 1);
+      rank[0] = 0;
+      for (size_t w = 0; w < words; ++w) rank[w + 1] = rank[w] + std::popcount(wanted[w]);
+      // The number of wanted cell c, or -1.
+      auto number = [&](std::uint64_t c) {
+        const std::uint64_t word = wanted[c / 64], bit = std::uint64_t{1} << (c % 64);
+        return (word & bit) != 0 ? rank[c / 64] + std::popcount(word & (bit - 1)) : -1;
+      };
+      std::vector<int>& count = b.count;
+      count.assign(static_cast<size_t>(rank[words]) + 1, 0);
+      for (int f : near)
+        for_each_cell(f, [&](std::uint64_t c) {
+          if (const int n = number(c); n >= 0) ++count[static_cast<size_t>(n) + 1];
+        });
+      for (size_t n = 1; n < count.size(); ++n) count[n] += count[n - 1];
+      cell_face.resize(static_cast<size_t>(count.back()));
+      std::vector<int>& fill = b.fill;
+      fill.assign(count.begin(), count.end() - 1);
+      for (int f : near)
+        for_each_cell(f, [&](std::uint64_t c) {
+          if (const int n = number(c); n >= 0) cell_face[static_cast<size_t>(fill[static_cast<size_t>(n)]++)] = f;
+        });
+      size_t n = 0;  // the wanted cells in grid order; each holds the marked face that set its bit
+      for (size_t w = 0; w < words; ++w)
+        for (std::uint64_t bits = wanted[w]; bits != 0; bits &= bits - 1, ++n) {
+          assert(count[n + 1] > count[n]);
+          starts.push_back(static_cast<size_t>(count[n]));
+          cell_key.push_back(key_of(static_cast<std::int64_t>(64 * w + static_cast<size_t>(std::countr_zero(bits)))));
+        }
+    } else {
+      std::vector<int>& count = b.count;
+      count.assign(static_cast<size_t>(grid_cells) + 1, 0);
+      for (int f = 0; f < nf; ++f)
+        if (!degenerate[f]) for_each_cell(f, [&](std::uint64_t c) { ++count[c + 1]; });
+      for (size_t c = 1; c < count.size(); ++c) count[c] += count[c - 1];
+      cell_face.resize(static_cast<size_t>(count.back()));
+      std::vector<int>& fill = b.fill;
+      fill.assign(count.begin(), count.end() - 1);
+      for (int f = 0; f < nf; ++f)
+        if (!degenerate[f]) for_each_cell(f, [&](std::uint64_t c) { cell_face[static_cast<size_t>(fill[c]++)] = f; });
+      for (size_t c = 0; c + 1 < count.size(); ++c) {
+        if (count[c + 1] == count[c]) continue;
+        starts.push_back(static_cast<size_t>(count[c]));
+        cell_key.push_back(key_of(static_cast<std::int64_t>(c)));
+      }
+      // count and cell_face stay as they are (the pair phase reads cell_face only) until the next search.
+      SelfIntersectionScratch::Buffers::KeptGrid& kept = b.kept;
+      kept.valid = true;
+      kept.faces = nf;
+      kept.per_cell = per_cell;
+      kept.first = first;
+      kept.last = last;
+      kept.stale.assign(static_cast<size_t>(nf), 0);
+      kept.stale_list.clear();
+    }
+  } else {
+    std::vector<std::pair<CellKey, int>> entries;
+    entries.reserve(static_cast<size_t>(counted) * 4);
+    for (int f = 0; f < nf; ++f) {
+      if (degenerate[f]) continue;
+      const CellKey &lo = lo_cell[static_cast<size_t>(f)], &hi = hi_cell[static_cast<size_t>(f)];
+      for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
+        for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+          for (std::int64_t z = lo[2]; z <= hi[2]; ++z) entries.emplace_back(CellKey{x, y, z}, f);
+    }
+    std::sort(entries.begin(), entries.end());
+    for (size_t i = 0; i < entries.size(); ++i) {
+      if (i == 0 || entries[i].first != entries[i - 1].first) {
+        starts.push_back(i);
+        cell_key.push_back(entries[i].first);
+      }
+      cell_face.push_back(entries[i].second);
+    }
+  }
+  starts.push_back(cell_face.size());
+
+  return pairs_in_cells(mesh, options, only, b, cell_face, starts, cell_key);
+}
+
+/// find_self_intersections_moved(): the search touching the `moved` faces on the grid the last
+/// whole-mesh search kept (any cell map monotone in each coordinate finds the same pairs, so the old
+/// grid, clamped to its range, serves), with only the moved faces' boxes and cells computed again. A
+/// cell's faces are the kept ones not moved since and the moved ones now touching it.
+SelfIntersections search_moved(const TriMesh& mesh, const SelfIntersectionOptions& options, const char* moved,
+                               SelfIntersectionScratch::Buffers& b) {
+  SelfIntersectionScratch::Buffers::KeptGrid& kept = b.kept;
+  const int nf = mesh.num_faces();
+  if (!kept.valid || kept.faces != nf) return search(mesh, options, moved, b);
+  if (options.max_pairs < 1) throw InputError("self-intersections: max_pairs must be at least 1");
+  for (int f = 0; f < nf; ++f) {  // as search(): the error names the first such face
+    const Triangle& t = mesh.faces[f];
+    for (int k = 0; k < 3; ++k)
+      if (t[k] < 0 || t[k] >= mesh.num_vertices())
+        throw InputError("self-intersections: face " + std::to_string(f) + " indexes a missing vertex");
+  }
+  const std::vector<Vec3>& v = mesh.vertices;
+  const CellKey first = kept.first, last = kept.last;
+  const double per_cell = kept.per_cell;
+  auto cell_of = [&](const Vec3& p) {
+    CellKey k;
+    for (int a = 0; a < 3; ++a) {
+      // Clamped in double, so that a face moved far from the grid lands in its border cells (and a
+      // coordinate that is not a number in the first).
+      const double c = std::floor(p[a] * per_cell);
+      k[a] = !(c > static_cast<double>(first[a])) ? first[a]
+             : c >= static_cast<double>(last[a])  ? last[a]
+                                                  : static_cast<std::int64_t>(c);
+    }
+    return k;
+  };
+  std::vector<int>& moved_list = b.moved_list;
+  moved_list.clear();
+  for (int f = 0; f < nf; ++f)
+    if (moved[f] && !b.degenerate[f]) moved_list.push_back(f);
+  const int nm = static_cast<int>(moved_list.size());
+  parallel_for(nm, [&](int i) {
+    const int f = moved_list[static_cast<size_t>(i)];
+    const Triangle& t = mesh.faces[f];
+    b.box[f] = {v[t[0]].cwiseMin(v[t[1]]).cwiseMin(v[t[2]]), v[t[0]].cwiseMax(v[t[1]]).cwiseMax(v[t[2]])};
+    b.lo_cell[static_cast<size_t>(f)] = cell_of(b.box[f].lo);
+    b.hi_cell[static_cast<size_t>(f)] = cell_of(b.box[f].hi);
+  });
+  for (int f : moved_list)
+    if (!kept.stale[static_cast<size_t>(f)]) {
+      kept.stale[static_cast<size_t>(f)] = 1;
+      kept.stale_list.push_back(f);
+    }
+  const std::int64_t ny = last[1] - first[1] + 1, nz = last[2] - first[2] + 1;
+  const auto grid_cells = static_cast<std::uint64_t>((last[0] - first[0] + 1) * ny * nz);
+  auto linear = [&](const CellKey& k) {
+    return static_cast<std::uint64_t>(((k[0] - first[0]) * ny + (k[1] - first[1])) * nz + (k[2] - first[2]));
+  };
+  auto for_each_cell = [&](int f, auto&& body) {
+    const CellKey &lo = b.lo_cell[static_cast<size_t>(f)], &hi = b.hi_cell[static_cast<size_t>(f)];
+    for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
+      for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+        for (std::int64_t z = lo[2]; z <= hi[2]; ++z) body(linear(CellKey{x, y, z}));
+  };
+  std::vector<int>&count = b.count, &cell_face = b.cell_face;  // the kept cells
+  if (4 * kept.stale_list.size() > static_cast<size_t>(nf)) {
+    // A quarter of the faces bucketed at old places: every face again, on the same grid.
+    count.assign(static_cast<size_t>(grid_cells) + 1, 0);
+    for (int f = 0; f < nf; ++f)
+      if (!b.degenerate[f]) for_each_cell(f, [&](std::uint64_t c) { ++count[c + 1]; });
+    for (size_t c = 1; c < count.size(); ++c) count[c] += count[c - 1];
+    cell_face.resize(static_cast<size_t>(count.back()));
+    b.fill.assign(count.begin(), count.end() - 1);
+    for (int f = 0; f < nf; ++f)
+      if (!b.degenerate[f]) for_each_cell(f, [&](std::uint64_t c) { cell_face[static_cast<size_t>(b.fill[c]++)] = f; });
+    for (int f : kept.stale_list) kept.stale[static_cast<size_t>(f)] = 0;
+    kept.stale_list.clear();
+  }
+  // The cells a moved face touches, as a bitmap numbered in grid order (as in search()).
+  std::vector<std::uint64_t>& wanted = b.wanted;
+  const size_t words = static_cast<size_t>(grid_cells) / 64 + 1;
+  wanted.assign(words, 0);
+  for (int f : moved_list) for_each_cell(f, [&](std::uint64_t c) { wanted[c / 64] |= std::uint64_t{1} << (c % 64); });
+  std::vector<int>& rank = b.rank;
+  rank.resize(words + 1);
+  rank[0] = 0;
+  for (size_t w = 0; w < words; ++w) rank[w + 1] = rank[w] + std::popcount(wanted[w]);
+  auto number = [&](std::uint64_t c) {
+    const std::uint64_t word = wanted[c / 64], bit = std::uint64_t{1} << (c % 64);
+    return (word & bit) != 0 ? rank[c / 64] + std::popcount(word & (bit - 1)) : -1;
+  };
+  // Each wanted cell's faces: its kept faces not moved since, then the moved ones touching it.
+  std::vector<int>& per_wanted = b.fill;  // counts, then starts
+  per_wanted.assign(static_cast<size_t>(rank[words]) + 1, 0);
+  std::vector<int>& cells = b.near;  // the wanted cells' linear indices, in grid order
+  cells.clear();
+  for (size_t w = 0; w < words; ++w)
+    for (std::uint64_t bits = wanted[w]; bits != 0; bits &= bits - 1)
+      cells.push_back(static_cast<int>(64 * w + static_cast<size_t>(std::countr_zero(bits))));
+  // search() keeps only grids of at most 8 cells per face (+ 4096).
+  assert(grid_cells <= static_cast<std::uint64_t>(std::numeric_limits<int>::max()));
+  for (size_t n = 0; n < cells.size(); ++n)
+    for (int e = count[static_cast<size_t>(cells[n])]; e < count[static_cast<size_t>(cells[n]) + 1]; ++e)
+      per_wanted[n + 1] += kept.stale[static_cast<size_t>(cell_face[static_cast<size_t>(e)])] ? 0 : 1;
+  for (int f : kept.stale_list)
+    if (!b.degenerate[f])
+      for_each_cell(f, [&](std::uint64_t c) {
+        if (const int n = number(c); n >= 0) ++per_wanted[static_cast<size_t>(n) + 1];
+      });
+  for (size_t n = 1; n < per_wanted.size(); ++n) per_wanted[n] += per_wanted[n - 1];
+  std::vector<int>& kept_cell_face = b.kept_cell_face;
+  std::vector<size_t>& kept_starts = b.kept_starts;
+  std::vector<CellKey>& kept_cell_key = b.kept_cell_key;
+  kept_cell_face.resize(static_cast<size_t>(per_wanted.back()));
+  kept_starts.assign(per_wanted.begin(), per_wanted.end());
+  for (size_t n = 0; n < cells.size(); ++n) {
+    int next = per_wanted[n];
+    for (int e = count[static_cast<size_t>(cells[n])]; e < count[static_cast<size_t>(cells[n]) + 1]; ++e) {
+      const int f = cell_face[static_cast<size_t>(e)];
+      if (!kept.stale[static_cast<size_t>(f)]) kept_cell_face[static_cast<size_t>(next++)] = f;
+    }
+    per_wanted[n] = next;
+  }
+  for (int f : kept.stale_list)
+    if (!b.degenerate[f])
+      for_each_cell(f, [&](std::uint64_t c) {
+        if (const int n = number(c); n >= 0)
+          kept_cell_face[static_cast<size_t>(per_wanted[static_cast<size_t>(n)]++)] = f;
+      });
+  kept_cell_key.clear();
+  for (int c : cells) {
+    const auto lin = static_cast<std::int64_t>(c);
+    kept_cell_key.push_back(CellKey{first[0] + lin / (ny * nz), first[1] + (lin / nz) % ny, first[2] + lin % nz});
+  }
+  return pairs_in_cells(mesh, options, moved, b, kept_cell_face, kept_starts, kept_cell_key);
+}
+
 }  // namespace
 
 SelfIntersections find_self_intersections(const TriMesh& mesh, const SelfIntersectionOptions& options,
@@ -468,6 +641,15 @@ SelfIntersections find_self_intersections_touching(const TriMesh& mesh, std::spa
                      std::to_string(mesh.num_faces()) + " faces");
   SelfIntersectionScratch::Buffers local;
   return search(mesh, options, only.data(), scratch ? scratch->buffers() : local);
+}
+
+SelfIntersections find_self_intersections_moved(const TriMesh& mesh, std::span<const char> moved,
+                                                const SelfIntersectionOptions& options,
+                                                SelfIntersectionScratch& scratch) {
+  if (static_cast<int>(moved.size()) != mesh.num_faces())
+    throw InputError("self-intersections: the face marks have " + std::to_string(moved.size()) + " entries for " +
+                     std::to_string(mesh.num_faces()) + " faces");
+  return search_moved(mesh, options, moved.data(), scratch.buffers());
 }
 
 json::Value self_intersections_to_json(const SelfIntersections& s) {

@@ -74,6 +74,55 @@ TEST(SelfIntersectionsTouching, APatchOfMarkedFacesFindsEveryPairAndFoldOfIt) {
   }
 }
 
+TEST(SelfIntersectionsMoved, EqualTheTouchingSearchOnTheLastWholeMeshSearchsGrid) {
+  // Patches pushed (the moved faces placed again on the kept grid), the second sphere moved far off the
+  // grid and back (its border cells; half the faces: every face bucketed again), a touching search
+  // with the same scratch in between (no grid kept: the ordinary search answers).
+  TriMesh m = concatenate(icosphere(1.0, 3), icosphere(1.0, 3, Vec3(0.93, 0.11, 0.07)));
+  const int na = static_cast<int>(icosphere(1.0, 3).vertices.size());
+  SelfIntersectionScratch scratch;
+  const size_t crossing = find_self_intersections(m, {}, &scratch).pairs.size();
+  ASSERT_GT(crossing, 20U);
+  std::vector<Vec3> before = m.vertices;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<size_t> pairs;
+  for (int step = 0; step < 24; ++step) {
+    if (step == 8 || step == 16) {  // off the grid, +x then -x, and back the step after
+      const double dx = step == 8 ? 12.0 : -12.0;
+      for (int i = na; i < m.num_vertices(); ++i) m.vertices[static_cast<size_t>(i)].x() += dx;
+    } else if (step == 9 || step == 17) {
+      const double dx = step == 9 ? -12.0 : 12.0;
+      for (int i = na; i < m.num_vertices(); ++i) m.vertices[static_cast<size_t>(i)].x() += dx;
+    } else if (step == 12) {
+      (void)find_self_intersections_touching(m, std::vector<char>(static_cast<size_t>(m.num_faces()), 1), {}, &scratch);
+      before = m.vertices;  // that search used the scratch: the next marks count from here
+    } else {
+      const Vec3 at = m.vertices[static_cast<size_t>(std::uniform_int_distribution<int>(0, m.num_vertices() - 1)(rng))];
+      const Vec3 push(0.15 * u(rng), 0.15 * u(rng), 0.15 * u(rng));
+      for (Vec3& p : m.vertices)
+        if ((p - at).norm() < 0.3) p += push;
+    }
+    std::vector<char> moved(static_cast<size_t>(m.num_faces()), 0);
+    for (int f = 0; f < m.num_faces(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const auto i = static_cast<size_t>(m.faces[f][k]);
+        if (m.vertices[i] != before[i]) moved[static_cast<size_t>(f)] = 1;
+      }
+    before = m.vertices;
+    const std::string where = "step " + std::to_string(step);
+    const SelfIntersections got = find_self_intersections_moved(m, moved, {}, scratch);
+    expect_same(got, find_self_intersections_touching(m, moved), where);
+    pairs.push_back(find_self_intersections(m).pairs.size());
+  }
+  // The spheres apart (the pushes cross a sphere here and there too), then crossing again.
+  EXPECT_LT(2 * pairs[8], pairs[7]);
+  EXPECT_GT(pairs[9], pairs[8] + 20);
+  EXPECT_LT(2 * pairs[16], pairs[15]);
+  EXPECT_GT(pairs[17], pairs[16] + 20);
+  EXPECT_THROW((void)find_self_intersections_moved(m, std::vector<char>(3, 1), {}, scratch), InputError);
+}
+
 TEST(CrossingTracker, EveryAnswerOfARandomWalkEqualsAFullSearch) {
   // Two spheres crossing, then patches of vertices pushed around, a sphere moved away and back, and
   // steps that move nothing; a grid folded over and back gives folded edges. The tracker must follow

@@ -22,8 +22,9 @@ struct CrossingTrackerOptions {
 
 /// Answers find_self_intersections() for the fixed `faces` at the positions given to each update(),
 /// exactly (the same pairs, folded edges and faces): pairs whose faces did not move are kept from the
-/// previous answer, the others are found by find_self_intersections_touching(). A truncated answer
-/// (more pairs than options.search.max_pairs) comes from a whole-mesh search. Not thread safe.
+/// previous answer, the others are found by find_self_intersections_moved() on the grid of the last
+/// whole-mesh search (only the moved faces are placed on it again). A truncated answer (more pairs than
+/// options.search.max_pairs) comes from a whole-mesh search. Not thread safe.
 class CrossingTracker {
  public:
   /// `faces` over `num_vertices` vertices. @throws InputError when a face indexes a missing vertex.

@@ -75,6 +75,17 @@ SelfIntersections find_self_intersections_touching(const TriMesh& mesh, std::spa
                                                    const SelfIntersectionOptions& options = {},
                                                    SelfIntersectionScratch* scratch = nullptr);
 
+/// find_self_intersections_touching(mesh, moved, options) after a small move, in time growing with the
+/// moved faces rather than with #F: `moved` (#F entries) must mark every face with a corner moved since
+/// the last search made with `scratch`, and the faces must be the same. That search's grid is kept
+/// (when it searched the whole mesh) and only the moved faces are placed on it again; without one,
+/// this is find_self_intersections_touching(). The same pairs and folds; a truncated answer may list
+/// others (CrossingTracker searches again then).
+/// @throws InputError as find_self_intersections_touching().
+SelfIntersections find_self_intersections_moved(const TriMesh& mesh, std::span<const char> moved,
+                                                const SelfIntersectionOptions& options,
+                                                SelfIntersectionScratch& scratch);
+
 /// {"crossing_face_pairs", "folded_edges", "faces", "truncated"}: the counts, for reports.
 json::Value self_intersections_to_json(const SelfIntersections& s);
 
