@@ -14,6 +14,10 @@
 #include <memory>
 #include <string>
 
+#ifdef __AVX__
+#include <immintrin.h>
+#endif
+
 namespace crownlink {
 namespace {
 
@@ -42,6 +46,19 @@ struct Box {
 };
 
 using CellKey = std::array<std::int64_t, 3>;
+
+/// Eight lanes of all-ones or zero as eight bits (lane l: bit l), one instruction with AVX.
+template <class Lanes>
+unsigned lane_bits(const Lanes& lanes) {
+  static_assert(sizeof(Lanes) == 32);
+#ifdef __AVX__
+  return static_cast<unsigned>(_mm256_movemask_ps(std::bit_cast<__m256>(lanes)));
+#else
+  unsigned bits = 0;
+  for (int l = 0; l < 8; ++l) bits |= (lanes[l] != 0 ? 1u : 0u) << l;
+  return bits;
+#endif
+}
 
 }  // namespace
 
@@ -78,6 +95,11 @@ struct SelfIntersectionScratch::Buffers {
     std::vector<char> stale;
     std::vector<int> stale_list;
   } kept;
+  /// The faces around each vertex, for clean_fans(): kept while the faces are these.
+  std::vector<Triangle> ring_faces;             // the faces the rings below were made for
+  std::vector<int> ring_start, ring;            // per vertex, its 1-ring in the faces' turning order
+  std::vector<char> ring_closed;                // per vertex: its ring closes (make_rings)
+  std::vector<char> clean;                      // per vertex, per search: clean_fans()
   std::vector<int> moved_list, kept_cell_face;  // per search of find_self_intersections_moved()
   std::vector<size_t> kept_starts;
   std::vector<CellKey> kept_cell_key;
@@ -92,10 +114,116 @@ SelfIntersectionScratch& SelfIntersectionScratch::operator=(const SelfIntersecti
 
 namespace {
 
-/// The pair phase of a search: every pair of faces (one of them marked when `only` is given) bucketed
-/// together in one of the cells [starts[c], starts[c + 1]) of `cell_face` (cell c is cell_key[c]), found
-/// in the cell holding the low corner of their boxes' overlap. b.box, b.lo_cell and b.degenerate hold
-/// every bucketed face's box, low cell and flag.
+/// Normals within acos(0.05) of a common direction: two of them are at most 180° − 2·asin(0.05) apart,
+/// their cosine above −(1 − 2·0.05²) = −0.995 (clean_fans()).
+constexpr double kCleanFanCosine = 0.05;
+constexpr double kCleanFanFoldCosine = 0.995;
+
+/// Per vertex s, its 1-ring in the order its faces turn (each face (s, a, c) in its own order turns from
+/// a to c) as the run [ring_start[s], ring_start[s + 1]) of `ring`, one corner per face; ring_closed[s]
+/// is 0 where the faces around s do not close in one cycle (a boundary or non-manifold vertex, a
+/// degenerate face). Made again only when the faces differ from the last call's.
+void make_rings(const TriMesh& mesh, SelfIntersectionScratch::Buffers& b) {
+  if (b.ring_faces == mesh.faces && b.ring_start.size() == static_cast<size_t>(mesh.num_vertices()) + 1) return;
+  const int nv = mesh.num_vertices(), nf = mesh.num_faces();
+  std::vector<int>& start = b.ring_start;
+  start.assign(static_cast<size_t>(nv) + 1, 0);
+  for (int f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) ++start[static_cast<size_t>(mesh.faces[f][k]) + 1];
+  for (int i = 0; i < nv; ++i) start[static_cast<size_t>(i) + 1] += start[static_cast<size_t>(i)];
+  std::vector<int> fan(static_cast<size_t>(start.back())), fill(start.begin(), start.end() - 1);
+  for (int f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) fan[static_cast<size_t>(fill[static_cast<size_t>(mesh.faces[f][k])]++)] = f;
+  b.ring.resize(fan.size());
+  b.ring_closed.resize(static_cast<size_t>(nv));
+  parallel_for(nv, [&](int s) {
+    const auto first = static_cast<size_t>(start[static_cast<size_t>(s)]);
+    const int k = start[static_cast<size_t>(s) + 1] - start[static_cast<size_t>(s)];
+    auto after = [&](int f, int& a, int& c) {  // the corners after s in face f
+      const Triangle& t = mesh.faces[f];
+      const int j = t[0] == s ? 0 : (t[1] == s ? 1 : 2);
+      a = t[(j + 1) % 3];
+      c = t[(j + 2) % 3];
+      return a != s && c != s && a != c;
+    };
+    // From face 0's a, each next corner is the c of the face whose a is the last one; closed when that
+    // takes k distinct corners back to the first.
+    int a0 = 0, last = 0;
+    bool closed = k >= 3 && after(fan[first], a0, last);
+    if (closed) b.ring[first] = a0;
+    for (int step = 1; closed && step < k; ++step) {
+      b.ring[first + static_cast<size_t>(step)] = last;
+      int found = -1;
+      for (int q = 0; q < k; ++q) {
+        int a = 0, c = 0;
+        if (after(fan[first + static_cast<size_t>(q)], a, c) && a == last) {
+          if (found >= 0) closed = false;  // two faces leave the same edge: not one fan
+          found = c;
+        }
+      }
+      closed = closed && found >= 0;
+      last = found;
+    }
+    closed = closed && last == a0;
+    for (int i = 0; closed && i < k; ++i)  // k distinct corners: each face once
+      for (int j = i + 1; j < k; ++j)
+        if (b.ring[first + static_cast<size_t>(i)] == b.ring[first + static_cast<size_t>(j)]) closed = false;
+    b.ring_closed[static_cast<size_t>(s)] = closed ? 1 : 0;
+  });
+  b.ring_faces = mesh.faces;
+}
+
+/// Per vertex (b.clean), whether the faces around it provably neither cross nor fold onto each other:
+/// they close around it in one ring, every face normal is within acos(0.05) of their sum d, and seen
+/// along d they wind around it once. Their views along d then tile the plane around the vertex exactly
+/// once, so two of them sharing only the vertex meet only there (a crossing point would be seen in
+/// both), and two sharing an edge are not folded (their normals are not nearly opposite). Every test has
+/// a margin far above rounding: the pairs of a clean fan are pairs the exact tests reject.
+void clean_fans(const TriMesh& mesh, SelfIntersectionScratch::Buffers& b) {
+  make_rings(mesh, b);
+  const int nv = mesh.num_vertices();
+  const std::vector<Vec3>& x = mesh.vertices;
+  b.clean.resize(static_cast<size_t>(nv));
+  parallel_for(nv, [&](int s) {
+    const int first = b.ring_start[static_cast<size_t>(s)], k = b.ring_start[static_cast<size_t>(s) + 1] - first;
+    constexpr int kMaxRing = 16;
+    b.clean[static_cast<size_t>(s)] = 0;
+    if (!b.ring_closed[static_cast<size_t>(s)] || k > kMaxRing) return;
+    Vec3 e[kMaxRing], n[kMaxRing];
+    for (int i = 0; i < k; ++i)
+      e[i] = x[static_cast<size_t>(b.ring[static_cast<size_t>(first) + static_cast<size_t>(i)])] -
+             x[static_cast<size_t>(s)];
+    Vec3 d = Vec3::Zero();
+    for (int i = 0; i < k; ++i) d += n[i] = e[i].cross(e[(i + 1) % k]);
+    const double d2 = d.squaredNorm();
+    for (int i = 0; i < k; ++i) {
+      const double along = n[i].dot(d);
+      if (!(along > 0.0 && along * along > kCleanFanCosine * kCleanFanCosine * n[i].squaredNorm() * d2)) return;
+    }
+    // The winding around s seen along d, in quadrants: each face turns by less than a half turn (its
+    // normal is on d's side), so it passes 0, 1 or 2 quadrant boundaries, and a ring winding once passes
+    // 4. A ring corner too near a boundary is not decided: not clean.
+    const Vec3 u = d.unitOrthogonal(), w = d.normalized().cross(u);
+    int q[kMaxRing];
+    for (int i = 0; i < k; ++i) {
+      const double pu = e[i].dot(u), pw = e[i].dot(w), margin2 = 1e-18 * e[i].squaredNorm();
+      if (!(pu * pu > margin2 && pw * pw > margin2)) return;
+      q[i] = pu > 0 ? (pw > 0 ? 0 : 3) : (pw > 0 ? 1 : 2);
+    }
+    int quadrants = 0;
+    for (int i = 0; i < k; ++i) {
+      const int turn = (q[(i + 1) % k] - q[i] + 4) % 4;
+      if (turn == 3) return;  // not possible with the normals above: not decided
+      quadrants += turn;
+    }
+    b.clean[static_cast<size_t>(s)] = quadrants == 4 ? 1 : 0;
+  });
+}
+
+/// The pair phase of a search:/// The pair phase of a search: every pair of faces (one of them marked when `only` is
+/// given) bucketed together in one of the cells [starts[c], starts[c + 1]) of `cell_face` (cell c is cell_key[c]),
+/// found in the cell holding the low corner of their boxes' overlap. b.box, b.lo_cell and b.degenerate hold every
+/// bucketed face's box, low cell and flag.
 SelfIntersections pairs_in_cells(const TriMesh& mesh, const SelfIntersectionOptions& options, const char* only,
                                  SelfIntersectionScratch::Buffers& b, const std::vector<int>& cell_face,
                                  const std::vector<size_t>& starts, const std::vector<CellKey>& cell_key) {
@@ -177,6 +305,13 @@ SelfIntersections pairs_in_cells(const TriMesh& mesh, const SelfIntersectionOpti
     return above == 0 || below == 0;
   };
 
+  // Whole-mesh searches: a pair of faces sharing a vertex with a clean fan (clean_fans()) is rejected
+  // without a test (most candidate pairs are neighbours around a vertex); one sharing an edge with such
+  // a vertex too when only nearly flat folds count.
+  const bool by_fans = only == nullptr;
+  const bool clean_edges_unfolded = options.fold_cosine >= kCleanFanFoldCosine;
+  if (by_fans) clean_fans(mesh, b);
+  const std::vector<char>& clean = b.clean;
   const int cells = static_cast<int>(starts.size()) - 1;
   std::vector<std::vector<std::pair<int, int>>>&found = b.found, &folds = b.folds;
   for (auto* per_cell : {&found, &folds}) {
@@ -231,14 +366,42 @@ SelfIntersections pairs_in_cells(const TriMesh& mesh, const SelfIntersectionOpti
         // cell's: `at` has bit k set when the face's low corner is in this cell's slab along axis k.
         const int m = static_cast<int>(e - b);
         thread_local std::vector<float> lo[3], hi[3];
-        thread_local std::vector<unsigned char> at;
+        thread_local std::vector<std::int32_t> at;
         at.assign(static_cast<size_t>(m) + kRun, 0);
         for (int i = 0; i < m; ++i) {
           const CellKey& lc = lo_cell[static_cast<size_t>(cell_face[b + static_cast<size_t>(i)])];
-          at[static_cast<size_t>(i)] = static_cast<unsigned char>(
-              (lc[0] == here[0] ? 1 : 0) | (lc[1] == here[1] ? 2 : 0) | (lc[2] == here[2] ? 4 : 0));
+          at[static_cast<size_t>(i)] =
+              (lc[0] == here[0] ? 1 : 0) | (lc[1] == here[1] ? 2 : 0) | (lc[2] == here[2] ? 4 : 0);
         }
-        const unsigned char* ap = at.data();
+        const std::int32_t* ap = at.data();
+        // The cell's faces' corners, and which of them have clean fans (bit k: corner k), side by side.
+        thread_local std::vector<Triangle> corners;
+        thread_local std::vector<unsigned char> clean_corners;
+        if (by_fans) {
+          corners.resize(static_cast<size_t>(m));
+          clean_corners.resize(static_cast<size_t>(m));
+          for (int i = 0; i < m; ++i) {
+            const Triangle& t = mesh.faces[cell_face[b + static_cast<size_t>(i)]];
+            corners[static_cast<size_t>(i)] = t;
+            clean_corners[static_cast<size_t>(i)] =
+                static_cast<unsigned char>(clean[static_cast<size_t>(t[0])] | (clean[static_cast<size_t>(t[1])] << 1) |
+                                           (clean[static_cast<size_t>(t[2])] << 2));
+          }
+        }
+        const Triangle* const cell_corners = corners.data();
+        const unsigned char* const cell_clean = clean_corners.data();
+        // The faces at i and j share a vertex with a clean fan: no test needed.
+        auto proven_apart = [&](int i, int j) {
+          const Triangle &ti = cell_corners[i], &tj = cell_corners[j];
+          int n = 0;
+          bool at_clean = false;
+          for (int p = 0; p < 3; ++p) {
+            const bool shared = ti[p] == tj[0] || ti[p] == tj[1] || ti[p] == tj[2];
+            n += shared ? 1 : 0;
+            at_clean |= shared && ((cell_clean[i] >> p) & 1) != 0;
+          }
+          return at_clean && (n == 1 || (n == 2 && clean_edges_unfolded));
+        };
         for (int k = 0; k < 3; ++k) {
           lo[k].assign(static_cast<size_t>(m) + kRun, std::numeric_limits<float>::infinity());
           hi[k].assign(static_cast<size_t>(m) + kRun, -std::numeric_limits<float>::infinity());
@@ -250,21 +413,31 @@ SelfIntersections pairs_in_cells(const TriMesh& mesh, const SelfIntersectionOpti
         }
         const float *lx = lo[0].data(), *ly = lo[1].data(), *lz = lo[2].data();
         const float *hx = hi[0].data(), *hy = hi[1].data(), *hz = hi[2].data();
+        // Eight lanes as a GCC/Clang vector (the plain loop over lanes was compiled one lane at a time).
+        using Floats = float __attribute__((vector_size(4 * kRun)));
+        using Ints = std::int32_t __attribute__((vector_size(4 * kRun)));
+        auto floats_at = [](const float* p) {
+          Floats r;
+          std::memcpy(&r, p, sizeof r);
+          return r;
+        };
+        auto ints_at = [](const std::int32_t* p) {
+          Ints r;
+          std::memcpy(&r, p, sizeof r);
+          return r;
+        };
         for (int i = 0; i < m; ++i) {
-          const float ilx = lx[i], ily = ly[i], ilz = lz[i], ihx = hx[i], ihy = hy[i], ihz = hz[i];
-          const unsigned char ai = ap[i];
+          const Floats ilx = Floats{} + lx[i], ily = Floats{} + ly[i], ilz = Floats{} + lz[i];
+          const Floats ihx = Floats{} + hx[i], ihy = Floats{} + hy[i], ihz = Floats{} + hz[i];
+          const Ints ai = Ints{} + ap[i], all = Ints{} + 7;
           for (int j0 = i + 1; j0 < m; j0 += kRun) {
-            unsigned char hit[kRun];
-            for (int l = 0; l < kRun; ++l) {
-              const int j = j0 + l;
-              hit[l] = static_cast<unsigned char>((lx[j] <= ihx) & (ilx <= hx[j]) & (ly[j] <= ihy) & (ily <= hy[j]) &
-                                                  (lz[j] <= ihz) & (ilz <= hz[j]) & ((ai | ap[j]) == 7));
-            }
-            std::uint64_t word = 0;  // the run's eight flags at once: most runs have none
-            static_assert(sizeof(word) == kRun);
-            std::memcpy(&word, hit, sizeof(word));
-            for (; word != 0; word &= word - 1) {
-              const int l = std::countr_zero(word) / 8;
+            const Ints hit = (floats_at(lx + j0) <= ihx) & (ilx <= floats_at(hx + j0)) & (floats_at(ly + j0) <= ihy) &
+                             (ily <= floats_at(hy + j0)) & (floats_at(lz + j0) <= ihz) & (ilz <= floats_at(hz + j0)) &
+                             ((ai | ints_at(ap + j0)) == all);
+            const unsigned word0 = lane_bits(hit);  // the run's eight flags: most runs have none
+            for (unsigned word = word0; word != 0; word &= word - 1) {
+              const int l = std::countr_zero(word);
+              if (by_fans && proven_apart(i, j0 + l)) continue;
               consider(cell_face[b + static_cast<size_t>(i)], cell_face[b + static_cast<size_t>(j0 + l)]);
             }
           }

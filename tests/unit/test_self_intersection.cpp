@@ -5,6 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
+
 #include "test_helpers.h"
 
 namespace crownlink {
@@ -111,6 +116,59 @@ TEST(SelfIntersections, SharedVertexAndSharedEdgeCases) {
   // Unfolded (the usual hinge): nothing.
   f.vertices[3] = {0.5, -1, 0};
   EXPECT_TRUE(find_self_intersections(f).none());
+}
+
+TEST(SelfIntersections, PairsAroundAVertexAreSkippedOnlyWhenItsFanIsClean) {
+  // A whole-mesh search passes over the face pairs around a vertex whose fan it proves clean (one ring,
+  // normals near their sum, winding once); each fan below is not, and every answer must equal the
+  // touching search of every face (which tests every pair).
+  auto expect_every_pair_tested = [](const TriMesh& m, const std::string& where) {
+    SelfIntersections all = find_self_intersections(m);
+    const SelfIntersections every =
+        find_self_intersections_touching(m, std::vector<char>(static_cast<size_t>(m.num_faces()), 1));
+    EXPECT_EQ(all.pairs, every.pairs) << where;
+    EXPECT_EQ(all.folded_pairs, every.folded_pairs) << where;
+    EXPECT_EQ(all.faces, every.faces) << where;
+    return all;
+  };
+  // A fan winding twice around its vertex (six faces of 120° each), its two laps tilted against each
+  // other: every normal is near +z, but two faces sharing only the vertex cross. (Turned by 17° so that
+  // no ring corner lies on a quadrant's boundary, which would leave the fan undecided.)
+  TriMesh twice;
+  twice.vertices.emplace_back(Vec3::Zero());
+  for (int i = 0; i < 6; ++i) {
+    const double a = (17.0 + 120.0 * i + (i >= 3 ? 10.0 : 0.0)) * std::acos(-1.0) / 180.0;
+    twice.vertices.emplace_back(std::cos(a), std::sin(a), i % 2 == 0 ? 0.3 : -0.3);
+  }
+  for (int i = 0; i < 6; ++i) twice.faces.push_back({0, 1 + i, 1 + (i + 1) % 6});
+  EXPECT_EQ(expect_every_pair_tested(twice, "twice").pairs, (std::vector<std::pair<int, int>>{{2, 5}}));
+  // A vertex of a sphere pulled along the surface past its ring: its faces fold over their neighbours.
+  for (const double slide : {0.6, 1.2, 2.5}) {
+    TriMesh m = icosphere(1.0, 3);
+    const Vec3 p = m.vertices[0];
+    const double edge =
+        (m.vertices[static_cast<size_t>(m.faces[0][1])] - m.vertices[static_cast<size_t>(m.faces[0][0])]).norm();
+    m.vertices[0] = (p + slide * edge * p.unitOrthogonal()).normalized();
+    const SelfIntersections all = expect_every_pair_tested(m, "slide " + std::to_string(slide));
+    if (slide > 1.0) {
+      EXPECT_FALSE(all.none()) << slide;
+    }
+  }
+  // An interior vertex of a flat grid mirrored across the far edge of one of its faces: that face lies
+  // folded on its neighbour.
+  TriMesh g = grid(2.0, 6);
+  EXPECT_TRUE(find_self_intersections(g).none());
+  const int centre = static_cast<int>(g.vertices.size()) / 2;
+  for (const Triangle& t : g.faces) {
+    const int j = t[0] == centre ? 0 : (t[1] == centre ? 1 : (t[2] == centre ? 2 : -1));
+    if (j < 0) continue;
+    const Vec3 a = g.vertices[static_cast<size_t>(t[(j + 1) % 3])];
+    const Vec3 along = (g.vertices[static_cast<size_t>(t[(j + 2) % 3])] - a).normalized();
+    const Vec3 c = g.vertices[static_cast<size_t>(centre)];
+    g.vertices[static_cast<size_t>(centre)] = 2.0 * (a + (c - a).dot(along) * along) - c;
+    break;
+  }
+  EXPECT_FALSE(expect_every_pair_tested(g, "mirrored").none());
 }
 
 TEST(SelfIntersections, MaxPairsTruncatesAndBadOptionsThrow) {
