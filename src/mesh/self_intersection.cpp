@@ -71,6 +71,45 @@ bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const
   return (s1 > eps && s2 > eps && s3 > eps) || (s1 < -eps && s2 < -eps && s3 < -eps);
 }
 
+namespace {
+
+/// Grid cells marked in a bitmap (a bit per cell, by linear index), each numbered by the marked cells
+/// before it in grid order: the cells a search touching marked faces visits, numbered for a counting
+/// sort over them. Its arrays are a scratch's.
+class MarkedCells {
+ public:
+  MarkedCells(std::vector<std::uint64_t>& bits, std::vector<int>& rank, std::uint64_t cells)
+      : bits_(bits), rank_(rank) {
+    bits_.assign(static_cast<size_t>(cells / 64 + 1), 0);
+  }
+  void mark(std::uint64_t c) { bits_[c / 64] |= std::uint64_t{1} << (c % 64); }
+  /// After the last mark(): numbers the marked cells.
+  void number_them() {
+    rank_.resize(bits_.size() + 1);
+    rank_[0] = 0;
+    for (size_t w = 0; w < bits_.size(); ++w) rank_[w + 1] = rank_[w] + std::popcount(bits_[w]);
+  }
+  [[nodiscard]] int count() const { return rank_.back(); }
+  /// The number of cell c, or -1 when it is not marked.
+  [[nodiscard]] int number(std::uint64_t c) const {
+    const std::uint64_t word = bits_[c / 64], bit = std::uint64_t{1} << (c % 64);
+    return (word & bit) != 0 ? rank_[c / 64] + std::popcount(word & (bit - 1)) : -1;
+  }
+  /// body(c) for every marked cell c, in grid order (so numbered 0, 1, ...).
+  template <class Body>
+  void for_each(Body&& body) const {
+    for (size_t w = 0; w < bits_.size(); ++w)
+      for (std::uint64_t bits = bits_[w]; bits != 0; bits &= bits - 1)
+        body(static_cast<std::uint64_t>(64 * w + static_cast<size_t>(std::countr_zero(bits))));
+  }
+
+ private:
+  std::vector<std::uint64_t>& bits_;
+  std::vector<int>& rank_;  // per bitmap word, the marked cells before it
+};
+
+}  // namespace
+
 /// The per-search arrays (#F or one per grid cell), kept between the searches of one scratch.
 struct SelfIntersectionScratch::Buffers {
   std::vector<char> degenerate, done;
@@ -564,14 +603,11 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
       // of them; the other cells would be skipped below). Those cells as a bitmap, numbered in grid order
       // by the set bits before them, and the same counting sort over their numbers: a search after a
       // small move costs a pass over the faces' cell ranges, not the passes over every grid cell below.
-      std::vector<std::uint64_t>& wanted = b.wanted;
-      std::vector<int>& rank = b.rank;  // per bitmap word, the set bits before it
-      const size_t words = static_cast<size_t>(grid_cells) / 64 + 1;
-      wanted.assign(words, 0);
+      MarkedCells wanted(b.wanted, b.rank, static_cast<std::uint64_t>(grid_cells));
       CellKey wanted_lo = last, wanted_hi = first;  // the cells' bounding box
       for (int f = 0; f < nf; ++f)
         if (!degenerate[f] && only[f]) {
-          for_each_cell(f, [&](std::uint64_t c) { wanted[c / 64] |= std::uint64_t{1} << (c % 64); });
+          for_each_cell(f, [&](std::uint64_t c) { wanted.mark(c); });
           for (int k = 0; k < 3; ++k) {
             wanted_lo[k] = std::min(wanted_lo[k], lo_cell[static_cast<size_t>(f)][k]);
             wanted_hi[k] = std::max(wanted_hi[k], hi_cell[static_cast<size_t>(f)][k]);
@@ -587,19 +623,12 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
             lo[2] <= wanted_hi[2] && wanted_lo[2] <= hi[2])
           near.push_back(f);
       }
-      rank.resize(words + 1);
-      rank[0] = 0;
-      for (size_t w = 0; w < words; ++w) rank[w + 1] = rank[w] + std::popcount(wanted[w]);
-      // The number of wanted cell c, or -1.
-      auto number = [&](std::uint64_t c) {
-        const std::uint64_t word = wanted[c / 64], bit = std::uint64_t{1} << (c % 64);
-        return (word & bit) != 0 ? rank[c / 64] + std::popcount(word & (bit - 1)) : -1;
-      };
+      wanted.number_them();
       std::vector<int>& count = b.count;
-      count.assign(static_cast<size_t>(rank[words]) + 1, 0);
+      count.assign(static_cast<size_t>(wanted.count()) + 1, 0);
       for (int f : near)
         for_each_cell(f, [&](std::uint64_t c) {
-          if (const int n = number(c); n >= 0) ++count[static_cast<size_t>(n) + 1];
+          if (const int n = wanted.number(c); n >= 0) ++count[static_cast<size_t>(n) + 1];
         });
       for (size_t n = 1; n < count.size(); ++n) count[n] += count[n - 1];
       cell_face.resize(static_cast<size_t>(count.back()));
@@ -607,15 +636,16 @@ SelfIntersections search(const TriMesh& mesh, const SelfIntersectionOptions& opt
       fill.assign(count.begin(), count.end() - 1);
       for (int f : near)
         for_each_cell(f, [&](std::uint64_t c) {
-          if (const int n = number(c); n >= 0) cell_face[static_cast<size_t>(fill[static_cast<size_t>(n)]++)] = f;
+          if (const int n = wanted.number(c); n >= 0)
+            cell_face[static_cast<size_t>(fill[static_cast<size_t>(n)]++)] = f;
         });
       size_t n = 0;  // the wanted cells in grid order; each holds the marked face that set its bit
-      for (size_t w = 0; w < words; ++w)
-        for (std::uint64_t bits = wanted[w]; bits != 0; bits &= bits - 1, ++n) {
-          assert(count[n + 1] > count[n]);
-          starts.push_back(static_cast<size_t>(count[n]));
-          cell_key.push_back(key_of(static_cast<std::int64_t>(64 * w + static_cast<size_t>(std::countr_zero(bits)))));
-        }
+      wanted.for_each([&](std::uint64_t c) {
+        assert(count[n + 1] > count[n]);
+        starts.push_back(static_cast<size_t>(count[n]));
+        cell_key.push_back(key_of(static_cast<std::int64_t>(c)));
+        ++n;
+      });
     } else {
       std::vector<int>& count = b.count;
       count.assign(static_cast<size_t>(grid_cells) + 1, 0);
@@ -740,26 +770,15 @@ SelfIntersections search_moved(const TriMesh& mesh, const SelfIntersectionOption
     kept.stale_list.clear();
   }
   // The cells a moved face touches, as a bitmap numbered in grid order (as in search()).
-  std::vector<std::uint64_t>& wanted = b.wanted;
-  const size_t words = static_cast<size_t>(grid_cells) / 64 + 1;
-  wanted.assign(words, 0);
-  for (int f : moved_list) for_each_cell(f, [&](std::uint64_t c) { wanted[c / 64] |= std::uint64_t{1} << (c % 64); });
-  std::vector<int>& rank = b.rank;
-  rank.resize(words + 1);
-  rank[0] = 0;
-  for (size_t w = 0; w < words; ++w) rank[w + 1] = rank[w] + std::popcount(wanted[w]);
-  auto number = [&](std::uint64_t c) {
-    const std::uint64_t word = wanted[c / 64], bit = std::uint64_t{1} << (c % 64);
-    return (word & bit) != 0 ? rank[c / 64] + std::popcount(word & (bit - 1)) : -1;
-  };
+  MarkedCells wanted(b.wanted, b.rank, grid_cells);
+  for (int f : moved_list) for_each_cell(f, [&](std::uint64_t c) { wanted.mark(c); });
+  wanted.number_them();
   // Each wanted cell's faces: its kept faces not moved since, then the moved ones touching it.
   std::vector<int>& per_wanted = b.fill;  // counts, then starts
-  per_wanted.assign(static_cast<size_t>(rank[words]) + 1, 0);
+  per_wanted.assign(static_cast<size_t>(wanted.count()) + 1, 0);
   std::vector<int>& cells = b.near;  // the wanted cells' linear indices, in grid order
   cells.clear();
-  for (size_t w = 0; w < words; ++w)
-    for (std::uint64_t bits = wanted[w]; bits != 0; bits &= bits - 1)
-      cells.push_back(static_cast<int>(64 * w + static_cast<size_t>(std::countr_zero(bits))));
+  wanted.for_each([&](std::uint64_t c) { cells.push_back(static_cast<int>(c)); });
   // search() keeps only grids of at most 8 cells per face (+ 4096).
   assert(grid_cells <= static_cast<std::uint64_t>(std::numeric_limits<int>::max()));
   for (size_t n = 0; n < cells.size(); ++n)
@@ -768,7 +787,7 @@ SelfIntersections search_moved(const TriMesh& mesh, const SelfIntersectionOption
   for (int f : kept.stale_list)
     if (!b.degenerate[f])
       for_each_cell(f, [&](std::uint64_t c) {
-        if (const int n = number(c); n >= 0) ++per_wanted[static_cast<size_t>(n) + 1];
+        if (const int n = wanted.number(c); n >= 0) ++per_wanted[static_cast<size_t>(n) + 1];
       });
   for (size_t n = 1; n < per_wanted.size(); ++n) per_wanted[n] += per_wanted[n - 1];
   std::vector<int>& kept_cell_face = b.kept_cell_face;
@@ -787,7 +806,7 @@ SelfIntersections search_moved(const TriMesh& mesh, const SelfIntersectionOption
   for (int f : kept.stale_list)
     if (!b.degenerate[f])
       for_each_cell(f, [&](std::uint64_t c) {
-        if (const int n = number(c); n >= 0)
+        if (const int n = wanted.number(c); n >= 0)
           kept_cell_face[static_cast<size_t>(per_wanted[static_cast<size_t>(n)]++)] = f;
       });
   kept_cell_key.clear();
