@@ -60,19 +60,6 @@ unsigned lane_bits(const Lanes& lanes) {
 #endif
 }
 
-}  // namespace
-
-bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const double eps = noise(spread(p, q, a, b, c));
-  const double dp = orient(a, b, c, p), dq = orient(a, b, c, q);
-  if (!((dp > eps && dq < -eps) || (dp < -eps && dq > eps))) return false;
-  // The line through p, q passes a, b, c on one turning side each: the same sign for all three edges.
-  const double s1 = orient(p, q, a, b), s2 = orient(p, q, b, c), s3 = orient(p, q, c, a);
-  return (s1 > eps && s2 > eps && s3 > eps) || (s1 < -eps && s2 < -eps && s3 < -eps);
-}
-
-namespace {
-
 /// Grid cells marked in a bitmap (a bit per cell, by linear index), each numbered by the marked cells
 /// before it in grid order: the cells a search touching marked faces visits, numbered for a counting
 /// sort over them. Its arrays are a scratch's.
@@ -109,6 +96,15 @@ class MarkedCells {
 };
 
 }  // namespace
+
+bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const double eps = noise(spread(p, q, a, b, c));
+  const double dp = orient(a, b, c, p), dq = orient(a, b, c, q);
+  if (!((dp > eps && dq < -eps) || (dp < -eps && dq > eps))) return false;
+  // The line through p, q passes a, b, c on one turning side each: the same sign for all three edges.
+  const double s1 = orient(p, q, a, b), s2 = orient(p, q, b, c), s3 = orient(p, q, c, a);
+  return (s1 > eps && s2 > eps && s3 > eps) || (s1 < -eps && s2 < -eps && s3 < -eps);
+}
 
 /// The per-search arrays (#F or one per grid cell), kept between the searches of one scratch.
 struct SelfIntersectionScratch::Buffers {
