@@ -153,20 +153,111 @@ TriMesh close_loop_without_crossings(const TriMesh& open, const std::vector<int>
   return find_self_intersections(skirted).pairs.size() < with_cap ? skirted : capped;
 }
 
-TriMesh crown_solid(const TriMesh& outer, const TriMesh& inner, const std::vector<int>& margin) {
-  const int n = outer.num_vertices();
+namespace {
+
+/// outer + reversed inner (less the inner faces marked in `left_out`) + the band between the margins.
+/// `kept[k]`: margin[k] keeps its inner vertex on the band; else the band joins margin[k] to the inner
+/// vertex of the last kept loop vertex before it. `band_edge` receives, per band face, its loop edge k.
+TriMesh solid_with_band(const TriMesh& outer, const TriMesh& inner, const std::vector<int>& margin,
+                        const std::vector<char>& kept, const std::vector<char>& left_out, std::vector<int>& band_edge) {
+  const int n = outer.num_vertices(), m = static_cast<int>(margin.size());
   TriMesh solid;
   solid.vertices = outer.vertices;
   solid.vertices.insert(solid.vertices.end(), inner.vertices.begin(), inner.vertices.end());
   solid.faces = outer.faces;
-  for (const Triangle& f : inner.faces) solid.faces.push_back({f[0] + n, f[2] + n, f[1] + n});  // reversed
+  for (size_t f = 0; f < inner.faces.size(); ++f)
+    if (!left_out[f]) solid.faces.push_back({inner.faces[f][0] + n, inner.faces[f][2] + n, inner.faces[f][1] + n});
+  std::vector<int> inner_of(static_cast<size_t>(m));
+  int start = 0;
+  while (!kept[static_cast<size_t>(start)]) ++start;  // the caller keeps at least 3
+  for (int j = 0, current = start; j < m; ++j) {
+    const int k = (start + j) % m;
+    if (kept[static_cast<size_t>(k)]) current = k;
+    inner_of[static_cast<size_t>(k)] = margin[static_cast<size_t>(current)] + n;
+  }
   // The margin loop runs along outer's boundary edges a→b (as in its faces); the band quad uses b→a on
-  // the outer side and a'→b' on the reversed inner side.
-  const int m = static_cast<int>(margin.size());
+  // the outer side and a'→b' on the reversed inner side; the quad of an edge ending at a vertex that
+  // is not kept is one triangle.
+  band_edge.clear();
   for (int k = 0; k < m; ++k) {
-    const int a = margin[k], b = margin[(k + 1) % m];
-    solid.faces.push_back({b, a, a + n});
-    solid.faces.push_back({b, a + n, b + n});
+    const int a = margin[static_cast<size_t>(k)], b = margin[static_cast<size_t>((k + 1) % m)];
+    const int ai = inner_of[static_cast<size_t>(k)], bi = inner_of[static_cast<size_t>((k + 1) % m)];
+    solid.faces.push_back({b, a, ai});
+    band_edge.push_back(k);
+    if (bi != ai) {
+      solid.faces.push_back({b, ai, bi});
+      band_edge.push_back(k);
+    }
+  }
+  return solid;
+}
+
+}  // namespace
+
+TriMesh crown_solid(const TriMesh& outer, const TriMesh& inner, const std::vector<int>& margin) {
+  const int m = static_cast<int>(margin.size());
+  const int first_band = 2 * outer.num_faces();  // while no inner face is left out
+  std::vector<char> kept(static_cast<size_t>(m), 1), left_out(outer.faces.size(), 0);
+  std::vector<int> band_edge;
+  TriMesh solid = solid_with_band(outer, inner, margin, kept, left_out, band_edge);
+  SelfIntersections crossings = find_self_intersections(solid);
+  if (crossings.pairs.empty() || m < 4) return solid;
+
+  // Where the band crosses the solid, the margin is ragged: an ear (a loop vertex in one face, the
+  // triangle with its two loop neighbours) whose inner triangle the smoothed inner margin flattened
+  // onto its neighbours' chord or turned over, so that the band to it cuts the inner face across that
+  // chord. Around each crossing band face, such an inner ear triangle is left out and the band joins the
+  // ear to the inner vertex of its previous neighbour (a fan), again on the loop that remains, while
+  // that lowers the crossings.
+  std::vector<std::vector<int>> faces_at(static_cast<size_t>(outer.num_vertices()));
+  for (size_t f = 0; f < outer.faces.size(); ++f)
+    for (int c : outer.faces[f]) faces_at[static_cast<size_t>(c)].push_back(static_cast<int>(f));
+  std::vector<int> before(static_cast<size_t>(m)), after(static_cast<size_t>(m));  // on the loop that remains
+  for (int k = 0; k < m; ++k) {
+    before[static_cast<size_t>(k)] = (k + m - 1) % m;
+    after[static_cast<size_t>(k)] = (k + 1) % m;
+  }
+  int remaining = m;
+  for (int pass = 0; pass < 4 && !crossings.pairs.empty(); ++pass) {
+    // The loop vertices at the ends of the crossing band faces' edges, and their neighbours.
+    const int band_start = first_band - static_cast<int>(std::count(left_out.begin(), left_out.end(), 1));
+    std::vector<char> near(static_cast<size_t>(m), 0);
+    for (int f : crossings.faces)
+      if (f >= band_start) {
+        const int k = band_edge[static_cast<size_t>(f - band_start)];
+        for (int d = -1; d <= 2; ++d) near[static_cast<size_t>((k + d + m) % m)] = 1;
+      }
+    bool dropped = false;
+    for (int k = 0; k < m && remaining > 3; ++k) {
+      if (!near[static_cast<size_t>(k)] || !kept[static_cast<size_t>(k)]) continue;
+      int face = -1, live = 0;
+      for (int f : faces_at[static_cast<size_t>(margin[static_cast<size_t>(k)])])
+        if (!left_out[static_cast<size_t>(f)]) {
+          face = f;
+          ++live;
+        }
+      if (live != 1) continue;
+      const Triangle& t = outer.faces[static_cast<size_t>(face)];
+      auto holds = [&](int loop_index) {
+        const int w = margin[static_cast<size_t>(loop_index)];
+        return t[0] == w || t[1] == w || t[2] == w;
+      };
+      if (!holds(before[static_cast<size_t>(k)]) || !holds(after[static_cast<size_t>(k)])) continue;
+      left_out[static_cast<size_t>(face)] = 1;
+      kept[static_cast<size_t>(k)] = 0;
+      after[static_cast<size_t>(before[static_cast<size_t>(k)])] = after[static_cast<size_t>(k)];
+      before[static_cast<size_t>(after[static_cast<size_t>(k)])] = before[static_cast<size_t>(k)];
+      --remaining;
+      dropped = true;
+    }
+    if (!dropped) break;
+    std::vector<int> next_band_edge;
+    TriMesh next = solid_with_band(outer, inner, margin, kept, left_out, next_band_edge);
+    SelfIntersections next_crossings = find_self_intersections(next);
+    if (next_crossings.pairs.size() >= crossings.pairs.size()) break;  // no better: the last solid stands
+    solid = std::move(next);
+    band_edge = std::move(next_band_edge);
+    crossings = std::move(next_crossings);
   }
   return solid;
 }

@@ -143,3 +143,73 @@ TEST(Solids, WithoutACrossingTheCapIsThePlainOne) {
   EXPECT_EQ(closed.vertices, plain.vertices);
   EXPECT_THROW((void)close_loop_without_crossings(tube, margin, Vec3::UnitZ(), CapOptions{0.0}), InputError);
 }
+
+namespace {
+
+// Concentric hemispheres (radius 5 and 4, vertex i under vertex i) whose margin has an ear: a vertex v
+// in one face only, the triangle (q, p, v) hanging 0.1 mm below the margin edge p→q. With `turned`, the
+// inner ear vertex lies 0.02 mm above its neighbours' chord instead of below it, as the smoothing of a
+// ragged inner margin leaves it.
+struct EaredShells {
+  TriMesh outer, inner;
+  std::vector<int> margin;
+  int ear_face = -1;
+};
+
+EaredShells eared_shells(bool turned) {
+  EaredShells s;
+  s.outer = test::hemisphere(5, 16, 64);
+  std::vector<int> loop = MeshTopology(s.outer).boundary_loops().front();
+  const int p = loop[0], q = loop[1];
+  const int v = s.outer.num_vertices();
+  s.outer.vertices.emplace_back(0.5 * (s.outer.vertices[p] + s.outer.vertices[q]) + Vec3(0, 0, -0.1));
+  s.ear_face = s.outer.num_faces();
+  s.outer.faces.push_back({q, p, v});  // uses q→p, the reverse of the boundary edge p→q: consistent
+  loop.insert(loop.begin() + 1, v);    // the loop now runs p→v→q
+  s.margin = loop;
+  s.inner = s.outer;
+  for (Vec3& x : s.inner.vertices) x *= 0.8;
+  if (turned) s.inner.vertices[v] = 0.5 * (s.inner.vertices[p] + s.inner.vertices[q]) * 0.99 + Vec3(0, 0, 0.02);
+  return s;
+}
+
+// crown_solid() without its repair: outer + reversed inner + the band quads.
+TriMesh plain_solid(const EaredShells& s) {
+  const int n = s.outer.num_vertices(), m = static_cast<int>(s.margin.size());
+  TriMesh solid = test::concatenate(s.outer, s.inner);
+  for (int f = s.outer.num_faces(); f < solid.num_faces(); ++f) std::swap(solid.faces[f][1], solid.faces[f][2]);
+  for (int k = 0; k < m; ++k) {
+    const int a = s.margin[k], b = s.margin[(k + 1) % m];
+    solid.faces.push_back({b, a, a + n});
+    solid.faces.push_back({b, a + n, b + n});
+  }
+  return solid;
+}
+
+}  // namespace
+
+TEST(Solids, CrownSolidLeavesOutATurnedInnerEarWhereTheBandWouldCrossIt) {
+  const EaredShells s = eared_shells(/*turned=*/true);
+  ASSERT_TRUE(check_watertight(plain_solid(s)).ok());
+  // The premise: the band to the turned inner ear vertex cuts the inner face across its neighbours' chord.
+  ASSERT_FALSE(find_self_intersections(plain_solid(s)).none());
+  const TriMesh solid = crown_solid(s.outer, s.inner, s.margin);
+  EXPECT_TRUE(find_self_intersections(solid).none());
+  const WatertightReport r = check_watertight(solid);
+  EXPECT_TRUE(r.ok()) << r.describe();
+  EXPECT_EQ(r.degenerate_faces, 0);
+  // Just the inner ear triangle is left out; the band's quad into the ear becomes one triangle.
+  const int nf = s.outer.num_faces(), m = static_cast<int>(s.margin.size()), n = s.outer.num_vertices();
+  EXPECT_EQ(solid.num_faces(), 2 * nf - 1 + 2 * m - 1);
+  const Triangle& ear = s.outer.faces[static_cast<size_t>(s.ear_face)];
+  const Triangle reversed_inner_ear{ear[0] + n, ear[2] + n, ear[1] + n};
+  EXPECT_EQ(std::count(solid.faces.begin(), solid.faces.end(), reversed_inner_ear), 0);
+}
+
+TEST(Solids, CrownSolidKeepsAnInnerEarTheBandDoesNotCross) {
+  const EaredShells s = eared_shells(/*turned=*/false);
+  ASSERT_TRUE(find_self_intersections(plain_solid(s)).none());
+  const TriMesh solid = crown_solid(s.outer, s.inner, s.margin);
+  EXPECT_EQ(solid.faces, plain_solid(s).faces);
+  EXPECT_EQ(solid.vertices, plain_solid(s).vertices);
+}

@@ -31,7 +31,11 @@ TriMesh close_loop_without_crossings(const TriMesh& open, const std::vector<int>
                                      const CapOptions& options = {});
 
 /// Outer crown + inner crown (reversed, so its normals face the abutment) + the margin band.
-/// `outer` and `inner` share connectivity; `margin` is their common margin loop.
+/// `outer` and `inner` share connectivity; `margin` is their common margin loop. Where the band crosses
+/// the solid at an ear of a ragged margin (a margin vertex in one face only, whose inner triangle the
+/// smoothed inner margin flattened or turned over), that inner triangle is left out and the band joins
+/// the ear to its neighbour's inner vertex, while that lowers the crossings; elsewhere the solid holds
+/// every inner face.
 TriMesh crown_solid(const TriMesh& outer, const TriMesh& inner, const std::vector<int>& margin);
 
 /// What check_watertight found.
