@@ -85,9 +85,10 @@ json::Value design_report(const DesignSession& s, const ExportPaths& outputs) {
     checks["crown_solid"] = check_watertight(solid).describe();
     r["watertight"] = std::move(checks);
     json::Value crossings = json::Value::object();
-    crossings["abutment"] = self_intersections_to_json(find_self_intersections(abutment));
-    crossings["inner_crown"] = self_intersections_to_json(find_self_intersections(s.inner_crown()));
-    crossings["crown_solid"] = self_intersections_to_json(find_self_intersections(solid));
+    const DesignSession::ExportCrossings found = s.export_crossings();  // from the searches that built them
+    crossings["abutment"] = self_intersections_to_json(found.closed_abutment);
+    crossings["inner_crown"] = self_intersections_to_json(found.inner_crown);
+    crossings["crown_solid"] = self_intersections_to_json(found.crown_solid);
     r["self_intersections"] = std::move(crossings);
   }
   return r;

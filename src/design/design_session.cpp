@@ -161,11 +161,16 @@ struct DesignSession::Impl {
   struct ExportMeshes {
     long long revision = -1, serial = -1;
     std::optional<TriMesh> closed_abutment, inner_crown, crown_solid;
+    // find_self_intersections() of each, from the search that built it (none for an abutment without margin)
+    std::optional<SelfIntersections> closed_abutment_crossings, inner_crown_crossings, crown_solid_crossings;
   };
   mutable ExportMeshes export_cache;
   ExportMeshes& export_meshes_of_now() const {
-    if (export_cache.revision != revision || export_cache.serial != thickness_serial)
-      export_cache = ExportMeshes{revision, thickness_serial, {}, {}, {}};
+    if (export_cache.revision != revision || export_cache.serial != thickness_serial) {
+      export_cache = ExportMeshes{};
+      export_cache.revision = revision;
+      export_cache.serial = thickness_serial;
+    }
     return export_cache;
   }
 
@@ -908,31 +913,52 @@ const TriMesh& DesignSession::abutment() const {
 TriMesh DesignSession::closed_abutment() const {
   impl_->require_abutment();
   if (impl_->margin.empty()) return impl_->abutment;
-  auto& cached = impl_->export_meshes_of_now().closed_abutment;
-  if (!cached) cached = close_loop_without_crossings(impl_->abutment, impl_->margin, impl_->tooth_frame.frame.z);
-  return *cached;
+  auto& e = impl_->export_meshes_of_now();
+  if (!e.closed_abutment) {
+    SelfIntersections crossings;
+    e.closed_abutment =
+        close_loop_without_crossings(impl_->abutment, impl_->margin, impl_->tooth_frame.frame.z, {}, &crossings);
+    e.closed_abutment_crossings = std::move(crossings);
+  }
+  return *e.closed_abutment;
 }
 
 TriMesh DesignSession::inner_crown() const {
   impl_->require_abutment();
-  auto& cached = impl_->export_meshes_of_now().inner_crown;
+  auto& e = impl_->export_meshes_of_now();
   // Where a crease of the abutment is sharper than the gap the plain offset would cross itself.
   // The margin line's offset directions smoothed along it, as the abutment's margin line (the crown
   // solid's band joins the offset line to the crown's margin).
-  if (!cached)
-    cached = offset_without_crossings(impl_->abutment, impl_->doc.params.cement_gap, 8, NormalWeighting::Angle,
-                                      kMarginLineSmoothing)
-                 .mesh;
-  return *cached;
+  if (!e.inner_crown) {
+    CrossingFreeOffset offset = offset_without_crossings(impl_->abutment, impl_->doc.params.cement_gap, 8,
+                                                         NormalWeighting::Angle, kMarginLineSmoothing);
+    e.inner_crown = std::move(offset.mesh);
+    e.inner_crown_crossings = std::move(offset.crossings);
+  }
+  return *e.inner_crown;
 }
 
 TriMesh DesignSession::crown_solid() const {
   impl_->require_abutment();
   if (impl_->margin.empty())
     throw InputError("the tooth has no margin loop (a closed mesh): a crown solid needs an open crown");
-  auto& cached = impl_->export_meshes_of_now().crown_solid;
-  if (!cached) cached = crownlink::crown_solid(impl_->crown, inner_crown(), impl_->margin);
-  return *cached;
+  auto& e = impl_->export_meshes_of_now();
+  if (!e.crown_solid) {
+    SelfIntersections crossings;
+    e.crown_solid = crownlink::crown_solid(impl_->crown, inner_crown(), impl_->margin, &crossings);
+    e.crown_solid_crossings = std::move(crossings);
+  }
+  return *e.crown_solid;
+}
+
+DesignSession::ExportCrossings DesignSession::export_crossings() const {
+  const TriMesh closed = closed_abutment(), inner = inner_crown(), solid = crown_solid();  // built once per state
+  const auto& e = impl_->export_meshes_of_now();
+  ExportCrossings x;
+  x.closed_abutment = e.closed_abutment_crossings ? *e.closed_abutment_crossings : find_self_intersections(closed);
+  x.inner_crown = e.inner_crown_crossings ? *e.inner_crown_crossings : find_self_intersections(inner);
+  x.crown_solid = e.crown_solid_crossings ? *e.crown_solid_crossings : find_self_intersections(solid);
+  return x;
 }
 
 const ThicknessField& DesignSession::thickness() const {

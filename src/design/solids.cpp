@@ -122,12 +122,16 @@ TriMesh close_loop(const TriMesh& open, const std::vector<int>& loop, const Vec3
 }
 
 TriMesh close_loop_without_crossings(const TriMesh& open, const std::vector<int>& loop, const Vec3& axis,
-                                     const CapOptions& options) {
+                                     const CapOptions& options, SelfIntersections* crossings) {
   if (!(options.skirt_depth > 0.0)) throw InputError("the skirt depth must be > 0 mm");
   TriMesh capped = close_loop(open, loop, axis);
   const size_t before = find_self_intersections(open).pairs.size();
-  const size_t with_cap = find_self_intersections(capped).pairs.size();
-  if (with_cap <= before) return capped;
+  SelfIntersections cap_crossings = find_self_intersections(capped);
+  const size_t with_cap = cap_crossings.pairs.size();
+  if (with_cap <= before) {
+    if (crossings) *crossings = std::move(cap_crossings);
+    return capped;
+  }
   // The skirt: loop vertex a gets a copy a' on the plane skirt_depth below the lowest loop vertex; the
   // wall quad of loop edge a→b (which the surface's faces run along) uses b→a, as the cap would, and
   // leaves a'→b' for the flat cap, which close_loop then adds to the new boundary loop.
@@ -150,7 +154,10 @@ TriMesh close_loop_without_crossings(const TriMesh& open, const std::vector<int>
     walled.faces.push_back({b, a2, b2});
   }
   TriMesh skirted = close_loop(walled, bottom, axis);
-  return find_self_intersections(skirted).pairs.size() < with_cap ? skirted : capped;
+  SelfIntersections skirt_crossings = find_self_intersections(skirted);
+  const bool skirt = skirt_crossings.pairs.size() < with_cap;
+  if (crossings) *crossings = std::move(skirt ? skirt_crossings : cap_crossings);
+  return skirt ? skirted : capped;
 }
 
 namespace {
@@ -194,14 +201,18 @@ TriMesh solid_with_band(const TriMesh& outer, const TriMesh& inner, const std::v
 
 }  // namespace
 
-TriMesh crown_solid(const TriMesh& outer, const TriMesh& inner, const std::vector<int>& margin) {
+TriMesh crown_solid(const TriMesh& outer, const TriMesh& inner, const std::vector<int>& margin,
+                    SelfIntersections* crossings_out) {
   const int m = static_cast<int>(margin.size());
   const int first_band = 2 * outer.num_faces();  // while no inner face is left out
   std::vector<char> kept(static_cast<size_t>(m), 1), left_out(outer.faces.size(), 0);
   std::vector<int> band_edge;
   TriMesh solid = solid_with_band(outer, inner, margin, kept, left_out, band_edge);
   SelfIntersections crossings = find_self_intersections(solid);
-  if (crossings.pairs.empty() || m < 4) return solid;
+  if (crossings.pairs.empty() || m < 4) {
+    if (crossings_out) *crossings_out = std::move(crossings);
+    return solid;
+  }
 
   // Where the band crosses the solid, the margin is ragged: an ear (a loop vertex in one face, the
   // triangle with its two loop neighbours) whose inner triangle the smoothed inner margin flattened
@@ -259,6 +270,7 @@ TriMesh crown_solid(const TriMesh& outer, const TriMesh& inner, const std::vecto
     band_edge = std::move(next_band_edge);
     crossings = std::move(next_crossings);
   }
+  if (crossings_out) *crossings_out = std::move(crossings);
   return solid;
 }
 

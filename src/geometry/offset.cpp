@@ -54,7 +54,10 @@ CrossingFreeOffset offset_without_crossings(const TriMesh& mesh, double distance
     }
   }
   SelfIntersections crossings = find_self_intersections(result.mesh);
-  if (crossings.none()) return result;
+  if (crossings.none()) {
+    result.crossings = std::move(crossings);
+    return result;
+  }
   std::vector<char> redirected(nv, 0);
   for (int pass = 0; pass < passes && !crossings.none(); ++pass) {
     std::vector<char> patch(nv, 0);
@@ -81,6 +84,7 @@ CrossingFreeOffset offset_without_crossings(const TriMesh& mesh, double distance
   }
   for (char r : redirected) result.redirected += r;
   result.crossing_faces = static_cast<int>(crossings.faces.size());
+  result.crossings = std::move(crossings);
   return result;
 }
 

@@ -310,6 +310,10 @@ TEST(DesignSession, ExportMeshesFollowEveryChangeOfTheDesign) {
     EXPECT_LT(off, 1e-9) << when;
     EXPECT_EQ(closed_off, 0.0) << when;
     EXPECT_EQ(solid.vertices.front(), s.crown().vertices.front()) << when;  // the outer surface first
+    const DesignSession::ExportCrossings found = s.export_crossings();      // what report.json says
+    EXPECT_TRUE(test::same_crossings(found.closed_abutment, find_self_intersections(closed))) << when;
+    EXPECT_TRUE(test::same_crossings(found.inner_crown, find_self_intersections(inner))) << when;
+    EXPECT_TRUE(test::same_crossings(found.crown_solid, find_self_intersections(solid))) << when;
   };
   expect_current("after generation");
   const std::vector<Vec3> before = s.abutment().vertices;

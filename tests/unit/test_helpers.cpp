@@ -160,4 +160,17 @@ ConcentricShells concentric_shells(double crown_r, double abutment_r, double occ
   return s;
 }
 
+SelfIntersections poisoned_crossings() {
+  SelfIntersections s;
+  s.pairs = {{-1, -1}};
+  s.faces = {-1};
+  s.truncated = true;
+  return s;
+}
+
+bool same_crossings(const SelfIntersections& a, const SelfIntersections& b) {
+  return a.pairs == b.pairs && a.folded_edges == b.folded_edges && a.folded_pairs == b.folded_pairs &&
+         a.faces == b.faces && a.truncated == b.truncated;
+}
+
 }  // namespace crownlink::test

@@ -2,6 +2,7 @@
 // Shared mesh builders and paths for the unit tests. Analytic shapes with known answers.
 #include <crownlink/frame/regions.h>
 #include <crownlink/mesh/mesh_topology.h>
+#include <crownlink/mesh/self_intersection.h>
 #include <crownlink/mesh/tri_mesh.h>
 
 #include <string>
@@ -24,6 +25,12 @@ TriMesh box(const Vec3& min, const Vec3& max, int n = 1);
 TriMesh grid(double size, int n);
 /// Concatenates two meshes (no welding).
 TriMesh concatenate(const TriMesh& a, const TriMesh& b);
+
+/// A SelfIntersections no search returns (a pair of faces -1, truncated): passed to a function that
+/// should overwrite it, so that a test sees when it does not.
+SelfIntersections poisoned_crossings();
+/// Every field of a and b equal (pairs, folds, faces, truncated).
+bool same_crossings(const SelfIntersections& a, const SelfIntersections& b);
 
 /// Concentric shells for the thickness loops: a crown hemisphere of radius crown_r (24 rings, 96
 /// segments, open at z = 0) and the same mesh scaled about the origin to abutment_r (vertex i under

@@ -79,6 +79,7 @@ TEST(Offset, WithoutCrossingsKeepsTheDistanceAndDoesNotFold) {
   const CrossingFreeOffset o = offset_without_crossings(groove, d);
   EXPECT_EQ(o.crossing_faces, 0);
   EXPECT_TRUE(find_self_intersections(o.mesh).none());
+  EXPECT_TRUE(o.crossings.none());
   EXPECT_GT(o.redirected, 0);
   EXPECT_LT(o.redirected, groove.num_vertices() / 2);  // only around the crease
   EXPECT_EQ(o.mesh.faces, groove.faces);
@@ -91,6 +92,17 @@ TEST(Offset, WithoutCrossingsKeepsTheDistanceAndDoesNotFold) {
   const CrossingFreeOffset same = offset_without_crossings(sphere, d);
   EXPECT_EQ(same.redirected, 0);
   EXPECT_EQ(same.mesh.vertices, offset_along_normals(sphere, d).vertices);
+}
+
+TEST(Offset, WithoutCrossingsHandsBackWhatStillCrosses) {
+  // Two interpenetrating spheres (in general position: mirror images would meet edge on edge): their
+  // offsets cross as the input does, whatever the directions.
+  const TriMesh two = test::concatenate(test::icosphere(2.0, 2), test::icosphere(2.0, 2, Vec3(1.5, 0.1, 0.05)));
+  const CrossingFreeOffset o = offset_without_crossings(two, 0.05);
+  const SelfIntersections searched = find_self_intersections(o.mesh);
+  ASSERT_FALSE(searched.none());
+  EXPECT_TRUE(test::same_crossings(o.crossings, searched));
+  EXPECT_EQ(o.crossing_faces, static_cast<int>(searched.faces.size()));
 }
 
 /// Mean change (mm) of the vertical part of the offset between consecutive vertices of the boundary loop

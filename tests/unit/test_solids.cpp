@@ -119,8 +119,10 @@ TEST(Solids, ASkirtClosesAScallopedMarginWhoseCapWouldCrossAPressedWall) {
   // The premise: the ear-clipped cap spans under the pressed wall and crosses it.
   const TriMesh capped = close_loop(tube, margin, Vec3::UnitZ());
   ASSERT_FALSE(find_self_intersections(capped).none());
-  const TriMesh closed = close_loop_without_crossings(tube, margin, Vec3::UnitZ());
+  SelfIntersections found = test::poisoned_crossings();
+  const TriMesh closed = close_loop_without_crossings(tube, margin, Vec3::UnitZ(), {}, &found);
   EXPECT_TRUE(find_self_intersections(closed).none());
+  EXPECT_TRUE(test::same_crossings(found, find_self_intersections(closed)));  // the skirt's search
   const WatertightReport r = check_watertight(closed);
   EXPECT_TRUE(r.watertight) << r.describe();
   EXPECT_TRUE(r.outward) << r.describe();
@@ -138,7 +140,9 @@ TEST(Solids, WithoutACrossingTheCapIsThePlainOne) {
   for (const auto& loop : t.boundary_loops())
     if (tube.vertices[loop.front()].z() < 5.0) margin = loop;
   const TriMesh plain = close_loop(tube, margin, Vec3::UnitZ());
-  const TriMesh closed = close_loop_without_crossings(tube, margin, Vec3::UnitZ());
+  SelfIntersections found = test::poisoned_crossings();
+  const TriMesh closed = close_loop_without_crossings(tube, margin, Vec3::UnitZ(), {}, &found);
+  EXPECT_TRUE(test::same_crossings(found, find_self_intersections(closed)));  // the cap's search
   EXPECT_EQ(closed.faces, plain.faces);
   EXPECT_EQ(closed.vertices, plain.vertices);
   EXPECT_THROW((void)close_loop_without_crossings(tube, margin, Vec3::UnitZ(), CapOptions{0.0}), InputError);
@@ -193,8 +197,10 @@ TEST(Solids, CrownSolidLeavesOutATurnedInnerEarWhereTheBandWouldCrossIt) {
   ASSERT_TRUE(check_watertight(plain_solid(s)).ok());
   // The premise: the band to the turned inner ear vertex cuts the inner face across its neighbours' chord.
   ASSERT_FALSE(find_self_intersections(plain_solid(s)).none());
-  const TriMesh solid = crown_solid(s.outer, s.inner, s.margin);
+  SelfIntersections found = test::poisoned_crossings();
+  const TriMesh solid = crown_solid(s.outer, s.inner, s.margin, &found);
   EXPECT_TRUE(find_self_intersections(solid).none());
+  EXPECT_TRUE(test::same_crossings(found, find_self_intersections(solid)));
   const WatertightReport r = check_watertight(solid);
   EXPECT_TRUE(r.ok()) << r.describe();
   EXPECT_EQ(r.degenerate_faces, 0);
@@ -209,7 +215,24 @@ TEST(Solids, CrownSolidLeavesOutATurnedInnerEarWhereTheBandWouldCrossIt) {
 TEST(Solids, CrownSolidKeepsAnInnerEarTheBandDoesNotCross) {
   const EaredShells s = eared_shells(/*turned=*/false);
   ASSERT_TRUE(find_self_intersections(plain_solid(s)).none());
-  const TriMesh solid = crown_solid(s.outer, s.inner, s.margin);
+  SelfIntersections found = test::poisoned_crossings();
+  const TriMesh solid = crown_solid(s.outer, s.inner, s.margin, &found);
   EXPECT_EQ(solid.faces, plain_solid(s).faces);
   EXPECT_EQ(solid.vertices, plain_solid(s).vertices);
+  EXPECT_TRUE(test::same_crossings(found, find_self_intersections(solid)));
+}
+
+TEST(Solids, CrownSolidHandsBackTheCrossingsItCouldNotRemove) {
+  // A sphere poking through the outer and inner surfaces, far from the margin: no ear to leave out.
+  EaredShells s = eared_shells(/*turned=*/true);
+  const TriMesh ball = test::icosphere(0.6, 2, Vec3(0, 0, 4.5));
+  s.outer = test::concatenate(s.outer, ball);
+  TriMesh inner_ball = ball;
+  for (Vec3& x : inner_ball.vertices) x *= 0.8;
+  s.inner = test::concatenate(s.inner, inner_ball);
+  SelfIntersections found = test::poisoned_crossings();
+  const TriMesh solid = crown_solid(s.outer, s.inner, s.margin, &found);
+  const SelfIntersections searched = find_self_intersections(solid);
+  ASSERT_FALSE(searched.none());
+  EXPECT_TRUE(test::same_crossings(found, searched));
 }

@@ -13,6 +13,7 @@
 #include <crownlink/design/thickness_bound.h>
 #include <crownlink/frame/local_frame.h>
 #include <crownlink/frame/regions.h>
+#include <crownlink/mesh/self_intersection.h>
 #include <crownlink/mesh/tri_mesh.h>
 
 #include <array>
@@ -125,6 +126,13 @@ class DesignSession {
   [[nodiscard]] TriMesh closed_abutment() const;  ///< watertight: closed at its base
   [[nodiscard]] TriMesh inner_crown() const;      ///< abutment offset outward by the cement gap
   [[nodiscard]] TriMesh crown_solid() const;      ///< watertight restoration: outer + inner + margin band
+  /// find_self_intersections() of closed_abutment(), inner_crown() and crown_solid().
+  struct ExportCrossings {
+    SelfIntersections closed_abutment, inner_crown, crown_solid;
+  };
+  /// The three meshes' crossings, kept from the searches that built them (each mesh is built once per
+  /// design state), so that a report does not search them again. Throws as crown_solid().
+  [[nodiscard]] ExportCrossings export_crossings() const;
   /// Crown-side point-to-surface thickness at every crown vertex (crown to abutment; the ceramic is
   /// thinner by the cement gap).
   [[nodiscard]] const ThicknessField& thickness() const;

@@ -4,6 +4,7 @@
 /// surface facing the abutment, and the band joining their margin loops, which the shared connectivity
 /// makes direct: margin vertex i of the crown pairs with margin vertex i of the inner surface).
 #include <crownlink/frame/local_frame.h>
+#include <crownlink/mesh/self_intersection.h>
 #include <crownlink/mesh/tri_mesh.h>
 
 #include <string>
@@ -26,17 +27,21 @@ struct CapOptions {
 /// wall pressed inward): then the loop is closed by a skirt instead, straight walls from each loop vertex
 /// along -axis down to a plane `skirt_depth` below the lowest loop vertex, and a flat cap there. The
 /// skirt cannot cross a surface that lies on the +axis side of its loop. Of the two, the one with fewer
-/// crossing face pairs is returned (the cap on a tie). @throws InputError as close_loop.
+/// crossing face pairs is returned (the cap on a tie). `crossings` (may be null) receives
+/// find_self_intersections() of the returned mesh, from the search that chose it. @throws InputError as
+/// close_loop.
 TriMesh close_loop_without_crossings(const TriMesh& open, const std::vector<int>& loop, const Vec3& axis,
-                                     const CapOptions& options = {});
+                                     const CapOptions& options = {}, SelfIntersections* crossings = nullptr);
 
 /// Outer crown + inner crown (reversed, so its normals face the abutment) + the margin band.
 /// `outer` and `inner` share connectivity; `margin` is their common margin loop. Where the band crosses
 /// the solid at an ear of a ragged margin (a margin vertex in one face only, whose inner triangle the
 /// smoothed inner margin flattened or turned over), that inner triangle is left out and the band joins
 /// the ear to its neighbour's inner vertex, while that lowers the crossings; elsewhere the solid holds
-/// every inner face.
-TriMesh crown_solid(const TriMesh& outer, const TriMesh& inner, const std::vector<int>& margin);
+/// every inner face. `crossings` (may be null) receives find_self_intersections() of the returned solid,
+/// from the search that checked it.
+TriMesh crown_solid(const TriMesh& outer, const TriMesh& inner, const std::vector<int>& margin,
+                    SelfIntersections* crossings = nullptr);
 
 /// What check_watertight found.
 struct WatertightReport {

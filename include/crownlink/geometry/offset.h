@@ -5,6 +5,7 @@
 /// the normals of counter-clockwise faces). For small distances compared with the curvature radius and
 /// the edge lengths the result stays free of fold-overs; that is why |distance| is limited to 1 mm.
 #include <crownlink/geometry/vertex_normals.h>
+#include <crownlink/mesh/self_intersection.h>
 #include <crownlink/mesh/tri_mesh.h>
 
 #include <span>
@@ -29,9 +30,10 @@ inline constexpr double kMaxOffsetDistance = 1.0;
 
 /// An offset that does not pass through itself where the input does not (see offset_without_crossings).
 struct CrossingFreeOffset {
-  TriMesh mesh;            ///< the offset surface, same connectivity as the input
-  int redirected = 0;      ///< vertices whose offset direction was smoothed
-  int crossing_faces = 0;  ///< faces of `mesh` still crossing other faces (0 unless the input crosses itself)
+  TriMesh mesh;                 ///< the offset surface, same connectivity as the input
+  int redirected = 0;           ///< vertices whose offset direction was smoothed
+  int crossing_faces = 0;       ///< faces of `mesh` still crossing other faces (0 unless the input crosses itself)
+  SelfIntersections crossings;  ///< find_self_intersections(mesh), from the search that ended the passes
 };
 
 /// offset_along_normals(), then, where the offset passes through itself (a concave crease of the input
