@@ -11,8 +11,10 @@
 
 #include <chrono>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <optional>
+#include <sstream>
 
 #include "command_registry.h"
 
@@ -124,6 +126,16 @@ int run_design(const std::vector<std::string>& args) {
                       ? std::string("does not cross itself")
                       : std::to_string(pairs) + " crossing face pairs, " + std::to_string(folds) + " folded edges")
               << "\n";
+  }
+  if (const json::Value* u = r.find("undercuts")) {
+    const json::Value& best = u->at("least_undercut_axis");
+    std::ostringstream line;
+    line << std::fixed << std::setprecision(1) << "  undercuts: " << u->at("undercut_area").as_number() << " of "
+         << u->at("area").as_number() << " mm2 of the abutment face away from the frame's z, deepest "
+         << std::setprecision(2) << u->at("max_depth").as_number() << " mm; least along an axis "
+         << std::setprecision(0) << best.at("tilt_deg").as_number() << " deg from z: " << std::setprecision(1)
+         << best.at("undercut_area").as_number() << " mm2\n";
+    std::cout << line.str();
   }
   for (const auto& s : warnings) std::cout << "  warning: " << s << "\n";
   std::cout << "  wrote " << out.crown << ", " << out.abutment << ", " << out.inner_crown << ", " << out.crown_solid

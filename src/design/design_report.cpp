@@ -2,6 +2,7 @@
 #include <crownlink/design/design_report.h>
 #include <crownlink/design/solids.h>
 #include <crownlink/design/thickness_bound.h>
+#include <crownlink/geometry/undercut.h>
 #include <crownlink/mesh/self_intersection.h>
 
 namespace crownlink {
@@ -13,6 +14,33 @@ json::Value timings_to_json(const StageTimings& t) {
   o["thickness"] = t.thickness_ms;
   o["smoothing"] = t.smoothing_ms;
   o["total"] = t.total_ms;
+  return o;
+}
+
+json::Value undercuts_to_json(const TriMesh& abutment, const Vec3& axis) {
+  const Undercuts u = find_undercuts(abutment, axis);
+  json::Value o = json::Value::object();
+  o["measured"] = "open abutment surface; the crown seated along -axis";
+  o["axis"] = json::Value(u.axis);
+  o["area"] = u.area;
+  o["undercut_area"] = u.undercut_area;
+  o["max_depth"] = u.max_depth;
+  if (u.deepest_vertex >= 0) o["deepest_point"] = json::Value(abutment.vertices[u.deepest_vertex]);
+  json::Value deeper = json::Value::object();
+  for (const double limit : {0.0, 0.1, 0.25, 0.5}) {
+    int n = 0;
+    for (const double d : u.depth) n += d > limit ? 1 : 0;
+    deeper[limit == 0.0 ? "0" : limit == 0.1 ? "0.1" : limit == 0.25 ? "0.25" : "0.5"] = n;
+  }
+  o["vertices_deeper_than"] = std::move(deeper);
+  const InsertionSearchOptions search;
+  const InsertionAxis best = least_undercut_axis(abutment, axis, search);
+  json::Value b = json::Value::object();
+  b["axis"] = json::Value(best.axis);
+  b["tilt_deg"] = best.tilt_deg;
+  b["undercut_area"] = best.undercut_area;
+  b["searched_within_deg"] = search.max_tilt_deg;
+  o["least_undercut_axis"] = std::move(b);
   return o;
 }
 
@@ -90,6 +118,7 @@ json::Value design_report(const DesignSession& s, const ExportPaths& outputs) {
     crossings["inner_crown"] = self_intersections_to_json(found.inner_crown);
     crossings["crown_solid"] = self_intersections_to_json(found.crown_solid);
     r["self_intersections"] = std::move(crossings);
+    r["undercuts"] = undercuts_to_json(s.abutment(), s.frame().z);
   }
   return r;
 }

@@ -80,6 +80,23 @@ assert s["crossing_face_pairs"] == 0 and s["folded_edges"] == 0, s'
 }
 no_thin "$WORK/design/report.json" molar || fail "thickness below the minimum after the standard edits"
 no_crossings "$WORK/design" molar || fail "an exported surface passes through itself"
+# The abutment's undercuts along the frame's z (measurement only): consistent with the report's frame and
+# with the summary line.
+python3 - "$WORK/design/report.json" "$WORK/log.txt" <<'PY2' || fail "the undercuts section is wrong"
+import json, sys
+r = json.load(open(sys.argv[1]))
+u, z = r["undercuts"], r["frame"]["z"]
+assert all(abs(a - b) < 1e-12 for a, b in zip(u["axis"], z)), (u["axis"], z)
+assert 0 < u["undercut_area"] < u["area"], u
+d = u["vertices_deeper_than"]
+assert d["0"] >= d["0.1"] >= d["0.25"] >= d["0.5"] >= 0 and d["0"] > 0, d
+assert u["max_depth"] > 0 and len(u["deepest_point"]) == 3, u
+b = u["least_undercut_axis"]
+assert b["undercut_area"] <= u["undercut_area"] and 0 <= b["tilt_deg"] <= b["searched_within_deg"] == 20, b
+line = [l for l in open(sys.argv[2]) if l.strip().startswith("undercuts:")]
+assert len(line) == 1 and f"{u['undercut_area']:.1f} of {u['area']:.1f} mm2" in line[0], line
+print(f"ok: undercuts {u['undercut_area']:.1f} of {u['area']:.1f} mm2, deepest {u['max_depth']:.2f} mm")
+PY2
 echo "ok: design exit $rc with four STL files and report.json"
 
 # A transition band (beyond the paper, off by default) changes the report only: the same four files, its
