@@ -2,6 +2,7 @@
 #include "app.h"
 
 #include <crownlink/core/atomic_file.h>
+#include <crownlink/core/exceptions.h>
 #include <crownlink/frame/landmarks.h>
 #include <crownlink/viewer/colormap.h>
 #include <crownlink/viewer/line_geometry.h>
@@ -284,9 +285,10 @@ void App::apply_show_options() {
   v.show_landmarks = has("landmarks");
   v.show_labels = has("labels");
   v.show_lattice = has("lattice");
-  v.show_abutment = has("abutment");
+  v.show_abutment = has("abutment") || has("undercuts");
+  v.show_undercuts = has("undercuts");
   v.wireframe = has("wireframe");
-  v.crown_opacity = has("translucent") ? 0.45f : 1.0f;
+  v.crown_opacity = has("translucent") || has("undercuts") ? 0.45f : 1.0f;
   state_.colors_dirty = true;
 }
 
@@ -548,7 +550,55 @@ void App::update_colors() {
     }
   }
   crown_gpu_->update_colors(crown_colors_);
+  const std::size_t na = d.abutment_positions.size();
+  if (!abutment_gpu_->empty() && abutment_gpu_->vertex_count() == static_cast<int>(na)) {
+    abutment_colors_.assign(na, kAbutmentColor);
+    if (state_.view.show_undercuts && d.has_frame) {
+      if (undercuts_serial_ != d.serial && !d.dragging) measure_undercuts();
+      if (undercuts_.depth.size() == na) {
+        for (std::size_t i = 0; i < na; ++i)
+          if (undercuts_.depth[i] > 0.0)
+            abutment_colors_[i] = glm::vec4(viewer::undercut_color(static_cast<float>(undercuts_.depth[i])), 1.0f);
+      }
+    }
+    abutment_gpu_->update_colors(abutment_colors_);
+  }
   state_.colors_dirty = false;
+}
+
+void App::measure_undercuts() {
+  const DesignSnapshot& d = *state_.design;
+  TriMesh abutment;
+  abutment.vertices.reserve(d.abutment_positions.size());
+  for (const glm::vec3& p : d.abutment_positions) abutment.vertices.emplace_back(p.x, p.y, p.z);
+  const std::vector<std::uint32_t>& idx = *d.indices;
+  abutment.faces.reserve(idx.size() / 3);
+  for (std::size_t k = 0; k + 2 < idx.size(); k += 3)
+    abutment.faces.push_back({static_cast<int>(idx[k]), static_cast<int>(idx[k + 1]), static_cast<int>(idx[k + 2])});
+  try {
+    undercuts_ = find_undercuts(abutment, d.frame.z);
+  } catch (const Error& e) {
+    undercuts_ = Undercuts{};
+    state_.toasts.push_back(std::string("undercuts: ") + e.what());
+  }
+  undercuts_serial_ = d.serial;
+}
+
+void App::set_show_undercuts(bool on) {
+  ViewSettings& v = state_.view;
+  if (on == v.show_undercuts) return;
+  v.show_undercuts = on;
+  if (on) {
+    v.show_abutment = true;
+    if (v.crown_opacity > 0.99f) {  // an opaque crown would hide what the view is for
+      opacity_before_undercuts_ = v.crown_opacity;
+      v.crown_opacity = 0.45f;
+    }
+  } else if (opacity_before_undercuts_ > 0.0f) {
+    v.crown_opacity = opacity_before_undercuts_;
+    opacity_before_undercuts_ = -1.0f;
+  }
+  state_.colors_dirty = true;
 }
 
 // ---- input -----------------------------------------------------------------------------------------------
@@ -623,6 +673,7 @@ void App::handle_key(int key, bool ctrl, bool shift) {
   }
   if (pressed(GLFW_KEY_W)) state_.view.wireframe = !state_.view.wireframe;
   if (pressed(GLFW_KEY_T)) state_.view.crown_opacity = state_.view.crown_opacity > 0.99f ? 0.45f : 1.0f;
+  if (pressed(GLFW_KEY_I) && d.has_abutment) set_show_undercuts(!state_.view.show_undercuts);
   if (pressed(GLFW_KEY_H)) {
     state_.view.color = state_.view.color == ColorMode::Thickness ? ColorMode::Plain : ColorMode::Thickness;
     state_.colors_dirty = true;
@@ -1170,9 +1221,11 @@ void App::write_status_file() {
     << " quit_confirm=" << (state_.quit_confirm_open ? 1 : 0)
     << " dialog=" << (state_.browser.is_open() ? state_.browser.purpose : 0)
     << " cancelling=" << (worker_.cancelling() ? 1 : 0) << " flipped=" << d.frame_z_flipped
-    << " unavoidable_known=" << (d.forced ? 1 : 0) << " unavoidable=" << (d.forced ? d.forced->axial : -1) << ","
-    << (d.forced ? d.forced->occlusal : -1) << " flip_button=" << state_.flip_button[0] << "," << state_.flip_button[1]
-    << "," << state_.flip_button[2] << "," << state_.flip_button[3] << "\n";
+    << " undercuts=" << (state_.view.show_undercuts && undercuts_serial_ == d.serial ? 1 : 0) << ","
+    << undercuts_.undercut_area << "," << undercuts_.max_depth << " unavoidable_known=" << (d.forced ? 1 : 0)
+    << " unavoidable=" << (d.forced ? d.forced->axial : -1) << "," << (d.forced ? d.forced->occlusal : -1)
+    << " flip_button=" << state_.flip_button[0] << "," << state_.flip_button[1] << "," << state_.flip_button[2] << ","
+    << state_.flip_button[3] << "\n";
   // Rewritten only when something in it changed (the line is cheap to build, the atomic write is not).
   if (s.str() == state_.last_status_line) return;
   state_.last_status_line = s.str();

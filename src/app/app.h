@@ -3,6 +3,7 @@
 /// The technician's application: one window, the 3D view between two panels, the six-step workflow.
 /// All UI state lives in AppState, owned by App (no globals); the design lives in the SessionWorker's
 /// DesignSession and reaches the UI as snapshots.
+#include <crownlink/geometry/undercut.h>
 #include <crownlink/viewer/camera.h>
 #include <crownlink/viewer/file_browser.h>
 #include <crownlink/viewer/picking.h>
@@ -49,6 +50,8 @@ struct ViewSettings {
   bool show_landmarks = true;
   bool show_labels = true;  ///< letters A–D at the landmarks, X/Y/Z at the axis tips
   float crown_opacity = 1.0f;
+  /// The abutment coloured by undercut depth along the frame's z, the crown's path of insertion (I).
+  bool show_undercuts = false;
   ColorMode color = ColorMode::Plain;
   viewer::Projection projection = viewer::Projection::Perspective;
 };
@@ -193,6 +196,11 @@ class App {
   void generate_abutment();
   /// Asks the engine which too-thick vertices no abutment keeping the minima could fix (U).
   void find_unavoidable();
+  /// Turns the undercut view on or off (I): on, the abutment shows through a translucent crown.
+  void set_show_undercuts(bool on);
+  /// find_undercuts() of the snapshot's abutment along its frame's z, into undercuts_ (not while dragging:
+  /// the colours of the last measurement stay until the drag ends).
+  void measure_undercuts();
   void undo();
   void redo();
   void undo_to(int position);
@@ -223,7 +231,10 @@ class App {
   std::unique_ptr<viewer::GpuMesh> crown_gpu_, abutment_gpu_;
   std::unique_ptr<viewer::OffscreenTarget> offscreen_;  ///< the half-resolution view while moving
   bool software_gl_ = false;                            ///< llvmpipe/softpipe: reduce while moving
-  std::vector<glm::vec4> crown_colors_;
+  std::vector<glm::vec4> crown_colors_, abutment_colors_;
+  Undercuts undercuts_;                     ///< of the snapshot undercuts_serial_ (View > undercuts)
+  long long undercuts_serial_ = -1;         ///< -1: not measured
+  float opacity_before_undercuts_ = -1.0f;  ///< the crown's opacity the undercut view replaced
   GLFWwindow* window_ = nullptr;
   bool imgui_ready_ = false;
   std::string pending_screenshot_;   ///< written at the end of this frame

@@ -203,6 +203,8 @@ void App::draw_menu() {
     ImGui::Separator();
     ImGui::MenuItem("Crown", nullptr, &state_.view.show_crown);
     ImGui::MenuItem("Abutment", nullptr, &state_.view.show_abutment);
+    bool undercuts = state_.view.show_undercuts;
+    if (ImGui::MenuItem("Abutment undercuts", "I", &undercuts, d.has_abutment)) set_show_undercuts(undercuts);
     ImGui::MenuItem("Wireframe", "W", &state_.view.wireframe);
     ImGui::MenuItem("Frame axes", nullptr, &state_.view.show_frame);
     ImGui::MenuItem("Bounding box", nullptr, &state_.view.show_box);
@@ -410,6 +412,17 @@ void App::draw_workflow_panel() {
     ImGui::Checkbox("lattice (L)", &state_.view.show_lattice);
     ImGui::SameLine();
     ImGui::Checkbox("wire (W)", &state_.view.wireframe);
+    bool undercuts = state_.view.show_undercuts;
+    if (ImGui::Checkbox("undercuts (I)", &undercuts)) set_show_undercuts(undercuts);
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip(
+          "The abutment where a crown seated along the frame's -Z could not pass: orange just\n"
+          "under the widest part, magenta 0.5 mm deep or more (how far the surface above\n"
+          "overhangs it). Measured only: the design does not yet shape a path of insertion.");
+    if (state_.view.show_undercuts && undercuts_serial_ >= 0) {
+      ImGui::TextColored(kDim, "undercut %.1f of %.1f mm2 of the abutment,\ndeepest %.2f mm (along Z)",
+                         undercuts_.undercut_area, undercuts_.area, undercuts_.max_depth);
+    }
     ImGui::TextColored(kDim,
                        "Left-drag on the crown moves it in the view plane;\nthe abutment follows. Esc cancels a drag.");
     ImGui::EndDisabled();
@@ -881,6 +894,14 @@ void App::draw_figure_legend() {
     ImGui::SameLine();
     ImGui::TextColored(ImVec4(1.0f, 0.88f, 0.30f, 1), "D distal");
   }
+  if (state_.view.show_undercuts && undercuts_serial_ >= 0) {
+    char b[128];
+    std::snprintf(b, sizeof b, "abutment undercut along Z, just under the widest part (%.1f of %.1f mm2)",
+                  undercuts_.undercut_area, undercuts_.area);
+    swatch(viewer::kShallowUndercutColor, b);
+    std::snprintf(b, sizeof b, "undercut 0.5 mm deep or more (deepest %.2f mm)", undercuts_.max_depth);
+    swatch(viewer::kDeepUndercutColor, b);
+  }
   ImGui::End();
 }
 
@@ -961,6 +982,7 @@ void App::draw_modals() {
         {"[ ]", "brush radius -/+ 0.25 mm"},
         {"H / R", "thickness heatmap / classes colouring"},
         {"T", "translucent crown"},
+        {"I", "undercuts of the abutment along Z (through a translucent crown)"},
         {"W / L", "wireframe / crown lattice"},
         {"Ctrl+Z", "undo"},
         {"Ctrl+Shift+Z, Ctrl+Y", "redo"},

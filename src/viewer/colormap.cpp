@@ -21,4 +21,9 @@ glm::vec3 range_color(float value, float lo, float hi) {
   return glm::mix(glm::vec3(0.60f, 0.88f, 0.45f), glm::vec3(0.05f, 0.50f, 0.20f), s);
 }
 
+glm::vec3 undercut_color(float depth_mm, float full_mm) {
+  const float s = std::clamp(depth_mm / std::max(full_mm, 1e-6f), 0.0f, 1.0f);
+  return glm::mix(kShallowUndercutColor, kDeepUndercutColor, s);
+}
+
 }  // namespace crownlink::viewer

@@ -91,6 +91,18 @@ key F12
 for _ in $(seq 1 50); do [ -s "$out/crownlink-screenshot-1.png" ] && break; sleep 0.2; done
 [ -s "$out/crownlink-screenshot-1.png" ] || fail "F12 wrote no screenshot"
 
+# I: the abutment coloured by undercut depth along Z, through a translucent crown (checked below against
+# report.json's undercuts and in a second screenshot).
+key i
+wait_status 60 busy=0
+for _ in $(seq 1 50); do [[ "$(status_value undercuts)" == 1,* ]] && break; sleep 0.2; done
+undercuts=$(status_value undercuts)
+[[ "$undercuts" == 1,* ]] || fail "I did not show the undercuts (status undercuts=$undercuts)"
+echo "undercuts (shown,area,depth): $undercuts"
+key F12
+for _ in $(seq 1 50); do [ -s "$out/crownlink-screenshot-2.png" ] && break; sleep 0.2; done
+[ -s "$out/crownlink-screenshot-2.png" ] || fail "F12 wrote no second screenshot"
+
 key ctrl+q
 sleep 0.5
 kill -0 "$pid" 2>/dev/null && key ctrl+q   # the unsaved-changes question: Ctrl+Q again quits
@@ -101,9 +113,9 @@ pid=""
 [ $rc = 0 ] || fail "the program exited with $rc"
 
 # ---- the exported design ---------------------------------------------------------------------------------
-python3 - "$tooth" "$out" "$work/stats.json" "$drag_at" "$drag_to" "$unavoidable" <<'PY' || fail "checks of the exported design failed"
+python3 - "$tooth" "$out" "$work/stats.json" "$drag_at" "$drag_to" "$unavoidable" "$undercuts" <<'PY' || fail "checks of the exported design failed"
 import json, math, struct, sys
-tooth, out, stats_path, drag_at_text, drag_to_text, unavoidable_text = sys.argv[1:7]
+tooth, out, stats_path, drag_at_text, drag_to_text, unavoidable_text, undercuts_text = sys.argv[1:8]
 
 def read_stl(path):
     data = open(path, 'rb').read()
@@ -175,6 +187,13 @@ forced = th['forced_too_thick']
 ua, uo = (int(x) for x in unavoidable_text.split(','))
 print(f"unavoidable too thick: panel {ua} / {uo}, report.json {forced['axial']} / {forced['occlusal']} (axial / occlusal)")
 assert (forced['axial'], forced['occlusal']) == (ua, uo), "the panel's unavoidable counts are not report.json's"
+# The panel measured the undercuts on the snapshot's float positions, report.json on the session's.
+u = rep['undercuts']
+_, panel_area, panel_depth = (float(x) for x in undercuts_text.split(','))
+print(f"undercuts: panel {panel_area:.2f} mm2, deepest {panel_depth:.3f} mm; report.json {u['undercut_area']:.2f} mm2, "
+      f"deepest {u['max_depth']:.3f} mm")
+assert abs(panel_area - u['undercut_area']) <= 0.01 * u['undercut_area'], "the panel's undercut area is not report.json's"
+assert abs(panel_depth - u['max_depth']) <= 0.01, "the panel's deepest undercut is not report.json's"
 for part in ('abutment', 'inner_crown', 'crown_solid'):  # a surface that crosses itself cannot be milled
     c = rep['self_intersections'][part]
     print(f"{part}: {c['crossing_face_pairs']} crossing face pairs, {c['folded_edges']} folded edges")
@@ -221,6 +240,27 @@ for y in range(int(0.05 * h), int(0.95 * h), 2):
         elif b > 120 and b > r + 50 and b > g + 20: blue += 1
 print(f"screenshot {w}x{h}: red-ish {red}, green-ish {green}, blue-ish {blue} (sampled pixels)")
 assert green > 500, "no in-range (green) crown on screen"
+PY
+
+# ---- the second screenshot: the undercut colours (orange to magenta) on the abutment ---------------------
+python3 - "$out/crownlink-screenshot-1.png" "$out/crownlink-screenshot-2.png" <<'PY' || fail "the undercut view shows no undercut colours"
+import subprocess, sys
+def undercut_pixels(png):
+    w, h = (int(v) for v in subprocess.run(['identify', '-format', '%w %h', png], capture_output=True, text=True,
+                                            check=True).stdout.split())
+    raw = subprocess.run(['convert', png, '-depth', '8', 'rgb:-'], capture_output=True, check=True).stdout
+    n = 0
+    for y in range(int(0.05 * h), int(0.95 * h), 2):
+        for x in range(int(0.27 * w), int(0.70 * w), 2):
+            i = 3 * (y * w + x)
+            r, g, b = raw[i], raw[i + 1], raw[i + 2]
+            magenta = r > 110 and b > 100 and g < 0.75 * min(r, b)
+            orange = r > 150 and g > 0.45 * r and b < 0.5 * g and r > g + 30
+            n += magenta or orange
+    return n
+before, after = undercut_pixels(sys.argv[1]), undercut_pixels(sys.argv[2])
+print(f"undercut-coloured pixels (sampled): {before} before I, {after} after")
+assert after > 300 and after > 3 * before, "no undercut colours after I"
 PY
 
 verdict=$(cat "$work/thickness_verdict" 2>/dev/null)
