@@ -141,7 +141,7 @@ bool ray_interval(const ProjectedFaces& p, const Triangle& face, double h, const
     const auto& u = poly[k];
     const auto& w = poly[(k + 1) % n];
     const double ex = w[0] - u[0], ey = w[1] - u[1];
-    const double length = std::hypot(ex, ey);
+    const double length = std::sqrt(ex * ex + ey * ey);  // not std::hypot: it took 40 % of the time here
     if (length == 0.0) continue;
     // Signed distance of P inside the edge's line, mm, and its rate along the ray. A ray along a shared
     // edge (rays often run along the projected edges of a ring) stays in both faces: kOnEdge.

@@ -4,9 +4,11 @@
 //   build/tests/crownlink-bench --benchmark_min_time=0.2
 //   build/tests/crownlink-bench --benchmark_filter='molar_16$'      # one tooth
 // Benchmark names are <row>/<tooth> (tooth names with '-' as '_'). RowOp::setup is untimed
-// (PauseTiming/ResumeTiming). A tooth is designed the first time one of its rows runs.
+// (PauseTiming/ResumeTiming). A tooth is designed the first time one of its rows runs. Two rows beyond the
+// table time the undercut measurement (Undercuts, LeastUndercutAxis).
 #include <crownlink/core/allocator.h>
 #include <crownlink/design/bench_rows.h>
+#include <crownlink/geometry/undercut.h>
 #include <crownlink/mesh/refinement.h>
 
 #include <benchmark/benchmark.h>
@@ -94,6 +96,17 @@ const std::vector<std::pair<std::string, std::function<void(benchmark::State&, B
          run(s, b::op_thickness(t.crown, t.abutment, ThicknessMethod::NearestVertex));
        }},
       {"Smoothing", [](benchmark::State& s, BenchTooth& t) { run(s, b::op_smoothing(t.abutment)); }},
+      // Not Table 1's: the abutment's undercuts along the frame's z (report.json "undercuts", the GUI's I).
+      {"Undercuts",
+       [](benchmark::State& s, BenchTooth& t) {
+         const crownlink::Vec3 z = t.session.frame().z;
+         run(s, {{}, [&t, z] { benchmark::DoNotOptimize(crownlink::find_undercuts(t.abutment, z)); }});
+       }},
+      {"LeastUndercutAxis",
+       [](benchmark::State& s, BenchTooth& t) {
+         const crownlink::Vec3 z = t.session.frame().z;
+         run(s, {{}, [&t, z] { benchmark::DoNotOptimize(crownlink::least_undercut_axis(t.abutment, z)); }});
+       }},
       {"LffdUpdate",
        [](benchmark::State& s, BenchTooth& t) {
          int iterations = 0;

@@ -39,7 +39,7 @@ struct Undercuts {
 /// The undercuts of `mesh` along `axis` (any length > 0; normalized). Faces are counter-clockwise seen
 /// from outside. Degenerate faces count toward nothing. Cost: one pass over the faces, and per undercut
 /// vertex a walk along its ray through a 2-D grid of the faces projected along the axis (the molar's
-/// abutment, 12,958 vertices: about 25 ms on two cores).
+/// abutment, 12,958 vertices: about 15 ms on two cores; crownlink-bench row Undercuts).
 /// @throws InputError when the axis is zero or not finite, the tolerance is outside [0, 90), a vertex is
 /// not finite, or a face index is outside [0, #V).
 [[nodiscard]] Undercuts find_undercuts(const TriMesh& mesh, const Vec3& axis, const UndercutOptions& options = {});
@@ -62,7 +62,7 @@ struct InsertionAxis {
 /// (faces only, not depths). Tried: the reference, then rings `step_deg` apart in tilt, each with
 /// directions about `step_deg` apart around it. On a tie the smaller tilt wins, so a mesh with no
 /// undercut along the reference keeps it. Cost: one pass over the faces per direction (the default cone
-/// tries about 1,300; the molar's abutment: about 12 ms on two cores).
+/// tries about 1,300; the molar's abutment: about 12 ms on two cores; row LeastUndercutAxis).
 /// @throws InputError as find_undercuts(), or when the cone or the step is outside its range.
 [[nodiscard]] InsertionAxis least_undercut_axis(const TriMesh& mesh, const Vec3& reference,
                                                 const InsertionSearchOptions& options = {});
