@@ -10,6 +10,7 @@ layout(location = 2) in vec4 a_color;
 uniform mat4 u_view;
 uniform mat4 u_proj;
 uniform int u_ortho;  // 1: orthographic projection (view direction is constant)
+uniform vec4 u_clip_plane;  // a section keeps dot(u_clip_plane, (p, 1)) >= 0; (0, 0, 0, 1) keeps all
 
 out vec4 v_front;  // lit colour of the front side
 out vec4 v_back;   // lit colour of the back side (the inside of an open shell, drawn darker)
@@ -30,4 +31,5 @@ void main() {
   v_front = vec4(shade(n, v, a_color.rgb, 1.0), a_color.a);
   v_back = vec4(shade(-n, v, a_color.rgb, 0.6), a_color.a);
   gl_Position = u_proj * p;
+  gl_ClipDistance[0] = dot(u_clip_plane, vec4(a_position, 1.0));  // used while GL_CLIP_DISTANCE0 is on
 }

@@ -53,6 +53,7 @@ void glfw_error(int code, const char* text) {
 
 constexpr glm::vec4 kCrownColor{0.93f, 0.90f, 0.82f, 1.0f};
 constexpr glm::vec4 kAbutmentColor{0.60f, 0.65f, 0.72f, 1.0f};
+constexpr glm::vec4 kSectionAbutmentColor{0.10f, 0.95f, 0.95f, 1.0f};  // the abutment's outline in a section
 constexpr glm::vec4 kOcclusalColor{0.97f, 0.78f, 0.45f, 1.0f};
 constexpr glm::vec4 kAxialColor{0.58f, 0.76f, 0.96f, 1.0f};
 constexpr glm::vec4 kMarginColor{0.62f, 0.62f, 0.62f, 1.0f};
@@ -287,6 +288,7 @@ void App::apply_show_options() {
   v.show_lattice = has("lattice");
   v.show_abutment = has("abutment") || has("undercuts");
   v.show_undercuts = has("undercuts");
+  v.section = has("section");
   v.wireframe = has("wireframe");
   v.crown_opacity = has("translucent") || has("undercuts") ? 0.45f : 1.0f;
   state_.colors_dirty = true;
@@ -584,6 +586,16 @@ void App::measure_undercuts() {
   undercuts_serial_ = d.serial;
 }
 
+std::optional<glm::vec4> App::section_plane() const {
+  const DesignSnapshot& d = *state_.design;
+  if (!state_.view.section || !d.has_frame) return std::nullopt;
+  const glm::vec3 axis = viewer::to_glm(state_.view.section_axis == 0 ? d.frame.x : d.frame.y);
+  const glm::vec3 point = viewer::to_glm(d.frame.origin) + state_.view.section_offset * axis;
+  // Keep the half the camera looks into: its side of the plane along the view direction.
+  const glm::vec3 keep = glm::dot(axis, camera_.forward()) >= 0.0f ? axis : -axis;
+  return glm::vec4(keep, -glm::dot(keep, point));
+}
+
 void App::set_show_undercuts(bool on) {
   ViewSettings& v = state_.view;
   if (on == v.show_undercuts) return;
@@ -674,6 +686,7 @@ void App::handle_key(int key, bool ctrl, bool shift) {
   if (pressed(GLFW_KEY_W)) state_.view.wireframe = !state_.view.wireframe;
   if (pressed(GLFW_KEY_T)) state_.view.crown_opacity = state_.view.crown_opacity > 0.99f ? 0.45f : 1.0f;
   if (pressed(GLFW_KEY_I) && d.has_abutment) set_show_undercuts(!state_.view.show_undercuts);
+  if (pressed(GLFW_KEY_C) && d.has_frame) state_.view.section = !state_.view.section;
   if (pressed(GLFW_KEY_H)) {
     state_.view.color = state_.view.color == ColorMode::Thickness ? ColorMode::Plain : ColorMode::Thickness;
     state_.colors_dirty = true;
@@ -718,7 +731,7 @@ void App::handle_input() {
   state_.hover_valid = false;
   if (state_.mouse_in_view && have_crown && !state_.orbiting && !state_.panning) {
     const viewer::Ray ray = camera_.ray_from_pixel(m.x, m.y);
-    state_.hover = viewer::pick_mesh(ray, d.crown_positions, *d.indices);
+    state_.hover = viewer::pick_mesh(ray, d.crown_positions, *d.indices, section_plane());
     if (state_.hover && d.thickness.size() == d.crown_positions.size()) {
       state_.hover_thickness = viewer::interpolate_at(*state_.hover, d.thickness, *d.indices);
       state_.hover_valid = std::isfinite(state_.hover_thickness);
@@ -866,9 +879,12 @@ void App::draw_scene(int x, int y, float px) {
   if (!d.has_tooth || crown_gpu_->empty()) return;
   if (state_.colors_dirty) update_colors();
 
+  const std::optional<glm::vec4> section = section_plane();
   viewer::MeshStyle ab_style;
   ab_style.wireframe = state_.view.wireframe;
+  ab_style.clip_plane = section;
   viewer::MeshStyle crown_style;
+  crown_style.clip_plane = section;
   const bool abutment = state_.view.show_abutment && !abutment_gpu_->empty();
   crown_style.opacity = abutment ? state_.view.crown_opacity : 1.0f;
   crown_style.wireframe = state_.view.wireframe;
@@ -899,6 +915,19 @@ void App::draw_scene(int x, int y, float px) {
     }
   }
   if (!lines.empty()) renderer_->draw_lines(lines, std::max(1.0f, 2.5f * px), false);
+  if (section) {
+    // The cut outlined: nothing lies in front of the plane (it is cut away), so no depth test.
+    const glm::vec3 n(*section);
+    const glm::vec3 point = -section->w * n;  // a point of the plane (n is unit)
+    std::vector<viewer::LineVertex> cut;
+    if (state_.view.show_crown) {
+      viewer::append_plane_section(cut, d.crown_positions, *d.indices, point, n, crown_colors_, kCrownColor);
+    }
+    if (state_.view.show_abutment && !d.abutment_positions.empty()) {
+      viewer::append_plane_section(cut, d.abutment_positions, *d.indices, point, n, {}, kSectionAbutmentColor);
+    }
+    if (!cut.empty()) renderer_->draw_lines(cut, std::max(1.0f, 3.0f * px * state_.ui_scale), false);
+  }
 
   // Landmarks: the click (seed), the SEF pick, the line between and the 2 mm search circle.
   if (state_.view.show_landmarks || state_.tool == Tool::PickLandmark) {
@@ -1221,6 +1250,8 @@ void App::write_status_file() {
     << " quit_confirm=" << (state_.quit_confirm_open ? 1 : 0)
     << " dialog=" << (state_.browser.is_open() ? state_.browser.purpose : 0)
     << " cancelling=" << (worker_.cancelling() ? 1 : 0) << " flipped=" << d.frame_z_flipped
+    << " section=" << (state_.view.section && d.has_frame ? 1 : 0) << "," << state_.view.section_axis << ","
+    << state_.view.section_offset
     << " undercuts=" << (state_.view.show_undercuts && undercuts_serial_ == d.serial ? 1 : 0) << ","
     << undercuts_.undercut_area << "," << undercuts_.max_depth << " unavoidable_known=" << (d.forced ? 1 : 0)
     << " unavoidable=" << (d.forced ? d.forced->axial : -1) << "," << (d.forced ? d.forced->occlusal : -1)

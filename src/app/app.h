@@ -52,6 +52,12 @@ struct ViewSettings {
   float crown_opacity = 1.0f;
   /// The abutment coloured by undercut depth along the frame's z, the crown's path of insertion (I).
   bool show_undercuts = false;
+  /// A section (C): the plane through the frame's origin + section_offset along one frame axis; the half
+  /// toward the camera is cut away and the cut outlined (the crown in its colours, the abutment cyan).
+  bool section = false;
+  int section_axis = 1;         ///< the plane's normal: 0 the frame's x (a mesiodistal section), 1 its y
+                                ///< (a buccolingual section: the buccal and lingual walls side by side)
+  float section_offset = 0.0f;  ///< mm along that axis from the frame's origin
   ColorMode color = ColorMode::Plain;
   viewer::Projection projection = viewer::Projection::Perspective;
 };
@@ -201,6 +207,9 @@ class App {
   /// find_undercuts() of the snapshot's abutment along its frame's z, into undercuts_ (not while dragging:
   /// the colours of the last measurement stay until the drag ends).
   void measure_undercuts();
+  /// The section's plane (a, b, c, d) keeping a·p + d >= 0, the half away from the camera; nothing when
+  /// the section is off or there is no frame yet.
+  [[nodiscard]] std::optional<glm::vec4> section_plane() const;
   void undo();
   void redo();
   void undo_to(int position);

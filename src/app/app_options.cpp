@@ -26,7 +26,8 @@ const char* usage() {
          "                     oblique (default: a 3/4 view from the buccal side)\n"
          "  --show LIST        what the view shows, comma-separated: plain|classes|heatmap (colouring), axes,\n"
          "                     box, landmarks, labels (A-D and X, Y, Z), lattice, abutment, wireframe, translucent,\n"
-         "                     undercuts (the abutment by undercut depth, through a translucent crown)\n"
+         "                     undercuts (the abutment by undercut depth, through a translucent crown),\n"
+         "                     section (a buccolingual section through the frame's origin)\n"
          "  --until STEP       how far --screenshot designs: frame (landmarks, frame, classes) or abutment (default)\n"
          "  --view-only        the 3D view fills the window, with a small legend (for figures)\n";
 }
@@ -77,7 +78,7 @@ std::optional<AppOptions> parse_options(int argc, char** argv, std::string& erro
         if (std::none_of(std::begin(kShowItems), std::end(kShowItems), [&](const char* k) { return item == k; })) {
           error = "--show: unknown item \"" + item +
                   "\" (use plain, classes, heatmap, axes, box, landmarks, labels, lattice, abutment, wireframe, "
-                  "translucent, undercuts)";
+                  "translucent, undercuts, section)";
           return std::nullopt;
         }
         o.show.push_back(item);

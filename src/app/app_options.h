@@ -31,8 +31,9 @@ struct AppOptions {
 };
 
 /// The words --show accepts: colourings (plain, classes, heatmap) and overlays.
-inline constexpr const char* kShowItems[] = {"plain",  "classes", "heatmap",  "axes",      "box",         "landmarks",
-                                             "labels", "lattice", "abutment", "wireframe", "translucent", "undercuts"};
+inline constexpr const char* kShowItems[] = {"plain",       "classes",   "heatmap", "axes",     "box",
+                                             "landmarks",   "labels",    "lattice", "abutment", "wireframe",
+                                             "translucent", "undercuts", "section"};
 
 /// Parses argv. Returns nothing and fills `error` for a bad command line.
 std::optional<AppOptions> parse_options(int argc, char** argv, std::string& error);

@@ -205,6 +205,7 @@ void App::draw_menu() {
     ImGui::MenuItem("Abutment", nullptr, &state_.view.show_abutment);
     bool undercuts = state_.view.show_undercuts;
     if (ImGui::MenuItem("Abutment undercuts", "I", &undercuts, d.has_abutment)) set_show_undercuts(undercuts);
+    ImGui::MenuItem("Section", "C", &state_.view.section, d.has_frame);
     ImGui::MenuItem("Wireframe", "W", &state_.view.wireframe);
     ImGui::MenuItem("Frame axes", nullptr, &state_.view.show_frame);
     ImGui::MenuItem("Bounding box", nullptr, &state_.view.show_box);
@@ -422,6 +423,26 @@ void App::draw_workflow_panel() {
     if (state_.view.show_undercuts && undercuts_serial_ >= 0) {
       ImGui::TextColored(kDim, "undercut %.1f of %.1f mm2 of the abutment,\ndeepest %.2f mm (along Z)",
                          undercuts_.undercut_area, undercuts_.area, undercuts_.max_depth);
+    }
+    ImGui::Checkbox("section (C)", &state_.view.section);
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip(
+          "Cut the crown and the abutment by a plane through the frame's origin: the half toward\n"
+          "you is cut away, the cut outlined (the crown in its colours, the abutment cyan), so the\n"
+          "wall between them shows. Drags work on what is left.");
+    if (state_.view.section) {
+      ImGui::SameLine();
+      ImGui::RadioButton("bucco-lingual", &state_.view.section_axis, 1);
+      ImGui::SameLine();
+      ImGui::RadioButton("mesio-distal", &state_.view.section_axis, 0);
+      const int a = state_.view.section_axis == 0 ? 0 : 1;
+      ImGui::SetNextItemWidth(150.0f * s);
+      ImGui::SliderFloat("section at (mm)", &state_.view.section_offset, static_cast<float>(d.box.min[a]),
+                         static_cast<float>(d.box.max[a]), "%.2f");
+      ImGui::SameLine();
+      // Look straight at the cut: along the frame's y (mesial view) or x (buccal view).
+      if (ImGui::SmallButton("face the cut"))
+        set_standard_view(a == 1 ? viewer::StandardView::Mesial : viewer::StandardView::Buccal);
     }
     ImGui::TextColored(kDim,
                        "Left-drag on the crown moves it in the view plane;\nthe abutment follows. Esc cancels a drag.");
@@ -894,6 +915,12 @@ void App::draw_figure_legend() {
     ImGui::SameLine();
     ImGui::TextColored(ImVec4(1.0f, 0.88f, 0.30f, 1), "D distal");
   }
+  if (state_.view.section && d.has_frame) {
+    char b[128];
+    std::snprintf(b, sizeof b, "%s section %.2f mm from O: the abutment's outline",
+                  state_.view.section_axis == 0 ? "mesio-distal" : "bucco-lingual", state_.view.section_offset);
+    swatch({0.10f, 0.95f, 0.95f}, b);
+  }
   if (state_.view.show_undercuts && undercuts_serial_ >= 0) {
     char b[128];
     std::snprintf(b, sizeof b, "abutment undercut along Z, just under the widest part (%.1f of %.1f mm2)",
@@ -983,6 +1010,7 @@ void App::draw_modals() {
         {"H / R", "thickness heatmap / classes colouring"},
         {"T", "translucent crown"},
         {"I", "undercuts of the abutment along Z (through a translucent crown)"},
+        {"C", "section through the frame's origin on/off (step 5 moves it)"},
         {"W / L", "wireframe / crown lattice"},
         {"Ctrl+Z", "undo"},
         {"Ctrl+Shift+Z, Ctrl+Y", "redo"},

@@ -1,5 +1,8 @@
 #include <crownlink/viewer/line_geometry.h>
 
+#include <cassert>
+#include <utility>
+
 namespace crownlink::viewer {
 
 void append_segment(std::vector<LineVertex>& out, const glm::vec3& a, const glm::vec3& b, const glm::vec4& color) {
@@ -23,6 +26,40 @@ void append_box(std::vector<LineVertex>& out, const FrameAxes& f, const glm::vec
       if ((i & bit) == 0) append_segment(out, corner(i), corner(i | bit), color);
     }
   }
+}
+
+int append_plane_section(std::vector<LineVertex>& out, std::span<const glm::vec3> positions,
+                         std::span<const std::uint32_t> indices, const glm::vec3& point, const glm::vec3& normal,
+                         std::span<const glm::vec4> colors, const glm::vec4& color) {
+  const std::size_t n = positions.size();
+  const bool colored = colors.size() >= n;
+  auto side = [&](std::uint32_t i) { return glm::dot(positions[i] - point, normal); };
+  // The crossing on edge (i, j), from the lower index to the higher: the same bits from both triangles.
+  auto crossing = [&](std::uint32_t i, std::uint32_t j) {
+    if (j < i) std::swap(i, j);
+    const float di = side(i), dj = side(j);
+    const float s = di / (di - dj);
+    const glm::vec4 c = colored ? glm::mix(colors[i], colors[j], s) : color;
+    return LineVertex{glm::mix(positions[i], positions[j], s), c};
+  };
+  int segments = 0;
+  for (std::size_t f = 0; f + 2 < indices.size(); f += 3) {
+    const std::uint32_t v[3] = {indices[f], indices[f + 1], indices[f + 2]};
+    if (v[0] >= n || v[1] >= n || v[2] >= n) continue;
+    const bool up[3] = {side(v[0]) >= 0.0f, side(v[1]) >= 0.0f, side(v[2]) >= 0.0f};
+    if (up[0] == up[1] && up[1] == up[2]) continue;
+    int ends = 0;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = v[k], b = v[(k + 1) % 3];
+      if (up[k] != up[(k + 1) % 3]) {
+        out.push_back(crossing(a, b));
+        ++ends;
+      }
+    }
+    assert(ends == 2);  // a plane crosses two edges of a triangle with corners on both sides
+    ++segments;
+  }
+  return segments;
 }
 
 void append_lattice(std::vector<LineVertex>& out, std::span<const glm::vec3> p, int nx, int ny, int nz,

@@ -25,7 +25,7 @@ std::optional<TriangleHit> intersect_triangle(const Ray& ray, const glm::vec3& a
 }
 
 std::optional<MeshHit> pick_mesh(const Ray& ray, std::span<const glm::vec3> positions,
-                                 std::span<const std::uint32_t> indices) {
+                                 std::span<const std::uint32_t> indices, const std::optional<glm::vec4>& clip_plane) {
   const std::size_t n = positions.size();
   float best = std::numeric_limits<float>::infinity();
   MeshHit hit;
@@ -34,6 +34,7 @@ std::optional<MeshHit> pick_mesh(const Ray& ray, std::span<const glm::vec3> posi
     if (i0 >= n || i1 >= n || i2 >= n) continue;
     const auto h = intersect_triangle(ray, positions[i0], positions[i1], positions[i2]);
     if (h && h->t < best) {
+      if (clip_plane && glm::dot(*clip_plane, glm::vec4(ray.at(h->t), 1.0f)) < 0.0f) continue;  // cut away
       best = h->t;
       hit.face = static_cast<int>(f / 3);
       hit.t = h->t;

@@ -261,6 +261,9 @@ void Renderer::draw_mesh(const GpuMesh& mesh, const MeshStyle& style) {
   glUniform1i(mesh_program_.uniform("u_ortho"), ortho_ ? 1 : 0);
   glUniform1f(mesh_program_.uniform("u_opacity"), style.opacity);
   glUniform1i(mesh_program_.uniform("u_flat"), 0);
+  const glm::vec4 keep_all{0.0f, 0.0f, 0.0f, 1.0f};
+  glUniform4fv(mesh_program_.uniform("u_clip_plane"), 1, glm::value_ptr(style.clip_plane.value_or(keep_all)));
+  if (style.clip_plane) glEnable(GL_CLIP_DISTANCE0);
   glEnable(GL_DEPTH_TEST);
   glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
   const bool translucent = style.opacity < 0.999f;
@@ -298,6 +301,7 @@ void Renderer::draw_mesh(const GpuMesh& mesh, const MeshStyle& style) {
     glDepthMask(GL_TRUE);
     glDisable(GL_BLEND);
   }
+  glDisable(GL_CLIP_DISTANCE0);
 }
 
 void Renderer::draw_line_batch(std::span<const LineVertex> vertices, const glm::mat4& mvp, unsigned mode, float size,

@@ -103,6 +103,15 @@ key F12
 for _ in $(seq 1 50); do [ -s "$out/crownlink-screenshot-2.png" ] && break; sleep 0.2; done
 [ -s "$out/crownlink-screenshot-2.png" ] || fail "F12 wrote no second screenshot"
 
+# 4 (mesial view), then C: a bucco-lingual section through the frame's origin, the abutment's outline cyan.
+key 4
+key c
+for _ in $(seq 1 50); do [[ "$(status_value section)" == 1,1,* ]] && break; sleep 0.2; done
+[[ "$(status_value section)" == 1,1,* ]] || fail "C did not turn the section on (status section=$(status_value section))"
+key F12
+for _ in $(seq 1 50); do [ -s "$out/crownlink-screenshot-3.png" ] && break; sleep 0.2; done
+[ -s "$out/crownlink-screenshot-3.png" ] || fail "F12 wrote no third screenshot"
+
 key ctrl+q
 sleep 0.5
 kill -0 "$pid" 2>/dev/null && key ctrl+q   # the unsaved-changes question: Ctrl+Q again quits
@@ -261,6 +270,24 @@ def undercut_pixels(png):
 before, after = undercut_pixels(sys.argv[1]), undercut_pixels(sys.argv[2])
 print(f"undercut-coloured pixels (sampled): {before} before I, {after} after")
 assert after > 300 and after > 3 * before, "no undercut colours after I"
+PY
+
+# ---- the third screenshot: the section's cyan outline of the abutment ----------------------------------
+python3 - "$out/crownlink-screenshot-2.png" "$out/crownlink-screenshot-3.png" <<'PY' || fail "the section shows no outline"
+import subprocess, sys
+def cyan_pixels(png):
+    w, h = (int(v) for v in subprocess.run(['identify', '-format', '%w %h', png], capture_output=True, text=True,
+                                            check=True).stdout.split())
+    raw = subprocess.run(['convert', png, '-depth', '8', 'rgb:-'], capture_output=True, check=True).stdout
+    n = 0
+    for y in range(int(0.05 * h), int(0.95 * h)):
+        for x in range(int(0.27 * w), int(0.70 * w)):
+            i = 3 * (y * w + x)
+            n += raw[i] < 90 and raw[i + 1] > 180 and raw[i + 2] > 180
+    return n
+before, after = cyan_pixels(sys.argv[1]), cyan_pixels(sys.argv[2])
+print(f"cyan (section outline) pixels: {before} before C, {after} after")
+assert after > 500 and after > 5 * before + 100, "no section outline after C"
 PY
 
 verdict=$(cat "$work/thickness_verdict" 2>/dev/null)

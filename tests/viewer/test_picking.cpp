@@ -1,4 +1,5 @@
-// Picking: ray–triangle and ray–mesh hits, barycentrics, nearest vertex, interpolation.
+// Picking: ray–triangle and ray–mesh hits, barycentrics, nearest vertex, interpolation, the section's
+// clip plane; and the colour maps and line batches the viewer draws with.
 #include <crownlink/viewer/camera.h>
 #include <crownlink/viewer/colormap.h>
 #include <crownlink/viewer/line_geometry.h>
@@ -8,6 +9,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <tuple>
 #include <vector>
 
 namespace cv = crownlink::viewer;
@@ -147,4 +150,73 @@ TEST(LineGeometry, BoxAndLattice) {
   cv::append_lattice(v, pts, 2, 3, 4, {1, 1, 1, 1});
   // Edges: 2*4*5 + 3*3*5 + 3*4*4 = 40 + 45 + 48.
   EXPECT_EQ(v.size(), 2u * (40u + 45u + 48u));
+}
+
+TEST(Picking, AClipPlaneLetsTheRayPassToWhatTheSectionKeeps) {
+  Cube cube;
+  const cv::Ray ray{{0.8f, 0.3f, 5.0f}, {0, 0, -1}};
+  // The section keeps z <= 0.5 (−z + 0.5 >= 0): the top face is cut away, the ray reaches the bottom.
+  const auto hit = cv::pick_mesh(ray, cube.p, cube.idx, glm::vec4(0, 0, -1, 0.5f));
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_NEAR(hit->point.z, 0.0f, 1e-5f);
+  EXPECT_TRUE(hit->face == 0 || hit->face == 1);
+  // A plane keeping everything the ray meets changes nothing; one keeping nothing of it misses.
+  EXPECT_NEAR(cv::pick_mesh(ray, cube.p, cube.idx, glm::vec4(0, 0, 1, 10.0f))->point.z, 1.0f, 1e-5f);
+  EXPECT_FALSE(cv::pick_mesh(ray, cube.p, cube.idx, glm::vec4(1, 0, 0, -0.9f)).has_value());
+}
+
+TEST(Colormap, UndercutColoursRunFromOrangeToMagenta) {
+  EXPECT_EQ(cv::undercut_color(0.0f), cv::kShallowUndercutColor);
+  EXPECT_EQ(cv::undercut_color(0.5f), cv::kDeepUndercutColor);
+  EXPECT_EQ(cv::undercut_color(3.0f), cv::kDeepUndercutColor);  // saturates
+  const glm::vec3 mid = cv::undercut_color(0.25f);
+  EXPECT_NEAR(mid.b, 0.5f * (cv::kShallowUndercutColor.b + cv::kDeepUndercutColor.b), 1e-6f);
+  // Neither an in-range green nor a too-thick blue: red leads, and green is the least channel when deep.
+  EXPECT_GT(cv::kDeepUndercutColor.r, cv::kDeepUndercutColor.g + 0.5f);
+  EXPECT_GT(cv::kShallowUndercutColor.r, cv::kShallowUndercutColor.b + 0.5f);
+}
+
+TEST(LineGeometry, PlaneSectionOfASphereIsOneClosedCircle) {
+  // A UV sphere of radius 2 cut at z = 0.7 (between its rings): a circle of radius sqrt(4 − 0.49).
+  const float r = 2.0f;
+  const int rings = 40, segments = 80;
+  std::vector<glm::vec3> p{{0, 0, r}, {0, 0, -r}};
+  for (int i = 1; i < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const float th = 3.14159265f * static_cast<float>(i) / rings, ph = 6.2831853f * static_cast<float>(j) / segments;
+      p.emplace_back(r * std::sin(th) * std::cos(ph), r * std::sin(th) * std::sin(ph), r * std::cos(th));
+    }
+  auto at = [&](int i, int j) { return static_cast<std::uint32_t>(2 + (i - 1) * segments + (j % segments)); };
+  std::vector<std::uint32_t> idx;
+  for (int j = 0; j < segments; ++j) {
+    idx.insert(idx.end(), {0u, at(1, j), at(1, j + 1)});
+    idx.insert(idx.end(), {1u, at(rings - 1, j + 1), at(rings - 1, j)});
+    for (int i = 1; i + 1 < rings; ++i) {
+      idx.insert(idx.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      idx.insert(idx.end(), {at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  }
+  std::vector<glm::vec4> colors;  // red = height: the section's ends are coloured by their height
+  colors.reserve(p.size());
+  for (const glm::vec3& q : p) colors.emplace_back(q.z, 0, 0, 1);
+  std::vector<cv::LineVertex> v;
+  const int n = cv::append_plane_section(v, p, idx, {0, 0, 0.7f}, {0, 0, 1}, colors, {1, 1, 1, 1});
+  ASSERT_EQ(v.size(), 2u * static_cast<std::size_t>(n));
+  EXPECT_EQ(n, 2 * segments);  // one band of quads is cut, two triangles each
+  float length = 0.0f;
+  std::map<std::tuple<float, float, float>, int> ends;  // every end shared by exactly two segments
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    EXPECT_NEAR(v[k].position.z, 0.7f, 1e-5f);
+    EXPECT_NEAR(v[k].color.r, 0.7f, 1e-5f);
+    EXPECT_LE(std::hypot(v[k].position.x, v[k].position.y), std::sqrt(r * r - 0.49f) + 1e-4f);
+    ++ends[{v[k].position.x, v[k].position.y, v[k].position.z}];
+    if (k % 2 == 1) length += glm::length(v[k].position - v[k - 1].position);
+  }
+  for (const auto& [point, count] : ends) EXPECT_EQ(count, 2);
+  EXPECT_NEAR(length, 2.0f * 3.14159265f * std::sqrt(r * r - 0.49f), 0.01f * length);
+  // Without colours for every position, the one colour; a plane missing the sphere adds nothing.
+  v.clear();
+  cv::append_plane_section(v, p, idx, {0, 0, 0.7f}, {0, 0, 1}, {}, {0, 1, 1, 1});
+  EXPECT_EQ(v.front().color, glm::vec4(0, 1, 1, 1));
+  EXPECT_EQ(cv::append_plane_section(v, p, idx, {0, 0, 2.5f}, {0, 0, 1}, {}, {1, 1, 1, 1}), 0);
 }

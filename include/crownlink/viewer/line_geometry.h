@@ -6,6 +6,7 @@
 
 #include <glm/glm.hpp>
 
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -32,6 +33,15 @@ void append_box(std::vector<LineVertex>& out, const FrameAxes& frame, const glm:
 /// index = i + (nx+1)·(j + (ny+1)·k). Points beyond the span are ignored.
 void append_lattice(std::vector<LineVertex>& out, std::span<const glm::vec3> points, int nx, int ny, int nz,
                     const glm::vec4& color);
+/// The section of a triangle mesh (`indices`: 3 per triangle) by the plane through `point` with normal
+/// `normal`: one segment per triangle the plane crosses, each end coloured by interpolating `colors`
+/// along its edge (one colour per position; when `colors` is shorter, `color` everywhere). An edge's
+/// crossing is computed from its two ends in index order, so the triangles on either side of an edge
+/// share their segment's end exactly; a corner on the plane counts as on its positive side. Triangles
+/// with an out-of-range index are skipped. Returns the number of segments appended.
+int append_plane_section(std::vector<LineVertex>& out, std::span<const glm::vec3> positions,
+                         std::span<const std::uint32_t> indices, const glm::vec3& point, const glm::vec3& normal,
+                         std::span<const glm::vec4> colors, const glm::vec4& color);
 /// The undeformed lattice points of the box [lo, hi] in the frame (for display before any edit).
 std::vector<glm::vec3> regular_lattice(const FrameAxes& frame, const glm::vec3& lo, const glm::vec3& hi, int nx, int ny,
                                        int nz);

@@ -33,9 +33,12 @@ std::optional<TriangleHit> intersect_triangle(const Ray& ray, const glm::vec3& a
                                               const glm::vec3& c, float t_min = 0.0f);
 
 /// The nearest hit of a ray with a triangle mesh; `indices` holds 3 vertex indices per triangle.
-/// Triangles with an out-of-range index are skipped. Returns nothing when the ray misses.
+/// Triangles with an out-of-range index are skipped. With `clip_plane` (a, b, c, d), hits at points p
+/// with a·p.x + b·p.y + c·p.z + d < 0 are ignored: the part MeshStyle::clip_plane cuts away (a section
+/// view), so the ray passes on to what is drawn behind it. Returns nothing when the ray misses.
 std::optional<MeshHit> pick_mesh(const Ray& ray, std::span<const glm::vec3> positions,
-                                 std::span<const std::uint32_t> indices);
+                                 std::span<const std::uint32_t> indices,
+                                 const std::optional<glm::vec4>& clip_plane = std::nullopt);
 
 /// The vertex of `positions` closest to a point (−1 when empty).
 int nearest_vertex(std::span<const glm::vec3> positions, const glm::vec3& p);

@@ -12,6 +12,7 @@
 
 #include <glm/glm.hpp>
 
+#include <optional>
 #include <span>
 #include <string>
 
@@ -74,6 +75,9 @@ struct MeshStyle {
   bool wireframe = false;  ///< overlay the edges
   glm::vec4 wire_color{0.05f, 0.05f, 0.08f, 0.35f};
   bool hide_fill = false;  ///< draw the wireframe only
+  /// A section: (a, b, c, d) keeps the points with a·x + b·y + c·z + d >= 0 and cuts the rest away
+  /// (gl_ClipDistance); pick_mesh() takes the same plane.
+  std::optional<glm::vec4> clip_plane;
 };
 
 /// One vertex of a line or point batch.
