@@ -251,41 +251,25 @@ print(f"screenshot {w}x{h}: red-ish {red}, green-ish {green}, blue-ish {blue} (s
 assert green > 500, "no in-range (green) crown on screen"
 PY
 
-# ---- the second screenshot: the undercut colours (orange to magenta) on the abutment ---------------------
-python3 - "$out/crownlink-screenshot-1.png" "$out/crownlink-screenshot-2.png" <<'PY' || fail "the undercut view shows no undercut colours"
+# ---- the second and third screenshots: the undercut colours (I), the section's cyan outline (C) ---------
+python3 - "$out"/crownlink-screenshot-{1,2,3}.png <<'PY' || fail "the undercut view or the section does not show"
 import subprocess, sys
-def undercut_pixels(png):
+def view_pixels(png, wanted, step):
+    """How many pixels of the 3D view (x in [27 %, 70 %] of the width), every step-th, are wanted(r, g, b)."""
     w, h = (int(v) for v in subprocess.run(['identify', '-format', '%w %h', png], capture_output=True, text=True,
                                             check=True).stdout.split())
     raw = subprocess.run(['convert', png, '-depth', '8', 'rgb:-'], capture_output=True, check=True).stdout
-    n = 0
-    for y in range(int(0.05 * h), int(0.95 * h), 2):
-        for x in range(int(0.27 * w), int(0.70 * w), 2):
-            i = 3 * (y * w + x)
-            r, g, b = raw[i], raw[i + 1], raw[i + 2]
-            magenta = r > 110 and b > 100 and g < 0.75 * min(r, b)
-            orange = r > 150 and g > 0.45 * r and b < 0.5 * g and r > g + 30
-            n += magenta or orange
-    return n
-before, after = undercut_pixels(sys.argv[1]), undercut_pixels(sys.argv[2])
+    return sum(1 for y in range(int(0.05 * h), int(0.95 * h), step) for x in range(int(0.27 * w), int(0.70 * w), step)
+               if wanted(*raw[3 * (y * w + x):3 * (y * w + x) + 3]))
+def undercut(r, g, b):  # magenta (deep) or orange (shallow)
+    return (r > 110 and b > 100 and g < 0.75 * min(r, b)) or (r > 150 and g > 0.45 * r and b < 0.5 * g and r > g + 30)
+def cyan(r, g, b):
+    return r < 90 and g > 180 and b > 180
+first, second, third = sys.argv[1:4]
+before, after = view_pixels(first, undercut, 2), view_pixels(second, undercut, 2)
 print(f"undercut-coloured pixels (sampled): {before} before I, {after} after")
 assert after > 300 and after > 3 * before, "no undercut colours after I"
-PY
-
-# ---- the third screenshot: the section's cyan outline of the abutment ----------------------------------
-python3 - "$out/crownlink-screenshot-2.png" "$out/crownlink-screenshot-3.png" <<'PY' || fail "the section shows no outline"
-import subprocess, sys
-def cyan_pixels(png):
-    w, h = (int(v) for v in subprocess.run(['identify', '-format', '%w %h', png], capture_output=True, text=True,
-                                            check=True).stdout.split())
-    raw = subprocess.run(['convert', png, '-depth', '8', 'rgb:-'], capture_output=True, check=True).stdout
-    n = 0
-    for y in range(int(0.05 * h), int(0.95 * h)):
-        for x in range(int(0.27 * w), int(0.70 * w)):
-            i = 3 * (y * w + x)
-            n += raw[i] < 90 and raw[i + 1] > 180 and raw[i + 2] > 180
-    return n
-before, after = cyan_pixels(sys.argv[1]), cyan_pixels(sys.argv[2])
+before, after = view_pixels(second, cyan, 1), view_pixels(third, cyan, 1)
 print(f"cyan (section outline) pixels: {before} before C, {after} after")
 assert after > 500 and after > 5 * before + 100, "no section outline after C"
 PY
