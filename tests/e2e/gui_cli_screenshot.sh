@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# `crownlink FILE --screenshot PNG` (DESIGN.md's GUI interface) under Xvfb: it designs the tooth, renders the
+# design view and exits 0 with the PNG written; --show and --view choose what it shows (here the heatmap,
+# and a figure with the section's outline and the abutment's undercut colours); a bad --show item exits 2
+# with one message naming the items and writes nothing. Checked through the exit codes and the pictures.
+#
+# Env: CROWNLINK_BUILD_DIR, CROWNLINK_SOURCE_DIR (set by ctest); GUI_TEST_KEEP=1 keeps the work folder.
+# Exit 77 (skip) only when no X server can be started.
+set -u
+
+# shellcheck source=lib/gui_test.sh
+. "$(dirname "$0")/lib/gui_test.sh"
+gui_test_init gui-cli-shot Xvfb convert identify python3
+tooth="$src/assets/teeth/molar-16.stl"
+[ -f "$tooth" ] || fail "the bundled tooth $tooth is missing"
+
+# Counts the pixels of a picture's middle (the 3D view) that are heatmap-green, section-cyan, or undercut
+# orange/magenta: "green cyan undercut".
+colours() {
+  python3 - "$1" <<'PY'
+import subprocess, sys
+png = sys.argv[1]
+w, h = (int(v) for v in subprocess.run(['identify', '-format', '%w %h', png], capture_output=True, text=True,
+                                        check=True).stdout.split())
+raw = subprocess.run(['convert', png, '-depth', '8', 'rgb:-'], capture_output=True, check=True).stdout
+green = cyan = undercut = 0
+for y in range(int(0.05 * h), int(0.95 * h)):
+    for x in range(int(0.27 * w), int(0.73 * w)):
+        r, g, b = raw[3 * (y * w + x):3 * (y * w + x) + 3]
+        green += g > 90 and g > r + 30 and g > b + 20
+        cyan += r < 90 and g > 180 and b > 180
+        undercut += (r > 110 and b > 100 and g < 0.75 * min(r, b)) or (r > 150 and g > 0.45 * r and b < 0.5 * g and r > g + 30)
+print(w, h, green, cyan, undercut)
+PY
+}
+
+# The default: the design view with the heatmap and the panels.
+"$app" "$tooth" --auto --screenshot "$work/design.png" >"$work/app-design.log" 2>&1
+rc=$?
+[ $rc = 0 ] || fail "--screenshot exited $rc"
+[ -s "$work/design.png" ] || fail "--screenshot wrote no picture"
+read -r w h green cyan undercut <<<"$(colours "$work/design.png")"
+echo "design.png ${w}x$h: green $green, cyan $cyan, undercut $undercut"
+[ "$w" -ge 1280 ] && [ "$h" -ge 800 ] || fail "the window is ${w}x$h, smaller than 1280x800"
+[ "$green" -gt 2000 ] || fail "no in-range (green) heatmap in the design view"
+# (The view's orange warning text counts as "undercut" here; the figure below has no panels or messages.)
+[ "$cyan" = 0 ] || fail "a section outline without being asked for"
+
+# A figure: a bucco-lingual section seen from mesial, the abutment coloured by undercut depth.
+"$app" "$tooth" --auto --view mesial --view-only --show heatmap,abutment,section,undercuts \
+  --screenshot "$work/figure.png" >"$work/app-figure.log" 2>&1
+rc=$?
+[ $rc = 0 ] || fail "--screenshot with --show exited $rc"
+read -r w h green cyan undercut <<<"$(colours "$work/figure.png")"
+echo "figure.png ${w}x$h: green $green, cyan $cyan, undercut $undercut"
+[ "$cyan" -gt 500 ] || fail "no section outline (cyan) in the figure"
+[ "$undercut" -gt 500 ] || fail "no undercut colours in the figure"
+
+# A bad --show item: exit 2, the items named, nothing written.
+"$app" "$tooth" --show heatmap,bogus --screenshot "$work/never.png" >"$work/out.txt" 2>"$work/err.txt"
+rc=$?
+[ $rc = 2 ] || fail "a bad --show item exited $rc, expected 2"
+grep -q 'unknown item "bogus"' "$work/err.txt" || fail "the message does not name the bad item: $(head -1 "$work/err.txt")"
+grep -q 'undercuts, section' "$work/err.txt" || fail "the message does not list the items: $(head -1 "$work/err.txt")"
+[ ! -e "$work/never.png" ] || fail "a bad command line wrote a picture"
+echo "ok: $(head -1 "$work/err.txt")"
+echo "PASS: gui_cli_screenshot"
