@@ -431,18 +431,17 @@ void App::draw_workflow_panel() {
           "you is cut away, the cut outlined (the crown in its colours, the abutment cyan), so the\n"
           "wall between them shows. Drags work on what is left.");
     if (state_.view.section) {
-      ImGui::SameLine();
-      ImGui::RadioButton("bucco-lingual", &state_.view.section_axis, 1);
-      ImGui::SameLine();
-      ImGui::RadioButton("mesio-distal", &state_.view.section_axis, 0);
       const int a = state_.view.section_axis == 0 ? 0 : 1;
-      ImGui::SetNextItemWidth(150.0f * s);
-      ImGui::SliderFloat("section at (mm)", &state_.view.section_offset, static_cast<float>(d.box.min[a]),
-                         static_cast<float>(d.box.max[a]), "%.2f");
       ImGui::SameLine();
       // Look straight at the cut: along the frame's y (mesial view) or x (buccal view).
       if (ImGui::SmallButton("face the cut"))
         set_standard_view(a == 1 ? viewer::StandardView::Mesial : viewer::StandardView::Buccal);
+      ImGui::RadioButton("bucco-lingual", &state_.view.section_axis, 1);
+      ImGui::SameLine();
+      ImGui::RadioButton("mesio-distal", &state_.view.section_axis, 0);
+      ImGui::SetNextItemWidth(150.0f * s);
+      ImGui::SliderFloat("section at (mm)", &state_.view.section_offset, static_cast<float>(d.box.min[a]),
+                         static_cast<float>(d.box.max[a]), "%.2f");
     }
     ImGui::TextColored(kDim,
                        "Left-drag on the crown moves it in the view plane;\nthe abutment follows. Esc cancels a drag.");
