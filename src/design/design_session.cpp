@@ -461,7 +461,9 @@ struct DesignSession::Impl {
     if (forced_cache && forced_serial == thickness_serial) return *forced_cache;
     std::vector<Vec3> inward(directions.size());
     for (size_t i = 0; i < directions.size(); ++i) inward[i] = -directions[i];
-    forced_cache = crownlink::forced_too_thick(crown, topology, labels, doc.params.ranges, thickness, inward);
+    ThicknessBoundOptions bound;
+    bound.columns_axis = tooth_frame.frame.z;
+    forced_cache = crownlink::forced_too_thick(crown, topology, labels, doc.params.ranges, thickness, inward, bound);
     forced_serial = thickness_serial;
     return *forced_cache;
   }

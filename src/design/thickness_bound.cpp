@@ -1,6 +1,7 @@
 // How thin any valid abutment can make the crown at a vertex. See thickness_bound.h.
 #include <crownlink/core/exceptions.h>
 #include <crownlink/core/parallel.h>
+#include <crownlink/design/insertion_bound.h>
 #include <crownlink/design/thickness_bound.h>
 #include <crownlink/geometry/ball_field.h>
 #include <crownlink/geometry/closest_point.h>
@@ -144,6 +145,8 @@ std::vector<double> least_possible_thickness(const TriMesh& crown, const MeshTop
     }
   std::vector<double> out(vertices.size(), kInf);
   if (centres.empty() || vertices.empty()) return out;
+  if (options.columns_axis != Vec3::Zero())
+    out = least_insertable_thickness(crown, topology, lower, options.columns_axis, vertices);
   const BallField phi(std::move(centres), std::move(radii));
   const SurfaceDistance surface(crown.vertices, crown.faces, topology);
   const std::vector<Vec3> directions = sphere_directions(std::max(options.directions, 8));
@@ -157,7 +160,9 @@ std::vector<double> least_possible_thickness(const TriMesh& crown, const MeshTop
       [&](int begin, int end) {
         for (int idx = begin; idx < end; ++idx) {
           const int j = vertices[idx];
-          out[idx] = nearest_clear_point(phi, surface, crown.vertices[j], j, inward[j], directions, options).distance;
+          const double along_rays =
+              nearest_clear_point(phi, surface, crown.vertices[j], j, inward[j], directions, options).distance;
+          out[idx] = std::min(out[idx], along_rays);
         }
       },
       few_at_a_time);

@@ -36,6 +36,32 @@ TEST(ThicknessBound, OnAHemisphereItIsTheMinimum) {
   for (double t : least) EXPECT_NEAR(t, 1.0, 0.005);
 }
 
+TEST(ThicknessBound, ColumnsFindTheNearestClearPointWhereFewRaysMissIt) {
+  // Eight rays and no local search land far from the inward normal; the columns along z (the nearest
+  // point whose downward ray meets no ball) still find the minimum, and never less.
+  const TriMesh crown = test::hemisphere(5.0, 24, 96);
+  const MeshTopology topology(crown);
+  const std::vector<double> lower(crown.vertices.size(), 1.0);
+  std::vector<Vec3> inward;
+  for (const Vec3& v : crown.vertices) inward.emplace_back(-v.normalized());
+  const std::vector<int> vertices = {nearest_vertex(crown, Vec3(3, 0, 4)), nearest_vertex(crown, Vec3(0, -4, 3)),
+                                     nearest_vertex(crown, Vec3(-2, 2, 4.1))};
+  ThicknessBoundOptions few;
+  few.directions = 8;
+  few.refine_levels = 0;
+  const std::vector<double> rays = least_possible_thickness(crown, topology, lower, inward, vertices, few);
+  few.columns_axis = Vec3::UnitZ();
+  const std::vector<double> both = least_possible_thickness(crown, topology, lower, inward, vertices, few);
+  double gain = 0.0;
+  for (size_t k = 0; k < vertices.size(); ++k) {
+    EXPECT_LE(both[k], rays[k]) << k;
+    gain = std::max(gain, rays[k] - both[k]);
+    EXPECT_GE(both[k], 1.0 - 0.005) << k;
+    EXPECT_LE(both[k], 1.0 + 0.05) << k;  // the columns are 0.05 mm apart
+  }
+  EXPECT_GT(gain, 0.1);  // the few rays miss the nearest point somewhere
+}
+
 TEST(ThicknessBound, AlongARayTheFirstClearPointIsExact) {
   // Balls on the x axis at 0, 1, 2 with radii 0.8, 0.7, 0.9 (each overlapping the next), inside a large
   // sphere: along +x from the origin the first point in no ball is the last ball's exit, 2.9 mm; along

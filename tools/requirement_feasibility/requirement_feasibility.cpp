@@ -14,13 +14,19 @@
 // each also with the vertices within 0.5 or 1.0 mm (Euclidean) of a vertex of the other region judged
 // apart (params transition_band; their lower bounds still count). The labels are the product's own
 // (classify_regions with classify_options). Landmarks automatic, as `design --auto`.
+// The box rule's "seated" rows add a path of insertion along the frame's Z, with walls converging by 0,
+// 3 or 6 degrees (insertion_bound.h: the nearest point inside the crown whose downward cone meets no
+// minimum ball), every judged vertex counted; "max" is the largest such least thickness in the region
+// (docs/open-decisions.md section 3).
 #include <crownlink/design/design_params.h>
 #include <crownlink/design/design_session.h>
+#include <crownlink/design/insertion_bound.h>
 #include <crownlink/design/thickness_bound.h>
 #include <crownlink/frame/classification.h>
 #include <crownlink/geometry/direction_field.h>
 #include <crownlink/mesh/mesh_topology.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -64,7 +70,9 @@ void report(const std::string& path) {
       judged.push_back(static_cast<int>(i));
     }
     // The balls do not depend on the band (its vertices keep their minima): one bound per rule.
-    const std::vector<double> least = least_possible_thickness(crown, topology, lower, inward, judged);
+    ThicknessBoundOptions bound;
+    bound.columns_axis = session.frame().z;  // as the design session's forced_too_thick()
+    const std::vector<double> least = least_possible_thickness(crown, topology, lower, inward, judged, bound);
     for (const double band : {0.0, 0.5, 1.0}) {
       params.transition_band = band;
       const RegionLabels banded =
@@ -86,6 +94,33 @@ void report(const std::string& path) {
       };
       std::printf("  %-8s %-13s %16s %16s\n", rule.name, judged_label, cell(forced[0], count[0]).c_str(),
                   cell(forced[1], count[1]).c_str());
+    }
+    if (rule.max_angle_deg < 180.0) continue;
+    // The same minima with a path of insertion along the frame's Z (insertion_bound.h), every judged
+    // vertex of the box rule: what seating the crown would force on top of the minima.
+    for (const double taper : {0.0, 3.0, 6.0}) {
+      InsertionBoundOptions io;
+      io.taper_deg = taper;
+      const std::vector<double> seated =
+          least_insertable_thickness(crown, topology, lower, session.frame().z, judged, io);
+      int count[2] = {0, 0}, forced[2] = {0, 0};
+      double most[2] = {0.0, 0.0};
+      for (size_t k = 0; k < judged.size(); ++k) {
+        const size_t i = static_cast<size_t>(judged[k]);
+        const int r = labels.region[i] == Region::Occlusal;
+        ++count[r];
+        if (seated[k] > ranges.of(labels.region[i]).hi + 0.005) ++forced[r];
+        if (std::isfinite(seated[k])) most[r] = std::max(most[r], seated[k]);
+      }
+      auto cell = [](int f, int n, double m) {
+        char buf[48];
+        std::snprintf(buf, sizeof buf, "%5.1f %% (max %.2f)", n > 0 ? 100.0 * f / n : 0.0, m);
+        return std::string(buf);
+      };
+      char label[32];
+      std::snprintf(label, sizeof label, "seated, %.0f deg", taper);
+      std::printf("  %-8s %-13s %16s %16s\n", rule.name, label, cell(forced[0], count[0], most[0]).c_str(),
+                  cell(forced[1], count[1], most[1]).c_str());
     }
   }
   std::fflush(stdout);

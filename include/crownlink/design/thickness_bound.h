@@ -25,6 +25,11 @@ struct ThicknessBoundOptions {
   int refine_levels = 6;      ///< halvings of the angular step of the local search around the best ray
   double initial_step = 0.0;  ///< rad, first step of that search; 0 = twice the spacing of `directions`
   int rounds_per_level = 4;   ///< moves per step size while they improve
+  /// Non-zero: least_possible_thickness() also searches the columns along this axis
+  /// (least_insertable_thickness() with no taper) and keeps the nearer answer. A point whose downward ray
+  /// meets no ball is clear of the balls, and the column search finds the nearest of those where the
+  /// rays' local search can miss a nearer clear point (by up to 0.94 mm on the bundled incisor).
+  Vec3 columns_axis = Vec3::Zero();
 };
 
 /// `n` unit directions spread evenly over the sphere (a Fibonacci lattice).
@@ -48,10 +53,11 @@ struct ClearPoint {
 
 /// For each vertex j in `vertices`: the distance from c_j to the nearest point inside the crown outside
 /// every ball B(c_k, lower[k]) (k with a finite lower bound), mm; +inf when no ray finds one. It is found
-/// along `directions` rays from c_j (each exact, nearest_clear_point) plus a local search around the best, so it is an
-/// upper bound of the true least thickness that is tight when the search finds the nearest point (a few
-/// 0.01 mm on the teeth we measured; docs/algorithms/lffd.md). `inward` (#V, unit) is the
-/// inward direction the rays are spread about. Throws InputError on sizes that do not match.
+/// along `directions` rays from c_j (each exact, nearest_clear_point) plus a local search around the best,
+/// and with options.columns_axis also on columns, so it is an upper bound of the true least thickness
+/// that is tight when a search finds the nearest point (docs/algorithms/lffd.md). `inward` (#V, unit) is
+/// the inward direction the rays are spread about. Throws InputError on sizes that do not match, or as
+/// least_insertable_thickness() on a non-finite axis.
 [[nodiscard]] std::vector<double> least_possible_thickness(const TriMesh& crown, const MeshTopology& topology,
                                                            std::span<const double> lower, std::span<const Vec3> inward,
                                                            std::span<const int> vertices,
@@ -66,7 +72,7 @@ struct ForcedTooThick {
 
 /// Counts ForcedTooThick for the vertices of `field` above their range (margin band excluded; a
 /// transition-band vertex keeps its minimum as a ball but is not counted).
-/// `inward` as above (#V).
+/// `inward` as above (#V). The design session sets options.columns_axis to the frame's Z.
 [[nodiscard]] ForcedTooThick forced_too_thick(const TriMesh& crown, const MeshTopology& topology,
                                               const RegionLabels& labels, const ThicknessRanges& ranges,
                                               const ThicknessField& field, std::span<const Vec3> inward,
