@@ -443,8 +443,10 @@ void App::draw_workflow_panel() {
       ImGui::SliderFloat("section at (mm)", &state_.view.section_offset, static_cast<float>(d.box.min[a]),
                          static_cast<float>(d.box.max[a]), "%.2f");
     }
+    ImGui::PushTextWrapPos(0.0f);  // wrapped at the panel's edge, whatever the font scale
     ImGui::TextColored(kDim,
-                       "Left-drag on the crown moves it in the view plane;\nthe abutment follows. Esc cancels a drag.");
+                       "Left-drag on the crown moves it in the view plane; the abutment follows. Esc cancels a drag.");
+    ImGui::PopTextWrapPos();
     ImGui::EndDisabled();
   }
 
@@ -455,8 +457,7 @@ void App::draw_workflow_panel() {
     if (ImGui::Button("Export (Ctrl+E)")) export_or_ask();
     ImGui::SameLine();
     if (ImGui::Button("Choose folder...")) ask_export_folder();
-    ImGui::SameLine();
-    if (ImGui::Button("Save session")) ask_save_session();
+    if (ImGui::Button("Save session")) ask_save_session();  // its own line: three buttons overflow the panel
     for (const auto& e : state_.last_exports) ImGui::TextColored(kDim, "%s", fs::path(e).filename().string().c_str());
     ImGui::EndDisabled();
   }
@@ -640,9 +641,8 @@ void App::draw_thickness_panel() {
       if (!row.st->worst.empty()) {
         const int v = row.st->worst.front();
         ImGui::PushID(row.name);
-        char b[32];
-        std::snprintf(b, sizeof b, "show %d", v);
-        if (ImGui::SmallButton(b)) frame_vertex(v);
+        if (ImGui::SmallButton("show")) frame_vertex(v);  // the number in the tooltip: it fits the panel
+        if (ImGui::IsItemHovered()) ImGui::SetTooltip("look at vertex %d, the region's worst", v);
         ImGui::PopID();
       } else {
         ImGui::TextColored(kDim, "-");
