@@ -386,6 +386,15 @@ void App::draw_workflow_panel() {
         ImGui::SetTooltip(
             "Occlusal-box vertices whose normal is farther than this from Z are judged axial\n"
             "(an incisor's labial and lingual incisal third).");
+      ImGui::Checkbox("path of insertion along Z", &p.path_of_insertion);
+      if (ImGui::IsItemHovered())
+        ImGui::SetTooltip(
+            "The abutment keeps no undercut, so the crown can be seated along -Z; the crown is then\n"
+            "thicker than the axial maximum below its height of contour (docs/open-decisions.md, 3).");
+      ImGui::BeginDisabled(!p.path_of_insertion);
+      float taper = static_cast<float>(p.insertion_taper);
+      if (ImGui::DragFloat("taper (deg per wall)", &taper, 0.1f, 0.0f, 15.0f, "%.1f")) p.insertion_taper = taper;
+      ImGui::EndDisabled();
       ImGui::SliderInt("max loop iterations", &p.max_iterations, 1, 100);
       int mode = static_cast<int>(p.linkage);
       ImGui::Combo("linkage", &mode, "none (Fig. 8b)\0proportional (Fig. 8c)\0limited (Fig. 8d)\0");

@@ -97,6 +97,8 @@ void DesignParams::validate() const {
           "max_abutment_reduction must be between 0 and 5 mm, not " + num(max_abutment_reduction));
   require(std::isfinite(brush_falloff_exponent) && brush_falloff_exponent > 0 && brush_falloff_exponent <= 10,
           "brush_falloff_exponent must be in (0, 10]");
+  require(std::isfinite(insertion_taper) && insertion_taper >= 0 && insertion_taper <= 15,
+          "insertion_taper must be between 0 and 15 degrees, not " + num(insertion_taper));
 }
 
 json::Value params_to_json(const DesignParams& p) {
@@ -118,6 +120,8 @@ json::Value params_to_json(const DesignParams& p) {
   o["max_iterations"] = p.max_iterations;
   o["max_abutment_reduction"] = p.max_abutment_reduction;
   o["brush_falloff_exponent"] = p.brush_falloff_exponent;
+  o["path_of_insertion"] = p.path_of_insertion;
+  o["insertion_taper"] = p.insertion_taper;
   return o;
 }
 
@@ -154,6 +158,10 @@ DesignParams params_from_json(const json::Value& v, const DesignParams& base, co
       p.max_abutment_reduction = value.as_number(what);
     else if (key == "brush_falloff_exponent")
       p.brush_falloff_exponent = value.as_number(what);
+    else if (key == "path_of_insertion")
+      p.path_of_insertion = value.as_bool(what);
+    else if (key == "insertion_taper")
+      p.insertion_taper = value.as_number(what);
     else if (key == "linkage") {
       const std::string& s = value.as_string(what);
       if (s == "none")
@@ -187,7 +195,8 @@ DesignParams params_from_json(const json::Value& v, const DesignParams& base, co
                        "\" (known: axial_range, occlusal_range, margin_band, steep_occlusal_angle, transition_band, "
                        "cement_gap, d_axial, d_occlusion, "
                        "smoothing_iterations, crown_lattice, local_lattice, linkage, loop, initial_scaling, "
-                       "max_iterations, max_abutment_reduction, brush_falloff_exponent)");
+                       "max_iterations, max_abutment_reduction, brush_falloff_exponent, path_of_insertion, "
+                       "insertion_taper)");
     }
   }
   try {

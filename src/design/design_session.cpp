@@ -250,6 +250,10 @@ struct DesignSession::Impl {
     c.reference_normals = reference_normals;
     c.origin = tooth_frame.frame.origin;
     c.directions = directions;
+    if (doc.params.path_of_insertion) {
+      c.solve_options.seat_axis = tooth_frame.frame.z;
+      c.solve_options.seat_taper_deg = doc.params.insertion_taper;
+    }
     c.meter = meter.get();
     c.crown_surface = crown_surface.get();
     return c;
@@ -463,6 +467,10 @@ struct DesignSession::Impl {
     for (size_t i = 0; i < directions.size(); ++i) inward[i] = -directions[i];
     ThicknessBoundOptions bound;
     bound.columns_axis = tooth_frame.frame.z;
+    if (doc.params.path_of_insertion) {  // what a seatable abutment could reach
+      bound.seat_axis = tooth_frame.frame.z;
+      bound.seat_taper_deg = doc.params.insertion_taper;
+    }
     forced_cache = crownlink::forced_too_thick(crown, topology, labels, doc.params.ranges, thickness, inward, bound);
     forced_serial = thickness_serial;
     return *forced_cache;

@@ -145,6 +145,11 @@ std::vector<double> least_possible_thickness(const TriMesh& crown, const MeshTop
     }
   std::vector<double> out(vertices.size(), kInf);
   if (centres.empty() || vertices.empty()) return out;
+  if (options.seat_axis != Vec3::Zero()) {
+    InsertionBoundOptions seated;
+    seated.taper_deg = options.seat_taper_deg;
+    return least_insertable_thickness(crown, topology, lower, options.seat_axis, vertices, seated);
+  }
   if (options.columns_axis != Vec3::Zero())
     out = least_insertable_thickness(crown, topology, lower, options.columns_axis, vertices);
   const BallField phi(std::move(centres), std::move(radii));
@@ -205,7 +210,8 @@ json::Value forced_to_json(const ForcedTooThick& f) {
   v["occlusal_checked"] = f.occlusal_checked;
   v["meaning"] =
       "too-thick vertices that no abutment meeting the minima could put in range (the nearest point clear of "
-      "every minimum ball is farther than the maximum)";
+      "every minimum ball is farther than the maximum; with path_of_insertion, the nearest point whose "
+      "downward cone along the path meets no minimum ball)";
   return v;
 }
 

@@ -22,6 +22,7 @@
 #include <exception>
 #include <iterator>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <utility>
 
@@ -260,6 +261,34 @@ SolveTask solve_body(ThicknessSolve::State& st) {
         centres.push_back(crown[j]);
         radii.push_back(in.targets[j]);
       }
+  if (options.seat_axis != Vec3::Zero()) {
+    // The balls' shadows along the path of insertion (ThicknessSolveOptions::seat_axis), after every
+    // vertex's own ball: the loops below index the judged ones first.
+    const Vec3 a = options.seat_axis.normalized();
+    const double grow = std::sin(options.seat_taper_deg * std::numbers::pi / 180.0);
+    double top = -std::numeric_limits<double>::infinity();
+    for (const Vec3& c : crown) top = std::max(top, c.dot(a));
+    auto shadow = [&](const Vec3& at, double r, double from) {
+      // A copy: `at` may be an element of `centres`, which grows below (a reference would dangle).
+      const Vec3 c = at;  // NOLINT(performance-unnecessary-copy-initialization)
+      const double step = std::max(0.1 * r, 0.02);
+      for (double z = from; c.dot(a) + z - (r + z * grow) <= top; z += step) {
+        centres.emplace_back(c + z * a);
+        radii.push_back(r + z * grow);
+      }
+    };
+    const size_t own = centres.size();
+    for (size_t k = 0; k < own; ++k) shadow(centres[k], radii[k], std::max(0.1 * radii[k], 0.02));
+    // The margin line is fixed and has no ball, so nothing else keeps the rows above it from leaning out
+    // past it (the crown flares from its margin): each crown margin vertex casts a shadow as wide as its
+    // abutment vertex lies inside it across the axis, so the abutment above stays over the margin line.
+    for (int i = 0; i < nv; ++i) {
+      if (in.fixed.empty() || !in.fixed[i]) continue;
+      const Vec3 d = abutment[i] - crown[i];
+      const double across = (d - d.dot(a) * a).norm() - 2.0 * std::max(options.tolerance, 1e-6);
+      if (across > 0.0) shadow(crown[i], across, 0.0);
+    }
+  }
   BallField phi(std::move(centres), std::move(radii));  // ball k < #judged is crown vertex judged[k]
   Vec3 centre = Vec3::Zero();
   if (in.center)

@@ -122,6 +122,36 @@ print(f"ok: transition band 1.0 mm: {regions['transition']} vertices apart, axia
       f"{100 * plain['thickness']['axial']['in_range_fraction']:.1f} -> {100 * t['axial']['in_range_fraction']:.1f} % in range, same files")
 PY2
 
+# A path of insertion (beyond the paper, off by default): on the bundled incisor with a 3 degree taper the
+# abutment has no overhang a crown seated along the frame's z could catch on (a surveyor's depth under
+# 0.1 mm: the balls' scallops), none of its minima is lost, it does not cross itself, and the crown is
+# thicker than the paper's abutment makes it (docs/open-decisions.md section 3).
+incisor="$src/assets/teeth/incisor-11.stl"
+echo '{"path_of_insertion": true, "insertion_taper": 3}' > "$WORK/seated.json"
+"$cli" design "$incisor" --auto --edits "$src/assets/edits/standard.json" --out "$WORK/free" > "$WORK/free.txt" 2>&1
+rc=$?
+[[ $rc -eq 0 || $rc -eq 3 ]] || { cat "$WORK/free.txt"; fail "incisor design exit $rc"; }
+"$cli" design "$incisor" --auto --edits "$src/assets/edits/standard.json" --params "$WORK/seated.json" \
+  --out "$WORK/seated" > "$WORK/seated.txt" 2>&1
+rc=$?
+[[ $rc -eq 3 ]] || { cat "$WORK/seated.txt"; fail "seated incisor design exit $rc (expected 3: too thick below the contour)"; }
+no_thin "$WORK/seated/report.json" "seated incisor" || fail "a seated design lost a minimum"
+no_crossings "$WORK/seated" "seated incisor" || fail "a seated design's export passes through itself"
+python3 - "$WORK/free/report.json" "$WORK/seated/report.json" <<'PY2' || fail "the seated report is wrong"
+import json, sys
+free, seated = (json.load(open(f)) for f in sys.argv[1:3])
+assert seated["params"]["path_of_insertion"] is True and seated["params"]["insertion_taper"] == 3
+assert free["params"]["path_of_insertion"] is False
+uf, us = free["undercuts"], seated["undercuts"]
+assert uf["max_depth"] > 0.5, uf["max_depth"]
+assert us["max_depth"] < 0.1 and us["vertices_deeper_than"]["0.1"] == 0, (us["max_depth"], us["vertices_deeper_than"])
+assert us["undercut_area"] < uf["undercut_area"] / 10, (us["undercut_area"], uf["undercut_area"])
+assert seated["thickness"]["axial"]["max"] > free["thickness"]["axial"]["max"], "seated, the crown thickens"
+print(f"ok: seated along z with 3 deg: deepest undercut {uf['max_depth']:.2f} -> {us['max_depth']:.3f} mm, "
+      f"undercut {uf['undercut_area']:.1f} -> {us['undercut_area']:.1f} mm2, axial in range "
+      f"{100 * free['thickness']['axial']['in_range_fraction']:.1f} -> {100 * seated['thickness']['axial']['in_range_fraction']:.1f} %")
+PY2
+
 # The same on a real crown (an intraoral scan), when ../shared is beside the source tree.
 scan="$src/../shared/teeth/scan-molar-26.ply"
 if [[ -f "$scan" ]]; then

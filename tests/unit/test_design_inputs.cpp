@@ -31,6 +31,7 @@ TEST(DesignParams, DefaultsAreThePapers) {
   EXPECT_EQ(p.local_lattice, (std::array<int, 3>{5, 5, 5}));
   EXPECT_DOUBLE_EQ(p.steep_occlusal_angle, 180.0);  // the paper's box classification alone
   EXPECT_DOUBLE_EQ(p.transition_band, 0.0);         // no boundary band judged apart
+  EXPECT_FALSE(p.path_of_insertion);                // the paper's abutment, undercuts and all
   EXPECT_NO_THROW(p.validate());
 }
 
@@ -42,7 +43,11 @@ TEST(DesignParams, JsonRoundTrip) {
   p.local_lattice = {6, 7, 8};
   p.steep_occlusal_angle = 60.0;
   p.transition_band = 1.0;
+  p.path_of_insertion = true;
+  p.insertion_taper = 3.0;
   const DesignParams q = params_from_json(params_to_json(p));
+  EXPECT_TRUE(q.path_of_insertion);
+  EXPECT_DOUBLE_EQ(q.insertion_taper, 3.0);
   EXPECT_DOUBLE_EQ(q.steep_occlusal_angle, 60.0);
   EXPECT_DOUBLE_EQ(q.transition_band, 1.0);
   const ClassifyOptions co = classify_options(q);
@@ -78,6 +83,12 @@ TEST(DesignParams, BadValuesNameTheParameter) {
             }).find("steep_occlusal_angle must be above 0"),
             std::string::npos);
   EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"steep_occlusal_angle": 270})")); }).find("at most 180"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              params_from_json(json::parse(R"({"insertion_taper": 20})"));
+            }).find("insertion_taper must be between 0 and 15"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"path_of_insertion": 1})")); }).find("path_of_insertion"),
             std::string::npos);
 }
 

@@ -4,6 +4,7 @@
 #include <crownlink/design/thickness_solve.h>
 #include <crownlink/geometry/closest_point.h>
 #include <crownlink/geometry/direction_field.h>
+#include <crownlink/geometry/undercut.h>
 #include <crownlink/mesh/mesh_topology.h>
 #include <crownlink/mesh/self_intersection.h>
 
@@ -458,4 +459,72 @@ TEST(ThicknessSolve, UntanglingKeepsItsBestPass) {
   const int tilted_found = turned_after(tilt_rays, 0, 0, patience);
   ASSERT_GT(tilted_found, 0) << "the tilted rays turn no face over: the case tests nothing";
   EXPECT_LT(turned_after(tilt_rays, 0, 30, patience), tilted_found / 4);
+}
+
+namespace {
+/// The shells' wall flared out from the margin (0.75 of the sphere's radius there, all of it from 2 mm
+/// up): the crown bulges 0.8 mm over its margin, as a molar's height of contour does.
+void flare(Shells& s) {
+  for (std::vector<Vec3>* mesh : {&s.crown.vertices, &s.abutment.vertices})
+    for (Vec3& v : *mesh) {
+      const double k = 0.75 + 0.25 * std::min(1.0, v.z() / 2.0);
+      v = Vec3(k * v.x(), k * v.y(), v.z());
+    }
+  s.rays = smoothed_normal_field(s.crown, s.topology);
+}
+}  // namespace
+
+TEST(ThicknessSolve, APathOfInsertionLeavesNoUndercutAndNoVertexTooThin) {
+  for (const double taper : {0.0, 3.0}) {
+    Shells s = shells(5.0, 3.0);
+    flare(s);
+    const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
+    Shells free = s;
+    solve_thickness(free.crown.vertices, free.abutment.vertices, input(free, targets), 20);
+    const Undercuts before = find_undercuts(free.abutment, Vec3::UnitZ());
+    ASSERT_GT(before.max_depth, 0.5) << "the abutment follows the flare: the case tests nothing";
+    ThicknessSolveOptions seat;
+    seat.seat_axis = Vec3::UnitZ();
+    seat.seat_taper_deg = taper;
+    const ThicknessSolveResult r = solve_thickness(s.crown.vertices, s.abutment.vertices, input(s, targets), 20, seat);
+    const Undercuts after = find_undercuts(s.abutment, Vec3::UnitZ());
+    EXPECT_LT(after.max_depth, 0.05) << taper << " deg: the abutment still overhangs";
+    EXPECT_EQ(r.below, 0) << taper << " deg";
+    EXPECT_GE(measure(s, s.abutment.vertices, targets).min, 1.0) << taper << " deg";
+    EXPECT_TRUE(find_self_intersections(s.abutment).none()) << taper << " deg";
+    // Seated, the crown is thicker over the flare: as thick as the flare is deep, and then some.
+    EXPECT_GT(measure(s, s.abutment.vertices, targets).max, measure(free, free.abutment.vertices, targets).max + 0.5);
+    if (taper > 0) {
+      // Walls converging by the taper: no face of the wall above the band leans less than it, within the
+      // balls' scallops (a quarter of a radius apart).
+      int steep = 0, walls = 0;
+      for (const Triangle& f : s.abutment.faces) {
+        const Vec3 n = (s.abutment.vertices[f[1]] - s.abutment.vertices[f[0]])
+                           .cross(s.abutment.vertices[f[2]] - s.abutment.vertices[f[0]])
+                           .normalized();
+        if (s.abutment.vertices[f[0]].z() < 1.5 || std::abs(n.z()) > 0.5) continue;
+        ++walls;
+        steep += n.z() < std::sin(1.0 * M_PI / 180.0) ? 1 : 0;
+      }
+      ASSERT_GT(walls, 0);
+      EXPECT_LT(steep, walls / 20) << steep << " of " << walls << " wall faces lean less than 1 deg";
+    }
+  }
+}
+
+TEST(ThicknessSolve, WithAPathOfInsertionTheRowsAboveTheMarginLineDoNotLeanOutPastIt) {
+  // The margin line is fixed and has no ball of its own: its shadow keeps the band's rows over it.
+  Shells s = shells(5.0, 3.0);
+  flare(s);
+  const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges);
+  ThicknessSolveOptions seat;
+  seat.seat_axis = Vec3::UnitZ();
+  solve_thickness(s.crown.vertices, s.abutment.vertices, input(s, targets), 20, seat);
+  double margin_radius = 1e9;
+  for (int v : s.topology.boundary_loops().front())
+    margin_radius = std::min(margin_radius, s.abutment.vertices[v].head<2>().norm());
+  double widest = 0;
+  for (size_t i = 0; i < s.abutment.vertices.size(); ++i)
+    if (!s.fixed[i]) widest = std::max(widest, s.abutment.vertices[i].head<2>().norm());
+  EXPECT_LE(widest, margin_radius + 0.05);
 }

@@ -54,6 +54,11 @@ struct DesignParams {
   double max_abutment_reduction =
       1.0;  ///< the linkage limit: how far the abutment may retreat inside the initial one (mm)
   double brush_falloff_exponent = 2.0;  ///< weight = (1 − (r/R)²)^exponent inside a brush radius R
+  /// Beyond the paper: keep the abutment seatable along the frame's Z (no undercut; its walls converging
+  /// by insertion_taper), at the cost of a thicker crown below the height of contour (the axial maximum
+  /// cannot hold there: docs/open-decisions.md section 3). Off by default (the paper's abutment).
+  bool path_of_insertion = false;
+  double insertion_taper = 0.0;  ///< degrees per wall, in [0, 15], with path_of_insertion
 
   /// @throws InputError naming the parameter and its allowed range.
   void validate() const;
@@ -63,7 +68,8 @@ struct DesignParams {
 /// "transition_band": .., "cement_gap": ..,
 /// "d_axial": .., "d_occlusion": .., "smoothing_iterations": .., "crown_lattice": [l,m,n],
 /// "local_lattice": [..], "linkage": "none"|"proportional"|"limited", "loop": "paper"|"crownlink",
-/// "initial_scaling": "paper"|"per-side", "max_iterations": .., "max_abutment_reduction": ..}.
+/// "initial_scaling": "paper"|"per-side", "max_iterations": .., "max_abutment_reduction": ..,
+/// "brush_falloff_exponent": .., "path_of_insertion": true|false, "insertion_taper": ..}.
 json::Value params_to_json(const DesignParams& params);
 /// Reads the members present over `base` (unknown keys are an InputError naming them); validates.
 DesignParams params_from_json(const json::Value& v, const DesignParams& base = {},

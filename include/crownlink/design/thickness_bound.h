@@ -30,6 +30,11 @@ struct ThicknessBoundOptions {
   /// meets no ball is clear of the balls, and the column search finds the nearest of those where the
   /// rays' local search can miss a nearer clear point (by up to 0.94 mm on the bundled incisor).
   Vec3 columns_axis = Vec3::Zero();
+  /// Non-zero: the abutment must be seatable along this axis (DesignParams::path_of_insertion), and the
+  /// least thickness is least_insertable_thickness() with seat_taper_deg alone (the rays' clear points
+  /// need not be seatable).
+  Vec3 seat_axis = Vec3::Zero();
+  double seat_taper_deg = 0.0;  ///< with seat_axis: the walls' convergence, degrees
 };
 
 /// `n` unit directions spread evenly over the sphere (a Fibonacci lattice).

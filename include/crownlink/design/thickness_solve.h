@@ -75,6 +75,16 @@ struct ThicknessSolveOptions {
   /// while the margin line sits deeper, so the abutment's first rows fold outward (crown solids crossing
   /// themselves on the technician's crown; docs/algorithms/lffd.md).
   bool margin_band_targets = true;
+  /// Beyond the paper: a path of insertion. Non-zero (unit): the abutment is kept where the crown can be
+  /// seated on it along −seat_axis, with walls converging by seat_taper_deg. A point p of such an
+  /// abutment sees no ball in the downward cone below it (insertion_bound.h), so every ball gets its
+  /// shadow as more balls: a chain above it along the axis, a tenth of its radius apart, each wider by
+  /// sin(taper) per mm of height (their union is the ball's shadow to about 0.1 % of its radius), up to
+  /// the crown's top; each fixed (margin) vertex casts one as wide as its abutment vertex lies inside the
+  /// crown's across the axis. The reduction clamp is then not applied by the thickness loop (a press's
+  /// shadow moves the wall above it). Zero: no path of insertion (the paper's abutment, the default).
+  Vec3 seat_axis = Vec3::Zero();
+  double seat_taper_deg = 0.0;  ///< degrees per wall, in [0, 15]
 };
 
 /// Per-vertex values by region (#V): `axial` and `occlusal` deep inside each region, `axial_edge` and
