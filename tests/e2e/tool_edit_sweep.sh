@@ -13,11 +13,7 @@ if [[ ! -f "$MOLAR" ]]; then
   exit 77
 fi
 
-"$TOOL" "$MOLAR" "$WORK/missing.stl" >"$WORK/out" 2>"$WORK/err"
-rc=$?
-[[ $rc -eq 2 ]] || fail "a missing file: exit $rc (expected 2)"
-[[ $(wc -l <"$WORK/err") -eq 1 ]] || fail "a missing file: expected one line on stderr, got: $(cat "$WORK/err")"
-grep -q "missing.stl" "$WORK/err" || fail "the error does not name the file: $(cat "$WORK/err")"
+cli_test_tool_reads "$TOOL" "$MOLAR"
 line="$(grep -F "$MOLAR" "$WORK/out")"
 [[ -n "$line" ]] || fail "no line for the molar: $(cat "$WORK/out")"
 [[ "$line" == *"16 states"* ]] || fail "the molar's line does not count 16 states: $line"
@@ -27,10 +23,6 @@ thick="$(sed -n 's/.*too thick *\([0-9]*\).*/\1/p' <<<"$line")"
 [[ -n "$thick" && "$thick" -gt 0 ]] || fail "no too-thick count: $line"
 grep -q "^total" "$WORK/out" || fail "no total line for two files: $(cat "$WORK/out")"
 
-"$TOOL" >"$WORK/out" 2>"$WORK/err"
-rc=$?
-[[ $rc -eq 2 ]] || fail "no arguments: exit $rc (expected 2)"
-grep -q "usage: crownlink-edit-sweep" "$WORK/err" || fail "no usage line: $(cat "$WORK/err")"
-[[ ! -s "$WORK/out" ]] || fail "no arguments: something on stdout"
+cli_test_tool_usage "$TOOL" crownlink-edit-sweep
 
 cli_test_end "ok: the molar's 16 states ($thick too thick, none too thin), a missing file and no arguments"

@@ -16,11 +16,7 @@ if [[ ! -f "$INCISOR" ]]; then
   exit 77
 fi
 
-"$TOOL" "$INCISOR" "$WORK/missing.stl" >"$WORK/out" 2>"$WORK/err"
-rc=$?
-[[ $rc -eq 2 ]] || fail "a missing file: exit $rc (expected 2)"
-[[ $(wc -l <"$WORK/err") -eq 1 ]] || fail "a missing file: expected one line on stderr, got: $(cat "$WORK/err")"
-grep -q "missing.stl" "$WORK/err" || fail "the error does not name the file: $(cat "$WORK/err")"
+cli_test_tool_reads "$TOOL" "$INCISOR"
 cat "$WORK/out"
 python3 - "$WORK/out" <<'PY' || fail "the incisor's rows do not hold (above)"
 import re, sys
@@ -42,10 +38,6 @@ assert rows[("box", "all")][1] > 1.0, "the incisor's occlusal region under the b
 print("ok: every row, the seated shares grow with the taper, the box forces the incisal third")
 PY
 
-"$TOOL" >"$WORK/out" 2>"$WORK/err"
-rc=$?
-[[ $rc -eq 2 ]] || fail "no arguments: exit $rc (expected 2)"
-grep -q "usage: crownlink-requirement-feasibility" "$WORK/err" || fail "no usage line: $(cat "$WORK/err")"
-[[ ! -s "$WORK/out" ]] || fail "no arguments: something on stdout"
+cli_test_tool_usage "$TOOL" crownlink-requirement-feasibility
 
 cli_test_end "ok: the incisor's rows, a missing file and no arguments"

@@ -6,6 +6,11 @@
 #                           set before sourcing, exits 1 at once (for scripts whose later steps need the
 #                           earlier ones' files)
 #   cli_test_end MESSAGE    exits 1 after any failure (saying how many), else prints MESSAGE and exits 0
+#   cli_test_tool_reads TOOL GOOD
+#                           runs TOOL GOOD $WORK/missing.stl: exit 2 and one line on stderr naming the
+#                           missing file; GOOD's report is left in $WORK/out (for the caller's checks)
+#   cli_test_tool_usage TOOL NAME
+#                           runs TOOL with no arguments: exit 2, "usage: NAME" on stderr, nothing on stdout
 set -u
 
 cli_test_need() {
@@ -32,4 +37,20 @@ cli_test_end() {
   fi
   echo "$1"
   exit 0
+}
+
+cli_test_tool_reads() {
+  "$1" "$2" "$WORK/missing.stl" >"$WORK/out" 2>"$WORK/err"
+  local rc=$?
+  [[ $rc -eq 2 ]] || fail "a missing file: exit $rc (expected 2)"
+  [[ $(wc -l <"$WORK/err") -eq 1 ]] || fail "a missing file: expected one line on stderr, got: $(cat "$WORK/err")"
+  grep -q "missing.stl" "$WORK/err" || fail "the error does not name the file: $(cat "$WORK/err")"
+}
+
+cli_test_tool_usage() {
+  "$1" >"$WORK/usage.out" 2>"$WORK/usage.err"
+  local rc=$?
+  [[ $rc -eq 2 ]] || fail "no arguments: exit $rc (expected 2)"
+  grep -q "usage: $2" "$WORK/usage.err" || fail "no usage line: $(cat "$WORK/usage.err")"
+  [[ ! -s "$WORK/usage.out" ]] || fail "no arguments: something on stdout"
 }
