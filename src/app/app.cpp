@@ -246,6 +246,11 @@ void App::start_initial_jobs() {
   } else {
     open_tooth(o.file.empty() ? default_tooth_path() : o.file);
   }
+  if (!o.params.empty()) {
+    const std::string path = o.params;
+    worker_.submit(
+        "params from " + path, [path](DesignSession& s) { s.set_params(read_params_file(path)); }, false, true);
+  }
   if (!o.landmarks.empty()) {
     const std::string path = o.landmarks;
     worker_.submit(
@@ -452,7 +457,9 @@ void App::sync_snapshot() {
   for (auto& e : worker_.take_errors()) {
     std::fprintf(stderr, "crownlink: %s: %s\n", e.label.c_str(), e.message.c_str());
     if (!state_.options.screenshot.empty()) {
-      exit_code_ = (e.label.rfind("open", 0) == 0 || e.label.rfind("landmarks", 0) == 0) ? 2 : 1;
+      const bool input =
+          e.label.rfind("open", 0) == 0 || e.label.rfind("landmarks", 0) == 0 || e.label.rfind("params", 0) == 0;
+      exit_code_ = input ? 2 : 1;  // a file the user gave is bad: as the CLI's exit 2
       state_.quit_now = true;
       screenshot_frames_left_ = -1;
     }

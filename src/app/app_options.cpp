@@ -9,13 +9,14 @@ namespace crownlink::app {
 
 const char* usage() {
   return "usage: crownlink [FILE] [--landmarks L.json | --auto] [--session S] [--screenshot PNG]\n"
-         "                 [--export-dir DIR] [--status-file F] [--stats F.json] [--size WxH]\n"
+         "                 [--params P.json] [--export-dir DIR] [--status-file F] [--stats F.json] [--size WxH]\n"
          "                 [--view V] [--show LIST] [--until frame|abutment] [--view-only]\n"
          "\n"
          "  FILE               tooth mesh (STL/PLY/OBJ, mm); default: the bundled molar assets/teeth/molar-16.stl\n"
          "  --landmarks L.json click points for A (buccal bump), B (lingual bump), C (mesial), D (distal)\n"
          "  --auto             find the four landmarks automatically\n"
          "  --session S        open a saved design session\n"
+         "  --params P.json    design parameters to use (the params file of crownlink-cli design --params)\n"
          "  --screenshot PNG   design the tooth (frame, abutment, thickness loop), render the design view\n"
          "                     with heatmap and panels, save it as PNG and exit\n"
          "  --export-dir DIR   Ctrl+E exports into DIR without asking\n"
@@ -52,6 +53,8 @@ std::optional<AppOptions> parse_options(int argc, char** argv, std::string& erro
       o.auto_landmarks = true;
     } else if (a == "--session") {
       if (!value(o.session)) return std::nullopt;
+    } else if (a == "--params") {
+      if (!value(o.params)) return std::nullopt;
     } else if (a == "--screenshot") {
       if (!value(o.screenshot)) return std::nullopt;
     } else if (a == "--export-dir") {

@@ -13,6 +13,7 @@ struct AppOptions {
   std::string landmarks;        ///< --landmarks L.json: SEF seeds for A–D
   bool auto_landmarks = false;  ///< --auto: all four landmarks from the mesh
   std::string session;          ///< --session S: open a saved session instead of a tooth
+  std::string params;           ///< --params P.json: design parameters set before designing (as crownlink-cli's)
   std::string screenshot;       ///< --screenshot PNG: design, render, save, exit
   std::string export_dir;       ///< --export-dir DIR: Ctrl+E exports here without asking
   std::string status_file;      ///< --status-file F: the app keeps one line of state here (for scripts)

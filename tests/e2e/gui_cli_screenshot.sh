@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # `crownlink FILE --screenshot PNG` (DESIGN.md's GUI interface) under Xvfb: it designs the tooth, renders the
 # design view and exits 0 with the PNG written; --show and --view choose what it shows (here the heatmap,
-# and a figure with the section's outline and the abutment's undercut colours); a bad --show item exits 2
-# with one message naming the items and writes nothing. Checked through the exit codes and the pictures.
+# and a figure with the section's outline and the abutment's undercut colours); --params sets the design
+# parameters (a path of insertion: the same figure keeps next to no undercut colour); a bad --show item
+# or params file exits 2 with a message naming it and writes nothing. Checked through the exit codes and
+# the pictures.
 #
 # Env: CROWNLINK_BUILD_DIR, CROWNLINK_SOURCE_DIR (set by ctest); GUI_TEST_KEEP=1 keeps the work folder.
 # Exit 77 (skip) only when no X server can be started.
@@ -55,6 +57,28 @@ read -r w h green cyan undercut <<<"$(colours "$work/figure.png")"
 echo "figure.png ${w}x$h: green $green, cyan $cyan, undercut $undercut"
 [ "$cyan" -gt 500 ] || fail "no section outline (cyan) in the figure"
 [ "$undercut" -gt 500 ] || fail "no undercut colours in the figure"
+free_undercut=$undercut
+
+# --params: the same figure with a path of insertion along Z (a 3 degree taper): the abutment keeps next
+# to no undercut to colour.
+echo '{"path_of_insertion": true, "insertion_taper": 3}' >"$work/seated.json"
+"$app" "$tooth" --auto --params "$work/seated.json" --view mesial --view-only \
+  --show heatmap,abutment,section,undercuts --screenshot "$work/seated.png" >"$work/app-seated.log" 2>&1
+rc=$?
+[ $rc = 0 ] || fail "--screenshot with --params exited $rc"
+read -r w h green cyan undercut <<<"$(colours "$work/seated.png")"
+echo "seated.png ${w}x$h: green $green, cyan $cyan, undercut $undercut"
+[ "$cyan" -gt 500 ] || fail "no section outline (cyan) in the seated figure"
+[ $((undercut * 10)) -lt "$free_undercut" ] || fail "the seated abutment shows $undercut undercut pixels ($free_undercut without)"
+
+# A bad params file: exit 2, the parameter named, nothing written.
+echo '{"insertion_taper": 40}' >"$work/bad-params.json"
+"$app" "$tooth" --auto --params "$work/bad-params.json" --screenshot "$work/never.png" >"$work/out.txt" 2>"$work/err.txt"
+rc=$?
+[ $rc = 2 ] || fail "a bad params file exited $rc, expected 2"
+grep -q 'insertion_taper must be between 0 and 15' "$work/err.txt" || fail "the message does not name the parameter: $(cat "$work/err.txt")"
+[ ! -e "$work/never.png" ] || fail "a bad params file wrote a picture"
+echo "ok: $(grep insertion_taper "$work/err.txt" | head -1)"
 
 # A bad --show item: exit 2, the items named, nothing written.
 "$app" "$tooth" --show heatmap,bogus --screenshot "$work/never.png" >"$work/out.txt" 2>"$work/err.txt"
