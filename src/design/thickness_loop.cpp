@@ -185,9 +185,6 @@ ThicknessLoop::ThicknessLoop(const std::vector<Vec3>& crown, std::vector<Vec3>& 
   st.input.crown_surface = c.crown_surface;
   State* s = &st;  // the state does not move (held by pointer)
   st.solve.emplace(crown, abutment, st.input, max_iterations, c.solve_options, [s](std::vector<Vec3>& a) {
-    // With a path of insertion a press casts its shadow up the whole wall above it, which must retreat
-    // with it: holding the wall at the linkage limit would make it cross itself (the limit still warns).
-    if (s->context.solve_options.seat_axis != Vec3::Zero()) return;
     s->held = limit_reduction(a, s->context.reference, s->context.reference_normals,
                               s->context.params->max_abutment_reduction);
   });

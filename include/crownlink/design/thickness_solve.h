@@ -81,8 +81,7 @@ struct ThicknessSolveOptions {
   /// shadow as more balls: a chain above it along the axis, a tenth of its radius apart, each wider by
   /// sin(taper) per mm of height (their union is the ball's shadow to about 0.1 % of its radius), up to
   /// the crown's top; each fixed (margin) vertex casts one as wide as its abutment vertex lies inside the
-  /// crown's across the axis. The reduction clamp is then not applied by the thickness loop (a press's
-  /// shadow moves the wall above it). Zero: no path of insertion (the paper's abutment, the default).
+  /// crown's across the axis. Zero: no path of insertion (the paper's abutment, the default).
   Vec3 seat_axis = Vec3::Zero();
   double seat_taper_deg = 0.0;  ///< degrees per wall, in [0, 15]
 };
