@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -118,6 +119,30 @@ TEST(InsertionBound, UnderABulgeItIsTheDepthOfTheBulgeMore) {
   inward.back() = -Vec3::UnitZ();
   const double free = least_possible_thickness(crown, topology, lower, inward, widest)[0];
   EXPECT_NEAR(free, 1.0, 0.02);  // without a path of insertion the minimum itself
+}
+
+TEST(InsertionBound, AVertexGetsTheSameAnswerAskedAloneOrAmongOthers) {
+  // A batch starts each search from its neighbour's answer; under the bulge that guess falls short (the
+  // answer grows from 1 to 1.9 mm within a few rings), and the search must then widen, not stop.
+  const TriMesh crown = can_crown(bulging);
+  const MeshTopology topology(crown);
+  const std::vector<double> lower = balls_above_margin(crown, 1.0);
+  InsertionBoundOptions o;
+  o.taper_deg = 3.0;
+  std::vector<int> batch;
+  for (int ring = 1; ring <= kWallRings; ++ring)
+    for (int j = 0; j < kSegments; j += 16) batch.push_back(wall_vertex(ring, j + ring % 16));
+  const std::vector<double> together = least_insertable_thickness(crown, topology, lower, Vec3::UnitZ(), batch, o);
+  double least = std::numeric_limits<double>::infinity(), most = 0.0;
+  for (size_t k = 0; k < batch.size(); k += 8) {
+    const std::vector<int> one = {batch[k]};
+    const double alone = least_insertable_thickness(crown, topology, lower, Vec3::UnitZ(), one, o)[0];
+    EXPECT_EQ(together[k], alone) << "vertex " << batch[k];
+    least = std::min(least, alone);
+    most = std::max(most, alone);
+  }
+  EXPECT_LT(least, 1.2);  // the case does ask for widening searches
+  EXPECT_GT(most, 1.8);
 }
 
 TEST(InsertionBound, ATiltedPathGivesTheUprightAnswer) {

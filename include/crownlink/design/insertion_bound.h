@@ -32,7 +32,12 @@ struct InsertionBoundOptions {
 /// options.search_radius. Each column's floor is exact, so every answer is the distance to a point an
 /// insertable abutment may reach: an upper bound of the true least, within about grid_step / 2 of it.
 /// A closed crown gets +inf everywhere (no downward ray leaves it). Cost: the floor from a pass over each
-/// ball's footprint, then per vertex the columns nearer than its answer, nearest first.
+/// ball's footprint (both cores, in bands of rows), then per vertex a best-first search: the columns'
+/// points wait in a heap by their distance until no column left can be nearer, and only points nearer
+/// than the answer get a side test (an exact signed distance). The vertices are searched in space order,
+/// each search pruned by its neighbour's answer and done again unpruned when that finds nothing, so an
+/// answer does not depend on which other vertices are asked (bundled molar, every vertex: 0.84 s where
+/// testing every column nearer than the best so far took 5.5 s).
 /// @throws InputError when `lower` is not #V long, a vertex index is out of range, the axis is zero or
 /// not finite, or an option is outside its range.
 [[nodiscard]] std::vector<double> least_insertable_thickness(const TriMesh& crown, const MeshTopology& topology,
