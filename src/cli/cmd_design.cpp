@@ -111,7 +111,8 @@ int run_design(const std::vector<std::string>& args) {
       report_path.empty() ? (std::filesystem::path(out_dir) / "report.json").string() : report_path;
   write_file_atomically(report_file, json::dump(r, 2) + "\n");
 
-  std::cout << "design " << file << ": " << edits.size() << " edits, " << total.iterations << " loop iterations\n"
+  std::cout << "design " << file << ": " << edits.size() << (edits.size() == 1 ? " edit, " : " edits, ")
+            << total.iterations << (total.iterations == 1 ? " loop iteration\n" : " loop iterations\n")
             << "  axial    min " << rep.axial.min << " max " << rep.axial.max << " in range "
             << 100.0 * rep.axial.in_range_fraction << "%\n"
             << "  occlusal min " << rep.occlusal.min << " max " << rep.occlusal.max << " in range "

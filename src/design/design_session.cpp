@@ -497,10 +497,10 @@ struct DesignSession::Impl {
   std::string out_of_range_warning(const std::string& what) const {
     const ThicknessReport r = thickness_report();
     std::ostringstream s;
-    s << what << ": thickness still out of range after " << timings.iterations << " iterations (axial " << r.axial.below
-      << " too thin, " << r.axial.above << " too thick; occlusal " << r.occlusal.below << " too thin, "
-      << r.occlusal.above << " too thick; min axial " << mm(r.axial.min) << " mm, min occlusal " << mm(r.occlusal.min)
-      << " mm)";
+    s << what << ": thickness still out of range after " << timings.iterations
+      << (timings.iterations == 1 ? " iteration" : " iterations") << " (axial " << r.axial.below << " too thin, "
+      << r.axial.above << " too thick; occlusal " << r.occlusal.below << " too thin, " << r.occlusal.above
+      << " too thick; min axial " << mm(r.axial.min) << " mm, min occlusal " << mm(r.occlusal.min) << " mm)";
     return s.str();
   }
 
