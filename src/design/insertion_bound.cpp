@@ -203,8 +203,9 @@ std::vector<double> least_insertable_thickness(const TriMesh& crown, const MeshT
   parallel_chunks(static_cast<int>(vertices.size()),
                   [&](int begin, int end) {
                     std::vector<Candidate> heap;
-                    // The previous vertex's answer, moved by the distance between the two, is usually
-                    // a little above this one's.
+                    // The previous vertex's answer plus the distance between the two (and two cells) is
+                    // above this one's on every vertex of the six crowns we have: the answers change
+                    // little faster than the distance. Where it is not, the search goes again unpruned.
                     double previous = kInf;
                     int previous_vertex = -1;
                     for (int k = begin; k < end; ++k) {

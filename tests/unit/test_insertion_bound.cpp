@@ -122,8 +122,11 @@ TEST(InsertionBound, UnderABulgeItIsTheDepthOfTheBulgeMore) {
 }
 
 TEST(InsertionBound, AVertexGetsTheSameAnswerAskedAloneOrAmongOthers) {
-  // A batch starts each search from its neighbour's answer; under the bulge that guess falls short (the
-  // answer grows from 1 to 1.9 mm within a few rings), and the search must then widen, not stop.
+  // A batch searches its vertices in space order, reuses its heap and prunes each search by its
+  // neighbour's answer; none of that may show in an answer. Under the bulge the answers grow from 1 to
+  // 1.9 mm within a few rings, so neighbours' answers differ. (A guess that falls short, which makes the
+  // search go again unpruned, has not been seen on any crown: the answers change little faster than the
+  // distance between vertices, which the guess allows for.)
   const TriMesh crown = can_crown(bulging);
   const MeshTopology topology(crown);
   const std::vector<double> lower = balls_above_margin(crown, 1.0);
