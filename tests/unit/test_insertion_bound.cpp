@@ -121,6 +121,21 @@ TEST(InsertionBound, UnderABulgeItIsTheDepthOfTheBulgeMore) {
   EXPECT_NEAR(free, 1.0, 0.02);  // without a path of insertion the minimum itself
 }
 
+TEST(InsertionBound, ANearerPointFartherAcrossTheAxisWinsOverADeeperOne) {
+  // The lowest ring's balls are wider (1.1 mm) than the rest (1 mm). For a vertex on ring 2 the columns
+  // 1.0-1.1 mm in from the wall hold points under that ring's balls, below the margin, about 1.2 mm away
+  // (inside: the open crown's sign there follows the wall's face); the nearest point is level with the
+  // vertex on the first column past the wide balls, 1.1 mm in. A search that took the deeper points before
+  // every column out to their distance had been seen would answer about 1.2.
+  const TriMesh crown = can_crown(straight);
+  const MeshTopology topology(crown);
+  std::vector<double> lower = balls_above_margin(crown, 1.0);
+  for (int j = 0; j < kSegments; ++j) lower[static_cast<size_t>(wall_vertex(1, j))] = 1.1;
+  const std::vector<int> ring2 = {wall_vertex(2)};
+  const double t = least_insertable_thickness(crown, topology, lower, Vec3::UnitZ(), ring2)[0];
+  EXPECT_NEAR(t, 1.1, 0.01);
+}
+
 TEST(InsertionBound, AVertexGetsTheSameAnswerAskedAloneOrAmongOthers) {
   // A batch searches its vertices in space order, reuses its heap and prunes each search by its
   // neighbour's answer; none of that may show in an answer. Under the bulge the answers grow from 1 to
