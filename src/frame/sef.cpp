@@ -1,5 +1,6 @@
 #include <crownlink/core/exceptions.h>
 #include <crownlink/frame/sef.h>
+#include <crownlink/geometry/closest_point.h>
 #include <crownlink/geometry/edge_geodesic.h>
 
 #include <Eigen/Geometry>
@@ -14,28 +15,6 @@
 namespace crownlink {
 
 namespace {
-
-// Closest point of triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
-Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-  const double denom = va + vb + vc;
-  if (!(std::abs(denom) > 0)) return a;  // degenerate triangle: any corner is as good
-  return a + ab * (vb / denom) + ac * (vc / denom);
-}
 
 std::string fmt(double v, int digits) {
   char buf[64];
@@ -98,11 +77,10 @@ std::pair<Vec3, int> closest_surface_point(const TriMesh& mesh, const Vec3& p) {
   int best_face = -1;
   for (int fi = 0; fi < mesh.num_faces(); ++fi) {
     const Triangle& f = mesh.faces[fi];
-    const Vec3 q = closest_on_triangle(p, mesh.vertices[f[0]], mesh.vertices[f[1]], mesh.vertices[f[2]]);
-    const double d = (q - p).squaredNorm();
-    if (d < best) {
-      best = d;
-      best_point = q;
+    const TrianglePoint q = closest_point_on_triangle(p, mesh.vertices[f[0]], mesh.vertices[f[1]], mesh.vertices[f[2]]);
+    if (q.squared_distance < best) {
+      best = q.squared_distance;
+      best_point = q.point;
       best_face = fi;
     }
   }

@@ -104,6 +104,16 @@ TEST(Edits, StandardEditsParse) {
   EXPECT_EQ(json::dump(edits_to_json(edits)), json::dump(edits_to_json(edits_from_json(edits_to_json(edits)))));
 }
 
+TEST(Edits, TheLimitsThemselvesAreAllowed) {
+  // 5 mm along the normal or as a move, and a 10 mm brush, are the largest edits the file may hold.
+  const auto edits = edits_from_json(
+      json::parse(R"([{"at":"A","normal":-5},{"at":"B","move":[0,3,4]},{"at":"C","normal":1,"radius":10}])"));
+  ASSERT_EQ(edits.size(), 3u);
+  EXPECT_DOUBLE_EQ(edits[0].normal, -5.0);
+  EXPECT_DOUBLE_EQ(edits[1].move.norm(), 5.0);
+  EXPECT_DOUBLE_EQ(edits[2].radius, 10.0);
+}
+
 TEST(Edits, MoveInLocalFrameAndPointAnchor) {
   const auto edits = edits_from_json(json::parse(R"([{"at":[1,2,3],"move":[0,0,0.3],"frame":"local"}])"));
   ASSERT_EQ(edits.size(), 1u);
@@ -130,6 +140,24 @@ TEST(Edits, EveryErrorSaysWhichEditAndWhat) {
   EXPECT_NE(error_of([] {
               edits_from_json(json::parse(R"([{"at":"A","normal":0.5,"colour":1}])"));
             }).find("unknown key \"colour\""),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              edits_from_json(json::parse(R"([{"at":"A","normal":0.5},{"at":"B","move":[0,3,4.01]}])"));
+            }).find("edits[1].move: longer than 5 mm"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              edits_from_json(json::parse(R"([{"at":"A","normal":0.5,"frame":"local"}])"));
+            }).find("edits[0].frame only applies to \"move\""),
+            std::string::npos);
+  EXPECT_NE(error_of([] { edits_from_json(json::parse(R"([{"at":3,"normal":0.5}])")); }).find("edits[0].at must be"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              edits_from_json(json::parse(R"([{"at":"A","normal":0.5},7])"));
+            }).find("edits[1]: each edit is an object"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              edits_from_json(json::parse(R"([{"at":"A","normal":0.5,"radius":10.5}])"));
+            }).find("between 0 and 10 mm"),
             std::string::npos);
   EXPECT_NE(error_of([] { edits_from_json(json::parse(R"({"at":"A"})")); }).find("JSON list"), std::string::npos);
   EXPECT_NE(error_of([] {

@@ -114,6 +114,27 @@ TEST(Sef, ClosestSurfacePointOnABox) {
   (void)g;
 }
 
+TEST(Sef, ClosestSurfacePointInEveryRegionOfATriangle) {
+  // One triangle A(0,0,0) B(4,0,0) C(0,4,0): a point above each of its seven Voronoi regions.
+  TriMesh m;
+  m.vertices = {Vec3(0, 0, 0), Vec3(4, 0, 0), Vec3(0, 4, 0)};
+  m.faces = {{0, 1, 2}};
+  const std::pair<Vec3, Vec3> cases[] = {
+      {Vec3(1, 1, 5), Vec3(1, 1, 0)},    // inside
+      {Vec3(2, -1, 3), Vec3(2, 0, 0)},   // edge AB
+      {Vec3(-1, 2, 1), Vec3(0, 2, 0)},   // edge AC
+      {Vec3(3, 3, 2), Vec3(2, 2, 0)},    // edge BC
+      {Vec3(-1, -1, 1), Vec3(0, 0, 0)},  // corner A
+      {Vec3(5, -1, 0), Vec3(4, 0, 0)},   // corner B
+      {Vec3(-1, 5, 2), Vec3(0, 4, 0)},   // corner C
+  };
+  for (const auto& [query, expected] : cases) {
+    const auto [p, f] = closest_surface_point(m, query);
+    EXPECT_NEAR((p - expected).norm(), 0.0, 1e-12) << "query " << query.transpose();
+    EXPECT_EQ(f, 0);
+  }
+}
+
 TEST(SefRealCrowns, DefaultCriterionLandsCloserToTheFeatureThanRawCurvature) {
   // The measurement behind SefOptions::criterion (docs/algorithms/frame.md). Reference feature: the
   // extreme vertex along ±buccolingual / ±mesiodistal (the height of contour and the contact

@@ -50,6 +50,28 @@ TEST(Solids, CapWorksWhateverTheViewDirectionSign) {
   EXPECT_TRUE(check_watertight(closed).ok());
 }
 
+TEST(Solids, ALoopThatIsNotSimpleSeenAlongTheAxisIsClosedByAFanAroundItsCentroid) {
+  // Seen along X the hemisphere's rim is a segment: no ear to clip, so the cap is the fan around the
+  // rim's centroid (the equator's centre), still watertight and outward, with the same disc. Off the
+  // origin, so that the centroid is not the zero vector.
+  TriMesh h = test::hemisphere(5, 16, 64);
+  for (Vec3& v : h.vertices) v += Vec3(1, 2, 3);
+  const MeshTopology t(h);
+  const std::vector<int>& loop = t.boundary_loops().front();
+  const TriMesh closed = close_loop(h, loop, Vec3::UnitX());
+  ASSERT_EQ(closed.num_vertices(), h.num_vertices() + 1);
+  EXPECT_EQ(closed.num_faces(), h.num_faces() + static_cast<int>(loop.size()));
+  Vec3 centroid = Vec3::Zero();
+  for (int v : loop) centroid += h.vertices[v];
+  centroid /= static_cast<double>(loop.size());
+  EXPECT_NEAR((closed.vertices.back() - centroid).norm(), 0.0, 1e-12);
+  const WatertightReport r = check_watertight(closed);
+  EXPECT_TRUE(r.ok()) << r.describe();
+  const double analytic = 2.0 / 3.0 * M_PI * 125.0;
+  EXPECT_LT(r.volume, analytic);
+  EXPECT_GT(r.volume, 0.97 * analytic);
+}
+
 TEST(Solids, CrownSolidOfConcentricHemispheresIsWatertightShell) {
   const TriMesh outer = test::hemisphere(5, 16, 64);
   TriMesh inner = outer;

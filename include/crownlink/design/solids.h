@@ -13,8 +13,10 @@
 namespace crownlink {
 
 /// Closes an open surface at its boundary loop `loop` (ordered as MeshTopology gives it) with a cap
-/// triangulated by ear clipping in the plane normal to `axis`. The cap faces continue the surface's
-/// orientation. @throws InputError when the loop is not simple seen along `axis`.
+/// triangulated by ear clipping in the plane normal to `axis`. Where the loop is not simple seen along
+/// `axis` (a jagged margin folding over itself; ear clipping finds no ear), the cap is a fan around a new
+/// vertex at the loop's centroid instead. Either cap continues the surface's orientation.
+/// @throws InputError when the loop has fewer than 3 vertices.
 TriMesh close_loop(const TriMesh& open, const std::vector<int>& loop, const Vec3& axis);
 
 /// Options of close_loop_without_crossings.
