@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "test_helpers.h"
@@ -83,6 +84,44 @@ TEST(InitialAbutment, TheMarginLineLiesAtTheMarginDepth) {
   const double depth = margin_line_depth(params.ranges);
   // The line's own smoothing shrinks it by sigma^2 / (2 R), about 0.01 mm here.
   for (int v : topology.boundary_loops().front()) EXPECT_NEAR((a[v] - crown.vertices[v]).norm(), depth, 0.02);
+}
+
+TEST(InitialAbutment, TheOffsetVariantLeavesEachRegionsDepthAndTheSharedBoundAtTheirBoundary) {
+  // A hemisphere about O: the box rule calls a point occlusal where z >= max(|x|, |y|) (35-45 deg of
+  // elevation). Deep in each region the abutment lies D_axial / D_occlusion under the crown; where the
+  // regions meet, at the bound the two ranges share (axial maximum = occlusal minimum, 1.5 mm), so that
+  // neither side starts out of its range. (Toward the margin the depth falls to the margin line's: 1.19
+  // mm at 7.5 deg, so the axial band looked at is 15-20 deg; 5 - |a| is the exact distance to the sphere.)
+  const TriMesh crown = test::hemisphere(5.0, 24, 96);
+  const MeshTopology topology(crown);
+  const LocalFrame frame;
+  const DesignParams params;  // InitialScaling::Offset, D_axial 1.25, D_occlusion 1.75
+  const std::vector<Vec3> a = offset_abutment(crown, topology, frame, box_of(crown, frame), params);
+  const double shared = 0.5 * (params.ranges.axial.hi + params.ranges.occlusal.lo);
+  ASSERT_DOUBLE_EQ(shared, 1.5);
+  int deep_axial = 0, deep_occlusal = 0, at_boundary = 0;
+  double boundary_sum = 0;
+  for (int v = 0; v < crown.num_vertices(); ++v) {
+    const Vec3& c = crown.vertices[v];
+    const double elevation = std::asin(std::clamp(c.z() / 5.0, -1.0, 1.0)) * 180.0 / M_PI;
+    const double depth = 5.0 - a[v].norm();
+    if (elevation > 14.0 && elevation < 20.0) {
+      EXPECT_NEAR(depth, params.d_axial, 0.03) << "vertex " << v;
+      ++deep_axial;
+    } else if (elevation > 70.0) {
+      EXPECT_NEAR(depth, params.d_occlusion, 0.01) << "vertex " << v;
+      ++deep_occlusal;
+    } else if (std::abs(c.z() - std::max(std::abs(c.x()), std::abs(c.y()))) < 0.1) {
+      // 1.48-1.53 mm here; meeting at D_axial instead of the shared bound would give 1.42-1.48.
+      EXPECT_NEAR(depth, shared, 0.04) << "vertex " << v;
+      boundary_sum += depth;
+      ++at_boundary;
+    }
+  }
+  EXPECT_GT(deep_axial, 100);
+  EXPECT_GT(deep_occlusal, 100);
+  EXPECT_GT(at_boundary, 20);
+  EXPECT_NEAR(boundary_sum / at_boundary, shared, 0.025);
 }
 
 TEST(InitialAbutment, ARaggedCrownMarginGivesASmoothMarginLine) {

@@ -57,6 +57,20 @@ TEST(Linkage, LimitedRestoresAThinPointIntoRange) {
   EXPECT_LT(lim.d.x(), -0.875);
 }
 
+TEST(Linkage, TheSafetyMarginIsAtMostAQuarterOfTheRange) {
+  // A 0.2 mm wide range and a 0.1 mm margin: the limit aims at [1.05, 1.15], a quarter in from each
+  // bound, not at [1.1, 1.1]; an outward drag of 3 mm ends at its upper end, a press at its lower.
+  const ThicknessRange narrow{1.0, 1.2};
+  const LinkageResult out =
+      linkage_displacement(Vec3(3.0, 0, 0), kFrame, kScale, LinkageMode::Limited, 1.1, Vec3::UnitX(), narrow, 0.1);
+  EXPECT_TRUE(out.limited);
+  EXPECT_NEAR(out.predicted_thickness, 1.15, 1e-12);
+  const LinkageResult in =
+      linkage_displacement(Vec3(-3.0, 0, 0), kFrame, kScale, LinkageMode::Limited, 1.1, Vec3::UnitX(), narrow, 0.1);
+  EXPECT_TRUE(in.limited);
+  EXPECT_NEAR(in.predicted_thickness, 1.05, 1e-12);
+}
+
 TEST(Linkage, TangentialPartOfEq46IsKeptByTheLimit) {
   const Vec3 D(3.0, 1.0, 0);
   const LinkageResult lim = linkage_displacement(D, kFrame, kScale, LinkageMode::Limited, 1.25, Vec3::UnitX(), kAxial);

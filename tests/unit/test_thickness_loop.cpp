@@ -55,6 +55,12 @@ double min_max_thickness(const Shells& s, const std::vector<Vec3>& abutment, dou
 
 }  // namespace
 
+TEST(ThicknessLoop, TheDemandIsTheMiddleOfTheRange) {
+  // DESIGN.md's D_demand: what Eq. 4.7's move aims at in each region (default ranges).
+  EXPECT_DOUBLE_EQ(demand_thickness(ThicknessRange{1.0, 1.5}), 1.25);
+  EXPECT_DOUBLE_EQ(demand_thickness(ThicknessRange{1.5, 2.0}), 1.75);
+}
+
 TEST(ThicknessLoop, InRangeShellsNeedNoIteration) {
   Shells s = shells(5.0, 3.75);
   Dmffd local(BernsteinLattice(LocalFrame{}, LocalBox{Vec3(-4, -4, 0), Vec3(4, 4, 4)}, {{5, 5, 5}, 0.5}),

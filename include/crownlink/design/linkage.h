@@ -23,7 +23,8 @@ struct LinkageResult {
 /// Computes d for a crown drag D (world mm) at a point of thickness t_Q whose unit direction from the
 /// abutment to the crown is n (world), in a region with range `range`.
 /// @param scale the paper's s_x, s_y, s_z (Eq. 3.1), applied in the tooth frame (Eq. 4.6)
-/// @param safety how far inside the range the limited mode aims (mm, e.g. 0.05)
+/// @param safety how far inside the range the limited mode aims (mm, e.g. 0.05); at most a quarter of the
+///   range's width, so that a narrow range keeps a band to aim at
 LinkageResult linkage_displacement(const Vec3& D, const LocalFrame& frame, const Vec3& scale, LinkageMode mode,
                                    double t_Q, const Vec3& n, const ThicknessRange& range, double safety = 0.05);
 
