@@ -78,6 +78,10 @@ TEST(Plausibility, MetresInchesCentimetresMicrometresSayTheFactor) {
   EXPECT_NE(tooth_plausibility_problem(scaled(crown_like(), Vec3::Constant(0.1 / 6.0)), "x.stl")
                 .find("it looks like inches; scale it by 25.4 (to 10.2 mm)"),
             std::string::npos);
+  // 1.4 units: 36 mm in inches and 14 mm in centimetres are both in range; 14 mm is nearer a tooth's 17.
+  EXPECT_NE(tooth_plausibility_problem(scaled(crown_like(), Vec3::Constant(1.4 / 24.0)), "y.stl")
+                .find("it looks like centimetres; scale it by 10 (to 14 mm)"),
+            std::string::npos);
   EXPECT_EQ(tooth_plausibility_problem(scaled(crown_like(), Vec3::Constant(1000.0)), "um.stl"),
             "um.stl: the model is 2.4e+04 units across (bounding box 1.6e+04 x 1.6e+04 x 8e+03), but one tooth in "
             "millimetres is 4 to 40 mm across: it looks like micrometres; scale it by 0.001 (to 24 mm) and load it "
