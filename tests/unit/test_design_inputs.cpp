@@ -57,6 +57,19 @@ TEST(DesignParams, JsonRoundTrip) {
   EXPECT_EQ(json::dump(params_to_json(p)), json::dump(params_to_json(q)));
 }
 
+TEST(DesignParams, EveryRangesEndsAreAccepted) {
+  const DesignParams p = params_from_json(json::parse(
+      R"({"axial_range": [0.5, 10], "d_axial": 4, "d_occlusion": 5, "margin_band": 5, "transition_band": 5,
+          "cement_gap": 0.5, "smoothing_iterations": 1000, "max_iterations": 0, "max_abutment_reduction": 5,
+          "brush_falloff_exponent": 10, "steep_occlusal_angle": 180, "insertion_taper": 15})"));
+  EXPECT_DOUBLE_EQ(p.ranges.axial.hi, 10.0);
+  EXPECT_DOUBLE_EQ(p.d_axial, 4.0);
+  EXPECT_DOUBLE_EQ(p.cement_gap, 0.5);
+  EXPECT_EQ(p.abutment_smoothing_iterations, 1000);
+  EXPECT_EQ(p.max_iterations, 0);
+  EXPECT_DOUBLE_EQ(p.insertion_taper, 15.0);
+}
+
 TEST(DesignParams, BadValuesNameTheParameter) {
   EXPECT_NE(error_of([] { params_from_json(json::parse(R"({"cement_gap": -0.05})")); }).find("cement_gap"),
             std::string::npos);
@@ -74,6 +87,23 @@ TEST(DesignParams, BadValuesNameTheParameter) {
             }).find("\"none\", \"proportional\" or \"limited\""),
             std::string::npos);
   EXPECT_NE(error_of([] { params_from_json(json::parse(R"([1])")); }).find("JSON object"), std::string::npos);
+  // Each remaining documented range and spelling, by its message.
+  const std::pair<const char*, const char*> refused[] = {
+      {R"({"axial_range": [1.0, 12]})", "axial_range ends at 12 mm: more than 10 mm is not a crown"},
+      {R"({"occlusal_range": [1.5]})", "must be [lo, hi] in mm"},
+      {R"({"smoothing_iterations": 1001})", "smoothing_iterations must be between 0 and 1000, not 1001"},
+      {R"({"max_iterations": -1})", "max_iterations must be between 0 and 1000, not -1"},
+      {R"({"max_abutment_reduction": 5.5})", "max_abutment_reduction must be between 0 and 5 mm"},
+      {R"({"brush_falloff_exponent": 0})", "brush_falloff_exponent must be in (0, 10]"},
+      {R"({"d_axial": 4.5})", "d_axial must be above 0 and at most 4 mm"},
+      {R"({"d_occlusion": 0})", "d_occlusion must be above 0 and at most 5 mm"},
+      {R"({"margin_band": 6})", "margin_band must be between 0 and 5 mm"},
+      {R"({"cement_gap": 0.6})", "cement_gap must be between 0 and 0.5 mm"},
+      {R"({"loop": "fast"})", "\"paper\" or \"crownlink\""},
+      {R"({"initial_scaling": "shrink"})", "\"paper\", \"per-side\" or \"offset\""},
+  };
+  for (const auto& [text, message] : refused)
+    EXPECT_NE(error_of([text] { params_from_json(json::parse(text)); }).find(message), std::string::npos) << text;
   EXPECT_NE(error_of([] {
               params_from_json(json::parse(R"({"transition_band": -1})"));
             }).find("transition_band must be between 0 and 5"),
