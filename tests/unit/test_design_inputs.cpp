@@ -102,8 +102,11 @@ TEST(DesignParams, BadValuesNameTheParameter) {
       {R"({"loop": "fast"})", "\"paper\" or \"crownlink\""},
       {R"({"initial_scaling": "shrink"})", "\"paper\", \"per-side\" or \"offset\""},
   };
-  for (const auto& [text, message] : refused)
-    EXPECT_NE(error_of([text] { params_from_json(json::parse(text)); }).find(message), std::string::npos) << text;
+  for (const auto& [text, message] : refused) {
+    const std::string json_text = text;  // a copy: a structured binding cannot be captured before C++20 (Clang)
+    EXPECT_NE(error_of([&json_text] { params_from_json(json::parse(json_text)); }).find(message), std::string::npos)
+        << text;
+  }
   EXPECT_NE(error_of([] {
               params_from_json(json::parse(R"({"transition_band": -1})"));
             }).find("transition_band must be between 0 and 5"),
