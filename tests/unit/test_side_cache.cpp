@@ -99,6 +99,34 @@ TEST(SideCache, ADonorsPointDecidesAsAFreshQueryWouldAlsoBesideTheRim) {
   EXPECT_THROW((void)cache.inside(x, 0, 0, n), InputError);  // a donor out of range
 }
 
+TEST(SideCache, LongJumpsBesideACoarseRimGetTheFreshAnswer) {
+  // The rule's two allowances, stressed: a hemisphere with an 8-sided rim (edges 1.5 mm, so a rim edge's
+  // middle lies up to 0.75 mm nearer than its vertices) and jumps of up to 0.6 mm between tests, from
+  // points whose closest surface point is near the rim. A remembered side that took the nearest rim
+  // vertex for the rim, or allowed no room for the move, keeps the old side past the flip beside the rim.
+  const TriMesh m = test::hemisphere(2.0, 4, 8);
+  const SurfaceDistance surface(m);
+  SideCache cache(surface, 4);
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int flips = 0;
+  for (int slot = 0; slot < 4; ++slot) {
+    Vec3 x(1.6, 0.0, 0.2);
+    bool last = cache.inside(x, slot, 0);
+    for (int k = 0; k < 3000; ++k) {
+      x += 0.6 * std::abs(u(rng)) * Vec3(u(rng), u(rng), u(rng)).normalized();
+      // Kept within 0.8 mm of the rim's circle (radius 2 in z = 0), on both sides of it and of its plane.
+      const Vec3 on_rim = 2.0 * Vec3(x.x(), x.y(), 0.0).normalized();
+      if ((x - on_rim).norm() > 0.8) x = on_rim + 0.8 * (x - on_rim).normalized();
+      const bool fresh = surface.signed_distance_from_hint(x, 0) < 0.0;
+      ASSERT_EQ(cache.inside(x, slot, 0), fresh) << "slot " << slot << " step " << k << " at " << x.transpose();
+      flips += fresh != last;
+      last = fresh;
+    }
+  }
+  EXPECT_GT(flips, 100);
+}
+
 TEST(SideCache, ASlotOrHintOutOfRangeIsAnInputError) {
   const TriMesh m = test::icosphere(1.0, 1);
   const SurfaceDistance surface(m);

@@ -131,6 +131,21 @@ TEST(Undercut, DepthEndsWhereTheSurfaceAboveHasAGap) {
   EXPECT_NEAR(w.depth[0], r1 + 2.0 - r0, 1e-6);
 }
 
+TEST(Undercut, AShelfFacingStraightDownIsMeasuredAwayFromTheAxis) {
+  // A flat shelf facing -z (radii 3 to 3.6 at z = 2) under a wider ring (3 to 4.2 at z = 4): the shelf's
+  // normals have no direction across the axis, so its vertices are measured away from the centre, out
+  // to where the ring above ends: 1.2 mm from its inner edge, 0.6 mm from its outer one.
+  const double r_in = 3.0, r_shelf = 3.6, r_ring = 4.2;
+  TriMesh shelf = annulus(r_in, r_shelf, 2.0, 90);
+  for (Triangle& t : shelf.faces) std::swap(t[1], t[2]);  // facing down
+  const TriMesh both = test::concatenate(shelf, annulus(r_in, r_ring, 4.0, 90));
+  const Undercuts u = find_undercuts(both, Vec3::UnitZ());
+  for (int j = 0; j < 90; ++j) {
+    EXPECT_NEAR(u.depth[j], r_ring - r_in, 1e-6) << "inner shelf vertex " << j;
+    EXPECT_NEAR(u.depth[90 + j], r_ring - r_shelf, 1e-6) << "outer shelf vertex " << j;
+  }
+}
+
 TEST(Undercut, VerticalAndConvergingWallsAreNotUndercut) {
   for (const double r1 : {3.0, 2.7}) {  // a cylinder; a wall converging upward (a 4° taper)
     const TriMesh f = frustum(3.0, r1, 4.0, 20, 90);
