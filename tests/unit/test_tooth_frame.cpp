@@ -133,6 +133,27 @@ TEST(ToothFrame, UprightCrownKeepsThePickOrderWhenItAlreadyPointsOcclusal) {
   EXPECT_NEAR((tq.frame.y - Vec3(0, 1, 0)).norm(), 0.0, 1e-12);
 }
 
+TEST(ToothFrame, AMarginLevelWithTheBulkMakesTheSignDoubtful) {
+  // A flat open sheet: its margin loop's centroid and its surface centroid coincide, so nothing tells
+  // which way is occlusal; the frame says so. The hemisphere's bulk lies well above its margin: no doubt.
+  const TriMesh sheet = test::grid(10.0, 10);
+  const Vec3 c = sheet.vertices[static_cast<size_t>(sheet.num_vertices() / 2)];
+  const Landmarks flat{c + Vec3(-4, 0, 0), c + Vec3(4, 0, 0), c + Vec3(0, -4, 0), c + Vec3(0, 4, 0)};
+  const ToothFrame tf = build_frame(sheet, MeshTopology(sheet), flat);
+  EXPECT_NE(tf.z_reason.find("the sign is doubtful"), std::string::npos) << tf.z_reason;
+  const TriMesh dome = test::hemisphere(5.0, 12, 48);
+  const double rr = std::sqrt(21.0);
+  const ToothFrame td =
+      build_frame(dome, MeshTopology(dome), Landmarks{{-rr, 0, 2}, {rr, 0, 2}, {0, -rr, 2}, {0, rr, 2}});
+  EXPECT_EQ(td.z_reason.find("doubtful"), std::string::npos) << td.z_reason;
+  // Picks that make Z nearly horizontal (2 deg above it): the bulk lies 2.5 mm above the margin, but only
+  // 0.09 mm of that is along Z, under 5 % of it.
+  const Landmarks sideways{{0, -4, 1}, {0, 4, 1}, {3, 0, 1}, Vec3(3, 0, 1) + 2.0 * Vec3(-0.035, 0, 1)};
+  const ToothFrame ts = build_frame(dome, MeshTopology(dome), sideways);
+  ASSERT_LT(std::abs(ts.frame.z.z()), 0.05);
+  EXPECT_NE(ts.z_reason.find("the sign is doubtful"), std::string::npos) << ts.z_reason;
+}
+
 TEST(ToothFrame, DegeneratePicksAreClearInputErrors) {
   const TriMesh m = test::box({-6, -6, -6}, {6, 6, 6}, 1);
   const MeshTopology t(m);
