@@ -100,10 +100,12 @@ TEST(SideCache, ADonorsPointDecidesAsAFreshQueryWouldAlsoBesideTheRim) {
 }
 
 TEST(SideCache, LongJumpsBesideACoarseRimGetTheFreshAnswer) {
-  // The rule's two allowances, stressed: a hemisphere with an 8-sided rim (edges 1.5 mm, so a rim edge's
-  // middle lies up to 0.75 mm nearer than its vertices) and jumps of up to 0.6 mm between tests, from
-  // points whose closest surface point is near the rim. A remembered side that took the nearest rim
-  // vertex for the rim, or allowed no room for the move, keeps the old side past the flip beside the rim.
+  // The rule's allowance for the rim between its vertices, stressed: a hemisphere with an 8-sided rim
+  // (edges 1.5 mm, so a rim edge's middle lies up to 0.75 mm nearer than its vertices) and jumps of up to
+  // 0.6 mm between tests, from points whose closest surface point is near the rim. A remembered side that
+  // took the nearest rim vertex for the rim keeps the old side past the flip beside the rim. (Without the
+  // 2 |x - p| term the rule is unsound too, but not on a cap that curves away from its rim: see
+  // tests/mutations.json, sc-holds-margin.)
   const TriMesh m = test::hemisphere(2.0, 4, 8);
   const SurfaceDistance surface(m);
   SideCache cache(surface, 4);
