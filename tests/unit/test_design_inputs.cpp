@@ -103,7 +103,7 @@ TEST(DesignParams, BadValuesNameTheParameter) {
       {R"({"initial_scaling": "shrink"})", "\"paper\", \"per-side\" or \"offset\""},
   };
   for (const auto& [text, message] : refused) {
-    const std::string json_text = text;  // a copy: a structured binding cannot be captured before C++20 (Clang)
+    const std::string json_text = text;  // a copy: Clang 14 (clang-tidy) cannot capture a structured binding
     EXPECT_NE(error_of([&json_text] { params_from_json(json::parse(json_text)); }).find(message), std::string::npos)
         << text;
   }

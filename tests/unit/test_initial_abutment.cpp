@@ -91,7 +91,7 @@ TEST(InitialAbutment, TheOffsetVariantLeavesEachRegionsDepthAndTheSharedBoundAtT
   // elevation). Deep in each region the abutment lies D_axial / D_occlusion under the crown; where the
   // regions meet, at the bound the two ranges share (axial maximum = occlusal minimum, 1.5 mm), so that
   // neither side starts out of its range. (Toward the margin the depth falls to the margin line's: 1.19
-  // mm at 7.5 deg, so the axial band looked at is 15-20 deg; 5 - |a| is the exact distance to the sphere.)
+  // mm at 7.5 deg, so the axial band looked at is 14-20 deg; 5 - |a| is the exact distance to the sphere.)
   const TriMesh crown = test::hemisphere(5.0, 24, 96);
   const MeshTopology topology(crown);
   const LocalFrame frame;
