@@ -195,14 +195,16 @@ void BallField::update_max() {
 }
 
 namespace {
-/// φ of the ball c = (x, y, z, r) at p when it is below `best` (else +inf): the one formula every query
-/// uses, so that a hinted test and the tree's decide alike.
+/// φ of the ball c = (x, y, z, r) at p when it may be at most `best` (else +inf): the one formula every
+/// query uses, so that a hinted test and the tree's decide alike. The test on squares turns a ball away
+/// only beyond a relative margin far above its rounding: a ball whose φ equals `best` (a tie, which the
+/// lower index wins) always gets its exact φ.
 inline double ball_phi_below(const double* c, const Vec3& p, double best) {
   const double reach = best + c[3];
   if (reach < 0.0) return std::numeric_limits<double>::infinity();
   const double dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
   const double d2 = dx * dx + dy * dy + dz * dz;
-  if (d2 > reach * reach) return std::numeric_limits<double>::infinity();
+  if (d2 > reach * reach * (1.0 + 1e-12)) return std::numeric_limits<double>::infinity();
   return std::sqrt(d2) - c[3];
 }
 /// True when a child at squared distance d2 (float, the larger of the distances to its box and to its
@@ -319,7 +321,7 @@ BallField::Nearest BallField::nearest(const Vec3& x, double slack, int hint) con
     best.ball = slot_ball_[static_cast<size_t>(best_slot)];
     best.centre = centres_[static_cast<size_t>(best.ball)];
   } else {
-    best.phi = std::max(slack, 0.0);  // a lower bound: x is in no ball, nor within slack of one
+    best.phi = slack;  // a lower bound: no ball's φ at x is below slack
   }
   return best;
 }

@@ -107,6 +107,65 @@ TEST(BallField, EqualBallsTieToTheLowerIndex) {
   EXPECT_EQ(f.nearest(Vec3(0, 0, 0), 1.0).centre, Vec3(1, 0, 0));
 }
 
+TEST(BallField, EqualBallsInATreeTieToTheLowerIndexWhateverTheHint) {
+  // 3,000 balls (a tree built on two threads, its leaves holding the balls in no index order) and three
+  // copies each of three balls, larger than any other ball there: the answer is the lowest index among
+  // the equal copies, whichever copy (or the original) the hint names.
+  std::mt19937 rng(5);
+  std::vector<Vec3> centres;
+  std::vector<double> radii;
+  random_balls(rng, false, centres, radii, 3000);
+  const int originals[3] = {17, 1200, 2999};
+  for (int copy = 0; copy < 3; ++copy)
+    for (int o : originals) {
+      centres.push_back(centres[static_cast<size_t>(o)]);
+      radii.push_back(3.0);  // the random radii are below 2
+    }
+  const BallField f(centres, radii);
+  for (int k = 0; k < 3; ++k) {
+    const int first = 3000 + k;
+    const Vec3 x = centres[static_cast<size_t>(first)] + Vec3(0.01, -0.02, 0.005);
+    for (int hint : {-1, first, first + 3, first + 6, originals[k]}) {
+      const BallField::Nearest nb = f.nearest(x, 0.0, hint);
+      ASSERT_TRUE(nb.found);
+      EXPECT_EQ(nb.ball, first) << "hint " << hint;
+    }
+  }
+}
+
+TEST(BallField, APointOnASphereIsNotInsideWithOrWithoutAHint) {
+  // phi < 0 is "inside": a point exactly on a ball's sphere (and in no other ball) is not, whether the
+  // hint names that ball or none does.
+  const BallField f({Vec3(0, 0, 0), Vec3(4, 0, 0), Vec3(0, 0, 8)}, {1.0, 0.5, 2.0});
+  const Vec3 on_spheres[] = {{1, 0, 0}, {0, -1, 0}, {4.5, 0, 0}, {4, 0, 0.5}, {0, 0, 6}, {2, 0, 8}};
+  const int ball_of[] = {0, 0, 1, 1, 2, 2};
+  for (int k = 0; k < 6; ++k) {
+    for (int hint : {-1, ball_of[k]}) {
+      int h = hint;
+      EXPECT_FALSE(f.inside(on_spheres[k], h)) << on_spheres[k].transpose() << " hint " << hint;
+      EXPECT_EQ(h, hint);
+    }
+    EXPECT_EQ(f(on_spheres[k]), 0.0);
+  }
+}
+
+TEST(BallField, WithANegativeSlackWhatIsNotFoundIsBoundedBelowByTheSlack) {
+  // nearest(x, slack) finds the ball only when phi(x) < slack; otherwise its phi is a lower bound of
+  // phi(x). With a negative slack x may still be inside a ball, less deeply than the slack: the bound
+  // is then the slack, not 0.
+  const BallField f({Vec3(0, 0, 0)}, {1.0});
+  const BallField::Nearest shallow = f.nearest(Vec3(0.8, 0, 0), -0.5);  // phi = -0.2
+  EXPECT_FALSE(shallow.found);
+  EXPECT_LE(shallow.phi, -0.2);
+  EXPECT_EQ(shallow.phi, -0.5);
+  const BallField::Nearest deep = f.nearest(Vec3(0.3, 0, 0), -0.5);  // phi = -0.7
+  ASSERT_TRUE(deep.found);
+  EXPECT_NEAR(deep.phi, -0.7, 1e-15);
+  const BallField::Nearest outside = f.nearest(Vec3(3, 0, 0), 0.5);  // phi = 2
+  EXPECT_FALSE(outside.found);
+  EXPECT_EQ(outside.phi, 0.5);
+}
+
 TEST(BallField, FloatBoundsNeverSkipTheAnswerFarFromTheOrigin) {
   // The tree prunes with float bounds (rounded outward, less an allowance); the balls are tested in
   // double. Far from the origin (a scan in machine coordinates) float rounding is about 1e-4 mm, so

@@ -35,8 +35,8 @@ class BallField {
   /// φ(x), exact when negative; otherwise 0 (a lower bound: x is in no ball).
   [[nodiscard]] double operator()(const Vec3& x) const { return nearest(x, 0.0).phi; }
 
-  /// φ(x) and the ball attaining it, exact when φ(x) < `slack` (`found`); otherwise `phi` is a lower
-  /// bound in [0, slack] and `centre` is meaningless.
+  /// φ(x) and the ball attaining it, exact when φ(x) < `slack` (`found`; of equal balls, the lowest
+  /// index); otherwise `phi` = `slack`, a lower bound (φ(x) >= slack), and `centre` is meaningless.
   struct Nearest {
     double phi = 0.0;
     Vec3 centre = Vec3::Zero();
