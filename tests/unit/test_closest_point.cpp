@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -119,6 +120,18 @@ TEST(ClosestPointOnTriangle, DegenerateTrianglesAreTheirSegments) {
   const TrianglePoint s = closest_point_on_triangle(Vec3(0, 0, 3), a, a, a);  // a point
   EXPECT_DOUBLE_EQ(s.squared_distance, 9.0);
   EXPECT_NEAR(s.barycentric.sum(), 1.0, 1e-15);
+  // Two corners at one point: the segment between the two distinct corners (Ericson's regions divide
+  // zero by zero there), beyond either end and across its middle.
+  const Vec3 p(0, 0, 0), q(4, 0, 0);
+  for (const auto& [x, y, z] :
+       {std::array<Vec3, 3>{p, p, q}, std::array<Vec3, 3>{p, q, p}, std::array<Vec3, 3>{q, p, p}})
+    for (const Vec3& at : {Vec3(-1, 2, 0), Vec3(2, 0, 3), Vec3(6, 0, 0), Vec3(3, 1, 1)}) {
+      const TrianglePoint t = closest_point_on_triangle(at, x, y, z);
+      const double along = std::clamp(at.x(), 0.0, 4.0);
+      ASSERT_TRUE(t.point.allFinite() && t.barycentric.allFinite()) << at.transpose();
+      EXPECT_NEAR(t.squared_distance, (at - Vec3(along, 0, 0)).squaredNorm(), 1e-12) << at.transpose();
+      EXPECT_NEAR((t.barycentric[0] * x + t.barycentric[1] * y + t.barycentric[2] * z - t.point).norm(), 0.0, 1e-12);
+    }
 }
 
 // The four-lane test (what the hierarchy's leaves use) against the scalar function, bit for bit: points
@@ -381,6 +394,84 @@ TEST(SurfaceDistance, TheSideAtACornerIsTheAngleWeightedNormalsSide) {
   EXPECT_GT(mixed, 100);      // the pseudonormal's own cases are covered too
   EXPECT_GT(inside, 300);     // from both sides
   EXPECT_GT(corners - inside, 300);
+}
+
+TEST(SurfaceDistance, VertexNormalsAreAngleWeighted) {
+  // A box's corner sees each of its three faces through 90 degrees, whether one triangle or two hold
+  // that angle: the angle-weighted normal is the corner's diagonal however the faces are split (a
+  // normal summed per triangle leans toward the face split at that corner).
+  const TriMesh cube = test::box(Vec3(-1, -1, -1), Vec3(1, 1, 1));
+  const SurfaceDistance on_cube(cube);
+  int corners = 0;
+  for (int v = 0; v < cube.num_vertices(); ++v) {
+    const Vec3& x = cube.vertices[static_cast<size_t>(v)];
+    if (x.cwiseAbs().minCoeff() < 1.0 - 1e-12) continue;  // not a corner
+    ++corners;
+    EXPECT_NEAR((on_cube.vertex_normals()[static_cast<size_t>(v)] - x / std::sqrt(3.0)).norm(), 0.0, 1e-12)
+        << "corner " << x.transpose();
+  }
+  EXPECT_EQ(corners, 8);
+  // Everywhere on a bumpy sphere: the sum of the unit face normals weighted by the corner angles.
+  const TriMesh m = bumpy_sphere(3);
+  const SurfaceDistance sd(m);
+  std::vector<Vec3> reference(m.vertices.size(), Vec3::Zero());
+  for (const Triangle& t : m.faces) {
+    const Vec3 n = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).normalized();
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 e1 = m.vertices[t[(k + 1) % 3]] - m.vertices[t[k]], e2 = m.vertices[t[(k + 2) % 3]] - m.vertices[t[k]];
+      reference[static_cast<size_t>(t[k])] += std::acos(e1.normalized().dot(e2.normalized())) * n;
+    }
+  }
+  for (size_t v = 0; v < m.vertices.size(); ++v)
+    ASSERT_NEAR((sd.vertex_normals()[v] - reference[v].normalized()).norm(), 0.0, 1e-9) << "vertex " << v;
+}
+
+TEST(SurfaceDistance, TheSideOnAnEdgeIsTheSideOfItsTwoFaces) {
+  // Nearest to a point inside an edge, the side is that of the sum of the two faces' normals (the
+  // edge's pseudonormal), not of the faces around one of its ends. Both sides of a sphere with bumps
+  // of up to 30 % of its radius, where edges are sharply convex and concave.
+  TriMesh m = test::icosphere(4.0, 3);
+  std::mt19937 bumps(5);
+  std::uniform_real_distribution<double> scale(0.7, 1.3);
+  for (Vec3& v : m.vertices) v *= scale(bumps);
+  const SurfaceDistance sd(m);
+  const MeshTopology topology(m);
+  std::vector<Vec3> normals;
+  for (const Triangle& t : m.faces)
+    normals.push_back((m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).normalized());
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), depth(-0.6, 0.6);
+  int edges = 0, inside = 0, not_the_ends_side = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const int v = std::uniform_int_distribution<int>(0, m.num_vertices() - 1)(rng);
+    const Vec3 q = m.vertices[static_cast<size_t>(v)] * (1.0 + depth(rng) / 4.0) + 0.3 * Vec3(u(rng), u(rng), u(rng));
+    const SurfaceHit hit = sd.closest(q);
+    int zero = -1, zeros = 0;
+    for (int k = 0; k < 3; ++k)
+      if (hit.barycentric[k] == 0.0) {
+        zero = k;
+        ++zeros;
+      }
+    if (zeros != 1) continue;
+    const Triangle& t = m.faces[static_cast<size_t>(hit.face)];
+    const int a = t[(zero + 1) % 3], b = t[(zero + 2) % 3];
+    Vec3 pair = Vec3::Zero(), around_a = Vec3::Zero();
+    for (int f : topology.vertex_faces(a)) {
+      const Triangle& g = m.faces[static_cast<size_t>(f)];
+      if (g[0] == b || g[1] == b || g[2] == b) pair += normals[static_cast<size_t>(f)];
+      around_a += normals[static_cast<size_t>(f)];
+    }
+    const Vec3 d = q - hit.point;
+    if (std::abs(d.dot(pair)) < 1e-9 * d.norm()) continue;  // on the edge's bisecting plane: either side
+    ++edges;
+    inside += !hit.outside;
+    not_the_ends_side += (d.dot(pair) >= 0.0) != (d.dot(around_a) >= 0.0);
+    ASSERT_EQ(hit.outside, d.dot(pair) >= 0.0) << "query " << q.transpose() << " edge " << a << "-" << b;
+  }
+  EXPECT_GT(edges, 3000);   // 6,685 here
+  EXPECT_GT(inside, 1000);  // from both sides
+  EXPECT_GT(edges - inside, 1000);
+  EXPECT_GT(not_the_ends_side, 50);  // 167: the faces around an end would often tell the other side
 }
 
 TEST(SurfaceDistance, UpdateFollowsTheDeformedMesh) {

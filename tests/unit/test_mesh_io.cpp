@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -14,7 +15,9 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <set>
 #include <sstream>
+#include <utility>
 
 #include "test_helpers.h"
 
@@ -664,6 +667,29 @@ TEST(MeshIoCleaning, TooManyNonManifoldFacesAreRejected) {
   }
   EXPECT_HAS(read_error("book.stl", stl_binary(m)),
              AllOf(HasSubstr("28 of 30 faces"), HasSubstr("cannot be repaired")));
+}
+
+TEST(MeshIoCleaning, NonManifoldEdgesAreRepairedUpToATenthOfTheFaces) {
+  // Fins (a triangle on an edge of the sphere, its apex inside) make edges of three faces; the repair
+  // drops one face per such edge. Dropping up to a tenth of the faces is a repair, more is refused.
+  auto with_fins = [](int fins) {
+    TriMesh m = tooth_sized_sphere();
+    std::set<std::pair<int, int>> used;
+    for (size_t f = 0; f < m.faces.size() && static_cast<int>(used.size()) < fins; ++f) {
+      const Triangle t = m.faces[f];
+      const std::pair<int, int> edge{std::min(t[0], t[1]), std::max(t[0], t[1])};
+      if (!used.insert(edge).second) continue;
+      m.vertices.emplace_back(0.8 * (m.vertices[t[0]] + m.vertices[t[1]] + m.vertices[t[2]]) / 3.0);
+      m.faces.push_back({t[1], t[0], m.num_vertices() - 1});
+    }
+    return m;
+  };
+  const ReadResult ok = read_bytes_as("fins.ply", ply(with_fins(30), "binary_little_endian"));  // 30 of 350
+  EXPECT_TRUE(contains_warning(ok, "30 extra faces on non-manifold edges"))
+      << (ok.warnings.empty() ? "" : ok.warnings.front());
+  EXPECT_TRUE(compute_facts(ok.mesh).watertight);
+  EXPECT_HAS(read_error("fins.ply", ply(with_fins(40), "binary_little_endian")),  // 40 of 360
+             AllOf(HasSubstr("40 of 360 faces"), HasSubstr("cannot be repaired")));
 }
 
 TEST(MeshIoCleaning, LargestComponentIsKept) {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <random>
 #include <set>
 
@@ -90,6 +91,25 @@ TEST(PointIndex, RadiusIsAClosedBall) {
   EXPECT_EQ(found, (std::vector<int>{0, 1}));
   EXPECT_EQ(index.radius_search(Vec3::Zero(), 0.0), (std::vector<int>{0}));
   EXPECT_TRUE(index.radius_search(Vec3::Zero(), -1.0).empty());
+}
+
+TEST(PointIndex, PointsAtTheSameDistanceComeInIndexOrder) {
+  // 60 points at exactly 1 from the origin (ten copies of each of the six unit vectors) and 80 at 2,
+  // shuffled together: by ascending distance, then ascending index.
+  std::vector<Vec3> pts;
+  for (int copy = 0; copy < 10; ++copy)
+    for (int s : {1, -1})
+      for (int a = 0; a < 3; ++a) pts.emplace_back(static_cast<double>(s) * Vec3::Unit(a));
+  for (int k = 0; k < 80; ++k) pts.emplace_back(2.0 * Vec3::Unit(k % 3));
+  std::mt19937 rng(3);
+  std::shuffle(pts.begin(), pts.end(), rng);
+  const PointIndex index(pts);
+  const std::vector<int> found = index.radius_search(Vec3::Zero(), 2.0);
+  ASSERT_EQ(found.size(), pts.size());
+  std::vector<int> expected(pts.size());
+  std::iota(expected.begin(), expected.end(), 0);
+  std::stable_sort(expected.begin(), expected.end(), [&](int a, int b) { return pts[a].norm() < pts[b].norm(); });
+  EXPECT_EQ(found, expected);
 }
 
 TEST(PointIndex, EdgeCasesAndRebuild) {
