@@ -78,8 +78,23 @@ import json, sys
 s = json.load(sys.stdin)["self_intersections"]
 assert s["crossing_face_pairs"] == 0 and s["folded_edges"] == 0, s'
 }
+# Floors, not targets: the shares in range each standard design reached when measured (2026-12-25:
+# molar 98.15 / 99.45 %, incisor 95.41 / 58.41 %, scan 93.94 / 98.50 %, axial / occlusal) less about
+# 0.3 points. A change to the loop that loses more is a regression to look into, or a floor to lower
+# with its reason. (The mutation pass found rules of the loop whose loss only showed here.)
+at_least() {  # report.json, label, axial %, occlusal %
+  python3 - "$@" <<'PY2'
+import json, sys
+t = json.load(open(sys.argv[1]))["thickness"]
+for region, floor in (("axial", float(sys.argv[3])), ("occlusal", float(sys.argv[4]))):
+    share = 100 * t[region]["in_range_fraction"]
+    assert share >= floor, f"{sys.argv[2]} {region}: {share:.2f} % in range, below its floor {floor} %"
+    print(f"{sys.argv[2]} {region}: {share:.2f} % in range (floor {floor} %)")
+PY2
+}
 no_thin "$WORK/design/report.json" molar || fail "thickness below the minimum after the standard edits"
 no_crossings "$WORK/design" molar || fail "an exported surface passes through itself"
+at_least "$WORK/design/report.json" molar 97.9 99.2 || fail "the molar's design lost quality"
 # The abutment's undercuts along the frame's z (measurement only): consistent with the report's frame and
 # with the summary line.
 python3 - "$WORK/design/report.json" "$WORK/log.txt" <<'PY2' || fail "the undercuts section is wrong"
@@ -131,6 +146,7 @@ echo '{"path_of_insertion": true, "insertion_taper": 3}' > "$WORK/seated.json"
 "$cli" design "$incisor" --auto --edits "$src/assets/edits/standard.json" --out "$WORK/free" > "$WORK/free.txt" 2>&1
 rc=$?
 [[ $rc -eq 0 || $rc -eq 3 ]] || { cat "$WORK/free.txt"; fail "incisor design exit $rc"; }
+at_least "$WORK/free/report.json" incisor 95.1 58.0 || fail "the incisor's design lost quality"
 "$cli" design "$incisor" --auto --edits "$src/assets/edits/standard.json" --params "$WORK/seated.json" \
   --out "$WORK/seated" > "$WORK/seated.txt" 2>&1
 rc=$?
@@ -159,6 +175,7 @@ if [[ -f "$scan" ]]; then
   rc=$?
   [[ $rc -eq 0 || $rc -eq 3 ]] || { cat "$WORK/scan.txt"; fail "design of the scan exit $rc"; }
   no_thin "$WORK/scan/report.json" scan || fail "thickness below the minimum on the scan after the standard edits"
+  at_least "$WORK/scan/report.json" scan 93.6 98.2 || fail "the scan's design lost quality"
   # Not asserted on the scan: its jagged gum line crosses (docs/algorithms/lffd.md, "Self-intersections").
   no_crossings "$WORK/scan" scan || echo "known: the scan's exports cross themselves next to its jagged margin"
 else

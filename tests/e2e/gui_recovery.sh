@@ -7,8 +7,10 @@
 #      (screenshot of the dialog kept in the work folder); a mouse click on Restore brings the design back;
 #      Ctrl+E exports it again (export B) and the crown, abutment and inner crown of B equal those of A
 #      byte for byte; the restored design counts as unsaved (modified=1);
-#   4. kill -9 again, a third start asks again, Esc discards: the recovery file is gone and the program
-#      shows the plain tooth (no abutment); Ctrl+Q quits cleanly and leaves no recovery file.
+#   4. kill -9 again; beside its recovery file lies a newer one of a process still running (another
+#      instance's); a third start asks about the dead one, Esc discards it: that file is gone, the
+#      running instance's is untouched, and the program shows the plain tooth (no abutment); Ctrl+Q quits
+#      cleanly and leaves no recovery file.
 # Env: CROWNLINK_BUILD_DIR, CROWNLINK_SOURCE_DIR (set by ctest); GUI_TEST_KEEP=1 keeps the work folder.
 # Exit 77 (skip) only when no X server can be started.
 set -u
@@ -106,12 +108,18 @@ case "$(recovery_files)" in *"autosave-$pid.json") ;; *) fail "the recovery file
 
 # ---- 4. killed again; this time Esc discards ------------------------------------------------------------------
 kill9
+# Another instance still running (this script's shell stands for it) has a newer autosave: it is that
+# program's, not to be offered, claimed or discarded by this one.
+live="$work/state/autosave-$$.json"
+cp "$(recovery_files)" "$live"
+touch "$live"
 start 3 "$work/export-c"
 wait_status 120 busy=0 tooth=1 recovery=1
 key Escape
 wait_status 60 busy=0 recovery=0
 sleep 0.5
-[ -z "$(recovery_files)" ] || fail "Discard left a recovery file: $(recovery_files)"
+[ "$(recovery_files)" = "$live" ] || fail "Discard should leave only the running instance's autosave: $(recovery_files)"
+rm -f "$live"
 [ "$(status_value abutment)" = 0 ] || fail "after Discard the design should be the plain tooth: $(cat "$status")"
 key ctrl+q
 for _ in $(seq 1 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.2; done
