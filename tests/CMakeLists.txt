@@ -11,11 +11,13 @@ target_compile_definitions(crownlink-tests PRIVATE
 add_dependencies(crownlink-tests crownlink-cli)
 gtest_discover_tests(crownlink-tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
-# Viewer tests (camera and picking math) need glm but no window.
+# Viewer tests (camera and picking math, the GUI's engine thread) need glm but no window.
 if(CROWNLINK_BUILD_GUI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viewer)
   file(GLOB CROWNLINK_VIEWER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/*.cpp)
   if(CROWNLINK_VIEWER_TESTS)
-    add_executable(crownlink-viewer-tests ${CROWNLINK_VIEWER_TESTS})
+    # The GUI's engine thread needs no window either: tested here with its own source.
+    add_executable(crownlink-viewer-tests ${CROWNLINK_VIEWER_TESTS} ${CMAKE_SOURCE_DIR}/src/app/session_worker.cpp)
+    target_include_directories(crownlink-viewer-tests PRIVATE ${CMAKE_SOURCE_DIR}/src/app)
     target_link_libraries(crownlink-viewer-tests PRIVATE crownlink_viewer GTest::gtest GTest::gtest_main)
     target_compile_options(crownlink-viewer-tests PRIVATE ${CROWNLINK_WARNINGS})
     gtest_discover_tests(crownlink-viewer-tests DISCOVERY_TIMEOUT 60)

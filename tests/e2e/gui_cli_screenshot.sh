@@ -2,9 +2,9 @@
 # `crownlink FILE --screenshot PNG` (DESIGN.md's GUI interface) under Xvfb: it designs the tooth, renders the
 # design view and exits 0 with the PNG written; --show and --view choose what it shows (here the heatmap,
 # and a figure with the section's outline and the abutment's undercut colours); --params sets the design
-# parameters (a path of insertion: the same figure keeps next to no undercut colour); a bad --show item
-# or params file exits 2 with a message naming it and writes nothing. Checked through the exit codes and
-# the pictures.
+# parameters (a path of insertion: the same figure keeps next to no undercut colour); a bad --show item,
+# --view or params file exits 2 with a message naming it and writes nothing. Checked through the exit
+# codes and the pictures.
 #
 # Env: CROWNLINK_BUILD_DIR, CROWNLINK_SOURCE_DIR (set by ctest); GUI_TEST_KEEP=1 keeps the work folder.
 # Exit 77 (skip) only when no X server can be started.
@@ -87,5 +87,13 @@ rc=$?
 grep -q 'unknown item "bogus"' "$work/err.txt" || fail "the message does not name the bad item: $(head -1 "$work/err.txt")"
 grep -q 'undercuts, section' "$work/err.txt" || fail "the message does not list the items: $(head -1 "$work/err.txt")"
 [ ! -e "$work/never.png" ] || fail "a bad command line wrote a picture"
+echo "ok: $(head -1 "$work/err.txt")"
+
+# A bad --view: exit 2, the views named, nothing written.
+"$app" "$tooth" --view palatal --screenshot "$work/never.png" >"$work/out.txt" 2>"$work/err.txt"
+rc=$?
+[ $rc = 2 ] || fail "a bad --view exited $rc, expected 2"
+grep -q 'distal or oblique, not "palatal"' "$work/err.txt" || fail "the message does not name the views: $(head -1 "$work/err.txt")"
+[ ! -e "$work/never.png" ] || fail "a bad --view wrote a picture"
 echo "ok: $(head -1 "$work/err.txt")"
 echo "PASS: gui_cli_screenshot"

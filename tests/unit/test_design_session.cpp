@@ -408,8 +408,10 @@ TEST(DesignSession, NewLandmarksGiveWhatRebuildingTheirStepGivesAndBadOnesChange
   const long long revision = s.revision();
   s.undo();
   EXPECT_TRUE(s.has_abutment());
+  const long long undone = s.revision();  // undo and redo each change the design: each counts
+  EXPECT_GT(undone, revision);
   s.redo();
-  EXPECT_GT(s.revision(), revision);
+  EXPECT_GT(s.revision(), undone);
   EXPECT_EQ(s.frame().origin, frame.origin);
   EXPECT_EQ(s.frame().x, frame.x);
   EXPECT_EQ(s.frame().z, frame.z);

@@ -137,6 +137,9 @@ TEST(Colormap, RangeFamilies) {
   EXPECT_GT(ok_hi.g, ok_hi.b);
   EXPECT_GT(thick.b, thick.r + 0.3f);
   EXPECT_TRUE(std::isnan(std::nanf("")) && cv::range_color(std::nanf(""), 1, 2) == cv::kNoValueColor);
+  // The range's ends in either order give the same colours.
+  for (float value : {0.5f, 1.0f, 1.2f, 1.5f, 2.2f})
+    EXPECT_EQ(cv::range_color(value, 1.5f, 1.0f), cv::range_color(value, 1.0f, 1.5f)) << value;
 }
 
 TEST(LineGeometry, BoxAndLattice) {
