@@ -108,9 +108,9 @@ TEST(BallField, EqualBallsTieToTheLowerIndex) {
 }
 
 TEST(BallField, EqualBallsInATreeTieToTheLowerIndexWhateverTheHint) {
-  // 3,000 balls (a tree built on two threads, its leaves holding the balls in no index order) and three
-  // copies each of three balls, larger than any other ball there: the answer is the lowest index among
-  // the equal copies, whichever copy (or the original) the hint names.
+  // 3,000 balls (a tree whose leaves hold the balls in no index order) and three copies each of three
+  // balls, larger than any other ball there: the answer is the lowest index among the equal copies,
+  // whichever copy (or the original) the hint names.
   std::mt19937 rng(5);
   std::vector<Vec3> centres;
   std::vector<double> radii;

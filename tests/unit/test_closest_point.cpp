@@ -468,7 +468,7 @@ TEST(SurfaceDistance, TheSideOnAnEdgeIsTheSideOfItsTwoFaces) {
     not_the_ends_side += (d.dot(pair) >= 0.0) != (d.dot(around_a) >= 0.0);
     ASSERT_EQ(hit.outside, d.dot(pair) >= 0.0) << "query " << q.transpose() << " edge " << a << "-" << b;
   }
-  EXPECT_GT(edges, 3000);   // 6,685 here
+  EXPECT_GT(edges, 3000);   // about 6,700 here
   EXPECT_GT(inside, 1000);  // from both sides
   EXPECT_GT(edges - inside, 1000);
   EXPECT_GT(not_the_ends_side, 50);  // 167: the faces around an end would often tell the other side
