@@ -129,6 +129,7 @@ import json, sys
 plain, banded = (json.load(open(f)) for f in sys.argv[1:3])
 t, regions = banded["thickness"], banded["regions"]
 assert banded["params"]["transition_band"] == 1.0 and "transition" not in plain["thickness"]
+assert "transition" not in plain["regions"]
 assert t["transition"]["count"] == regions["transition"] > 0, (t["transition"]["count"], regions)
 assert t["transition"]["below"] == 0
 assert t["axial"]["count"] + t["occlusal"]["count"] + t["transition"]["count"] == \

@@ -6,8 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include "test_helpers.h"
 #include "test_helpers_frame.h"
@@ -89,6 +92,26 @@ TEST(Landmarks, FrameJsonHasTheDesignFields) {
   EXPECT_EQ(g.at("occlusal").as_int(), r.counts.occlusal);
   EXPECT_GT(g.at("margin").as_int(), 0);
   EXPECT_TRUE(v.at("notes").is_array());
+}
+
+TEST(Landmarks, FrameStepNotesPicksWhoseLinesMeetAtASharpAngle) {
+  // AB and CD are picked across the tooth in two directions about 90 degrees apart; at 40 degrees the
+  // step says so (the frame is still built), at 90 it does not.
+  const TriMesh m = test::hemisphere(5.0, 16, 64);
+  const MeshTopology t(m);
+  const double rr = std::sqrt(25.0 - 4.0);
+  auto notes_for = [&](double degrees) {
+    const double a = degrees * M_PI / 180.0;
+    const Vec3 c(rr * std::cos(a), rr * std::sin(a), 2);
+    const Landmarks seeds{{rr, 0, 2}, {-rr, 0, 2}, c, Vec3(-c.x(), -c.y(), 2)};
+    return run_frame_step(m, t, seeds).notes;
+  };
+  auto mentions_the_angle = [](const std::vector<std::string>& notes) {
+    return std::any_of(notes.begin(), notes.end(),
+                       [](const std::string& n) { return n.find("AB and CD meet at only") != std::string::npos; });
+  };
+  EXPECT_TRUE(mentions_the_angle(notes_for(40.0)));
+  EXPECT_FALSE(mentions_the_angle(notes_for(90.0)));
 }
 
 TEST(Landmarks, FrameStepNamesTheBadSeed) {

@@ -143,6 +143,28 @@ TEST(MeshFacts, DegenerateAndUnusedAreCounted) {
   EXPECT_EQ(f.bbox_max, Vec3(1, 1, 0));  // the unused vertex is not in the box
 }
 
+TEST(MeshFacts, AClosedMeshWithAFaceOfRepeatedCornersIsNotWatertight) {
+  // A face {a, a, b} across the cube's body (a and b opposite corners) adds the edge ab, used twice by
+  // it and in both directions: the mesh stays closed, manifold and consistently oriented, but a face of
+  // zero area is no part of a solid's surface.
+  TriMesh m = test::box(Vec3(0, 0, 0), Vec3(1, 1, 1), 1);
+  int a = -1, b = -1;
+  for (int v = 0; v < m.num_vertices(); ++v) {
+    if (m.vertices[static_cast<size_t>(v)] == Vec3(0, 0, 0)) a = v;
+    if (m.vertices[static_cast<size_t>(v)] == Vec3(1, 1, 1)) b = v;
+  }
+  ASSERT_GE(a, 0);
+  ASSERT_GE(b, 0);
+  m.faces.push_back({a, a, b});
+  const MeshFacts f = compute_facts(m);
+  EXPECT_EQ(f.degenerate_faces, 1);
+  EXPECT_TRUE(f.closed);
+  EXPECT_TRUE(f.manifold);
+  EXPECT_TRUE(f.orientation_consistent);
+  EXPECT_FALSE(f.watertight);
+  EXPECT_FALSE(f.has_volume);
+}
+
 TEST(MeshFacts, EmptyMeshHasZeroFacts) {
   const MeshFacts f = compute_facts(TriMesh{});
   EXPECT_EQ(f.num_faces, 0);

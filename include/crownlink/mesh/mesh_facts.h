@@ -37,7 +37,7 @@ struct MeshFacts {
   bool manifold = true;                ///< edge_manifold && vertex_manifold && no duplicate faces
   bool orientation_consistent = true;  ///< no directed edge is run by two faces
   bool closed = false;                 ///< no boundary edges (and at least one face)
-  bool watertight = false;             ///< closed && manifold && orientation_consistent
+  bool watertight = false;             ///< closed && manifold && orientation_consistent, no degenerate face
 
   Vec3 bbox_min = Vec3::Zero();  ///< mm (of the vertices used by faces)
   Vec3 bbox_max = Vec3::Zero();
