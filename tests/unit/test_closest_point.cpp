@@ -49,6 +49,15 @@ double brute_nearest_vertex(const TriMesh& m, const Vec3& p) {
   return best;
 }
 
+/// Unit normal of every face of m (#F), from its corners' order.
+std::vector<Vec3> unit_face_normals(const TriMesh& m) {
+  std::vector<Vec3> normals;
+  normals.reserve(m.faces.size());
+  for (const Triangle& t : m.faces)
+    normals.push_back((m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).normalized());
+  return normals;
+}
+
 TriMesh bumpy_sphere(unsigned seed) {
   TriMesh m = test::icosphere(4.0, 3);
   std::mt19937 rng(seed);
@@ -356,9 +365,7 @@ TEST(SurfaceDistance, TheSideAtACornerIsTheAngleWeightedNormalsSide) {
   const TriMesh m = bumpy_sphere(5);
   const SurfaceDistance sd(m);
   const MeshTopology topology(m);
-  std::vector<Vec3> normals;
-  for (const Triangle& t : m.faces)
-    normals.push_back((m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).normalized());
+  const std::vector<Vec3> normals = unit_face_normals(m);
   std::mt19937 rng(17);
   std::uniform_real_distribution<double> u(-1.0, 1.0), depth(-0.6, 0.6);
   int corners = 0, agreeing = 0, mixed = 0, inside = 0;
@@ -415,11 +422,12 @@ TEST(SurfaceDistance, VertexNormalsAreAngleWeighted) {
   const TriMesh m = bumpy_sphere(3);
   const SurfaceDistance sd(m);
   std::vector<Vec3> reference(m.vertices.size(), Vec3::Zero());
-  for (const Triangle& t : m.faces) {
-    const Vec3 n = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).normalized();
+  const std::vector<Vec3> normals = unit_face_normals(m);
+  for (size_t f = 0; f < m.faces.size(); ++f) {
+    const Triangle& t = m.faces[f];
     for (int k = 0; k < 3; ++k) {
       const Vec3 e1 = m.vertices[t[(k + 1) % 3]] - m.vertices[t[k]], e2 = m.vertices[t[(k + 2) % 3]] - m.vertices[t[k]];
-      reference[static_cast<size_t>(t[k])] += std::acos(e1.normalized().dot(e2.normalized())) * n;
+      reference[static_cast<size_t>(t[k])] += std::acos(e1.normalized().dot(e2.normalized())) * normals[f];
     }
   }
   for (size_t v = 0; v < m.vertices.size(); ++v)
@@ -436,9 +444,7 @@ TEST(SurfaceDistance, TheSideOnAnEdgeIsTheSideOfItsTwoFaces) {
   for (Vec3& v : m.vertices) v *= scale(bumps);
   const SurfaceDistance sd(m);
   const MeshTopology topology(m);
-  std::vector<Vec3> normals;
-  for (const Triangle& t : m.faces)
-    normals.push_back((m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).normalized());
+  const std::vector<Vec3> normals = unit_face_normals(m);
   std::mt19937 rng(23);
   std::uniform_real_distribution<double> u(-1.0, 1.0), depth(-0.6, 0.6);
   int edges = 0, inside = 0, not_the_ends_side = 0;
