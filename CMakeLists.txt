@@ -15,6 +15,7 @@ option(CROWNLINK_BUILD_TESTS "Build the unit tests" ON)
 option(CROWNLINK_BUILD_BENCH "Build crownlink-bench (Google Benchmark)" ON)
 option(CROWNLINK_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(CROWNLINK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CROWNLINK_COVERAGE "Build with gcov line coverage (scripts/coverage)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(CrownLinkDependencies)
@@ -28,6 +29,11 @@ endif()
 if(CROWNLINK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(CROWNLINK_COVERAGE)
+  # Atomic counters: the engine's thread pool runs the same lines on both cores.
+  add_compile_options(--coverage -fprofile-update=atomic)
+  add_link_options(--coverage)
 endif()
 
 # ---- crownlink_core: no GL, no GLFW, no ImGui --------------------------------------------------------

@@ -9,12 +9,15 @@
 #include <crownlink/design/design_session.h>
 #include <crownlink/frame/landmarks.h>
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <optional>
 #include <sstream>
+#include <unistd.h>
 
 #include "command_registry.h"
 
@@ -28,6 +31,26 @@ void add(StageTimings& sum, const StageTimings& t) {
   sum.smoothing_ms += t.smoothing_ms;
   sum.total_ms += t.total_ms;
   sum.iterations += t.iterations;
+}
+
+// Checks, before the design (which can take minutes), that FOLDER is a folder CrownLink can write in or
+// can make: its first part that exists must be a writable folder. Nothing is created here. `option` is
+// what the message names ("--out DIR"), `instead` what to choose instead.
+void check_output_folder(const std::string& folder, const std::string& option, const std::string& instead) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  for (fs::path p = fs::absolute(folder, ec);; p = p.parent_path()) {
+    const fs::file_status st = fs::status(p, ec);
+    if (fs::exists(st)) {
+      if (!fs::is_directory(st))
+        throw InputError(option + ": " + p.string() + " is not a folder; choose another " + instead);
+      if (::access(p.c_str(), W_OK | X_OK) != 0)
+        throw InputError(option + ": cannot write in " + p.string() + " (" + std::strerror(errno) +
+                         "); choose another " + instead);
+      return;
+    }
+    if (p == p.parent_path()) return;  // nothing of it exists, not even the root: let the write say why
+  }
 }
 
 int run_design(const std::vector<std::string>& args) {
@@ -60,7 +83,9 @@ int run_design(const std::vector<std::string>& args) {
   }
   if (file.empty())
     throw InputError(
-        "usage: crownlink-cli design FILE (--landmarks L.json | --auto) [--edits E.json] [--params P.json] --out DIR");
+        "no FILE given (usage: crownlink-cli design FILE (--landmarks L.json | --auto) [--edits E.json] [--params "
+        "P.json] --out DIR "
+        "[--report R.json])");
   if (use_auto == !landmarks_path.empty()) throw InputError("give exactly one of --landmarks L.json or --auto");
   if (out_dir.empty()) throw InputError("--out DIR is required (the four STL files and report.json go there)");
 
@@ -69,6 +94,15 @@ int run_design(const std::vector<std::string>& args) {
   if (!landmarks_path.empty()) landmarks = read_landmarks(landmarks_path);
   const std::vector<Edit> edits = edits_path.empty() ? std::vector<Edit>{} : read_edits_file(edits_path);
   const DesignParams params = params_path.empty() ? DesignParams{} : read_params_file(params_path);
+  check_output_folder(out_dir, "--out " + out_dir, "output folder");
+  if (!report_path.empty()) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(report_path, ec))
+      throw InputError("--report " + report_path + " is a folder; give a file name such as " +
+                       (std::filesystem::path(report_path) / "report.json").string());
+    const std::filesystem::path parent = std::filesystem::path(report_path).parent_path();
+    check_output_folder(parent.empty() ? "." : parent.string(), "--report " + report_path, "report path");
+  }
 
   const auto t0 = std::chrono::steady_clock::now();
   DesignSession session;
@@ -109,6 +143,10 @@ int run_design(const std::vector<std::string>& args) {
   r["wall_time_ms"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const std::string report_file =
       report_path.empty() ? (std::filesystem::path(out_dir) / "report.json").string() : report_path;
+  if (const auto parent = std::filesystem::path(report_file).parent_path(); !parent.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(parent, ec);  // a failure is the write's to report
+  }
   write_file_atomically(report_file, json::dump(r, 2) + "\n");
 
   std::cout << "design " << file << ": " << edits.size() << (edits.size() == 1 ? " edit, " : " edits, ")

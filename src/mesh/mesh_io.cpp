@@ -58,10 +58,8 @@ void check_units(const TriMesh& mesh, const std::string& name, std::vector<std::
     std::string guess;
     if (plausible(diag * 1000.0))
       guess = "metres (scale by 1000 gives " + format_mm(diag * 1000.0) + " mm)";
-    else if (plausible(diag * 25.4))
+    else if (plausible(diag * 25.4))  // every size centimetres would fit (0.3 to 1) fits inches first
       guess = "inches (scale by 25.4 gives " + format_mm(diag * 25.4) + " mm)";
-    else if (plausible(diag * 10.0))
-      guess = "centimetres (scale by 10 gives " + format_mm(diag * 10.0) + " mm)";
     else
       guess = "metres or inches";
     warnings.push_back(name + ": the model is only " + format_mm(diag) +

@@ -33,6 +33,66 @@ expect_bad "lattice 200" "$molar" --auto --params "$WORK/lattice.json" --out "$W
 expect_bad "negative transition band" "$molar" --auto --params "$WORK/band.json" --out "$WORK/never"
 expect_bad "unknown landmark in edits" "$molar" --auto --edits "$WORK/edit.json" --out "$WORK/never"
 expect_bad "malformed edits JSON" "$molar" --auto --edits "$WORK/broken.json" --out "$WORK/never"
+expect_bad "a missing landmarks file" "$molar" --landmarks "$WORK/absent.json" --out "$WORK/never"
+expect_bad "both --auto and --landmarks" "$molar" --auto --landmarks "$WORK/absent.json" --out "$WORK/never"
+expect_bad "no FILE" --auto --out "$WORK/never"
+expect_bad "two FILEs" "$molar" "$molar" --auto --out "$WORK/never"
+expect_bad "an unknown option" "$molar" --auto --out "$WORK/never" --bogus
+expect_bad "--report without its value" "$molar" --auto --out "$WORK/never" --report
+# The output places are checked before the design (which can take minutes), not when it is done.
+expect_message() {  # the message of the last expect_bad must contain $1
+  grep -qF -- "$1" "$WORK/err.txt" || fail "expected '$1' in: $(cat "$WORK/err.txt")"
+}
+touch "$WORK/a-file"
+expect_bad "--out under a file" "$molar" --auto --out "$WORK/a-file/never"
+expect_message "--out $WORK/a-file/never: $WORK/a-file is not a folder; choose another output folder"
+expect_bad "--out a file" "$molar" --auto --out "$WORK/a-file"
+expect_message "$WORK/a-file is not a folder"
+expect_bad "--report under a file" "$molar" --auto --out "$WORK/never" --report "$WORK/a-file/r.json"
+expect_message "--report $WORK/a-file/r.json: $WORK/a-file is not a folder; choose another report path"
+expect_bad "--report a folder" "$molar" --auto --out "$WORK/never" --report "$WORK"
+expect_message "--report $WORK is a folder; give a file name such as $WORK/report.json"
+if [[ $(id -u) -eq 0 ]] && command -v runuser > /dev/null && id nobody > /dev/null 2>&1; then
+  # A folder the user may not write in (root may write anywhere, so the check runs as nobody).
+  mkdir -p "$WORK/as-nobody/locked"
+  cp "$cli" "$molar" "$WORK/as-nobody/"
+  chmod 755 "$WORK/as-nobody" && chmod 555 "$WORK/as-nobody/locked" && chmod 711 "$WORK"
+  runuser -u nobody -- "$WORK/as-nobody/crownlink-cli" design "$WORK/as-nobody/molar-16.stl" --auto \
+    --out "$WORK/as-nobody/locked/never" > "$WORK/out.txt" 2> "$WORK/err.txt"
+  rc=$?
+  chmod 700 "$WORK"
+  [[ $rc -eq 2 ]] || fail "a locked --out folder: exit $rc, expected 2 ($(cat "$WORK/err.txt"))"
+  expect_message "cannot write in $WORK/as-nobody/locked (Permission denied); choose another output folder"
+  [[ ! -e "$WORK/as-nobody/locked/never" ]] || fail "a locked --out folder: something was written"
+  echo "ok: a locked --out folder -> $(cat "$WORK/err.txt")"
+else
+  echo "note: not root (or no runuser/nobody): the locked-folder check is not run"
+fi
+
+# --landmarks: the bundled molar's seeds given as a landmarks file design exactly what --auto designs
+# from them (they are its sidecar's), and --report puts the report where it says instead of in --out.
+python3 -c 'import json, sys; json.dump(json.load(open(sys.argv[1]))["landmarks"], sys.stdout)' \
+  "${molar%.stl}.json" > "$WORK/molar-landmarks.json"
+"$cli" design "$molar" --auto --out "$WORK/auto" > /dev/null 2>&1
+rc=$?
+[[ $rc -eq 0 || $rc -eq 3 ]] || fail "design --auto (no edits) exit $rc"
+"$cli" design "$molar" --landmarks "$WORK/molar-landmarks.json" --out "$WORK/picked" \
+  --report "$WORK/reports/picked.json" > /dev/null 2> "$WORK/err.txt"
+rc=$?
+[[ $rc -eq 0 || $rc -eq 3 ]] || fail "design --landmarks exit $rc: $(cat "$WORK/err.txt")"
+for f in crown abutment inner_crown crown_solid; do
+  cmp -s "$WORK/auto/$f.stl" "$WORK/picked/$f.stl" || fail "$f.stl differs between --auto and --landmarks"
+done
+[[ ! -e "$WORK/picked/report.json" ]] || fail "--report R.json also wrote report.json into --out"
+python3 - "$WORK/molar-landmarks.json" "$WORK/reports/picked.json" "$WORK/auto/report.json" <<'PY2' || fail "--landmarks' report is wrong"
+import json, sys
+seeds, picked, auto = (json.load(open(p)) for p in sys.argv[1:])
+for k in "ABCD":
+    assert picked["landmarks"][k]["seed"] == seeds[k], (k, picked["landmarks"][k], seeds[k])
+    assert picked["landmarks"][k]["vertex"] == auto["landmarks"][k]["vertex"], k
+assert picked["thickness"] == auto["thickness"]
+print("ok: --landmarks designs what --auto designs; --report wrote", sys.argv[2])
+PY2
 
 "$cli" design "$molar" --auto --edits "$src/assets/edits/standard.json" --out "$WORK/design" > "$WORK/log.txt" 2>&1
 rc=$?

@@ -80,6 +80,13 @@ expect_ok "$WORK/dome.stl" --auto --json "$WORK/auto-out.json"
 grep -q '"seeds_from": "automatic"' "$WORK/auto-out.json" || fail "--auto did not report automatic seeds"
 expect_ok "$WORK/dome.stl" --landmarks "$WORK/good.json" --flip-z --criterion raw-gaussian --radius 1.5
 grep -q "reversed" "$WORK/out" || fail "--flip-z did not reverse Z"
+expect_ok "$WORK/dome.stl" --landmarks "$WORK/good.json" --criterion normal-peak
+expect_ok "$WORK/dome.stl" --landmarks "$WORK/good.json" --criterion smoothed-gaussian
+# --no-refine is the default (kept for older scripts); --refine moves the automatic seeds by SEF.
+expect_ok "$WORK/dome.stl" --auto --no-refine --json "$WORK/no-refine.json"
+cmp -s "$WORK/auto-out.json" "$WORK/no-refine.json" || fail "--no-refine is not the default"
+expect_ok "$WORK/dome.stl" --auto --refine --json "$WORK/refine.json"
+grep -q '"seeds_from": "automatic"' "$WORK/refine.json" || fail "--auto --refine did not report automatic seeds"
 
 # Sidecar seeds beside the mesh are used by --auto.
 mkdir -p "$WORK/side"
@@ -101,6 +108,8 @@ expect_bad "exactly one of" "$WORK/dome.stl" --auto --landmarks "$WORK/good.json
 expect_bad "unknown option" "$WORK/dome.stl" --auto --bogus
 expect_bad "unknown criterion" "$WORK/dome.stl" --auto --criterion best
 expect_bad "radius" "$WORK/dome.stl" --auto --radius -1
+expect_bad "radius must be a positive number of mm, got 'abc'" "$WORK/dome.stl" --auto --radius abc
+expect_bad "more than one FILE" "$WORK/dome.stl" "$WORK/good.json" --auto
 expect_bad "no FILE" --auto
 
 # Real crowns, when the shared folder is there.

@@ -1,6 +1,7 @@
 // The design session on analytic shapes and the bundled teeth: generation, edits, undo/redo, sessions,
 // exports. Real crowns are in test_lffd_real.cpp.
 #include <crownlink/core/exceptions.h>
+#include <crownlink/core/json.h>
 #include <crownlink/design/design_session.h>
 #include <crownlink/design/solids.h>
 #include <crownlink/design/thickness.h>
@@ -276,6 +277,51 @@ TEST(DesignSession, BadSessionFileChangesNothing) {
   EXPECT_EQ(s.crown().vertices, crown);
   { std::ofstream(path) << "{\"format\": \"something else\"}"; }
   EXPECT_THROW(s.load(path), InputError);
+}
+
+TEST(DesignSession, ASessionFileThatDisagreesWithItselfIsRefusedAndChangesNothing) {
+  // Each part reads well on its own; together they make no design (a hand-edited or mixed-up file).
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  Edit push;  // an edit, so that the lattices are saved (a lattice at rest is saved as [])
+  push.anchor = Edit::Anchor::Landmark;
+  push.landmark = 'A';
+  push.normal = 0.2;
+  s.apply_edit(push);
+  const std::string good = test::temp_dir() + "/whole.crownlink.json";
+  s.save(good);
+  const json::Value saved = json::parse_file(good);
+  const auto crown = s.crown().vertices;
+  auto load_error = [&](const json::Value& doc) {
+    const std::string path = test::temp_dir() + "/edited.crownlink.json";
+    { std::ofstream(path) << json::dump(doc); }
+    std::string message = "(loaded)";
+    try {
+      s.load(path);
+    } catch (const InputError& e) {
+      message = e.what();
+    }
+    EXPECT_EQ(s.crown().vertices, crown);
+    return message.rfind(path, 0) == 0 ? message.substr(path.size()) : "(no path) " + message;
+  };
+  auto without_last_point = [](const json::Value& a) {
+    json::Value b = json::Value::array();
+    const auto& numbers = a.as_array();
+    for (size_t i = 0; i + 3 < numbers.size(); ++i) b.push_back(numbers[i]);
+    return b;
+  };
+  ASSERT_EQ(saved.at("crown_lattice").as_array().size(), 3u * 11 * 11 * 11);
+  ASSERT_EQ(saved.at("abutment_lattice").as_array().size(), 3u * 11 * 11 * 11);
+  json::Value doc = saved;
+  doc["crown_lattice"] = without_last_point(saved.at("crown_lattice"));
+  EXPECT_EQ(load_error(doc), ".crown_lattice does not match params.crown_lattice");
+  doc = saved;
+  doc["abutment_lattice"] = without_last_point(saved.at("abutment_lattice"));
+  EXPECT_EQ(load_error(doc), ".abutment_lattice does not match params.crown_lattice");
+  doc = saved;
+  doc["landmarks"]["B"] = saved.at("landmarks").at("A");  // two picks at one place: no frame
+  EXPECT_NE(load_error(doc).find(": landmarks A and B coincide"), std::string::npos);
+  EXPECT_EQ(load_error(saved), "(no path) (loaded)");  // the file as saved opens
 }
 
 TEST(DesignSession, ExportsAreWatertightAndTheOffsetIsTheCementGap) {
@@ -567,4 +613,129 @@ TEST(DesignSession, LargePressOnTheIncisorLeavesAClosedAbutmentThatDoesNotCrossI
   EXPECT_TRUE(check_watertight(closed).ok()) << check_watertight(closed).describe();
   const SelfIntersections crossings = find_self_intersections(closed);
   EXPECT_TRUE(crossings.none()) << crossings.pairs.size() << " crossing face pairs";
+}
+
+TEST(DesignSession, CancelDragPutsBackWhatTheDragStartedFrom) {
+  // The GUI's Esc during a drag: the crown, the abutment and their thickness as at begin_drag, no step.
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  const auto crown = s.crown().vertices;
+  const auto abutment = s.abutment().vertices;
+  const auto thickness = s.thickness().value;
+  const int steps = s.history_position();
+  const bool modified = s.modified();
+  const int v = s.landmark('A')->vertex;
+  s.begin_drag(v, 1.5);
+  s.update_drag(s.frame().x * 0.4);
+  ASSERT_TRUE(s.dragging());
+  ASSERT_GT(max_difference(s.crown().vertices, crown), 0.3);  // the live drag did move the crown
+  ASSERT_GT(max_difference(s.abutment().vertices, abutment), 0.01);
+  s.cancel_drag();
+  EXPECT_FALSE(s.dragging());
+  EXPECT_EQ(s.crown().vertices, crown);
+  EXPECT_EQ(s.abutment().vertices, abutment);
+  EXPECT_EQ(s.thickness().value, thickness);
+  EXPECT_EQ(s.history_position(), steps);
+  EXPECT_FALSE(s.can_redo());
+  EXPECT_EQ(s.modified(), modified);
+  // Nothing of the cancelled drag is left over: the next one starts from scratch and ends as usual.
+  EXPECT_THROW(s.update_drag(s.frame().x * 0.1), InputError);
+  s.begin_drag(v);
+  s.update_drag(s.frame().x * 0.2);
+  s.end_drag();
+  EXPECT_LT((s.crown().vertices[v] - (crown[v] + s.frame().x * 0.2)).norm(), 1e-9);
+  EXPECT_EQ(s.history_position(), steps + 1);
+  s.cancel_drag();  // no drag: nothing to do
+  EXPECT_EQ(s.history_position(), steps + 1);
+}
+
+TEST(DesignSession, BadDragsAreInputErrorsAndChangeNothing) {
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  const auto crown = s.crown().vertices;
+  const int steps = s.history_position();
+  const int n = s.crown().num_vertices();
+  auto message = [&](int vertex, double radius) {
+    try {
+      s.begin_drag(vertex, radius);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_EQ(message(-1, 0), "crown vertex -1 does not exist");
+  EXPECT_EQ(message(n, 0), "crown vertex " + std::to_string(n) + " does not exist");
+  EXPECT_EQ(message(0, -0.5), "brush radius must be between 0 and 10 mm, not -0.50");
+  EXPECT_EQ(message(0, 10.5), "brush radius must be between 0 and 10 mm, not 10.50");
+  EXPECT_EQ(message(0, std::nan("")).rfind("brush radius must be between 0 and 10 mm", 0), 0u);
+  EXPECT_FALSE(s.dragging());
+  EXPECT_THROW(s.update_drag(Vec3(0.1, 0, 0)), InputError);  // no drag in progress
+  EXPECT_THROW(s.end_drag(), InputError);
+  EXPECT_EQ(message(0, 10.0), "(accepted)");  // the limit itself is a brush
+  EXPECT_EQ(message(1, 0), "a drag is already in progress: end or cancel it first");
+  // Nothing else may change the design under a drag.
+  EXPECT_THROW(s.generate_abutment(), InputError);
+  EXPECT_THROW(s.set_params(s.params()), InputError);
+  EXPECT_THROW(s.flip_frame_z(), InputError);
+  s.cancel_drag();
+  EXPECT_EQ(s.crown().vertices, crown);
+  EXPECT_EQ(s.history_position(), steps);
+}
+
+TEST(DesignSession, ParamsTheDesignCannotTakeAreRefusedAndTheDesignStays) {
+  // Valid on their own, impossible for this tooth: the molar's frame origin is within 4 mm of a side of
+  // its box along Y, so per-side scaling by D_axial = 4 mm has no abutment to give.
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  const DesignParams before = s.params();
+  const auto abutment = s.abutment().vertices;
+  const int steps = s.history_position();
+  DesignParams p = before;
+  p.initial_scaling = InitialScaling::PerSide;
+  p.d_axial = 4.0;
+  try {
+    s.set_params(p);
+    ADD_FAILURE() << "per-side scaling by 4 mm was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "the frame origin is within 4 mm of a side of the tooth's box along Y: per-side scaling is impossible; "
+              "check the landmarks or use \"initial_scaling\": \"paper\"");
+  }
+  EXPECT_EQ(s.params().initial_scaling, before.initial_scaling);
+  EXPECT_EQ(s.params().d_axial, before.d_axial);
+  EXPECT_EQ(s.history_position(), steps);
+  ASSERT_TRUE(s.has_abutment());
+  EXPECT_EQ(s.abutment().vertices, abutment);
+  EXPECT_EQ(s.thickness_report().axial.below, 0);  // the derived state is the design's again, not half-built
+}
+
+TEST(DesignSession, HistoryKeepsTheLoadAndTheLatestStepsUpToItsLimit) {
+  // 200 steps at most (design_session.h): beyond them the oldest after the load go. Flipping Z before an
+  // abutment exists is a cheap step.
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s;
+  s.load_tooth(molar());
+  s.auto_landmarks();
+  const LocalFrame start = s.frame();
+  const int first = s.history_position();
+  const int flips = 231;
+  for (int i = 0; i < flips; ++i) s.flip_frame_z();
+  ASSERT_LT(first + flips, 260);
+  EXPECT_EQ(s.history_position(), 200);
+  const std::vector<std::string> h = s.history();
+  ASSERT_EQ(h.size(), 200u);
+  EXPECT_EQ(h.front().rfind("load", 0), 0u) << h.front();
+  EXPECT_TRUE(s.frame_z_flipped());  // an odd number of flips
+  // Undo walks back through the kept steps, each the frame it was, and ends at the load.
+  for (int i = 0; i < 199; ++i) {
+    ASSERT_TRUE(s.can_undo());
+    s.undo();
+    if (s.has_frame()) {
+      EXPECT_LT((s.frame().z - start.z * (s.frame_z_flipped() ? -1.0 : 1.0)).norm(), 1e-12);
+    }
+  }
+  EXPECT_EQ(s.history_position(), 1);
+  EXPECT_FALSE(s.can_undo());
+  EXPECT_FALSE(s.has_landmarks());  // the load's own state: the tooth, nothing picked
+  EXPECT_EQ(s.crown().vertices, s.tooth().vertices);
 }

@@ -293,6 +293,24 @@ TEST(MeshIo, WriteRejectsBadIndexAndUnwritablePath) {
   }
 }
 
+TEST(MeshIo, WriteRejectsANonFiniteVertexAndKeepsThePreviousFile) {
+  const TriMesh good = tooth_sized_sphere();
+  TriMesh bad = good;
+  bad.vertices[3].y() = std::numeric_limits<double>::quiet_NaN();
+  for (const char* name : {"/nan.stl", "/nan.ply"}) {
+    const std::string path = test::temp_dir() + name;
+    write_mesh(good, path);
+    const std::string before = read_bytes(path);
+    try {
+      write_mesh(bad, path);
+      ADD_FAILURE() << name << ": a NaN vertex was written";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), "cannot write " + path + ": vertex 3 is not finite");
+    }
+    EXPECT_EQ(read_bytes(path), before) << name;
+  }
+}
+
 TEST(MeshIo, AsciiStlRoundTrip) {
   const TriMesh m = tooth_sized_sphere();
   const ReadResult r = read_bytes_as("sphere.stl", stl_ascii(m));
@@ -718,6 +736,12 @@ TEST(MeshIoCleaning, UnitsThatAreNotMillimetres) {
   EXPECT_TRUE(contains_warning(read_bytes_as("in.ply", ply(inches, "binary_little_endian")), "inches"));
   const TriMesh microns = test::icosphere(5000.0, 1);
   EXPECT_TRUE(contains_warning(read_bytes_as("um.ply", ply(microns, "binary_little_endian")), "micrometres"));
+  // 0.6 across: inches (15 mm) rather than centimetres (6 mm); 0.002 across fits no unit.
+  const TriMesh small = test::icosphere(0.3 / std::sqrt(3.0), 1);
+  EXPECT_TRUE(contains_warning(read_bytes_as("cm.ply", ply(small, "binary_little_endian")), "probably in inches"));
+  const TriMesh tiny = test::icosphere(0.001 / std::sqrt(3.0), 1);
+  EXPECT_TRUE(
+      contains_warning(read_bytes_as("tiny.ply", ply(tiny, "binary_little_endian")), "probably in metres or inches"));
   const TriMesh arch = test::icosphere(500.0, 1);
   EXPECT_TRUE(
       contains_warning(read_bytes_as("arch.ply", ply(arch, "binary_little_endian")), "too large for one tooth"));
@@ -766,6 +790,16 @@ TEST(MeshIoCleaning, WeldToleranceClosesCracks) {
   const ReadResult r = read_bytes_as("crack.stl", bytes, welded);
   EXPECT_EQ(r.mesh.num_vertices(), m.num_vertices());
   EXPECT_TRUE(compute_facts(r.mesh).watertight);
+  EXPECT_TRUE(r.warnings.empty());  // STL corners are always welded: nothing to tell
+  // A PLY's vertices are its own; welding them is a repair, and told.
+  TriMesh split = m;
+  const int n = split.num_vertices();
+  for (int i = 0; i < n; ++i) split.vertices.push_back(split.vertices[i] + Vec3(2e-4, 0, 0));
+  for (int f = 0; f < split.num_faces(); f += 2) split.faces[f][0] += n;
+  const ReadResult p = read_bytes_as("crack.ply", ply(split, "binary_little_endian"), welded);
+  EXPECT_EQ(p.mesh.num_vertices(), m.num_vertices());
+  EXPECT_TRUE(compute_facts(p.mesh).watertight);
+  EXPECT_TRUE(contains_warning(p, "vertices closer than 0.001 mm")) << (p.warnings.empty() ? "" : p.warnings.front());
 }
 
 TEST(MeshIoCleaning, UnusedVerticesAreToldAndDropped) {
@@ -785,6 +819,12 @@ TEST(MeshIo, ReadFromMemoryMatchesFile) {
     FAIL();
   } catch (const InputError& e) {
     EXPECT_HAS(e.what(), AllOf(HasSubstr("mem.stl"), HasSubstr("too short")));
+  }
+  try {
+    read_mesh_from_memory("", "mem.ply");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "mem.ply: the file is empty (0 bytes); re-export the mesh");
   }
 }
 

@@ -157,7 +157,8 @@ class DesignSession {
   [[nodiscard]] bool can_redo() const;
   void undo();
   void redo();
-  /// Descriptions of the steps, oldest first; history_position() of them are applied.
+  /// Descriptions of the steps, oldest first; history_position() of them are applied. At most 200 steps
+  /// (and about 512 MiB of them) are kept: beyond that the oldest after the first, the load, are dropped.
   [[nodiscard]] std::vector<std::string> history() const;
   [[nodiscard]] int history_position() const;
   /// True when something changed since the last save / load.
