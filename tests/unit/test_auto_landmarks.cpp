@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <random>
 
@@ -107,6 +108,20 @@ TEST(AutoLandmarks, WithoutRefinementThePointsAreTheExtremeVertices) {
   }
   EXPECT_GT(al.points.A.dot(al.buccolingual), al.points.B.dot(al.buccolingual));
   EXPECT_GT(al.points.D.dot(al.mesiodistal), al.points.C.dot(al.mesiodistal));
+}
+
+TEST(AutoLandmarks, AClosedMeshGetsTheShortestAxisAsItsGuessAndSaysSo) {
+  // No margin loop to go by: the occlusal direction is the shortest principal axis, its sign arbitrary.
+  std::mt19937_64 rng(7);
+  const Eigen::Matrix3d R = test::random_rotation(rng);
+  TriMesh m = test::icosphere(1.0, 4);
+  for (Vec3& v : m.vertices) v = R * Vec3(6.0 * v.x(), 5.0 * v.y(), 4.0 * v.z());
+  const AutoLandmarks al = auto_landmarks(m, MeshTopology(m));
+  EXPECT_LT(axis_angle(al.occlusal, R.col(2)), 1.0);
+  EXPECT_LT(axis_angle(al.buccolingual, R.col(0)), 1.0);  // the longer of the other two (a posterior crown)
+  EXPECT_TRUE(std::any_of(al.notes.begin(), al.notes.end(), [](const std::string& n) {
+    return n.find("no margin loop: the occlusal direction is a guess") != std::string::npos;
+  }));
 }
 
 TEST(AutoLandmarks, EmptyMeshIsAnInputError) {

@@ -53,6 +53,19 @@ TEST(BadParams, DLargerThanTheToothsBoxSaysWhatToChoose) {
             "the tooth's box is 3 mm along Z, not more than d_occlusion = 4 mm: the abutment would vanish; choose "
             "d_occlusion below 3 mm (or check the landmarks)");
   EXPECT_EQ(error_of([&] { (void)abutment_scale(box, 0.5, 1.0, InitialScaling::Paper); }), "(accepted)");
+  // Per side, D is taken off each side's own distance from O: 1 mm to the sides along X, 1.5 along Y,
+  // 2.5 to the top (the bottom, the margin's side, stays).
+  EXPECT_EQ(error_of([&] { (void)abutment_scale(box, 1.2, 1.0, InitialScaling::PerSide); }),
+            "the frame origin is within 1.2 mm of a side of the tooth's box along X: per-side scaling is "
+            "impossible; check the landmarks or use \"initial_scaling\": \"paper\"");
+  EXPECT_EQ(error_of([&] { (void)abutment_scale(box, 0.5, 2.5, InitialScaling::PerSide); }),
+            "the frame origin is within 2.5 mm of a side of the tooth's box along Z: per-side scaling is "
+            "impossible; check the landmarks or use \"initial_scaling\": \"paper\"");
+  const AbutmentScale s = abutment_scale(box, 0.5, 2.0, InitialScaling::PerSide);
+  EXPECT_DOUBLE_EQ(s.positive.x(), 0.5);  // 1 - 0.5 / 1
+  EXPECT_DOUBLE_EQ(s.negative.y(), 1.0 - 0.5 / 1.5);
+  EXPECT_DOUBLE_EQ(s.positive.z(), 1.0 - 2.0 / 2.5);
+  EXPECT_DOUBLE_EQ(s.negative.z(), 1.0);
 }
 
 }  // namespace

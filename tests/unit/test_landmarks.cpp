@@ -44,6 +44,17 @@ TEST(Landmarks, ReadsBothFormats) {
   for (int i = 0; i < 4; ++i) EXPECT_EQ(a[i], b[i]);
 }
 
+TEST(Landmarks, WrittenLandmarksReadBackExactly) {
+  Landmarks l;
+  l.A = Vec3(5.350090503692627, 1.578503966331482, 2.1747894287109375);
+  l.B = Vec3(-1.0 / 3.0, 1e-17, -0.0);
+  l.C = Vec3(0.1, 0.2, 0.3);
+  l.D = Vec3(-12345.678, 2.5e-9, 7);
+  const std::string path = write(test::temp_dir(), "written.json", json::dump(landmarks_to_json(l)));
+  const Landmarks back = read_landmarks(path);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(back[i], l[i]) << Landmarks::name(i);
+}
+
 TEST(Landmarks, BadFilesNameTheProblem) {
   const std::string dir = test::temp_dir();
   EXPECT_NE(error_of(write(dir, "m.json", R"({"A":[1,2,3],"B":[4,5,6],"C":[7,8,9]})")).find("\"D\" is missing"),

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <random>
 #include <string>
@@ -173,6 +174,28 @@ TEST(Thickness, SharedConnectivityPrebuiltAndSubset) {
   ThicknessField short_field;
   EXPECT_THROW(update_abutment_thickness(short_field, moved, crown_surface, changed), InputError);
   EXPECT_THROW((void)crown_thickness(crown, TriMesh{}), InputError);
+
+  // A non-finite point is named, whichever way it is measured; the field being updated keeps its values.
+  auto message = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  std::vector<Vec3> broken = moved;
+  broken[17].z() = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(message([&] { (void)abutment_thickness(broken, crown_surface); }),
+            "abutment_thickness: vertex 17 has a non-finite coordinate");
+  EXPECT_EQ(message([&] { (void)crown_thickness(broken, SurfaceDistance(abutment)); }),
+            "crown_thickness: vertex 17 has a non-finite coordinate");
+  const ThicknessField kept = field;
+  EXPECT_EQ(message([&] { update_abutment_thickness(field, broken, crown_surface, changed); }),
+            "update_abutment_thickness: vertex 17 has a non-finite coordinate");
+  EXPECT_EQ(field.value, kept.value);
+  EXPECT_EQ(message([&] { update_abutment_thickness(field, broken, crown_surface, std::vector<int>{5}); }),
+            "(accepted)");  // only the vertices to re-measure are read
 }
 
 TEST(Thickness, LargeFieldsMatchSingleQueries) {
