@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # End-to-end test of the technician's application: runs the real `crownlink` under Xvfb and drives it with
 # xdotool like a user: the bundled molar opens, A (automatic landmarks), G (abutment), 2 (buccal view),
-# D (drag tool), a mouse drag on the crown, Ctrl+E (export to --export-dir), F12 (screenshot), Ctrl+Q twice
+# D (drag tool), a mouse drag on the crown, undo/redo, a second drag cancelled by Esc, Ctrl+E (export to
+# --export-dir), F12 (screenshot), Ctrl+Q twice
 # (quit without saving). Then it checks the exported files (the crown moved near the drag and nowhere
 # far from it; report.json says the thickness requirement holds), the screenshot (heatmap colours), and
 # reports the frame time measured during the drag (--stats).
@@ -68,6 +69,34 @@ key ctrl+y
 wait_status 120 busy=0 "history=$history_after"
 echo "undo/redo: $(cat "$status")"
 
+# Esc during a drag cancels it: a second drag lower on the buccal surface, Esc while the button is still
+# down, then the release. No step is added, and the crown and abutment exported before the drag and after
+# the cancel are the same bytes.
+key ctrl+e
+wait_status 120 busy=0 exports=1
+mkdir -p "$work/before-cancel"
+for f in crown.stl abutment.stl; do
+  [ -s "$out/$f" ] || fail "the export before the cancelled drag did not write $f"
+  cp "$out/$f" "$work/before-cancel/$f"
+done
+modified_before=$(status_value modified)
+xdotool mousemove --window "$wid" "$cx" $((cy + vh / 8)); sleep 0.4
+xdotool mousedown 1; sleep 0.3
+for i in $(seq 1 30); do
+  xdotool mousemove --window "$wid" $((cx - i)) $((cy + vh / 8 - i / 2))
+  sleep 0.05
+done
+wait_status 60 dragging=1
+sleep 0.5
+cancel_at=$(status_value drag_at)
+cancel_to=$(status_value drag_to)
+key Escape
+xdotool mouseup 1
+wait_status 300 busy=0 dragging=0
+[ "$(status_value history)" = "$history_after" ] || fail "Esc during a drag left a history step ($(cat "$status"))"
+[ "$(status_value modified)" = "$modified_before" ] || fail "Esc during a drag changed 'modified'"
+echo "cancelled drag from $cancel_at to $cancel_to: $(cat "$status")"
+
 # U: which too-thick vertices no abutment keeping the minima could fix (the thickness panel lists them;
 # checked below against report.json's forced_too_thick).
 key u
@@ -82,7 +111,10 @@ for i in $(seq 1 40); do xdotool mousemove --window "$wid" $((vx + 20 + 3 * i)) 
 xdotool mouseup 1; sleep 0.3
 
 key ctrl+e
-wait_status 120 busy=0 exports=1
+wait_status 120 busy=0 exports=2
+for f in crown.stl abutment.stl; do
+  cmp -s "$out/$f" "$work/before-cancel/$f" || fail "$f changed across the drag cancelled by Esc"
+done
 for f in crown.stl abutment.stl inner_crown.stl crown_solid.stl report.json; do
   for _ in $(seq 1 50); do [ -s "$out/$f" ] && break; sleep 0.2; done
   [ -s "$out/$f" ] || fail "export did not write $f"
