@@ -37,6 +37,15 @@ DesignSession designed_molar() {
   return s;
 }
 
+/// An edit along the crown's normal at a landmark (mm; negative presses in).
+Edit normal_edit_at(char landmark, double mm) {
+  Edit e;
+  e.anchor = Edit::Anchor::Landmark;
+  e.landmark = landmark;
+  e.normal = mm;
+  return e;
+}
+
 double max_difference(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
   double m = 0;
   for (size_t i = 0; i < a.size(); ++i) m = std::max(m, (a[i] - b[i]).norm());
@@ -250,11 +259,7 @@ TEST(DesignSession, EndDragFinishesALiveLoopThatPausedAtItsCap) {
 TEST(DesignSession, SaveAndLoadReopensTheSameDesign) {
   if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
   DesignSession s = designed_molar();
-  Edit e;
-  e.anchor = Edit::Anchor::Landmark;
-  e.landmark = 'B';
-  e.normal = 0.3;
-  s.apply_edit(e);
+  s.apply_edit(normal_edit_at('B', 0.3));
   const std::string path = test::temp_dir() + "/design.crownlink.json";
   s.save(path);
   EXPECT_FALSE(s.modified());
@@ -283,11 +288,7 @@ TEST(DesignSession, ASessionFileThatDisagreesWithItselfIsRefusedAndChangesNothin
   // Each part reads well on its own; together they make no design (a hand-edited or mixed-up file).
   if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
   DesignSession s = designed_molar();
-  Edit push;  // an edit, so that the lattices are saved (a lattice at rest is saved as [])
-  push.anchor = Edit::Anchor::Landmark;
-  push.landmark = 'A';
-  push.normal = 0.2;
-  s.apply_edit(push);
+  s.apply_edit(normal_edit_at('A', 0.2));  // so that the lattices are saved (a lattice at rest is saved as [])
   const std::string good = test::temp_dir() + "/whole.crownlink.json";
   s.save(good);
   const json::Value saved = json::parse_file(good);
