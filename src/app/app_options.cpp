@@ -1,7 +1,7 @@
 #include "app_options.h"
 
 #include <algorithm>
-#include <cstdlib>
+#include <charconv>
 #include <iterator>
 #include <string_view>
 
@@ -98,9 +98,15 @@ std::optional<AppOptions> parse_options(int argc, char** argv, std::string& erro
     } else if (a == "--size") {
       std::string s;
       if (!value(s)) return std::nullopt;
+      // Both parts whole numbers ("1280x800"; not "1280x800px", which atoi would take).
+      auto whole = [](std::string_view t) {
+        int v = 0;
+        const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+        return ec == std::errc() && end == t.data() + t.size() ? v : 0;
+      };
       const auto x = s.find('x');
-      const int w = x == std::string::npos ? 0 : std::atoi(s.substr(0, x).c_str());
-      const int h = x == std::string::npos ? 0 : std::atoi(s.substr(x + 1).c_str());
+      const int w = x == std::string::npos ? 0 : whole(std::string_view(s).substr(0, x));
+      const int h = x == std::string::npos ? 0 : whole(std::string_view(s).substr(x + 1));
       if (w < 640 || h < 480 || w > 16384 || h > 16384) {
         error = "--size must be WxH with W >= 640 and H >= 480, not \"" + s + "\"";
         return std::nullopt;

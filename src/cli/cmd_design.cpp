@@ -1,5 +1,5 @@
 // crownlink-cli design FILE (--landmarks L.json | --auto) [--edits E.json] [--params P.json] --out DIR
-//                      [--report R.json]
+//                      [--report R.json] [--session S.json]
 // The whole pipeline headless: frame, initial abutment, the edits with the abutment following (L-FFD),
 // the four STL exports and report.json. Every input is read and checked before anything is written.
 #include <crownlink/core/atomic_file.h>
@@ -53,8 +53,27 @@ void check_output_folder(const std::string& folder, const std::string& option, c
   }
 }
 
+// The same for a file to write (--report, --session): not a folder, its folder writable or makeable.
+void check_output_file(const std::string& path, const std::string& option, const char* example,
+                       const std::string& instead) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(option + " " + path + " is a folder; give a file name such as " +
+                     (std::filesystem::path(path) / example).string());
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  check_output_folder(parent.empty() ? "." : parent.string(), option + " " + path, instead);
+}
+
+// Makes the folder a file goes into (a failure is left to the write, which says why).
+void make_parent_folder(const std::string& path) {
+  if (const auto parent = std::filesystem::path(path).parent_path(); !parent.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(parent, ec);
+  }
+}
+
 int run_design(const std::vector<std::string>& args) {
-  std::string file, landmarks_path, edits_path, params_path, out_dir, report_path;
+  std::string file, landmarks_path, edits_path, params_path, out_dir, report_path, session_path;
   bool use_auto = false;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -74,6 +93,8 @@ int run_design(const std::vector<std::string>& args) {
       out_dir = value("--out");
     else if (a == "--report")
       report_path = value("--report");
+    else if (a == "--session")
+      session_path = value("--session");
     else if (!a.empty() && a[0] == '-')
       throw InputError("unknown option " + a);
     else if (file.empty())
@@ -85,7 +106,7 @@ int run_design(const std::vector<std::string>& args) {
     throw InputError(
         "no FILE given (usage: crownlink-cli design FILE (--landmarks L.json | --auto) [--edits E.json] [--params "
         "P.json] --out DIR "
-        "[--report R.json])");
+        "[--report R.json] [--session S.json])");
   if (use_auto == !landmarks_path.empty()) throw InputError("give exactly one of --landmarks L.json or --auto");
   if (out_dir.empty()) throw InputError("--out DIR is required (the four STL files and report.json go there)");
 
@@ -95,14 +116,8 @@ int run_design(const std::vector<std::string>& args) {
   const std::vector<Edit> edits = edits_path.empty() ? std::vector<Edit>{} : read_edits_file(edits_path);
   const DesignParams params = params_path.empty() ? DesignParams{} : read_params_file(params_path);
   check_output_folder(out_dir, "--out " + out_dir, "output folder");
-  if (!report_path.empty()) {
-    std::error_code ec;
-    if (std::filesystem::is_directory(report_path, ec))
-      throw InputError("--report " + report_path + " is a folder; give a file name such as " +
-                       (std::filesystem::path(report_path) / "report.json").string());
-    const std::filesystem::path parent = std::filesystem::path(report_path).parent_path();
-    check_output_folder(parent.empty() ? "." : parent.string(), "--report " + report_path, "report path");
-  }
+  if (!report_path.empty()) check_output_file(report_path, "--report", "report.json", "report path");
+  if (!session_path.empty()) check_output_file(session_path, "--session", "design.crownlink.json", "session path");
 
   const auto t0 = std::chrono::steady_clock::now();
   DesignSession session;
@@ -143,11 +158,12 @@ int run_design(const std::vector<std::string>& args) {
   r["wall_time_ms"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const std::string report_file =
       report_path.empty() ? (std::filesystem::path(out_dir) / "report.json").string() : report_path;
-  if (const auto parent = std::filesystem::path(report_file).parent_path(); !parent.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(parent, ec);  // a failure is the write's to report
-  }
+  make_parent_folder(report_file);
   write_file_atomically(report_file, json::dump(r, 2) + "\n");
+  if (!session_path.empty()) {  // the whole design, to go on with by hand: crownlink --session
+    make_parent_folder(session_path);
+    session.save(session_path);
+  }
 
   std::cout << "design " << file << ": " << edits.size() << (edits.size() == 1 ? " edit, " : " edits, ")
             << total.iterations << (total.iterations == 1 ? " loop iteration\n" : " loop iterations\n")
@@ -178,14 +194,17 @@ int run_design(const std::vector<std::string>& args) {
   }
   for (const auto& s : warnings) std::cout << "  warning: " << s << "\n";
   std::cout << "  wrote " << out.crown << ", " << out.abutment << ", " << out.inner_crown << ", " << out.crown_solid
-            << ", " << report_file << "\n";
+            << ", " << report_file << (session_path.empty() ? "" : ", " + session_path) << "\n";
   return rep.all_in_range ? kOk : kOutOfRange;
 }
 
 const RegisterCommand reg{
     {"design",
-     "design FILE (--landmarks L.json | --auto) [--edits E.json] [--params P.json] --out DIR [--report R.json]",
-     "designs crown and abutment (L-FFD) and writes the four STL files and report.json", run_design}};
+     "design FILE (--landmarks L.json | --auto) [--edits E.json] [--params P.json] --out DIR [--report R.json]\n"
+     "         [--session S.json]",
+     "designs crown and abutment (L-FFD) and writes the four STL files and report.json (and the session, to\n"
+     "      open in crownlink with --session)",
+     run_design}};
 
 }  // namespace
 }  // namespace crownlink::cli

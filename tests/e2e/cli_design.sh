@@ -52,6 +52,10 @@ expect_bad "--report under a file" "$molar" --auto --out "$WORK/never" --report 
 expect_message "--report $WORK/a-file/r.json: $WORK/a-file is not a folder; choose another report path"
 expect_bad "--report a folder" "$molar" --auto --out "$WORK/never" --report "$WORK"
 expect_message "--report $WORK is a folder; give a file name such as $WORK/report.json"
+expect_bad "--session a folder" "$molar" --auto --out "$WORK/never" --session "$WORK"
+expect_message "--session $WORK is a folder; give a file name such as $WORK/design.crownlink.json"
+expect_bad "--session under a file" "$molar" --auto --out "$WORK/never" --session "$WORK/a-file/s.json"
+expect_message "--session $WORK/a-file/s.json: $WORK/a-file is not a folder; choose another session path"
 if [[ $(id -u) -eq 0 ]] && command -v runuser > /dev/null && id nobody > /dev/null 2>&1; then
   # A folder the user may not write in (root may write anywhere, so the check runs as nobody).
   mkdir -p "$WORK/as-nobody/locked"

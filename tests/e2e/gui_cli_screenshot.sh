@@ -2,9 +2,10 @@
 # `crownlink FILE --screenshot PNG` (DESIGN.md's GUI interface) under Xvfb: it designs the tooth, renders the
 # design view and exits 0 with the PNG written; --show and --view choose what it shows (here the heatmap,
 # and a figure with the section's outline and the abutment's undercut colours); --params sets the design
-# parameters (a path of insertion: the same figure keeps next to no undercut colour); a bad --show item,
-# --view or params file exits 2 with a message naming it and writes nothing. Checked through the exit
-# codes and the pictures.
+# parameters (a path of insertion: the same figure keeps next to no undercut colour); --until frame stops
+# at the frame; --session opens a design saved by crownlink-cli design --session; a bad --show item,
+# --view, params file or other mistake of the command line exits 2 with its message and writes nothing.
+# Checked through the exit codes and the pictures.
 #
 # Env: CROWNLINK_BUILD_DIR, CROWNLINK_SOURCE_DIR (set by ctest); GUI_TEST_KEEP=1 keeps the work folder.
 # Exit 77 (skip) only when no X server can be started.
@@ -96,4 +97,45 @@ rc=$?
 grep -q 'distal or oblique, not "palatal"' "$work/err.txt" || fail "the message does not name the views: $(head -1 "$work/err.txt")"
 [ ! -e "$work/never.png" ] || fail "a bad --view wrote a picture"
 echo "ok: $(head -1 "$work/err.txt")"
+
+# The rest of the command line's mistakes: exit 2 with the message (first line of stderr), nothing written.
+bad_cli() {  # MESSAGE ARG...
+  local message=$1
+  shift
+  "$app" "$@" --screenshot "$work/never.png" >"$work/out.txt" 2>"$work/err.txt"
+  rc=$?
+  [ $rc = 2 ] || fail "$* exited $rc, expected 2"
+  [ "$(head -1 "$work/err.txt")" = "crownlink: $message" ] || fail "$*: $(head -1 "$work/err.txt")"
+  [ ! -e "$work/never.png" ] || fail "$* wrote a picture"
+  echo "ok: $*: $message"
+}
+bad_cli '--until must be frame or abutment, not "both"' "$tooth" --until both
+bad_cli '--size must be WxH with W >= 640 and H >= 480, not "320x200"' "$tooth" --size 320x200
+bad_cli '--size must be WxH with W >= 640 and H >= 480, not "1280x800px"' "$tooth" --size 1280x800px
+bad_cli 'unknown option --bogus' "$tooth" --bogus
+bad_cli "more than one FILE given ($tooth, $tooth)" "$tooth" "$tooth"
+bad_cli 'give either --landmarks or --auto, not both' "$tooth" --auto --landmarks "$work/l.json"
+bad_cli 'give either FILE or --session, not both' "$tooth" --session "$work/s.json"
+"$app" "$tooth" --export-dir >"$work/out.txt" 2>"$work/err.txt"
+[ $? = 2 ] && [ "$(head -1 "$work/err.txt")" = "crownlink: --export-dir needs a value" ] ||
+  fail "an option without its value: $(head -1 "$work/err.txt")"
+
+# --until frame: the picture of step 3 (frame and classes), no abutment designed.
+"$app" "$tooth" --auto --until frame --screenshot "$work/frame.png" >"$work/app-frame.log" 2>&1
+rc=$?
+[ $rc = 0 ] || fail "--screenshot --until frame exited $rc"
+[ -s "$work/frame.png" ] || fail "--until frame wrote no picture"
+
+# --session: a design made by crownlink-cli (saved with --session) opens as it was designed.
+"$build/crownlink-cli" design "$tooth" --auto --out "$work/cli-design" --session "$work/cli.crownlink.json" \
+  >"$work/cli-design.log" 2>&1
+rc=$?
+[ $rc = 0 ] || [ $rc = 3 ] || fail "crownlink-cli design --session exited $rc: $(tail -3 "$work/cli-design.log")"
+[ -s "$work/cli.crownlink.json" ] || fail "crownlink-cli design --session wrote no session"
+"$app" --session "$work/cli.crownlink.json" --screenshot "$work/session.png" >"$work/app-session.log" 2>&1
+rc=$?
+[ $rc = 0 ] || fail "--session --screenshot exited $rc: $(tail -3 "$work/app-session.log")"
+read -r w h green cyan undercut <<<"$(colours "$work/session.png")"
+echo "session.png ${w}x$h: green $green"
+[ "$green" -gt 2000 ] || fail "the opened session shows no in-range (green) heatmap"
 echo "PASS: gui_cli_screenshot"
