@@ -794,7 +794,11 @@ TEST(MeshIoCleaning, WeldToleranceClosesCracks) {
   // A PLY's vertices are its own; welding them is a repair, and told.
   TriMesh split = m;
   const int n = split.num_vertices();
-  for (int i = 0; i < n; ++i) split.vertices.push_back(split.vertices[i] + Vec3(2e-4, 0, 0));
+  split.vertices.reserve(2 * static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const Vec3 beside = split.vertices[i] + Vec3(2e-4, 0, 0);
+    split.vertices.push_back(beside);
+  }
   for (int f = 0; f < split.num_faces(); f += 2) split.faces[f][0] += n;
   const ReadResult p = read_bytes_as("crack.ply", ply(split, "binary_little_endian"), welded);
   EXPECT_EQ(p.mesh.num_vertices(), m.num_vertices());
