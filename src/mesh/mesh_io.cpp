@@ -232,6 +232,9 @@ ReadResult read_mesh(const std::string& path, const ReadOptions& options) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::file_status status = fs::status(path, ec);
+  if (ec && ec != std::errc::no_such_file_or_directory && ec != std::errc::not_a_directory)
+    throw InputError(path + ": cannot look at the file (" + ec.message() +
+                     "); check the permissions of the folders on its path");  // e.g. a folder it may not enter
   if (!fs::exists(status))
     throw InputError(path + ": no such file; check the path (relative paths start at the current folder)");
   if (fs::is_directory(status))

@@ -17,6 +17,8 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <utility>
 
 #include "test_helpers.h"
@@ -469,18 +471,68 @@ TEST(MeshIoErrors, BadWeldTolerance) {
   EXPECT_HAS(read_error("w.stl", stl_binary(tooth_sized_sphere()), options), HasSubstr("weld tolerance"));
 }
 
-TEST(MeshIoErrors, UnreadableFile) {
-  const std::string path = test::temp_dir() + "/locked.stl";
-  write_bytes(path, stl_binary(tooth_sized_sphere()));
-  std::filesystem::permissions(path, std::filesystem::perms::none);
-  std::ifstream probe(path);
-  if (probe.good()) GTEST_SKIP() << "running as root: permissions do not stop reading";
-  try {
-    read_mesh(path);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_HAS(e.what(), AllOf(HasSubstr("cannot open"), HasSubstr("permission")));
+namespace {
+/// read_mesh(path)'s InputError message, read as user nobody when this runs as root (whom permissions do
+/// not stop): in a forked child that gives up root first. "(read)" when it reads, "(skip)" when it cannot
+/// become nobody.
+std::string read_error_as_a_user(const std::string& path) {
+  if (::geteuid() != 0) {
+    try {
+      (void)read_mesh(path);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "(read)";
   }
+  int out[2];
+  if (::pipe(out) != 0) return "(skip)";
+  const pid_t child = ::fork();
+  if (child == 0) {
+    ::close(out[0]);
+    std::string message = "(skip)";
+    if (::setgid(65534) == 0 && ::setuid(65534) == 0) {
+      try {
+        (void)read_mesh(path);
+        message = "(read)";
+      } catch (const InputError& e) {
+        message = e.what();
+      }
+    }
+    const ssize_t written = ::write(out[1], message.data(), message.size());
+    ::_exit(written == static_cast<ssize_t>(message.size()) ? 0 : 1);
+  }
+  ::close(out[1]);
+  std::string message;
+  char buffer[512];
+  for (ssize_t n; (n = ::read(out[0], buffer, sizeof buffer)) > 0;) message.append(buffer, static_cast<size_t>(n));
+  ::close(out[0]);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  return message.empty() ? "(skip)" : message;
+}
+}  // namespace
+
+TEST(MeshIoErrors, UnreadableFile) {
+  // A folder anyone may enter, holding a file no one may read, and a folder only its owner may enter.
+  namespace fs = std::filesystem;
+  const std::string base = test::temp_dir();
+  for (fs::path p = base; !p.empty() && p != p.parent_path(); p = p.parent_path())
+    if ((fs::status(p).permissions() & fs::perms::others_exec) == fs::perms::none)
+      GTEST_SKIP() << p << " does not let other users through (a private TMPDIR)";
+  const std::string open_dir = base + "/open-folder", shut_dir = base + "/shut-folder";
+  fs::create_directories(open_dir);
+  fs::create_directories(shut_dir);
+  fs::permissions(open_dir, fs::perms::owner_all | fs::perms::group_exec | fs::perms::others_exec);
+  const std::string locked = open_dir + "/locked.stl", hidden = shut_dir + "/tooth.stl";
+  write_bytes(locked, stl_binary(tooth_sized_sphere()));
+  write_bytes(hidden, stl_binary(tooth_sized_sphere()));
+  fs::permissions(locked, fs::perms::none);
+  fs::permissions(shut_dir, fs::perms::owner_all);
+  const std::string unreadable = read_error_as_a_user(locked);
+  if (unreadable == "(skip)") GTEST_SKIP() << "running as root and cannot become user nobody";
+  EXPECT_EQ(unreadable, locked + ": cannot open for reading (Permission denied); check the file's permissions");
+  EXPECT_EQ(read_error_as_a_user(hidden),
+            hidden + ": cannot look at the file (Permission denied); check the permissions of the folders on its path");
 }
 
 TEST(MeshIoErrors, StlWithoutFaces) {
