@@ -43,7 +43,7 @@ void print_human(const bench::BenchReport& r, std::ostream& out) {
         << "  thickness, nearest vertex:      " << fmt(t.thickness_nearest_ms) << "\n"
         << "  smoothing, one pass:            " << fmt(t.smoothing_ms) << "\n"
         << "  L-FFD update after one drag:    " << fmt(t.lffd_update_ms, "%.1f") << "  (" << t.iterations
-        << " iterations)\n\n";
+        << (t.iterations == 1 ? " iteration)\n\n" : " iterations)\n\n");
   }
   if (!r.scaling.empty()) {
     auto value = [](double ms, const char* f) { return ms >= 0 ? fmt(ms, f) : std::string("n/a"); };

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # crownlink-cli bench --json --quick --plot: runs and prints the JSON of DESIGN.md ("machine", "teeth" with
-# every row key for both bundled teeth, "scaling") and writes the scaling plot (a 960 x 600 PNG). Skips (77) without the CLI or python3, or when the quick run
-# takes longer than 110 s (a loaded machine), so that the test stays under 2 minutes.
+# every row key for both bundled teeth, "scaling") and writes the scaling plot (a 960 x 600 PNG); without
+# --json the same rows as a table. Skips (77) without the CLI or python3, or when a quick run takes longer
+# than 110 s (a loaded machine).
 CLI_TEST_FAIL_FAST=1
 source "$(dirname "$0")/lib/cli_test.sh"
 cli="${CROWNLINK_BUILD_DIR:-}/crownlink-cli"
@@ -18,7 +19,7 @@ rc=$?
 [[ $rc -eq 124 ]] && { echo "SKIP: bench --quick took longer than 110 s"; exit 77; }
 [[ $rc -eq 0 ]] || fail "exit $rc: $(cat "$WORK/err.txt")"
 
-python3 - "$WORK/bench.json" "$WORK/plot.png" <<'PY'
+python3 - "$WORK/bench.json" "$WORK/plot.png" <<'PY' || fail "the JSON or the plot is wrong"
 import json, math, struct, sys
 png = open(sys.argv[2], "rb").read()
 assert png[:8] == b"\x89PNG\r\n\x1a\n" and png[12:16] == b"IHDR", "the scaling plot is not a PNG"
@@ -55,4 +56,29 @@ for s in j["scaling"]:
 v = [s["vertices"] for s in j["scaling"]]
 assert all(b > 3 * a for a, b in zip(v, v[1:])), v
 print("ok:", ", ".join(f"{t['name']} {t['dmffd_crown_ms']:.3f} ms ({t['speedup']:.0f}x)" for t in j["teeth"]))
+PY
+
+# Without --json: the same rows as a table, the way a person reads them.
+timeout 110 "$cli" bench --quick > "$WORK/bench.txt" 2> "$WORK/err2.txt"
+rc=$?
+[[ $rc -eq 124 ]] && { echo "SKIP: bench --quick took longer than 110 s"; exit 77; }
+[[ $rc -eq 0 ]] || fail "bench --quick exit $rc: $(cat "$WORK/err2.txt")"
+python3 - "$WORK/bench.txt" <<'PY' || fail "the table is wrong"
+import re, sys
+text = open(sys.argv[1]).read()
+assert re.search(r"^machine: .*, \d+ logical CPUs, built for (avx2|baseline)", text, re.M), text[:300]
+labels = ("crown DMFFD, one vertex:", "crown DMFFD, 1.5 mm brush:", "abutment DMFFD, 5x5x5:",
+          "thickness, point-to-surface:", "thickness, nearest vertex:", "smoothing, one pass:",
+          "L-FFD update after one drag:")
+for tooth in ("incisor-11", "molar-16"):
+    block = re.search(rf"^{tooth} \(\d+ vertices, \d+ triangles\)\n((?:  .*\n)+)", text, re.M)
+    assert block, f"no rows for {tooth}"
+    for label in labels:
+        m = re.search(re.escape(label) + r"\s+([0-9.]+)", block.group(1))
+        assert m and float(m.group(1)) > 0, f"{tooth}: no time for '{label}'"
+    assert re.search(r"\(dense baseline [0-9.]+, speedup \d+x\)", block.group(1)), f"{tooth}: no speedup"
+assert not re.search(r"\b(nan|inf)\b", text), "a row is not a number"
+scaling = re.search(r"^scaling \(refined molar\).*\n((?:  \d+ .*\n)+)", text, re.M)
+assert scaling and len(scaling.group(1).splitlines()) >= 2, "no scaling rows"
+print(f"ok: the table has every row for both teeth and {len(scaling.group(1).splitlines())} scaling rows")
 PY
