@@ -8,11 +8,11 @@
 #include <crownlink/design/bench_rows.h>
 
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 #include <string>
 
 #include "command_registry.h"
+#include "output_paths.h"
 
 namespace crownlink::cli {
 namespace {
@@ -71,10 +71,7 @@ int run_bench(const std::vector<std::string>& args) {
     } else if (a == "--plot") {
       if (i + 1 >= args.size()) throw InputError("--plot needs a PNG file name " + usage);
       plot = args[++i];
-      // Before minutes of measuring: the folder must exist.
-      const std::filesystem::path dir = std::filesystem::path(plot).parent_path();
-      if (!dir.empty() && !std::filesystem::is_directory(dir))
-        throw InputError("--plot " + plot + ": the folder " + dir.string() + " does not exist");
+      check_output_file(plot, "--plot", "scaling.png", "plot path");  // before minutes of measuring
     } else {
       throw InputError("unknown argument '" + a + "' " + usage);
     }
@@ -82,6 +79,7 @@ int run_bench(const std::vector<std::string>& args) {
   options.progress = [](const std::string& s) { std::cerr << "bench: " << s << "\n"; };
   const bench::BenchReport report = bench::run_bench(options);
   if (!plot.empty()) {
+    make_parent_folder(plot);
     write_png(plot, bench::scaling_plot(report));  // IoError: reported like any other failure
     std::cerr << "bench: scaling plot written to " << plot << "\n";
   }

@@ -9,17 +9,15 @@
 #include <crownlink/design/design_session.h>
 #include <crownlink/frame/landmarks.h>
 
-#include <cerrno>
 #include <chrono>
-#include <cstring>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <optional>
 #include <sstream>
-#include <unistd.h>
 
 #include "command_registry.h"
+#include "output_paths.h"
 
 namespace crownlink::cli {
 namespace {
@@ -31,45 +29,6 @@ void add(StageTimings& sum, const StageTimings& t) {
   sum.smoothing_ms += t.smoothing_ms;
   sum.total_ms += t.total_ms;
   sum.iterations += t.iterations;
-}
-
-// Checks, before the design (which can take minutes), that FOLDER is a folder CrownLink can write in or
-// can make: its first part that exists must be a writable folder. Nothing is created here. `option` is
-// what the message names ("--out DIR"), `instead` what to choose instead.
-void check_output_folder(const std::string& folder, const std::string& option, const std::string& instead) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  for (fs::path p = fs::absolute(folder, ec);; p = p.parent_path()) {
-    const fs::file_status st = fs::status(p, ec);
-    if (fs::exists(st)) {
-      if (!fs::is_directory(st))
-        throw InputError(option + ": " + p.string() + " is not a folder; choose another " + instead);
-      if (::access(p.c_str(), W_OK | X_OK) != 0)
-        throw InputError(option + ": cannot write in " + p.string() + " (" + std::strerror(errno) +
-                         "); choose another " + instead);
-      return;
-    }
-    if (p == p.parent_path()) return;  // nothing of it exists, not even the root: let the write say why
-  }
-}
-
-// The same for a file to write (--report, --session): not a folder, its folder writable or makeable.
-void check_output_file(const std::string& path, const std::string& option, const char* example,
-                       const std::string& instead) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError(option + " " + path + " is a folder; give a file name such as " +
-                     (std::filesystem::path(path) / example).string());
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-  check_output_folder(parent.empty() ? "." : parent.string(), option + " " + path, instead);
-}
-
-// Makes the folder a file goes into (a failure is left to the write, which says why).
-void make_parent_folder(const std::string& path) {
-  if (const auto parent = std::filesystem::path(path).parent_path(); !parent.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(parent, ec);
-  }
 }
 
 int run_design(const std::vector<std::string>& args) {
@@ -104,9 +63,8 @@ int run_design(const std::vector<std::string>& args) {
   }
   if (file.empty())
     throw InputError(
-        "no FILE given (usage: crownlink-cli design FILE (--landmarks L.json | --auto) [--edits E.json] [--params "
-        "P.json] --out DIR "
-        "[--report R.json] [--session S.json])");
+        "no FILE given (usage: crownlink-cli design FILE (--landmarks L.json | --auto) "
+        "[--edits E.json] [--params P.json] --out DIR [--report R.json] [--session S.json])");
   if (use_auto == !landmarks_path.empty()) throw InputError("give exactly one of --landmarks L.json or --auto");
   if (out_dir.empty()) throw InputError("--out DIR is required (the four STL files and report.json go there)");
 

@@ -16,6 +16,7 @@
 #include <string>
 
 #include "command_registry.h"
+#include "output_paths.h"
 
 namespace crownlink::cli {
 namespace {
@@ -106,6 +107,7 @@ int run_frame(const std::vector<std::string>& args) {
     seeds = side;
     seed_source = sidecar_path(file) + " (sidecar seeds)";
   }
+  if (!json_out.empty()) check_output_file(json_out, "--json", "frame.json", "output path");
   const ReadResult read = read_mesh(file);
   PlausibilityOptions size_only;  // a frame needs no margin (closed meshes have one too); the size must be a tooth's
   size_only.require_margin = false;
@@ -124,6 +126,7 @@ int run_frame(const std::vector<std::string>& args) {
     root["input"] = file;
     root["seeds_from"] = seeds ? seed_source : std::string("automatic");
     for (const auto& [k, member] : v.as_object()) root[k] = member;
+    make_parent_folder(json_out);
     write_file_atomically(json_out, json::dump(root) + "\n");
   }
 

@@ -9,17 +9,20 @@ cli="${CROWNLINK_BUILD_DIR:-}/crownlink-cli"
 cli_test_need "$cli"
 command -v python3 > /dev/null || { echo "SKIP: no python3"; exit 77; }
 
-# A --plot into a missing folder is refused before any measuring (exit 2, one line naming the folder).
-"$cli" bench --quick --plot "$WORK/missing/plot.png" > /dev/null 2> "$WORK/err0.txt"
+# A --plot that cannot be written is refused before any measuring (exit 2, one line naming what is in the
+# way); a missing folder is made (the JSON run below writes into one).
+touch "$WORK/a-file"
+"$cli" bench --quick --plot "$WORK/a-file/plot.png" > /dev/null 2> "$WORK/err0.txt"
 rc=$?
-[[ $rc -eq 2 ]] && grep -q "does not exist" "$WORK/err0.txt" || fail "--plot into a missing folder: exit $rc: $(cat "$WORK/err0.txt")"
+[[ $rc -eq 2 && "$(cat "$WORK/err0.txt")" == "crownlink-cli bench: --plot $WORK/a-file/plot.png: $WORK/a-file is not a folder; choose another plot path" ]] ||
+  fail "--plot under a file: exit $rc: $(cat "$WORK/err0.txt")"
 
-timeout 110 "$cli" bench --json --quick --plot "$WORK/plot.png" > "$WORK/bench.json" 2> "$WORK/err.txt"
+timeout 110 "$cli" bench --json --quick --plot "$WORK/plots/new/plot.png" > "$WORK/bench.json" 2> "$WORK/err.txt"
 rc=$?
 [[ $rc -eq 124 ]] && { echo "SKIP: bench --quick took longer than 110 s"; exit 77; }
 [[ $rc -eq 0 ]] || fail "exit $rc: $(cat "$WORK/err.txt")"
 
-python3 - "$WORK/bench.json" "$WORK/plot.png" <<'PY' || fail "the JSON or the plot is wrong"
+python3 - "$WORK/bench.json" "$WORK/plots/new/plot.png" <<'PY' || fail "the JSON or the plot is wrong"
 import json, math, struct, sys
 png = open(sys.argv[2], "rb").read()
 assert png[:8] == b"\x89PNG\r\n\x1a\n" and png[12:16] == b"IHDR", "the scaling plot is not a PNG"

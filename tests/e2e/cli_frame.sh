@@ -110,6 +110,13 @@ expect_bad "unknown criterion" "$WORK/dome.stl" --auto --criterion best
 expect_bad "radius" "$WORK/dome.stl" --auto --radius -1
 expect_bad "radius must be a positive number of mm, got 'abc'" "$WORK/dome.stl" --auto --radius abc
 expect_bad "more than one FILE" "$WORK/dome.stl" "$WORK/good.json" --auto
+touch "$WORK/a-file"
+"$CLI" frame "$WORK/dome.stl" --auto --json "$WORK/a-file/out.json" >"$WORK/out" 2>"$WORK/err"
+rc=$?
+[[ $rc -eq 2 ]] && grep -q "a-file is not a folder; choose another output path" "$WORK/err" ||
+  fail "--json under a file: exit $rc: $(cat "$WORK/err")"
+expect_ok "$WORK/dome.stl" --auto --json "$WORK/new/folder/frame.json"
+[[ -s "$WORK/new/folder/frame.json" ]] || fail "--json into a missing folder wrote nothing"
 expect_bad "no FILE" --auto
 
 # Real crowns, when the shared folder is there.
