@@ -1263,7 +1263,10 @@ void App::write_status_file() {
     << undercuts_.undercut_area << "," << undercuts_.max_depth << " unavoidable_known=" << (d.forced ? 1 : 0)
     << " unavoidable=" << (d.forced ? d.forced->axial : -1) << "," << (d.forced ? d.forced->occlusal : -1)
     << " flip_button=" << state_.flip_button[0] << "," << state_.flip_button[1] << "," << state_.flip_button[2] << ","
-    << state_.flip_button[3] << "\n";
+    << state_.flip_button[3] << " loop=" << to_string(d.params.loop) << " paper_controls=" << state_.paper_controls
+    << " loop_combo=" << state_.loop_combo[0] << "," << state_.loop_combo[1] << "," << state_.loop_combo[2] << ","
+    << state_.loop_combo[3] << " paper_loop_item=" << state_.paper_loop_item[0] << "," << state_.paper_loop_item[1]
+    << "," << state_.paper_loop_item[2] << "," << state_.paper_loop_item[3] << "\n";
   // Rewritten only when something in it changed (the line is cheap to build, the atomic write is not).
   if (s.str() == state_.last_status_line) return;
   state_.last_status_line = s.str();

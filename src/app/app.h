@@ -138,7 +138,10 @@ struct AppState {
   std::string last_status_line;   ///< what --status-file holds now
   /// Where the Flip Z button was last drawn (screen pixels x, y, w, h; zero when hidden), for scripts.
   std::array<float, 4> flip_button{0, 0, 0, 0};
-  int export_count = 0;  ///< exports submitted
+  /// The same for step 4's thickness-loop combo, and for its "paper" entry while the combo is open.
+  std::array<float, 4> loop_combo{0, 0, 0, 0}, paper_loop_item{0, 0, 0, 0};
+  bool paper_controls = false;  ///< step 4's D_axial / D_occlusion are enabled (the edited params' loop reads them)
+  int export_count = 0;         ///< exports submitted
   int screenshot_count = 0;
 };
 

@@ -236,6 +236,7 @@ void App::draw_workflow_panel() {
   ImGui::SetNextWindowPos(ImVec2(0, top), ImGuiCond_Always);
   ImGui::SetNextWindowSize(ImVec2(340.0f * s, io.DisplaySize.y - top - status_h), ImGuiCond_Always);
   state_.flip_button = {0, 0, 0, 0};                               // set again where the button is drawn (and visible)
+  state_.loop_combo = state_.paper_loop_item = {0, 0, 0, 0};       // the same for step 4's loop combo
   ImGui::PushStyleColor(ImGuiCol_WindowBg, IM_COL32(0, 0, 0, 0));  // background cleared by the app (frame())
   ImGui::Begin("Workflow", nullptr,
                ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
@@ -352,24 +353,69 @@ void App::draw_workflow_panel() {
   if (step_header(4, "Initial abutment", d.has_abutment, d.has_frame)) {
     ImGui::BeginDisabled(!d.has_frame);
     DesignParams& p = state_.param_edit;
+    // What shapes the abutment first: the ranges (every loop) and the loop. The paper's depths, smoothing,
+    // and linkage are greyed out where the loop does not read them (params_without_effect).
+    float ax[2] = {static_cast<float>(p.ranges.axial.lo), static_cast<float>(p.ranges.axial.hi)};
+    float oc[2] = {static_cast<float>(p.ranges.occlusal.lo), static_cast<float>(p.ranges.occlusal.hi)};
+    ImGui::SetNextItemWidth(150.0f * s);
+    if (ImGui::DragFloat2("axial range (mm)", ax, 0.01f, 0.2f, 4.0f, "%.2f")) {
+      p.ranges.axial.lo = ax[0];
+      p.ranges.axial.hi = ax[1];
+    }
+    ImGui::SetNextItemWidth(150.0f * s);
+    if (ImGui::DragFloat2("occlusal range (mm)", oc, 0.01f, 0.2f, 4.0f, "%.2f")) {
+      p.ranges.occlusal.lo = oc[0];
+      p.ranges.occlusal.hi = oc[1];
+    }
+    // A combo of selectables rather than ImGui::Combo, so that scripts find the paper's entry (status file).
+    const char* const loops[2] = {"CrownLink", "paper (Eq. 4.7)"};
+    const int loop = p.loop == LoopVariant::Paper ? 1 : 0;
+    ImGui::SetNextItemWidth(150.0f * s);
+    const bool loop_open = ImGui::BeginCombo("thickness loop", loops[loop]);
+    if (!loop_open) {
+      const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
+      state_.loop_combo = ImGui::IsItemVisible() ? std::array<float, 4>{lo.x, lo.y, hi.x - lo.x, hi.y - lo.y}
+                                                 : std::array<float, 4>{0, 0, 0, 0};
+      if (ImGui::IsItemHovered())
+        ImGui::SetTooltip(
+            "CrownLink: the abutment is the crown eroded so that every crown vertex keeps its range's\n"
+            "minimum (docs/algorithms/lffd.md). Paper: the crown scaled by D_axial / D_occlusion and\n"
+            "smoothed, then corrected by Eq. 4.7 through a 5x5x5 lattice.");
+    } else {
+      for (int i = 0; i < 2; ++i) {
+        if (ImGui::Selectable(loops[i], loop == i)) p.loop = i == 1 ? LoopVariant::Paper : LoopVariant::CrownLink;
+        if (i == 1) {
+          const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
+          state_.paper_loop_item = {lo.x, lo.y, hi.x - lo.x, hi.y - lo.y};
+        }
+        if (loop == i) ImGui::SetItemDefaultFocus();
+      }
+      ImGui::EndCombo();
+    }
+    if (!loop_open) state_.paper_loop_item = {0, 0, 0, 0};
+    const std::vector<std::string> unread = params_without_effect(p);
+    auto unread_by_loop = [&unread](const char* key) {
+      return std::find(unread.begin(), unread.end(), key) != unread.end();
+    };
     float da = static_cast<float>(p.d_axial), dz = static_cast<float>(p.d_occlusion);
+    state_.paper_controls = !unread_by_loop("d_axial");
+    ImGui::BeginDisabled(unread_by_loop("d_axial"));
     ImGui::SetNextItemWidth(150.0f * s);
     if (ImGui::SliderFloat("D_axial (mm)", &da, 0.5f, 2.5f, "%.2f")) p.d_axial = da;
     ImGui::SetNextItemWidth(150.0f * s);
     if (ImGui::SliderFloat("D_occlusion (mm)", &dz, 0.5f, 3.0f, "%.2f")) p.d_occlusion = dz;
+    ImGui::EndDisabled();
+    ImGui::BeginDisabled(unread_by_loop("smoothing_iterations"));
     ImGui::SetNextItemWidth(150.0f * s);
     ImGui::SliderInt("smoothing passes", &p.abutment_smoothing_iterations, 0, 50);
+    ImGui::EndDisabled();
+    if (unread_by_loop("d_axial") || unread_by_loop("smoothing_iterations")) {
+      ImGui::PushTextWrapPos(0.0f);
+      ImGui::TextColored(kDim,
+                         "Greyed: the paper's loop only. Ours places the abutment from the crown and the ranges.");
+      ImGui::PopTextWrapPos();
+    }
     if (ImGui::TreeNode("Ranges and more")) {
-      float ax[2] = {static_cast<float>(p.ranges.axial.lo), static_cast<float>(p.ranges.axial.hi)};
-      float oc[2] = {static_cast<float>(p.ranges.occlusal.lo), static_cast<float>(p.ranges.occlusal.hi)};
-      if (ImGui::DragFloat2("axial range", ax, 0.01f, 0.2f, 4.0f, "%.2f")) {
-        p.ranges.axial.lo = ax[0];
-        p.ranges.axial.hi = ax[1];
-      }
-      if (ImGui::DragFloat2("occlusal range", oc, 0.01f, 0.2f, 4.0f, "%.2f")) {
-        p.ranges.occlusal.lo = oc[0];
-        p.ranges.occlusal.hi = oc[1];
-      }
       float mb = static_cast<float>(p.margin_band), cg = static_cast<float>(p.cement_gap);
       if (ImGui::DragFloat("margin band (mm)", &mb, 0.01f, 0.0f, 3.0f, "%.2f")) p.margin_band = mb;
       if (ImGui::DragFloat("cement gap (mm)", &cg, 0.005f, 0.0f, 0.3f, "%.3f")) p.cement_gap = cg;
@@ -397,7 +443,13 @@ void App::draw_workflow_panel() {
       ImGui::EndDisabled();
       ImGui::SliderInt("max loop iterations", &p.max_iterations, 1, 100);
       int mode = static_cast<int>(p.linkage);
+      ImGui::BeginDisabled(unread_by_loop("linkage"));
       ImGui::Combo("linkage", &mode, "none (Fig. 8b)\0proportional (Fig. 8c)\0limited (Fig. 8d)\0");
+      ImGui::EndDisabled();
+      if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
+        ImGui::SetTooltip(
+            "How the abutment follows a drag before the paper's loop corrects it. Our loop places\n"
+            "the abutment afresh from the crown, so the linkage changes nothing there.");
       p.linkage = static_cast<LinkageMode>(mode);
       if (ImGui::Button("Defaults")) p = DesignParams{};
       ImGui::TreePop();
@@ -428,7 +480,8 @@ void App::draw_workflow_panel() {
       ImGui::SetTooltip(
           "The abutment where a crown seated along the frame's -Z could not pass: orange just\n"
           "under the widest part, magenta 0.5 mm deep or more (how far the surface above\n"
-          "overhangs it). Measured only: the design does not yet shape a path of insertion.");
+          "overhangs it). Step 4's 'path of insertion along Z' (Ranges and more) makes an\n"
+          "abutment with next to none.");
     if (state_.view.show_undercuts && undercuts_serial_ >= 0) {
       ImGui::TextColored(kDim, "undercut %.1f of %.1f mm2 of the abutment,\ndeepest %.2f mm (along Z)",
                          undercuts_.undercut_area, undercuts_.area, undercuts_.max_depth);

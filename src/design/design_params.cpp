@@ -101,6 +101,39 @@ void DesignParams::validate() const {
           "insertion_taper must be between 0 and 15 degrees, not " + num(insertion_taper));
 }
 
+std::vector<std::string> params_without_effect(const DesignParams& p) {
+  std::vector<std::string> keys;
+  const bool ours = p.loop == LoopVariant::CrownLink;
+  if (ours && p.initial_scaling == InitialScaling::Offset) keys.insert(keys.end(), {"d_axial", "d_occlusion"});
+  if (ours) keys.insert(keys.end(), {"smoothing_iterations", "local_lattice", "linkage"});
+  if (!p.path_of_insertion) keys.emplace_back("insertion_taper");
+  return keys;
+}
+
+std::string params_without_effect_warning(const DesignParams& p) {
+  const json::Value set = params_to_json(p), defaults = params_to_json(DesignParams{});
+  std::string loop_keys, taper;
+  int loop_count = 0;
+  for (const std::string& key : params_without_effect(p)) {
+    if (set.at(key) == defaults.at(key)) continue;
+    const std::string named = key + " " + json::dump(set.at(key), -1);
+    if (key == "insertion_taper") {
+      taper = named + " does nothing without \"path_of_insertion\": true";
+    } else {
+      loop_keys += (loop_count > 0 ? ", " : "") + named;
+      ++loop_count;
+    }
+  }
+  std::string out;
+  if (loop_count > 0)
+    out = loop_keys + (loop_count == 1 ? " does" : " do") +
+          " not change the design with \"loop\": \"crownlink\", which places the abutment from the crown and the "
+          "thickness ranges (" +
+          (loop_count == 1 ? "it sets" : "they set") + " the paper's loop, \"loop\": \"paper\")";
+  if (!taper.empty()) out += (out.empty() ? "" : "; ") + taper;
+  return out.empty() ? out : "params: " + out;
+}
+
 json::Value params_to_json(const DesignParams& p) {
   json::Value o = json::Value::object();
   o["axial_range"] = json::Value(json::Value::Array{p.ranges.axial.lo, p.ranges.axial.hi});

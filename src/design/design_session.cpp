@@ -412,8 +412,15 @@ struct DesignSession::Impl {
     require_frame();
     const auto t0 = Clock::now();
     Document d = doc;
-    d.description = "generate abutment (D_axial " + mm(d.params.d_axial) + ", D_occlusion " + mm(d.params.d_occlusion) +
-                    ", " + std::to_string(d.params.abutment_smoothing_iterations) + " smoothing passes)";
+    const std::vector<std::string> inert = params_without_effect(d.params);
+    if (std::find(inert.begin(), inert.end(), "d_axial") != inert.end())  // the ranges shape it, not D
+      d.description = "generate abutment (axial " + mm(d.params.ranges.axial.lo) + "-" + mm(d.params.ranges.axial.hi) +
+                      " mm, occlusal " + mm(d.params.ranges.occlusal.lo) + "-" + mm(d.params.ranges.occlusal.hi) +
+                      " mm)";
+    else
+      d.description = "generate abutment (D_axial " + mm(d.params.d_axial) + ", D_occlusion " +
+                      mm(d.params.d_occlusion) + ", " + std::to_string(d.params.abutment_smoothing_iterations) +
+                      " smoothing passes)";
     const TriMesh current_crown{d.crown, tooth.faces};
     const TriMesh initial = initial_abutment(current_crown, topology, tooth_frame.frame, tooth_frame.box, d.params);
     d.has_abutment = true;
@@ -442,6 +449,7 @@ struct DesignSession::Impl {
       timings.total_ms = ms_since(t0);
       timings.converged = thickness_report().all_in_range;
       std::vector<std::string> w;
+      if (std::string p = params_without_effect_warning(doc.params); !p.empty()) w.push_back(std::move(p));
       if (!timings.converged) w.push_back(out_of_range_warning("the initial abutment"));
       if (auto c = crossing_warning("the initial abutment")) w.push_back(*c);
       set_warnings(std::move(w));

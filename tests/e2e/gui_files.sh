@@ -8,6 +8,8 @@
 #   2b. Flip Z: a click on the workflow panel's button flips the frame, Ctrl+Z takes it back;
 #   3. cancelling an engine job: G (generate the abutment), Esc while it runs -> no abutment, the history
 #      as before (tried again, up to 8 times, when the job ends before the Esc arrives);
+#   3b. step 4's thickness-loop combo: clicking "paper (Eq. 4.7)" ungreys D_axial, G makes the abutment with
+#      the paper's loop;
 #   4. drag and drop: a real XDND drop of the bundled incisor onto the window (tests/e2e/xdnd_drop.c,
 #      compiled here; the drop part is skipped with a message when no C compiler or Xlib is there) -> the
 #      incisor is open;
@@ -128,6 +130,32 @@ done
 [ "$(status_value history)" = "$history" ] || fail "the history moved from $history to $(status_value history) after Cancel"
 [ "$(status_value landmarks)" = 1 ] || fail "Cancel lost the landmarks"
 echo "ok: G then Esc: the abutment job was cancelled (attempt $cancelled) and the design is as it was"
+
+# ---- 3b. the thickness loop: step 4's combo, clicked ------------------------------------------------------
+# With the CrownLink loop D_axial / D_occlusion are greyed out (it does not read them); choosing the paper's
+# loop in the combo enables them, and G then makes the abutment with the paper's loop.
+[ "$(status_value loop)" = crownlink ] || fail "the design's loop is $(status_value loop), expected crownlink"
+[ "$(status_value paper_controls)" = 0 ] || fail "D_axial is enabled with the CrownLink loop"
+for _ in $(seq 1 15); do   # scroll the workflow panel until the combo is wholly in it
+  IFS=, read -r lx ly lw lh <<<"$(status_value loop_combo)"
+  [ "${lw%.*}" -gt 0 ] && [ "${ly%.*}" -gt 30 ] && [ $(( ${ly%.*} + ${lh%.*} )) -lt $((vy + vh - 4)) ] && break
+  if [ "${lw%.*}" -gt 0 ] && [ "${ly%.*}" -le 30 ]; then xdotool mousemove 150 400 click 4; else xdotool mousemove 150 400 click 5; fi
+  sleep 0.4
+done
+IFS=, read -r lx ly lw lh <<<"$(status_value loop_combo)"
+[ "${lw%.*}" -gt 0 ] 2>/dev/null || fail "the thickness loop combo is not on screen (loop_combo=$(status_value loop_combo))"
+xdotool mousemove "$(( ${lx%.*} + ${lw%.*} / 2 ))" "$(( ${ly%.*} + ${lh%.*} / 2 ))"; sleep 0.3
+xdotool click 1; sleep 0.5
+for _ in $(seq 1 50); do IFS=, read -r px py pw ph <<<"$(status_value paper_loop_item)"; [ "${pw%.*}" -gt 0 ] && break; sleep 0.1; done
+[ "${pw%.*}" -gt 0 ] 2>/dev/null || fail "the combo did not open (paper_loop_item=$(status_value paper_loop_item))"
+xdotool mousemove "$(( ${px%.*} + ${pw%.*} / 2 ))" "$(( ${py%.*} + ${ph%.*} / 2 ))"; sleep 0.3
+xdotool click 1
+wait_status 30 paper_controls=1
+[ "$(status_value loop)" = crownlink ] || fail "choosing the loop changed the design before G"
+xdotool mousemove "$((vx + vw - 30))" "$((vy + 30))"; sleep 0.3   # off the panel: G goes to the app
+key g
+wait_status 900 busy=0 abutment=1 loop=paper
+echo "ok: the paper's loop chosen in step 4's combo ungreys D_axial; G made the abutment with it"
 
 # ---- 4. drag and drop (XDND) ---------------------------------------------------------------------------
 if cc -O1 -o "$work/xdnd_drop" "$src/tests/e2e/xdnd_drop.c" -lX11 2>"$work/cc.log"; then

@@ -57,6 +57,42 @@ TEST(DesignParams, JsonRoundTrip) {
   EXPECT_EQ(json::dump(params_to_json(p)), json::dump(params_to_json(q)));
 }
 
+TEST(DesignParams, TheParamsOurLoopDoesNotReadAreNamedAndWarnedOfOnlyWhenSet) {
+  using Keys = std::vector<std::string>;
+  DesignParams p;  // the defaults: our loop, the offset initial abutment, no path of insertion
+  EXPECT_EQ(params_without_effect(p),
+            (Keys{"d_axial", "d_occlusion", "smoothing_iterations", "local_lattice", "linkage", "insertion_taper"}));
+  EXPECT_EQ(params_without_effect_warning(p), "") << "the defaults are no one's choice: nothing to warn of";
+  p.initial_scaling = InitialScaling::PerSide;  // its margin line comes from D
+  EXPECT_EQ(params_without_effect(p), (Keys{"smoothing_iterations", "local_lattice", "linkage", "insertion_taper"}));
+  p.path_of_insertion = true;
+  EXPECT_EQ(params_without_effect(p), (Keys{"smoothing_iterations", "local_lattice", "linkage"}));
+  p.loop = LoopVariant::Paper;  // the paper's loop reads every one of them
+  EXPECT_EQ(params_without_effect(p), Keys{});
+  p.d_axial = 1.21;
+  p.linkage = LinkageMode::None;
+  EXPECT_EQ(params_without_effect_warning(p), "");
+
+  DesignParams q;
+  q.d_axial = 1.21;
+  EXPECT_EQ(params_without_effect_warning(q),
+            "params: d_axial 1.21 does not change the design with \"loop\": \"crownlink\", which places the "
+            "abutment from the crown and the thickness ranges (it sets the paper's loop, \"loop\": \"paper\")");
+  q.linkage = LinkageMode::None;
+  q.local_lattice = {3, 3, 3};
+  q.insertion_taper = 3;
+  EXPECT_EQ(params_without_effect_warning(q),
+            "params: d_axial 1.21, local_lattice [3,3,3], linkage \"none\" do not change the design with \"loop\": "
+            "\"crownlink\", which places the abutment from the crown and the thickness ranges (they set the paper's "
+            "loop, \"loop\": \"paper\"); insertion_taper 3 does nothing without \"path_of_insertion\": true");
+  q = DesignParams{};
+  q.insertion_taper = 2.5;
+  EXPECT_EQ(params_without_effect_warning(q),
+            "params: insertion_taper 2.5 does nothing without \"path_of_insertion\": true");
+  q.path_of_insertion = true;
+  EXPECT_EQ(params_without_effect_warning(q), "");
+}
+
 TEST(DesignParams, EveryRangesEndsAreAccepted) {
   const DesignParams p = params_from_json(json::parse(
       R"({"axial_range": [0.5, 10], "d_axial": 4, "d_occlusion": 5, "margin_band": 5, "transition_band": 5,

@@ -157,9 +157,9 @@ TEST(DesignSession, AScriptedEditEndsWhereTheSameLiveDragEnds) {
   live.update_drag(scripted.crown().vertices[static_cast<size_t>(v)] - live.crown().vertices[static_cast<size_t>(v)]);
   live.end_drag();
   EXPECT_LT(max_difference(live.crown().vertices, scripted.crown().vertices), 1e-9);
-  // The loop's projections start where the abutment is, so the live loop's state shows in the last
-  // digits (measured 4.3e-6 mm), far below the solver's 0.002 mm bisection tolerance.
-  EXPECT_LT(max_difference(live.abutment().vertices, scripted.abutment().vertices), 1e-4);
+  // The solve places the abutment from the crown, not from where the live loop left it: rounding only
+  // (measured 2e-15 mm on 2026-12-25; 4.3e-6 mm when this test was written).
+  EXPECT_LT(max_difference(live.abutment().vertices, scripted.abutment().vertices), 1e-9);
   const ThicknessReport a = scripted.thickness_report(), b = live.thickness_report();
   EXPECT_EQ(a.all_in_range, b.all_in_range);
   EXPECT_NEAR(a.axial.min, b.axial.min, 1e-6);
@@ -195,6 +195,78 @@ TEST(DesignSession, EndDragKeepsALiveLoopThatFinishedAndItIsTheScriptedEditsAbut
   EXPECT_NEAR(a.axial.min, b.axial.min, 1e-12);
   EXPECT_EQ(a.occlusal.above, b.occlusal.above);
   EXPECT_EQ(a.axial.above, b.axial.above);
+}
+
+TEST(DesignSession, TheDesignIsTheCrownsNotTheOrderOfTheEditsNorOfTheMouseSteps) {
+  // The abutment is placed from the crown and the ranges alone (docs/algorithms/lffd.md, "What the design
+  // depends on"): two moves in either order, and one drag in two mouse steps or in one, give the same
+  // design. Measured 4e-14 mm and 2e-13 mm on the molar: rounding, where a solve that started from the
+  // abutment it was given would differ by tenths of a millimetre.
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession ac = designed_molar(), ca = designed_molar();
+  auto move_at = [](char landmark, const Vec3& d) {
+    Edit e = normal_edit_at(landmark, 0.0);
+    e.kind = Edit::Kind::Move;
+    e.move = d;
+    return e;
+  };
+  const LocalFrame& f = ac.frame();
+  const Edit a = move_at('A', 0.4 * f.x), c = move_at('C', -0.3 * f.y + 0.1 * f.z);
+  const std::vector<Vec3> generated = ac.abutment().vertices;
+  ac.apply_edit(a);
+  ac.apply_edit(c);
+  ca.apply_edit(c);
+  ca.apply_edit(a);
+  EXPECT_LT(max_difference(ac.crown().vertices, ca.crown().vertices), 1e-12);  // DMFFD is linear in the moves
+  EXPECT_GT(max_difference(ac.abutment().vertices, generated), 0.05);          // the abutment followed
+  EXPECT_LT(max_difference(ac.abutment().vertices, ca.abutment().vertices), 1e-9);
+  EXPECT_EQ(ac.thickness_report().axial.above, ca.thickness_report().axial.above);
+
+  DesignSession one = designed_molar(), two = designed_molar();
+  const int v = one.landmark('A')->vertex;
+  const Vec3 D = 0.4 * f.x;
+  one.begin_drag(v);
+  one.update_drag(D);
+  one.end_drag();
+  two.begin_drag(v);
+  two.update_drag(0.5 * D);  // the loop runs here on a crown halfway, and its abutment is the next start
+  two.update_drag(D);
+  two.end_drag();
+  EXPECT_LT(max_difference(one.crown().vertices, two.crown().vertices), 1e-12);
+  EXPECT_LT(max_difference(one.abutment().vertices, two.abutment().vertices), 1e-9);
+}
+
+TEST(DesignSession, OurLoopReadsNeitherTheInitialDepthsNorTheSmoothingNorTheLinkageAndSaysSo) {
+  // params_without_effect(): with the CrownLink loop and the offset initial abutment, D_axial, D_occlusion,
+  // the smoothing passes, the local lattice and the linkage mode change nothing (the GUI greys them out,
+  // a params file that sets them gets a warning). The paper's loop starts from the abutment they make.
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  auto designed_with = [](const DesignParams& p) {
+    DesignSession s;
+    s.load_tooth(molar());
+    s.set_params(p);
+    s.auto_landmarks();
+    s.generate_abutment();
+    return s;
+  };
+  DesignParams p;
+  p.d_axial = 1.21;
+  p.d_occlusion = 1.79;
+  p.abutment_smoothing_iterations = 0;
+  p.local_lattice = {3, 3, 3};
+  p.linkage = LinkageMode::None;
+  DesignSession ours = designed_molar(), changed = designed_with(p);
+  ASSERT_FALSE(changed.warnings().empty());
+  EXPECT_EQ(changed.warnings().front().rfind("params: d_axial 1.21, d_occlusion 1.79, smoothing_iterations 0, "
+                                             "local_lattice [3,3,3], linkage \"none\" do not change the design",
+                                             0),
+            0u)
+      << changed.warnings().front();
+  EXPECT_EQ(changed.history().back(), "generate abutment (axial 1.00-1.50 mm, occlusal 1.50-2.00 mm)");
+  EXPECT_LT(max_difference(ours.abutment().vertices, changed.abutment().vertices), 1e-9);
+  ours.apply_edit(normal_edit_at('A', 0.5));
+  changed.apply_edit(normal_edit_at('A', 0.5));
+  EXPECT_LT(max_difference(ours.abutment().vertices, changed.abutment().vertices), 1e-9);
 }
 
 TEST(DesignSession, EndDragFinishesALiveLoopThatPausedAtItsCap) {

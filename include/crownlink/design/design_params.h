@@ -8,6 +8,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 namespace crownlink {
 
@@ -76,6 +77,22 @@ DesignParams params_from_json(const json::Value& v, const DesignParams& base = {
                               const std::string& source = "params");
 /// Reads a params file. @throws InputError.
 DesignParams read_params_file(const std::string& path);
+
+/// The parameters that cannot change the design under `params`' loop and initial scaling, by their JSON
+/// keys, in params_to_json()'s order. With "loop": "crownlink" the abutment is placed from the crown and
+/// the thickness ranges alone (docs/algorithms/lffd.md, "What the design depends on"), so "linkage" (it
+/// sets only the estimate in the beyond-the-limit warning), "local_lattice" (the paper loop's DMFFD) and
+/// "smoothing_iterations" never shape it, nor, with the offset initial abutment, "d_axial" and
+/// "d_occlusion" (the paper's and the per-side initial abutments take the margin line, which the solve
+/// keeps, from D). "insertion_taper" without "path_of_insertion". Measured as well as reasoned: the
+/// standard designs of six teeth are bit-identical for every value tried. Only validity checks read them
+/// then (D must fit the tooth's box). The GUI greys these out; see params_without_effect_warning().
+std::vector<std::string> params_without_effect(const DesignParams& params);
+
+/// One warning naming the parameters of params_without_effect() that `params` sets away from their
+/// defaults, with their values and why they change nothing (e.g. a params file written for the paper's
+/// loop); empty when there are none.
+std::string params_without_effect_warning(const DesignParams& params);
 
 /// The classification options these parameters ask for (margin band, steep occlusal angle, transition band).
 ClassifyOptions classify_options(const DesignParams& params);
