@@ -33,10 +33,6 @@ void Camera::set_viewport(int width, int height) {
   height_ = std::max(1, height);
 }
 
-void Camera::set_fov_y(float radians) {
-  fov_y_ = std::clamp(radians, glm::radians(5.0f), glm::radians(120.0f));
-}
-
 void Camera::set_pose(const glm::vec3& target, float distance, const glm::quat& orientation) {
   target_ = target;
   distance_ = std::max(distance, 1e-4f);

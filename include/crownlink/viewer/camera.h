@@ -59,8 +59,7 @@ class Camera {
 
   void set_projection(Projection p) { projection_ = p; }
   [[nodiscard]] Projection projection() const { return projection_; }
-  /// Vertical field of view of the perspective projection (radians, clamped to [5°, 120°]).
-  void set_fov_y(float radians);
+  /// Vertical field of view of the perspective projection (radians; fixed at 30°).
   [[nodiscard]] float fov_y() const { return fov_y_; }
 
   [[nodiscard]] const glm::vec3& target() const { return target_; }
