@@ -29,29 +29,56 @@ double signed_thickness(const SurfaceHit& hit, bool measured_point_should_be_out
   return ok ? hit.distance : -hit.distance;
 }
 
+/// What the paper's iterations keep from one to the next (no allocation after the first).
+struct PaperScratch {
+  std::vector<int> vertices;     // the abutment vertices measured (not in the margin band, not fixed)
+  std::vector<Vec3> points;      // their positions
+  std::vector<int> hint_faces;   // their closest crown faces of the previous iteration (-1 at first)
+  std::vector<SurfaceHit> hits;  // their closest crown points
+  std::vector<int> handles;
+  std::vector<Vec3> moves;
+};
+
 /// One iteration of the paper's loop. Returns the number of out-of-range abutment vertices found.
-int paper_iteration(const std::vector<Vec3>& crown, const SurfaceDistance& crown_surface, std::vector<Vec3>& abutment,
-                    Dmffd& local_dmffd, const LoopContext& c, LoopResult& result, std::vector<int>& handles,
-                    std::vector<Vec3>& moves) {
+int paper_iteration(const SurfaceDistance& crown_surface, std::vector<Vec3>& abutment, Dmffd& local_dmffd,
+                    const LoopContext& c, LoopResult& result, PaperScratch& w) {
   const DesignParams& p = *c.params;
-  (void)crown;
   auto t0 = Clock::now();
-  handles.clear();
-  moves.clear();
   const int nv = static_cast<int>(abutment.size());
-  for (int i = 0; i < nv; ++i) {
-    if (c.labels->in_margin_band[i] || (!c.fixed.empty() && c.fixed[i])) continue;
-    const SurfaceHit hit = crown_surface.closest_from_hint(abutment[i], i);
+  if (w.vertices.empty()) {
+    for (int i = 0; i < nv; ++i)
+      if (!c.labels->in_margin_band[i] && (c.fixed.empty() || !c.fixed[i])) w.vertices.push_back(i);
+    w.points.resize(w.vertices.size());
+    w.hint_faces.assign(w.vertices.size(), -1);
+  }
+  // Abutment-side detection (each abutment vertex r to its closest crown point R) as one batch on every
+  // core, from abutment vertex i's own crown vertex and from last iteration's faces: the same hits as one
+  // query at a time (closest points are exact, ties go to the lower face), in a fifth of the time.
+  for (size_t k = 0; k < w.vertices.size(); ++k) w.points[k] = abutment[static_cast<size_t>(w.vertices[k])];
+  ClosestQuery query;
+  query.hint_vertices = w.vertices;
+  query.hint_faces = w.hint_faces;
+  query.nearest_vertex = false;
+  crown_surface.closest_all(w.points, w.hits, query);
+  w.handles.clear();
+  w.moves.clear();
+  for (size_t k = 0; k < w.vertices.size(); ++k) {
+    const int i = w.vertices[k];
+    const SurfaceHit& hit = w.hits[k];
+    w.hint_faces[k] = hit.face;
     const double t = signed_thickness(hit, false);  // the abutment lies inside the crown
     const ThicknessRange& range = p.ranges.of(c.labels->region[i]);
     if (in_range(t, range)) continue;
     Vec3 dir = abutment[i] - hit.point;  // unit(r − R): from the crown toward the abutment
     if (t < 0) dir = -dir;
     const double len = dir.norm();
-    dir = len > 1e-12 ? Vec3(dir / len) : Vec3(-crown_surface.vertex_normals()[hit.nearest_vertex]);
-    handles.push_back(i);
-    moves.emplace_back(dir * (1.5 * (demand_thickness(range) - t)));  // Eq. 4.7, sign corrected
+    dir = len > 1e-12 ? Vec3(dir / len)
+                      : Vec3(-crown_surface.vertex_normals()[crown_surface.nearest_vertex(abutment[i]).index]);
+    w.handles.push_back(i);
+    w.moves.emplace_back(dir * (1.5 * (demand_thickness(range) - t)));  // Eq. 4.7, sign corrected
   }
+  std::vector<int>& handles = w.handles;
+  std::vector<Vec3>& moves = w.moves;
   result.thickness_ms += ms_since(t0);
   if (handles.empty()) return 0;
 
@@ -143,8 +170,7 @@ struct ThicknessLoop::State {
   // Paper variant: the crown's surface (built by the first run) and the iterations done
   std::optional<SurfaceDistance> crown_surface;
   int paper_iterations = 0;
-  std::vector<int> handles;
-  std::vector<Vec3> moves;
+  PaperScratch paper;
 };
 
 ThicknessLoop::ThicknessLoop(const std::vector<Vec3>& crown, std::vector<Vec3>& abutment, Dmffd& local_dmffd,
@@ -207,8 +233,7 @@ bool ThicknessLoop::run(int iterations) {
     }
     for (int done = 0; done < iterations && st.paper_iterations < st.max_iterations; ++done) {
       ++st.paper_iterations;
-      const int found =
-          paper_iteration(*st.crown, *st.crown_surface, *st.abutment, *st.local_dmffd, c, result, st.handles, st.moves);
+      const int found = paper_iteration(*st.crown_surface, *st.abutment, *st.local_dmffd, c, result, st.paper);
       if (found == 0) {
         result.converged = true;
         st.finished = true;
