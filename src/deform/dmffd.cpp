@@ -212,27 +212,42 @@ DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displ
     kernel_route = kernel_cost <= eval_cost;
   } else {
     // More handles than control points: ΔP = B_h⁺ ΔV_h = (B_hᵀ B_h)⁺ B_hᵀ ΔV_h, the #P-sized side.
-    Eigen::MatrixXd bh(k, np);
-    for (int a = 0; a < k; ++a) {
-      const double* h = hb + static_cast<size_t>(a) * st;
-      int q = 0;
-      for (int kk = 0; kk < sz; ++kk)
-        for (int j = 0; j < sy; ++j) {
-          const double w = h[sx + sy + kk] * h[sx + j];
-          for (int i = 0; i < sx; ++i) bh(a, q++) = h[i] * w;
+    // B_h (k x #P, column-major, kept between drags) is filled a column at a time: column (i, j, kk) is
+    // b_i(s_a) b_j(t_a) b_kk(u_a) over the handles a, so the writes run along memory.
+    bh_.resize(k, np);
+    column_.resize(k);
+    int q = 0;
+    for (int kk = 0; kk < sz; ++kk)
+      for (int j = 0; j < sy; ++j) {
+        for (int a = 0; a < k; ++a) {
+          const double* h = hb + static_cast<size_t>(a) * st;
+          column_[a] = h[sx + sy + kk] * h[sx + j];
         }
-    }
-    // Rank-revealing complete orthogonal decomposition of B_h itself (not of B_hᵀ B_h, which would square
-    // its condition number): the minimum-norm least-squares solution, pivots |R_ii| <= sqrt(thr)·|R_00|
-    // treated as zero (the same truncation as σ <= sqrt(thr)·σ_max up to the pivoting's factor).
+        for (int i = 0; i < sx; ++i, ++q) {
+          double* out = bh_.col(q).data();
+          for (int a = 0; a < k; ++a) out[a] = hb[static_cast<size_t>(a) * st + i] * column_[a];
+        }
+      }
+    // B_h = Q R by blocked Householder QR in place (no pivoting, so matrix-matrix speed on the tall
+    // matrix), then the rank-revealing complete orthogonal decomposition of the #P x #P factor R: Q's
+    // columns span B_h's range, so min |B_h x - dV| is min |R x - Q^T dV|, and R has B_h's column norms at
+    // every pivoting step and its singular values, so the minimum-norm solution and the truncation are
+    // B_h's (never B_h^T B_h, which would square its condition number). Pivots |R_ii| <= sqrt(thr)·|R_00|
+    // are treated as zero (the same truncation as σ <= sqrt(thr)·σ_max up to the pivoting's factor).
     const double dim = static_cast<double>(np);
+    const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(bh_);
+    const Eigen::MatrixXd r = qr.matrixQR().topRows(np).triangularView<Eigen::Upper>();
+    const Eigen::MatrixXd qt_dv = (qr.householderQ().adjoint() * dv).topRows(np);
     Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod;
     cod.setThreshold(std::sqrt(std::max(options_.regularization, dim * std::numeric_limits<double>::epsilon())));
-    cod.compute(bh);
+    cod.compute(r);
     result.rank = static_cast<int>(cod.rank());
-    const Eigen::MatrixXd x = result.rank > 0 ? Eigen::MatrixXd(cod.solve(dv)) : Eigen::MatrixXd::Zero(np, 3);
+    const Eigen::MatrixXd x = result.rank > 0 ? Eigen::MatrixXd(cod.solve(qt_dv)) : Eigen::MatrixXd::Zero(np, 3);
     if (!x.allFinite()) throw SolveError("DMFFD: the least-squares solve of the handle system is not finite");
-    achieved = bh * x;
+    // What the handles reach, B_h x = Q [R x; 0] (B_h itself now holds the factorization).
+    Eigen::MatrixXd reached = Eigen::MatrixXd::Zero(k, 3);
+    reached.topRows(np) = r * x;
+    achieved = qr.householderQ() * reached;
     for (int q = 0; q < np; ++q) dp[static_cast<size_t>(q)] = x.row(q).transpose();
   }
   for (int a = 0; a < k; ++a)

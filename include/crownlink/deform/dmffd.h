@@ -89,7 +89,9 @@ class Dmffd {
   // Scratch reused across drags (sizes O(k) and O(#P), never O(#V)).
   std::vector<double> hbasis_, y_;
   std::vector<Vec3> dp_;
-  Eigen::MatrixXd kx_, ky_, kz_, dv_block_;                                            // block × k, block × 3
+  Eigen::MatrixXd kx_, ky_, kz_, dv_block_;  // block × k, block × 3
+  Eigen::MatrixXd bh_;      // k × #P rows of B for more handles than control points (factorized in place)
+  Eigen::VectorXd column_;  // k: the y and z factors of one of bh_'s columns
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> dp_mat_, t_;  // (l+1) × 3(m+1)(n+1)
 };
 
