@@ -43,7 +43,13 @@ void print_human(const bench::BenchReport& r, std::ostream& out) {
         << "  thickness, nearest vertex:      " << fmt(t.thickness_nearest_ms) << "\n"
         << "  smoothing, one pass:            " << fmt(t.smoothing_ms) << "\n"
         << "  L-FFD update after one drag:    " << fmt(t.lffd_update_ms, "%.1f") << "  (" << t.iterations
-        << (t.iterations == 1 ? " iteration)\n\n" : " iterations)\n\n");
+        << (t.iterations == 1 ? " iteration)\n" : " iterations)\n");
+    if (t.paper_loop_update_ms >= 0 && t.paper_loop_iterations > 0)
+      out << "  the same with the paper's loop: " << fmt(t.paper_loop_update_ms, "%.1f") << "  ("
+          << t.paper_loop_iterations << (t.paper_loop_iterations == 1 ? " iteration, " : " iterations, ")
+          << fmt(t.paper_loop_update_ms / t.paper_loop_iterations, "%.1f") << " per iteration"
+          << (t.paper_loop_converged ? ")\n" : "; not converged)\n");
+    out << "\n";
   }
   if (!r.scaling.empty()) {
     auto value = [](double ms, const char* f) { return ms >= 0 ? fmt(ms, f) : std::string("n/a"); };

@@ -303,6 +303,18 @@ RowOp op_lffd_update(BenchTooth& t, int* iterations) {
           }};
 }
 
+RowOp op_lffd_update_paper(BenchTooth& t, int* iterations, bool* converged) {
+  DesignParams p = t.session.params();
+  p.loop = LoopVariant::Paper;
+  t.session.set_params(p);  // generates the abutment again, with the paper's loop
+  RowOp op = op_lffd_update(t, iterations);
+  BenchTooth* tp = &t;
+  return {op.setup, [run = op.run, tp, converged] {
+            run();
+            if (converged) *converged = tp->session.last_timings().converged;
+          }};
+}
+
 double median_ms(const RowOp& op, int repeats, double budget_ms) {
   using clock = std::chrono::steady_clock;
   auto once = [&op] {
@@ -519,6 +531,11 @@ BenchReport run_bench(const BenchOptions& options) {
     row.smoothing_ms = median_ms(op_smoothing(t->abutment), repeats);
     say("  " + name + ": L-FFD update");
     row.lffd_update_ms = median_ms(op_lffd_update(*t, &row.iterations), std::max(3, repeats / 2), budget);
+    if (!options.quick) {  // last: it switches the session to the paper's loop
+      say("  " + name + ": L-FFD update with the paper's loop");
+      row.paper_loop_update_ms =
+          median_ms(op_lffd_update_paper(*t, &row.paper_loop_iterations, &row.paper_loop_converged), 3, budget);
+    }
     report.teeth.push_back(row);
     if (name == "molar-16") molar = std::move(t);  // its scaling rows come last: the shared teeth's time budget
   }
@@ -567,6 +584,15 @@ json::Value to_json(const BenchReport& report) {
     t["lffd_update_ms"] = r.lffd_update_ms;
     t["baseline_dmffd_crown_ms"] = r.baseline_dmffd_crown_ms;
     t["speedup"] = r.speedup;
+    // The paper's loop for the same drag (null in quick runs): the whole update, its iterations, and the
+    // update per iteration, the figure Table 1 gives per iteration.
+    const bool paper = r.paper_loop_update_ms >= 0;
+    t["paper_loop_update_ms"] = paper ? json::Value(r.paper_loop_update_ms) : json::Value(nullptr);
+    t["paper_loop_iterations"] = paper ? json::Value(r.paper_loop_iterations) : json::Value(nullptr);
+    t["paper_loop_converged"] = paper ? json::Value(r.paper_loop_converged) : json::Value(nullptr);
+    t["paper_loop_iteration_ms"] = paper && r.paper_loop_iterations > 0
+                                       ? json::Value(r.paper_loop_update_ms / r.paper_loop_iterations)
+                                       : json::Value(nullptr);
     teeth.push_back(std::move(t));
   }
   j["teeth"] = std::move(teeth);

@@ -42,6 +42,26 @@ BenchTooth& tooth(const std::string& name) {
   return *it->second;
 }
 
+/// A second design of the tooth for the paper's loop (op_lffd_update_paper switches its session to that
+/// loop, so it must not be tooth()'s, which the other rows share), with its op, made once.
+struct PaperLoopTooth {
+  std::unique_ptr<BenchTooth> tooth;
+  RowOp op;
+  int iterations = 0;
+  bool converged = false;
+};
+PaperLoopTooth& paper_loop_tooth(const std::string& name) {
+  static std::map<std::string, PaperLoopTooth> cache;  // map nodes do not move: the op may point into them
+  auto it = cache.find(name);
+  if (it == cache.end()) {
+    it = cache.emplace(name, PaperLoopTooth{}).first;
+    PaperLoopTooth& e = it->second;
+    e.tooth = crownlink::bench::prepare_tooth(tooth_files().at(name), name);
+    e.op = crownlink::bench::op_lffd_update_paper(*e.tooth, &e.iterations, &e.converged);
+  }
+  return it->second;
+}
+
 void run(benchmark::State& state, const RowOp& op) {
   for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark's loop variable
     if (op.setup) {
@@ -150,6 +170,17 @@ void register_benchmarks() {
                                    [body = body, name](benchmark::State& s) { body(s, tooth(name)); })
           ->Unit(benchmark::kMillisecond)
           ->UseRealTime();
+  // Not a row of Table 1's but its "per iteration": the same update with the paper's loop.
+  for (const std::string& name : order)
+    benchmark::RegisterBenchmark(("LffdUpdatePaperLoop/" + benchmark_name(name)).c_str(),
+                                 [name](benchmark::State& s) {
+                                   PaperLoopTooth& p = paper_loop_tooth(name);
+                                   run(s, p.op);
+                                   s.counters["iterations"] = p.iterations;
+                                   s.counters["converged"] = p.converged ? 1 : 0;
+                                 })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
   // Scaling: the molar refined to about 50k, 100k and 250k vertices (the whole update at these sizes
   // takes minutes: crownlink-cli bench measures it once per size).
   for (const int vertices : {50000, 100000, 250000}) {

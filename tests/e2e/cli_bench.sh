@@ -52,6 +52,8 @@ for t in j["teeth"]:
     for k in keys[3:]:
         assert isinstance(t[k], (int, float)) and math.isfinite(t[k]) and t[k] >= 0, f"{t['name']}.{k} = {t[k]}"
     assert t["vertices"] > 1000 and t["dmffd_crown_ms"] > 0 and t["speedup"] > 1, t
+    for k in ("paper_loop_update_ms", "paper_loop_iterations", "paper_loop_converged", "paper_loop_iteration_ms"):
+        assert k in t and t[k] is None, f"{t['name']}.{k} = {t.get(k)}: the paper's loop is not run in quick runs"
 assert len(j["scaling"]) >= 2, j["scaling"]
 for s in j["scaling"]:
     for k in ("vertices", "dmffd_crown_ms", "thickness_ms"):

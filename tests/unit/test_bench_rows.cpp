@@ -25,6 +25,17 @@ TEST(BenchRows, ARunMeasuresEveryRowAndTheUpdateAtAScalingSize) {
     EXPECT_GT(t.baseline_dmffd_crown_ms, 0) << t.name;
     EXPECT_GT(t.thickness_ms, 0) << t.name;
     EXPECT_GT(t.lffd_update_ms, 0) << t.name;
+    // The paper's loop for the same drag: it runs to its iteration cap on both teeth (lffd.md).
+    EXPECT_GT(t.paper_loop_update_ms, 0) << t.name;
+    EXPECT_EQ(t.paper_loop_iterations, DesignParams{}.max_iterations) << t.name;
+    EXPECT_FALSE(t.paper_loop_converged) << t.name;
+  }
+  const json::Value j_teeth = bench::to_json(r).at("teeth");
+  for (const json::Value& t : j_teeth.as_array()) {
+    const double update = t.at("paper_loop_update_ms").as_number();
+    EXPECT_EQ(t.at("paper_loop_iterations").as_int(), DesignParams{}.max_iterations);
+    EXPECT_FALSE(t.at("paper_loop_converged").as_bool());
+    EXPECT_DOUBLE_EQ(t.at("paper_loop_iteration_ms").as_number(), update / DesignParams{}.max_iterations);
   }
   ASSERT_EQ(r.scaling.size(), 2u);  // the molar itself, then the refined one
   EXPECT_EQ(r.scaling[0].vertices, r.teeth[1].vertices);

@@ -67,6 +67,12 @@ RowOp op_smoothing(const TriMesh& abutment);
 /// the whole L-FFD update after one drag: update_drag + end_drag of 0.3 mm along the normal at landmark A;
 /// undone (untimed) after each run. *iterations receives the thickness-loop iterations of the last run.
 RowOp op_lffd_update(BenchTooth& t, int* iterations);
+/// The same update with the paper's loop (LoopVariant::Paper: Eq. 4.7 through the 5x5x5 lattice and a
+/// smoothing pass per iteration, until nothing is out of range or max_iterations): `t`'s session is
+/// switched to it first, which generates its abutment again with that loop (untimed; about 2 s on the
+/// molar), so take this row after every other row of `t`. *iterations and *converged receive the last
+/// run's.
+RowOp op_lffd_update_paper(BenchTooth& t, int* iterations, bool* converged);
 
 /// Median wall-clock ms of up to `repeats` runs after a warm-up run: at least 3 runs (1 when the warm-up
 /// took longer than budget_ms), then more only while the total stays under budget_ms. A warm-up longer
@@ -81,6 +87,11 @@ struct ToothRow {
   double thickness_queries_ms = 0, thickness_refit_ms = 0;
   int iterations = 0;
   double lffd_update_ms = 0, baseline_dmffd_crown_ms = 0, speedup = 0;
+  /// op_lffd_update_paper: the whole update with the paper's loop, its iterations and whether it converged
+  /// (-1 ms: not measured, quick runs)
+  double paper_loop_update_ms = -1;
+  int paper_loop_iterations = 0;
+  bool paper_loop_converged = false;
   int brush_handles = 0, abutment_handles = 0;
 };
 
@@ -112,7 +123,7 @@ struct BenchReport {
 };
 
 struct BenchOptions {
-  bool quick = false;        ///< fewer repeats, no shared teeth, smaller scaling (tests)
+  bool quick = false;        ///< fewer repeats, no shared teeth, smaller scaling, no paper's loop (tests)
   int repeats = 15;          ///< per row (quick: 3)
   bool shared_teeth = true;  ///< also the crowns in CROWNLINK_SHARED_DIR/teeth when present
   /// a shared tooth is skipped (with a note) once the run has taken longer than this (s)
