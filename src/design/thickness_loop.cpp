@@ -53,7 +53,7 @@ int paper_iteration(const SurfaceDistance& crown_surface, std::vector<Vec3>& abu
   }
   // Abutment-side detection (each abutment vertex r to its closest crown point R) as one batch on every
   // core, from abutment vertex i's own crown vertex and from last iteration's faces: the same hits as one
-  // query at a time (closest points are exact, ties go to the lower face), in a fifth of the time.
+  // query at a time (closest points are exact, ties go to the lower face), in a quarter of the time.
   for (size_t k = 0; k < w.vertices.size(); ++k) w.points[k] = abutment[static_cast<size_t>(w.vertices[k])];
   ClosestQuery query;
   query.hint_vertices = w.vertices;

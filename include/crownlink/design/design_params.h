@@ -84,9 +84,10 @@ DesignParams read_params_file(const std::string& path);
 /// sets only the estimate in the beyond-the-limit warning), "local_lattice" (the paper loop's DMFFD) and
 /// "smoothing_iterations" never shape it, nor, with the offset initial abutment, "d_axial" and
 /// "d_occlusion" (the paper's and the per-side initial abutments take the margin line, which the solve
-/// keeps, from D). "insertion_taper" without "path_of_insertion". Measured as well as reasoned: the
-/// standard designs of six teeth are bit-identical for every value tried. Only validity checks read them
-/// then (D must fit the tooth's box). The GUI greys these out; see params_without_effect_warning().
+/// keeps, from D). "insertion_taper" without "path_of_insertion". Measured as well as reasoned: for every
+/// value tried, the standard designs of six teeth give byte-identical files on five and abutments within
+/// 4e-11 mm on the bundled molar. Only validity checks read them then (D must fit the tooth's box). The
+/// GUI greys these out; see params_without_effect_warning().
 std::vector<std::string> params_without_effect(const DesignParams& params);
 
 /// One warning naming the parameters of params_without_effect() that `params` sets away from their
