@@ -531,7 +531,7 @@ BenchReport run_bench(const BenchOptions& options) {
     row.smoothing_ms = median_ms(op_smoothing(t->abutment), repeats);
     say("  " + name + ": L-FFD update");
     row.lffd_update_ms = median_ms(op_lffd_update(*t, &row.iterations), std::max(3, repeats / 2), budget);
-    if (!options.quick) {  // last: it switches the session to the paper's loop
+    if (options.paper_loop && !options.quick) {  // last: it switches the session to the paper's loop
       say("  " + name + ": L-FFD update with the paper's loop");
       row.paper_loop_update_ms =
           median_ms(op_lffd_update_paper(*t, &row.paper_loop_iterations, &row.paper_loop_converged), 3, budget);

@@ -18,6 +18,7 @@ TEST(BenchRows, ARunMeasuresEveryRowAndTheUpdateAtAScalingSize) {
   o.repeats = 1;
   o.shared_teeth = false;
   o.scaling_vertices = {16000};  // small, so the test stays short; the CLI uses 50k-250k
+  o.paper_loop = false;          // its generation with the paper's loop takes long: the next test, one tooth
   const bench::BenchReport r = bench::run_bench(o);
   ASSERT_EQ(r.teeth.size(), 2u);
   for (const bench::ToothRow& t : r.teeth) {
@@ -25,18 +26,13 @@ TEST(BenchRows, ARunMeasuresEveryRowAndTheUpdateAtAScalingSize) {
     EXPECT_GT(t.baseline_dmffd_crown_ms, 0) << t.name;
     EXPECT_GT(t.thickness_ms, 0) << t.name;
     EXPECT_GT(t.lffd_update_ms, 0) << t.name;
-    // The paper's loop for the same drag: it runs to its iteration cap on both teeth (lffd.md).
-    EXPECT_GT(t.paper_loop_update_ms, 0) << t.name;
-    EXPECT_EQ(t.paper_loop_iterations, DesignParams{}.max_iterations) << t.name;
-    EXPECT_FALSE(t.paper_loop_converged) << t.name;
+    EXPECT_LT(t.paper_loop_update_ms, 0) << t.name;  // not asked for (its own test below)
   }
-  const json::Value j_teeth = bench::to_json(r).at("teeth");
-  for (const json::Value& t : j_teeth.as_array()) {
-    const double update = t.at("paper_loop_update_ms").as_number();
-    EXPECT_EQ(t.at("paper_loop_iterations").as_int(), DesignParams{}.max_iterations);
-    EXPECT_FALSE(t.at("paper_loop_converged").as_bool());
-    EXPECT_DOUBLE_EQ(t.at("paper_loop_iteration_ms").as_number(), update / DesignParams{}.max_iterations);
-  }
+  const json::Value j = bench::to_json(r);
+  for (const json::Value& t : j.at("teeth").as_array())
+    for (const char* key :
+         {"paper_loop_update_ms", "paper_loop_iterations", "paper_loop_converged", "paper_loop_iteration_ms"})
+      EXPECT_TRUE(t.at(key).is_null()) << key;
   ASSERT_EQ(r.scaling.size(), 2u);  // the molar itself, then the refined one
   EXPECT_EQ(r.scaling[0].vertices, r.teeth[1].vertices);
   const bench::ScalingRow& s = r.scaling[1];
@@ -47,7 +43,6 @@ TEST(BenchRows, ARunMeasuresEveryRowAndTheUpdateAtAScalingSize) {
   EXPECT_GT(s.generate_ms, 0);  // designed at this size
   EXPECT_GT(s.lffd_update_ms, 0);
   EXPECT_GE(s.iterations, 0);
-  const json::Value j = bench::to_json(r);
   const json::Value& row = j.at("scaling").as_array()[1];
   for (const char* key : {"vertices", "triangles", "dmffd_crown_ms", "thickness_ms", "generate_ms", "lffd_update_ms"})
     EXPECT_TRUE(row.at(key).is_number()) << key;
@@ -61,6 +56,32 @@ TEST(BenchRows, ARunMeasuresEveryRowAndTheUpdateAtAScalingSize) {
   // What the build targets (CROWNLINK_HOST_SIMD), so that two runs' rows are compared knowingly.
   EXPECT_TRUE(r.simd == "avx2" || r.simd == "baseline") << r.simd;
   EXPECT_EQ(j.at("machine").at("simd").as_string(), r.simd);
+}
+
+TEST(BenchRows, ThePaperLoopRowRunsTheSameDragWithThePapersLoop) {
+  if (!std::filesystem::exists(test::asset_dir() + "/teeth/incisor-11.stl")) GTEST_SKIP() << "no bundled incisor";
+  auto t = bench::prepare_tooth(test::asset_dir() + "/teeth/incisor-11.stl", "incisor-11");
+  int iterations = 0;
+  bool converged = true;
+  const bench::RowOp op = bench::op_lffd_update_paper(*t, &iterations, &converged);
+  EXPECT_EQ(t->session.params().loop, LoopVariant::Paper);
+  const double ms = bench::median_ms(op, 1);
+  EXPECT_GT(ms, 0);
+  // The paper's loop runs to its iteration cap and leaves the crown out of range (lffd.md).
+  EXPECT_EQ(iterations, DesignParams{}.max_iterations);
+  EXPECT_FALSE(converged);
+  // In the JSON: the update, its iterations, and the update per iteration (Table 1's figure).
+  bench::BenchReport r;
+  bench::ToothRow row;
+  row.name = "incisor-11";
+  row.paper_loop_update_ms = ms;
+  row.paper_loop_iterations = iterations;
+  r.teeth.push_back(row);
+  const json::Value j = bench::to_json(r).at("teeth").as_array()[0];
+  EXPECT_EQ(j.at("paper_loop_update_ms").as_number(), ms);
+  EXPECT_EQ(j.at("paper_loop_iterations").as_int(), iterations);
+  EXPECT_FALSE(j.at("paper_loop_converged").as_bool());
+  EXPECT_DOUBLE_EQ(j.at("paper_loop_iteration_ms").as_number(), ms / iterations);
 }
 
 TEST(BenchRows, TheReferenceWorkloadNeedsARunAndIsNotOptimizedAway) {

@@ -134,6 +134,8 @@ struct BenchOptions {
   double max_scaling_thickness_ms = 20000.0;
   /// design the refined molars and measure their L-FFD update (minutes at 250k; off in quick runs)
   bool scaling_update = true;
+  /// the same drag with the paper's loop on every tooth (op_lffd_update_paper; off in quick runs)
+  bool paper_loop = true;
   /// a level's design (generation + one update) is skipped when predicted above this, from the previous
   /// level growing as vertices^1.5 (what 13k -> 50k measured)
   double max_scaling_design_s = 900.0;
