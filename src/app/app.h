@@ -178,6 +178,14 @@ class App {
   void draw_ui();
   void draw_menu();
   void draw_workflow_panel();
+  // Its parts, in order (panels.cpp): each step's header and, when open, its controls.
+  void draw_load_step(const DesignSnapshot& d);
+  void draw_landmarks_step(const DesignSnapshot& d);
+  void draw_frame_step(const DesignSnapshot& d);
+  void draw_abutment_step(const DesignSnapshot& d);
+  void draw_design_step(const DesignSnapshot& d);
+  void draw_export_step(const DesignSnapshot& d);
+  void draw_warnings_and_history(const DesignSnapshot& d);
   void draw_thickness_panel();
   void draw_status_bar();
   void draw_overlays();

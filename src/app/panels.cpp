@@ -247,284 +247,303 @@ void App::draw_workflow_panel() {
   const bool fold = state_.fold_early_steps;
   state_.fold_early_steps = false;
   if (fold) ImGui::SetNextItemOpen(false);
-  // 1 Load.
-  if (step_header(1, "Load the tooth", d.has_tooth, true)) {
-    if (d.has_tooth) {
-      ImGui::TextWrapped("%s", fs::path(d.tooth_name).filename().string().c_str());
-      ImGui::TextColored(kDim, "%zu vertices, %zu triangles", d.crown_positions.size(),
-                         d.indices ? d.indices->size() / 3 : 0);
-    } else {
-      ImGui::TextWrapped("Open a standard tooth (STL, PLY or OBJ in mm): File > Open, or drop a file here.");
-    }
-    if (ImGui::Button("Open tooth...")) ask_open_tooth();
-    ImGui::SameLine();
-    if (ImGui::Button("Bundled molar")) open_tooth(default_tooth_path());
-  }
-
-  // 2 Landmarks.
+  draw_load_step(d);
   if (fold) ImGui::SetNextItemOpen(false);
-  if (step_header(2, "Pick landmarks A-D (SEF)", d.has_landmarks, true)) {
-    ImGui::BeginDisabled(!d.has_tooth);
-    if (ImGui::Button("Auto (A)")) auto_landmarks();
-    ImGui::SameLine();
-    const bool picking = state_.tool == Tool::PickLandmark;
-    if (ImGui::Button(picking ? "Stop picking" : "Pick all")) {
-      state_.tool = picking ? Tool::Navigate : Tool::PickLandmark;
-      state_.pick_index = 0;
-    }
-    ImGui::PushStyleColor(ImGuiCol_Text, kDim);
-    ImGui::TextWrapped("Click near each feature; SEF takes the most salient vertex within 2 mm of the click.");
-    ImGui::PopStyleColor();
-    for (int i = 0; i < 4; ++i) {
-      ImGui::PushID(i);
-      const auto& lm = d.landmarks[static_cast<std::size_t>(i)];
-      const bool active = state_.tool == Tool::PickLandmark && state_.pick_index == i;
-      if (ImGui::Button(active ? "click..." : "Pick", ImVec2(60.0f * s, 0))) {
-        state_.tool = Tool::PickLandmark;
-        state_.pick_index = i;
-      }
-      ImGui::SameLine();
-      if (lm) {
-        ImGui::TextColored(kDone, "%s", kLandmarkNames[i]);
-        ImGui::Indent(68.0f * s);
-        ImGui::PushStyleColor(ImGuiCol_Text, kDim);
-        ImGui::TextWrapped("vertex %d, K = %.3g /mm2, %.2f mm from the click", lm->vertex, lm->gaussian_curvature,
-                           (lm->point - lm->seed).norm());
-        ImGui::PopStyleColor();
-        if (!lm->why.empty()) ImGui::TextWrapped("%s", lm->why.c_str());
-        ImGui::Unindent(68.0f * s);
-      } else {
-        ImGui::Text("%s", kLandmarkNames[i]);
-      }
-      ImGui::PopID();
-    }
-    ImGui::EndDisabled();
-  }
-
-  // 3 Frame and classes.
+  draw_landmarks_step(d);
   if (fold) ImGui::SetNextItemOpen(false);
-  if (step_header(3, "Frame and classes", d.has_frame, d.has_landmarks)) {
-    if (!d.has_frame) {
-      ImGui::TextColored(kDim, "The frame follows from the four landmarks.");
-    } else {
-      const Vec3 e = d.box.extent();
-      ImGui::Text("box %.2f x %.2f x %.2f mm", e.x(), e.y(), e.z());
-      int occ = 0, margin = 0, transition = 0;
-      for (auto v : d.occlusal) occ += v;
-      for (auto v : d.margin) {
-        margin += v == 1 ? 1 : 0;
-        transition += v == 2 ? 1 : 0;
-      }
-      ImGui::Text("occlusal %d, axial %d, margin band %d", occ, static_cast<int>(d.occlusal.size()) - occ, margin);
-      if (d.params.transition_band > 0)
-        ImGui::Text("transition band %d (within %.1f mm of the other region)", transition, d.params.transition_band);
-      for (const auto& n : d.frame_notes) ImGui::TextWrapped("%s", n.c_str());
-      const char* names[] = {"Occl", "Bucc", "Ling", "Mes", "Dist"};
-      const viewer::StandardView views[] = {viewer::StandardView::Occlusal, viewer::StandardView::Buccal,
-                                            viewer::StandardView::Lingual, viewer::StandardView::Mesial,
-                                            viewer::StandardView::Distal};
-      for (int i = 0; i < 5; ++i) {
-        if (i > 0) ImGui::SameLine();
-        if (ImGui::Button(names[i])) set_standard_view(views[i]);
-      }
-      if (ImGui::Button("Flip Z")) flip_frame_z();
-      {
-        const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
-        if (ImGui::IsItemVisible()) state_.flip_button = {lo.x, lo.y, hi.x - lo.x, hi.y - lo.y};
-      }
-      if (ImGui::IsItemHovered()) {
-        ImGui::SetTooltip("Reverse the occlusal direction Z (and Y); the abutment is built afresh on the new frame");
-      }
-      ImGui::SameLine();
-      ImGui::TextColored(kDim, "%s", d.frame_z_flipped ? "Z flipped by you" : "Z as found");
-      ImGui::Checkbox("axes", &state_.view.show_frame);
-      ImGui::SameLine();
-      ImGui::Checkbox("box", &state_.view.show_box);
-      ImGui::SameLine();
-      bool regions = state_.view.color == ColorMode::Regions;
-      if (ImGui::Checkbox("classes (R)", &regions)) {
-        state_.view.color = regions ? ColorMode::Regions : ColorMode::Plain;
-        state_.colors_dirty = true;
-      }
-    }
-  }
+  draw_frame_step(d);
+  draw_abutment_step(d);
+  draw_design_step(d);
+  draw_export_step(d);
+  draw_warnings_and_history(d);
+  ImGui::End();
+}
 
-  // 4 Initial abutment.
-  if (step_header(4, "Initial abutment", d.has_abutment, d.has_frame)) {
-    ImGui::BeginDisabled(!d.has_frame);
-    DesignParams& p = state_.param_edit;
-    // What shapes the abutment first: the ranges (every loop) and the loop. The paper's depths, smoothing,
-    // and linkage are greyed out where the loop does not read them (params_without_effect).
-    float ax[2] = {static_cast<float>(p.ranges.axial.lo), static_cast<float>(p.ranges.axial.hi)};
-    float oc[2] = {static_cast<float>(p.ranges.occlusal.lo), static_cast<float>(p.ranges.occlusal.hi)};
-    ImGui::SetNextItemWidth(150.0f * s);
-    if (ImGui::DragFloat2("axial range (mm)", ax, 0.01f, 0.2f, 4.0f, "%.2f")) {
-      p.ranges.axial.lo = ax[0];
-      p.ranges.axial.hi = ax[1];
+/// Step 1: the tooth loaded, or how to load one.
+void App::draw_load_step(const DesignSnapshot& d) {
+  if (!step_header(1, "Load the tooth", d.has_tooth, true)) return;
+  if (d.has_tooth) {
+    ImGui::TextWrapped("%s", fs::path(d.tooth_name).filename().string().c_str());
+    ImGui::TextColored(kDim, "%zu vertices, %zu triangles", d.crown_positions.size(),
+                       d.indices ? d.indices->size() / 3 : 0);
+  } else {
+    ImGui::TextWrapped("Open a standard tooth (STL, PLY or OBJ in mm): File > Open, or drop a file here.");
+  }
+  if (ImGui::Button("Open tooth...")) ask_open_tooth();
+  ImGui::SameLine();
+  if (ImGui::Button("Bundled molar")) open_tooth(default_tooth_path());
+}
+
+/// Step 2: the four landmarks, picked or automatic (SEF).
+void App::draw_landmarks_step(const DesignSnapshot& d) {
+  if (!step_header(2, "Pick landmarks A-D (SEF)", d.has_landmarks, true)) return;
+  const float s = state_.ui_scale;
+  ImGui::BeginDisabled(!d.has_tooth);
+  if (ImGui::Button("Auto (A)")) auto_landmarks();
+  ImGui::SameLine();
+  const bool picking = state_.tool == Tool::PickLandmark;
+  if (ImGui::Button(picking ? "Stop picking" : "Pick all")) {
+    state_.tool = picking ? Tool::Navigate : Tool::PickLandmark;
+    state_.pick_index = 0;
+  }
+  ImGui::PushStyleColor(ImGuiCol_Text, kDim);
+  ImGui::TextWrapped("Click near each feature; SEF takes the most salient vertex within 2 mm of the click.");
+  ImGui::PopStyleColor();
+  for (int i = 0; i < 4; ++i) {
+    ImGui::PushID(i);
+    const auto& lm = d.landmarks[static_cast<std::size_t>(i)];
+    const bool active = state_.tool == Tool::PickLandmark && state_.pick_index == i;
+    if (ImGui::Button(active ? "click..." : "Pick", ImVec2(60.0f * s, 0))) {
+      state_.tool = Tool::PickLandmark;
+      state_.pick_index = i;
     }
-    ImGui::SetNextItemWidth(150.0f * s);
-    if (ImGui::DragFloat2("occlusal range (mm)", oc, 0.01f, 0.2f, 4.0f, "%.2f")) {
-      p.ranges.occlusal.lo = oc[0];
-      p.ranges.occlusal.hi = oc[1];
+    ImGui::SameLine();
+    if (lm) {
+      ImGui::TextColored(kDone, "%s", kLandmarkNames[i]);
+      ImGui::Indent(68.0f * s);
+      ImGui::PushStyleColor(ImGuiCol_Text, kDim);
+      ImGui::TextWrapped("vertex %d, K = %.3g /mm2, %.2f mm from the click", lm->vertex, lm->gaussian_curvature,
+                         (lm->point - lm->seed).norm());
+      ImGui::PopStyleColor();
+      if (!lm->why.empty()) ImGui::TextWrapped("%s", lm->why.c_str());
+      ImGui::Unindent(68.0f * s);
+    } else {
+      ImGui::Text("%s", kLandmarkNames[i]);
     }
-    // A combo of selectables rather than ImGui::Combo, so that scripts find the paper's entry (status file).
-    const char* const loops[2] = {"CrownLink", "paper (Eq. 4.7)"};
-    const int loop = p.loop == LoopVariant::Paper ? 1 : 0;
-    ImGui::SetNextItemWidth(150.0f * s);
-    const bool loop_open = ImGui::BeginCombo("thickness loop", loops[loop]);
-    if (!loop_open) {
+    ImGui::PopID();
+  }
+  ImGui::EndDisabled();
+}
+
+/// Step 3: the tooth frame, its standard views and the classes.
+void App::draw_frame_step(const DesignSnapshot& d) {
+  if (!step_header(3, "Frame and classes", d.has_frame, d.has_landmarks)) return;
+  if (!d.has_frame) {
+    ImGui::TextColored(kDim, "The frame follows from the four landmarks.");
+  } else {
+    const Vec3 e = d.box.extent();
+    ImGui::Text("box %.2f x %.2f x %.2f mm", e.x(), e.y(), e.z());
+    int occ = 0, margin = 0, transition = 0;
+    for (auto v : d.occlusal) occ += v;
+    for (auto v : d.margin) {
+      margin += v == 1 ? 1 : 0;
+      transition += v == 2 ? 1 : 0;
+    }
+    ImGui::Text("occlusal %d, axial %d, margin band %d", occ, static_cast<int>(d.occlusal.size()) - occ, margin);
+    if (d.params.transition_band > 0)
+      ImGui::Text("transition band %d (within %.1f mm of the other region)", transition, d.params.transition_band);
+    for (const auto& n : d.frame_notes) ImGui::TextWrapped("%s", n.c_str());
+    const char* names[] = {"Occl", "Bucc", "Ling", "Mes", "Dist"};
+    const viewer::StandardView views[] = {viewer::StandardView::Occlusal, viewer::StandardView::Buccal,
+                                          viewer::StandardView::Lingual, viewer::StandardView::Mesial,
+                                          viewer::StandardView::Distal};
+    for (int i = 0; i < 5; ++i) {
+      if (i > 0) ImGui::SameLine();
+      if (ImGui::Button(names[i])) set_standard_view(views[i]);
+    }
+    if (ImGui::Button("Flip Z")) flip_frame_z();
+    {
       const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
-      state_.loop_combo = ImGui::IsItemVisible() ? std::array<float, 4>{lo.x, lo.y, hi.x - lo.x, hi.y - lo.y}
-                                                 : std::array<float, 4>{0, 0, 0, 0};
-      if (ImGui::IsItemHovered())
-        ImGui::SetTooltip(
-            "CrownLink: the abutment is the crown eroded so that every crown vertex keeps its range's\n"
-            "minimum (docs/algorithms/lffd.md). Paper: the crown scaled by D_axial / D_occlusion and\n"
-            "smoothed, then corrected by Eq. 4.7 through a 5x5x5 lattice.");
-    } else {
-      for (int i = 0; i < 2; ++i) {
-        if (ImGui::Selectable(loops[i], loop == i)) p.loop = i == 1 ? LoopVariant::Paper : LoopVariant::CrownLink;
-        if (i == 1) {
-          const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
-          state_.paper_loop_item = {lo.x, lo.y, hi.x - lo.x, hi.y - lo.y};
-        }
-        if (loop == i) ImGui::SetItemDefaultFocus();
+      if (ImGui::IsItemVisible()) state_.flip_button = {lo.x, lo.y, hi.x - lo.x, hi.y - lo.y};
+    }
+    if (ImGui::IsItemHovered()) {
+      ImGui::SetTooltip("Reverse the occlusal direction Z (and Y); the abutment is built afresh on the new frame");
+    }
+    ImGui::SameLine();
+    ImGui::TextColored(kDim, "%s", d.frame_z_flipped ? "Z flipped by you" : "Z as found");
+    ImGui::Checkbox("axes", &state_.view.show_frame);
+    ImGui::SameLine();
+    ImGui::Checkbox("box", &state_.view.show_box);
+    ImGui::SameLine();
+    bool regions = state_.view.color == ColorMode::Regions;
+    if (ImGui::Checkbox("classes (R)", &regions)) {
+      state_.view.color = regions ? ColorMode::Regions : ColorMode::Plain;
+      state_.colors_dirty = true;
+    }
+  }
+}
+
+/// Step 4: the ranges, the thickness loop and its parameters; Generate.
+void App::draw_abutment_step(const DesignSnapshot& d) {
+  if (!step_header(4, "Initial abutment", d.has_abutment, d.has_frame)) return;
+  const float s = state_.ui_scale;
+  ImGui::BeginDisabled(!d.has_frame);
+  DesignParams& p = state_.param_edit;
+  // What shapes the abutment first: the ranges (every loop) and the loop. The paper's depths, smoothing,
+  // and linkage are greyed out where the loop does not read them (params_without_effect).
+  float ax[2] = {static_cast<float>(p.ranges.axial.lo), static_cast<float>(p.ranges.axial.hi)};
+  float oc[2] = {static_cast<float>(p.ranges.occlusal.lo), static_cast<float>(p.ranges.occlusal.hi)};
+  ImGui::SetNextItemWidth(150.0f * s);
+  if (ImGui::DragFloat2("axial range (mm)", ax, 0.01f, 0.2f, 4.0f, "%.2f")) {
+    p.ranges.axial.lo = ax[0];
+    p.ranges.axial.hi = ax[1];
+  }
+  ImGui::SetNextItemWidth(150.0f * s);
+  if (ImGui::DragFloat2("occlusal range (mm)", oc, 0.01f, 0.2f, 4.0f, "%.2f")) {
+    p.ranges.occlusal.lo = oc[0];
+    p.ranges.occlusal.hi = oc[1];
+  }
+  // A combo of selectables rather than ImGui::Combo, so that scripts find the paper's entry (status file).
+  const char* const loops[2] = {"CrownLink", "paper (Eq. 4.7)"};
+  const int loop = p.loop == LoopVariant::Paper ? 1 : 0;
+  ImGui::SetNextItemWidth(150.0f * s);
+  const bool loop_open = ImGui::BeginCombo("thickness loop", loops[loop]);
+  if (!loop_open) {
+    const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
+    state_.loop_combo = ImGui::IsItemVisible() ? std::array<float, 4>{lo.x, lo.y, hi.x - lo.x, hi.y - lo.y}
+                                               : std::array<float, 4>{0, 0, 0, 0};
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip(
+          "CrownLink: the abutment is the crown eroded so that every crown vertex keeps its range's\n"
+          "minimum (docs/algorithms/lffd.md). Paper: the crown scaled by D_axial / D_occlusion and\n"
+          "smoothed, then corrected by Eq. 4.7 through a 5x5x5 lattice.");
+  } else {
+    for (int i = 0; i < 2; ++i) {
+      if (ImGui::Selectable(loops[i], loop == i)) p.loop = i == 1 ? LoopVariant::Paper : LoopVariant::CrownLink;
+      if (i == 1) {
+        const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
+        state_.paper_loop_item = {lo.x, lo.y, hi.x - lo.x, hi.y - lo.y};
       }
-      ImGui::EndCombo();
+      if (loop == i) ImGui::SetItemDefaultFocus();
     }
-    if (!loop_open) state_.paper_loop_item = {0, 0, 0, 0};
-    const std::vector<std::string> unread = params_without_effect(p);
-    auto unread_by_loop = [&unread](const char* key) {
-      return std::find(unread.begin(), unread.end(), key) != unread.end();
-    };
-    float da = static_cast<float>(p.d_axial), dz = static_cast<float>(p.d_occlusion);
-    state_.paper_controls = !unread_by_loop("d_axial");
-    ImGui::BeginDisabled(unread_by_loop("d_axial"));
-    ImGui::SetNextItemWidth(150.0f * s);
-    if (ImGui::SliderFloat("D_axial (mm)", &da, 0.5f, 2.5f, "%.2f")) p.d_axial = da;
-    ImGui::SetNextItemWidth(150.0f * s);
-    if (ImGui::SliderFloat("D_occlusion (mm)", &dz, 0.5f, 3.0f, "%.2f")) p.d_occlusion = dz;
-    ImGui::EndDisabled();
-    ImGui::BeginDisabled(unread_by_loop("smoothing_iterations"));
-    ImGui::SetNextItemWidth(150.0f * s);
-    ImGui::SliderInt("smoothing passes", &p.abutment_smoothing_iterations, 0, 50);
-    ImGui::EndDisabled();
-    if (unread_by_loop("d_axial") || unread_by_loop("smoothing_iterations")) {
-      ImGui::PushTextWrapPos(0.0f);
-      ImGui::TextColored(kDim,
-                         "Greyed: the paper's loop only. Ours places the abutment from the crown and the ranges.");
-      ImGui::PopTextWrapPos();
-    }
-    if (ImGui::TreeNode("Ranges and more")) {
-      float mb = static_cast<float>(p.margin_band), cg = static_cast<float>(p.cement_gap);
-      if (ImGui::DragFloat("margin band (mm)", &mb, 0.01f, 0.0f, 3.0f, "%.2f")) p.margin_band = mb;
-      if (ImGui::DragFloat("cement gap (mm)", &cg, 0.005f, 0.0f, 0.3f, "%.3f")) p.cement_gap = cg;
-      // Beyond the paper, off by default (docs/algorithms/lffd.md, "Can the requirement be met at all?").
-      float tb = static_cast<float>(p.transition_band), sa = static_cast<float>(p.steep_occlusal_angle);
-      if (ImGui::DragFloat("transition band (mm, 0 = off)", &tb, 0.01f, 0.0f, 3.0f, "%.2f")) p.transition_band = tb;
-      if (ImGui::IsItemHovered())
-        ImGui::SetTooltip(
-            "Vertices this close to the other region are reported apart: never thinner than the\n"
-            "minimum, but allowed above the maximum (the line angle).");
-      if (ImGui::DragFloat("steep occlusal as axial (deg, 180 = off)", &sa, 0.5f, 1.0f, 180.0f, "%.0f"))
-        p.steep_occlusal_angle = sa;
-      if (ImGui::IsItemHovered())
-        ImGui::SetTooltip(
-            "Occlusal-box vertices whose normal is farther than this from Z are judged axial\n"
-            "(an incisor's labial and lingual incisal third).");
-      ImGui::Checkbox("path of insertion along Z", &p.path_of_insertion);
-      if (ImGui::IsItemHovered())
-        ImGui::SetTooltip(
-            "The abutment keeps no undercut, so the crown can be seated along -Z; the crown is then\n"
-            "thicker than the axial maximum below its height of contour (docs/open-decisions.md, 3).");
-      ImGui::BeginDisabled(!p.path_of_insertion);
-      float taper = static_cast<float>(p.insertion_taper);
-      if (ImGui::DragFloat("taper (deg per wall)", &taper, 0.1f, 0.0f, 15.0f, "%.1f")) p.insertion_taper = taper;
-      ImGui::EndDisabled();
-      ImGui::SliderInt("max loop iterations", &p.max_iterations, 1, 100);
-      int mode = static_cast<int>(p.linkage);
-      ImGui::BeginDisabled(unread_by_loop("linkage"));
-      ImGui::Combo("linkage", &mode, "none (Fig. 8b)\0proportional (Fig. 8c)\0limited (Fig. 8d)\0");
-      ImGui::EndDisabled();
-      if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
-        ImGui::SetTooltip(
-            "How the abutment follows a drag before the paper's loop corrects it. Our loop places\n"
-            "the abutment afresh from the crown, so the linkage changes nothing there.");
-      p.linkage = static_cast<LinkageMode>(mode);
-      if (ImGui::Button("Defaults")) p = DesignParams{};
-      ImGui::TreePop();
-    }
-    if (ImGui::Button(d.has_abutment ? "Regenerate (G)" : "Generate (G)")) generate_abutment();
-    ImGui::SameLine();
-    if (ImGui::Button("Reset fields")) state_.param_edit = d.params;
-    ImGui::EndDisabled();
+    ImGui::EndCombo();
   }
-
-  // 5 Design.
-  if (step_header(5, "Design the crown", false, d.has_abutment)) {
-    ImGui::BeginDisabled(!d.has_abutment);
-    bool design = state_.tool == Tool::Design;
-    if (ImGui::Checkbox("Drag tool (D)", &design)) state_.tool = design ? Tool::Design : Tool::Navigate;
-    ImGui::SetNextItemWidth(150.0f * s);
-    ImGui::SliderFloat("brush radius (mm)", &state_.brush_radius, 0.0f, 5.0f, "%.2f");
-    ImGui::SetNextItemWidth(150.0f * s);
-    ImGui::SliderFloat("crown opacity (T)", &state_.view.crown_opacity, 0.1f, 1.0f, "%.2f");
-    ImGui::Checkbox("abutment", &state_.view.show_abutment);
-    ImGui::SameLine();
-    ImGui::Checkbox("lattice (L)", &state_.view.show_lattice);
-    ImGui::SameLine();
-    ImGui::Checkbox("wire (W)", &state_.view.wireframe);
-    bool undercuts = state_.view.show_undercuts;
-    if (ImGui::Checkbox("undercuts (I)", &undercuts)) set_show_undercuts(undercuts);
-    if (ImGui::IsItemHovered())
-      ImGui::SetTooltip(
-          "The abutment where a crown seated along the frame's -Z could not pass: orange just\n"
-          "under the widest part, magenta 0.5 mm deep or more (how far the surface above\n"
-          "overhangs it). Step 4's 'path of insertion along Z' (Ranges and more) makes an\n"
-          "abutment with next to none.");
-    if (state_.view.show_undercuts && undercuts_serial_ >= 0) {
-      ImGui::TextColored(kDim, "undercut %.1f of %.1f mm2 of the abutment,\ndeepest %.2f mm (along Z)",
-                         undercuts_.undercut_area, undercuts_.area, undercuts_.max_depth);
-    }
-    ImGui::Checkbox("section (C)", &state_.view.section);
-    if (ImGui::IsItemHovered())
-      ImGui::SetTooltip(
-          "Cut the crown and the abutment by a plane through the frame's origin: the half toward\n"
-          "you is cut away, the cut outlined (the crown in its colours, the abutment cyan), so the\n"
-          "wall between them shows. Drags work on what is left.");
-    if (state_.view.section) {
-      const int a = state_.view.section_axis == 0 ? 0 : 1;
-      ImGui::SameLine();
-      // Look straight at the cut: along the frame's y (mesial view) or x (buccal view).
-      if (ImGui::SmallButton("face the cut"))
-        set_standard_view(a == 1 ? viewer::StandardView::Mesial : viewer::StandardView::Buccal);
-      ImGui::RadioButton("bucco-lingual", &state_.view.section_axis, 1);
-      ImGui::SameLine();
-      ImGui::RadioButton("mesio-distal", &state_.view.section_axis, 0);
-      ImGui::SetNextItemWidth(150.0f * s);
-      ImGui::SliderFloat("section at (mm)", &state_.view.section_offset, static_cast<float>(d.box.min[a]),
-                         static_cast<float>(d.box.max[a]), "%.2f");
-    }
-    ImGui::PushTextWrapPos(0.0f);  // wrapped at the panel's edge, whatever the font scale
-    ImGui::TextColored(kDim,
-                       "Left-drag on the crown moves it in the view plane; the abutment follows. Esc cancels a drag.");
+  if (!loop_open) state_.paper_loop_item = {0, 0, 0, 0};
+  const std::vector<std::string> unread = params_without_effect(p);
+  auto unread_by_loop = [&unread](const char* key) {
+    return std::find(unread.begin(), unread.end(), key) != unread.end();
+  };
+  float da = static_cast<float>(p.d_axial), dz = static_cast<float>(p.d_occlusion);
+  state_.paper_controls = !unread_by_loop("d_axial");
+  ImGui::BeginDisabled(unread_by_loop("d_axial"));
+  ImGui::SetNextItemWidth(150.0f * s);
+  if (ImGui::SliderFloat("D_axial (mm)", &da, 0.5f, 2.5f, "%.2f")) p.d_axial = da;
+  ImGui::SetNextItemWidth(150.0f * s);
+  if (ImGui::SliderFloat("D_occlusion (mm)", &dz, 0.5f, 3.0f, "%.2f")) p.d_occlusion = dz;
+  ImGui::EndDisabled();
+  ImGui::BeginDisabled(unread_by_loop("smoothing_iterations"));
+  ImGui::SetNextItemWidth(150.0f * s);
+  ImGui::SliderInt("smoothing passes", &p.abutment_smoothing_iterations, 0, 50);
+  ImGui::EndDisabled();
+  if (unread_by_loop("d_axial") || unread_by_loop("smoothing_iterations")) {
+    ImGui::PushTextWrapPos(0.0f);
+    ImGui::TextColored(kDim, "Greyed: the paper's loop only. Ours places the abutment from the crown and the ranges.");
     ImGui::PopTextWrapPos();
-    ImGui::EndDisabled();
   }
+  if (ImGui::TreeNode("Ranges and more")) {
+    float mb = static_cast<float>(p.margin_band), cg = static_cast<float>(p.cement_gap);
+    if (ImGui::DragFloat("margin band (mm)", &mb, 0.01f, 0.0f, 3.0f, "%.2f")) p.margin_band = mb;
+    if (ImGui::DragFloat("cement gap (mm)", &cg, 0.005f, 0.0f, 0.3f, "%.3f")) p.cement_gap = cg;
+    // Beyond the paper, off by default (docs/algorithms/lffd.md, "Can the requirement be met at all?").
+    float tb = static_cast<float>(p.transition_band), sa = static_cast<float>(p.steep_occlusal_angle);
+    if (ImGui::DragFloat("transition band (mm, 0 = off)", &tb, 0.01f, 0.0f, 3.0f, "%.2f")) p.transition_band = tb;
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip(
+          "Vertices this close to the other region are reported apart: never thinner than the\n"
+          "minimum, but allowed above the maximum (the line angle).");
+    if (ImGui::DragFloat("steep occlusal as axial (deg, 180 = off)", &sa, 0.5f, 1.0f, 180.0f, "%.0f"))
+      p.steep_occlusal_angle = sa;
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip(
+          "Occlusal-box vertices whose normal is farther than this from Z are judged axial\n"
+          "(an incisor's labial and lingual incisal third).");
+    ImGui::Checkbox("path of insertion along Z", &p.path_of_insertion);
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip(
+          "The abutment keeps no undercut, so the crown can be seated along -Z; the crown is then\n"
+          "thicker than the axial maximum below its height of contour (docs/open-decisions.md, 3).");
+    ImGui::BeginDisabled(!p.path_of_insertion);
+    float taper = static_cast<float>(p.insertion_taper);
+    if (ImGui::DragFloat("taper (deg per wall)", &taper, 0.1f, 0.0f, 15.0f, "%.1f")) p.insertion_taper = taper;
+    ImGui::EndDisabled();
+    ImGui::SliderInt("max loop iterations", &p.max_iterations, 1, 100);
+    int mode = static_cast<int>(p.linkage);
+    ImGui::BeginDisabled(unread_by_loop("linkage"));
+    ImGui::Combo("linkage", &mode, "none (Fig. 8b)\0proportional (Fig. 8c)\0limited (Fig. 8d)\0");
+    ImGui::EndDisabled();
+    if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
+      ImGui::SetTooltip(
+          "How the abutment follows a drag before the paper's loop corrects it. Our loop places\n"
+          "the abutment afresh from the crown, so the linkage changes nothing there.");
+    p.linkage = static_cast<LinkageMode>(mode);
+    if (ImGui::Button("Defaults")) p = DesignParams{};
+    ImGui::TreePop();
+  }
+  if (ImGui::Button(d.has_abutment ? "Regenerate (G)" : "Generate (G)")) generate_abutment();
+  ImGui::SameLine();
+  if (ImGui::Button("Reset fields")) state_.param_edit = d.params;
+  ImGui::EndDisabled();
+}
 
-  // 6 Export.
-  if (step_header(6, "Export", !state_.last_exports.empty(), d.has_abutment)) {
-    ImGui::BeginDisabled(!d.has_abutment);
-    ImGui::TextColored(kDim, "folder: %s", state_.export_dir.empty() ? "(ask)" : state_.export_dir.c_str());
-    if (ImGui::Button("Export (Ctrl+E)")) export_or_ask();
+/// Step 5: the drag tool, the brush and what the view shows.
+void App::draw_design_step(const DesignSnapshot& d) {
+  if (!step_header(5, "Design the crown", false, d.has_abutment)) return;
+  const float s = state_.ui_scale;
+  ImGui::BeginDisabled(!d.has_abutment);
+  bool design = state_.tool == Tool::Design;
+  if (ImGui::Checkbox("Drag tool (D)", &design)) state_.tool = design ? Tool::Design : Tool::Navigate;
+  ImGui::SetNextItemWidth(150.0f * s);
+  ImGui::SliderFloat("brush radius (mm)", &state_.brush_radius, 0.0f, 5.0f, "%.2f");
+  ImGui::SetNextItemWidth(150.0f * s);
+  ImGui::SliderFloat("crown opacity (T)", &state_.view.crown_opacity, 0.1f, 1.0f, "%.2f");
+  ImGui::Checkbox("abutment", &state_.view.show_abutment);
+  ImGui::SameLine();
+  ImGui::Checkbox("lattice (L)", &state_.view.show_lattice);
+  ImGui::SameLine();
+  ImGui::Checkbox("wire (W)", &state_.view.wireframe);
+  bool undercuts = state_.view.show_undercuts;
+  if (ImGui::Checkbox("undercuts (I)", &undercuts)) set_show_undercuts(undercuts);
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip(
+        "The abutment where a crown seated along the frame's -Z could not pass: orange just\n"
+        "under the widest part, magenta 0.5 mm deep or more (how far the surface above\n"
+        "overhangs it). Step 4's 'path of insertion along Z' (Ranges and more) makes an\n"
+        "abutment with next to none.");
+  if (state_.view.show_undercuts && undercuts_serial_ >= 0) {
+    ImGui::TextColored(kDim, "undercut %.1f of %.1f mm2 of the abutment,\ndeepest %.2f mm (along Z)",
+                       undercuts_.undercut_area, undercuts_.area, undercuts_.max_depth);
+  }
+  ImGui::Checkbox("section (C)", &state_.view.section);
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip(
+        "Cut the crown and the abutment by a plane through the frame's origin: the half toward\n"
+        "you is cut away, the cut outlined (the crown in its colours, the abutment cyan), so the\n"
+        "wall between them shows. Drags work on what is left.");
+  if (state_.view.section) {
+    const int a = state_.view.section_axis == 0 ? 0 : 1;
     ImGui::SameLine();
-    if (ImGui::Button("Choose folder...")) ask_export_folder();
-    if (ImGui::Button("Save session")) ask_save_session();  // its own line: three buttons overflow the panel
-    for (const auto& e : state_.last_exports) ImGui::TextColored(kDim, "%s", fs::path(e).filename().string().c_str());
-    ImGui::EndDisabled();
+    // Look straight at the cut: along the frame's y (mesial view) or x (buccal view).
+    if (ImGui::SmallButton("face the cut"))
+      set_standard_view(a == 1 ? viewer::StandardView::Mesial : viewer::StandardView::Buccal);
+    ImGui::RadioButton("bucco-lingual", &state_.view.section_axis, 1);
+    ImGui::SameLine();
+    ImGui::RadioButton("mesio-distal", &state_.view.section_axis, 0);
+    ImGui::SetNextItemWidth(150.0f * s);
+    ImGui::SliderFloat("section at (mm)", &state_.view.section_offset, static_cast<float>(d.box.min[a]),
+                       static_cast<float>(d.box.max[a]), "%.2f");
   }
+  ImGui::PushTextWrapPos(0.0f);  // wrapped at the panel's edge, whatever the font scale
+  ImGui::TextColored(kDim,
+                     "Left-drag on the crown moves it in the view plane; the abutment follows. Esc cancels a drag.");
+  ImGui::PopTextWrapPos();
+  ImGui::EndDisabled();
+}
 
-  // Warnings and history.
+/// Step 6: the export folder, the exports and the session.
+void App::draw_export_step(const DesignSnapshot& d) {
+  if (!step_header(6, "Export", !state_.last_exports.empty(), d.has_abutment)) return;
+  ImGui::BeginDisabled(!d.has_abutment);
+  ImGui::TextColored(kDim, "folder: %s", state_.export_dir.empty() ? "(ask)" : state_.export_dir.c_str());
+  if (ImGui::Button("Export (Ctrl+E)")) export_or_ask();
+  ImGui::SameLine();
+  if (ImGui::Button("Choose folder...")) ask_export_folder();
+  if (ImGui::Button("Save session")) ask_save_session();  // its own line: three buttons overflow the panel
+  for (const auto& e : state_.last_exports) ImGui::TextColored(kDim, "%s", fs::path(e).filename().string().c_str());
+  ImGui::EndDisabled();
+}
+
+/// Under the steps: the engine's last warnings and the design's history (undo to any step).
+void App::draw_warnings_and_history(const DesignSnapshot& d) {
   if (!d.all_warnings.empty()) {
     char label[64];
     std::snprintf(label, sizeof label, "Warnings (%zu)###warnings", d.all_warnings.size());
@@ -557,7 +576,6 @@ void App::draw_workflow_panel() {
       ImGui::PopID();
     }
   }
-  ImGui::End();
 }
 
 void App::draw_thickness_panel() {
