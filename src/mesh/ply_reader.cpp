@@ -182,11 +182,16 @@ class AsciiCursor {
   int token_line_ = 0;
 };
 
-}  // namespace
+/// The header: the encoding, the elements with their properties, and where the body starts.
+struct Header {
+  Encoding encoding = Encoding::Ascii;
+  std::vector<Element> elements;
+  size_t body = 0;    ///< byte offset of the first byte after 'end_header'
+  int body_line = 0;  ///< line number of the body's first line (ascii)
+};
 
-ParsedMesh parse_ply(std::string_view data, const std::string& name) {
+Header parse_header(std::string_view data, const std::string& name) {
   if (data.empty()) throw InputError(name + ": the file is empty (0 bytes); re-export the mesh");
-  // ---- header ----
   size_t pos = 0;
   int line_no = 0;
   auto next_line = [&](std::string_view& line) {
@@ -271,237 +276,277 @@ ParsedMesh parse_ply(std::string_view data, const std::string& name) {
   if (!ended)
     throw InputError(name + ": PLY header has no 'end_header'; the file is truncated or not a PLY — re-export it");
   if (!encoding) throw InputError(name + ": PLY header has no 'format' line; the file is corrupt — re-export it");
+  return {*encoding, std::move(elements), pos, line_no + 1};
+}
 
-  // ---- which element/properties hold the mesh ----
+/// Which element and properties hold the mesh: the first 'vertex' element's x, y, z and the first
+/// 'face' element's vertex_indices (or vertex_index) list. -1: none.
+struct MeshLayout {
   int vertex_el = -1, face_el = -1;
   int px = -1, py = -1, pz = -1, pface = -1;
+};
+
+MeshLayout find_mesh_layout(const std::vector<Element>& elements, const std::string& name) {
+  MeshLayout m;
   for (int e = 0; e < static_cast<int>(elements.size()); ++e) {
     const Element& el = elements[e];
-    if (el.name == "vertex" && vertex_el < 0) {
-      vertex_el = e;
+    if (el.name == "vertex" && m.vertex_el < 0) {
+      m.vertex_el = e;
       for (int k = 0; k < static_cast<int>(el.properties.size()); ++k) {
         const Property& p = el.properties[k];
         if (p.is_list) continue;
-        if (p.name == "x") px = k;
-        if (p.name == "y") py = k;
-        if (p.name == "z") pz = k;
+        if (p.name == "x") m.px = k;
+        if (p.name == "y") m.py = k;
+        if (p.name == "z") m.pz = k;
       }
-    } else if (el.name == "face" && face_el < 0) {
-      face_el = e;
+    } else if (el.name == "face" && m.face_el < 0) {
+      m.face_el = e;
       for (int k = 0; k < static_cast<int>(el.properties.size()); ++k) {
         const Property& p = el.properties[k];
         if (p.is_list && (p.name == "vertex_indices" || p.name == "vertex_index")) {
-          pface = k;
+          m.pface = k;
           break;
         }
       }
     }
   }
-  if (vertex_el < 0) throw InputError(name + ": PLY has no 'vertex' element; the file holds no mesh");
-  if (px < 0 || py < 0 || pz < 0)
+  if (m.vertex_el < 0) throw InputError(name + ": PLY has no 'vertex' element; the file holds no mesh");
+  if (m.px < 0 || m.py < 0 || m.pz < 0)
     throw InputError(name + ": PLY 'vertex' element lacks an x, y or z property; the file holds no usable mesh");
-  if (face_el >= 0 && pface < 0)
+  if (m.face_el >= 0 && m.pface < 0)
     throw InputError(name +
                      ": PLY 'face' element has no list property 'vertex_indices' (or 'vertex_index'); "
                      "the file holds no usable faces");
+  return m;
+}
 
-  ParsedMesh out;
-  out.format = *encoding == Encoding::Ascii ? "ply-ascii" : "ply-binary";
-  for (const Element& el : elements)
-    if (el.properties.empty() && el.count > 0)
-      out.warnings.push_back(name + ": PLY header line " + std::to_string(el.header_line) + ": element '" + el.name +
-                             "' has " + std::to_string(el.count) + " items but no properties; skipped");
-  const std::uint64_t num_vertices = elements[vertex_el].count;
-  std::vector<std::int64_t> corners;  // polygon corners of the current face
-  int short_faces = 0;
-  // Fan-triangulates one polygon; indices are checked against the vertex count here.
-  auto add_polygon = [&](std::uint64_t face_index) {
+/// The mesh as the body's items arrive: vertices checked, polygons checked and fan-triangulated.
+class MeshBuilder {
+ public:
+  MeshBuilder(ParsedMesh& out, const std::string& name, std::uint64_t num_vertices)
+      : out_(out), name_(name), num_vertices_(num_vertices) {}
+
+  /// The current face's polygon corners (filled by the reader, then add_polygon()).
+  std::vector<std::int64_t> corners;
+
+  void add_vertex(const Vec3& v, std::uint64_t index) {
+    if (!v.allFinite())
+      throw InputError(name_ + ": PLY vertex " + std::to_string(index) +
+                       " has a non-finite coordinate (NaN or Inf); the file is corrupt — re-export it");
+    out_.mesh.vertices.push_back(v);
+  }
+  /// Fan-triangulates `corners`; indices are checked against the vertex count here.
+  void add_polygon(std::uint64_t face_index) {
     for (const std::int64_t c : corners)
-      if (c < 0 || static_cast<std::uint64_t>(c) >= num_vertices)
-        throw InputError(name + ": PLY face " + std::to_string(face_index) + " refers to vertex " + std::to_string(c) +
-                         " but the file has " + std::to_string(num_vertices) +
+      if (c < 0 || static_cast<std::uint64_t>(c) >= num_vertices_)
+        throw InputError(name_ + ": PLY face " + std::to_string(face_index) + " refers to vertex " + std::to_string(c) +
+                         " but the file has " + std::to_string(num_vertices_) +
                          " vertices; the file is corrupt — re-export it");
     if (corners.size() < 3) {
-      ++short_faces;
+      ++short_faces_;
       return;
     }
     for (size_t k = 1; k + 1 < corners.size(); ++k)
-      out.mesh.faces.push_back(
+      out_.mesh.faces.push_back(
           {static_cast<int>(corners[0]), static_cast<int>(corners[k]), static_cast<int>(corners[k + 1])});
-  };
-  auto to_index = [&](double x, std::uint64_t face_index) -> std::int64_t {
+  }
+  [[nodiscard]] std::int64_t to_index(double x, std::uint64_t face_index) const {
     if (!(std::floor(x) == x) || std::fabs(x) > 4.0e18)
-      throw InputError(name + ": PLY face " + std::to_string(face_index) +
+      throw InputError(name_ + ": PLY face " + std::to_string(face_index) +
                        " has a vertex index that is not an integer; "
                        "the file is corrupt — re-export it");
     return static_cast<std::int64_t>(x);
-  };
-  auto check_vertex = [&](const Vec3& v, std::uint64_t index) {
-    if (!v.allFinite())
-      throw InputError(name + ": PLY vertex " + std::to_string(index) +
-                       " has a non-finite coordinate (NaN or Inf); the file is corrupt — re-export it");
-  };
+  }
+  void finish() {
+    if (short_faces_ > 0)
+      out_.warnings.push_back(name_ + ": ignored " + std::to_string(short_faces_) +
+                              " PLY faces with fewer than 3 corners");
+  }
 
-  if (*encoding != Encoding::Ascii) {
-    const bool big = *encoding == Encoding::BinaryBE;
-    BinaryCursor cur(data, pos, big != (std::endian::native == std::endian::big));
-    for (int e = 0; e < static_cast<int>(elements.size()); ++e) {
-      const Element& el = elements[e];
-      // The fewest bytes one item can take; the header's count must fit in what is left.
-      std::uint64_t min_item = 0;
-      bool fixed = true;
-      for (const Property& p : el.properties) {
-        min_item += p.is_list ? scalar_size(p.count_type) : scalar_size(p.type);
-        fixed = fixed && !p.is_list;
-      }
-      if (min_item > 0 && el.count > cur.remaining() / min_item)
-        throw InputError(name + ": PLY header promises " + std::to_string(el.count) + " '" + el.name +
-                         "' items (at least " + std::to_string(el.count * min_item) + " bytes) but only " +
-                         std::to_string(cur.remaining()) + " bytes are left; the file is truncated — re-export it");
-      auto early = [&](std::uint64_t item) {
-        return InputError(name + ": PLY ends early in '" + el.name + "' item " + std::to_string(item) + " of " +
-                          std::to_string(el.count) + "; the file is truncated — re-export it");
-      };
-      if (e == vertex_el) {
-        out.mesh.vertices.reserve(el.count);  // bounded by the check above
-        for (std::uint64_t i = 0; i < el.count; ++i) {
-          Vec3 v = Vec3::Zero();
-          for (int k = 0; k < static_cast<int>(el.properties.size()); ++k) {
-            const Property& p = el.properties[k];
-            if (p.is_list) {
-              double n = 0;
-              if (!cur.read(p.count_type, n)) throw early(i);
-              if (n < 0 || !cur.skip(static_cast<std::uint64_t>(n) * scalar_size(p.type))) throw early(i);
-              continue;
-            }
-            double x = 0;
-            if (!cur.read(p.type, x)) throw early(i);
-            if (k == px)
-              v.x() = x;
-            else if (k == py)
-              v.y() = x;
-            else if (k == pz)
-              v.z() = x;
-          }
-          check_vertex(v, i);
-          out.mesh.vertices.push_back(v);
-        }
-      } else if (e == face_el) {
-        out.mesh.faces.reserve(el.count);  // bounded by the check above
-        for (std::uint64_t i = 0; i < el.count; ++i) {
-          for (int k = 0; k < static_cast<int>(el.properties.size()); ++k) {
-            const Property& p = el.properties[k];
-            if (!p.is_list) {
-              if (!cur.skip(scalar_size(p.type))) throw early(i);
-              continue;
-            }
+ private:
+  ParsedMesh& out_;
+  const std::string& name_;
+  std::uint64_t num_vertices_;
+  int short_faces_ = 0;
+};
+
+void read_binary_body(std::string_view data, const Header& h, const MeshLayout& m, const std::string& name,
+                      ParsedMesh& out, MeshBuilder& mesh) {
+  const bool big = h.encoding == Encoding::BinaryBE;
+  BinaryCursor cur(data, h.body, big != (std::endian::native == std::endian::big));
+  for (int e = 0; e < static_cast<int>(h.elements.size()); ++e) {
+    const Element& el = h.elements[e];
+    // The fewest bytes one item can take; the header's count must fit in what is left.
+    std::uint64_t min_item = 0;
+    bool fixed = true;
+    for (const Property& p : el.properties) {
+      min_item += p.is_list ? scalar_size(p.count_type) : scalar_size(p.type);
+      fixed = fixed && !p.is_list;
+    }
+    if (min_item > 0 && el.count > cur.remaining() / min_item)
+      throw InputError(name + ": PLY header promises " + std::to_string(el.count) + " '" + el.name +
+                       "' items (at least " + std::to_string(el.count * min_item) + " bytes) but only " +
+                       std::to_string(cur.remaining()) + " bytes are left; the file is truncated — re-export it");
+    auto early = [&](std::uint64_t item) {
+      return InputError(name + ": PLY ends early in '" + el.name + "' item " + std::to_string(item) + " of " +
+                        std::to_string(el.count) + "; the file is truncated — re-export it");
+    };
+    if (e == m.vertex_el) {
+      out.mesh.vertices.reserve(el.count);  // bounded by the check above
+      for (std::uint64_t i = 0; i < el.count; ++i) {
+        Vec3 v = Vec3::Zero();
+        for (int k = 0; k < static_cast<int>(el.properties.size()); ++k) {
+          const Property& p = el.properties[k];
+          if (p.is_list) {
             double n = 0;
             if (!cur.read(p.count_type, n)) throw early(i);
-            if (n < 0)
-              throw InputError(name + ": PLY face " + std::to_string(i) +
-                               " has a negative corner count; the file is corrupt");
-            const auto count = static_cast<std::uint64_t>(n);
-            if (count > cur.remaining() / scalar_size(p.type)) throw early(i);
-            if (k != pface) {
-              cur.skip(count * scalar_size(p.type));
-              continue;
-            }
-            corners.clear();
-            for (std::uint64_t c = 0; c < count; ++c) {
-              double x = 0;
-              cur.read(p.type, x);  // cannot fail: the bytes were checked above
-              corners.push_back(to_index(x, i));
-            }
+            if (n < 0 || !cur.skip(static_cast<std::uint64_t>(n) * scalar_size(p.type))) throw early(i);
+            continue;
           }
-          add_polygon(i);
+          double x = 0;
+          if (!cur.read(p.type, x)) throw early(i);
+          if (k == m.px)
+            v.x() = x;
+          else if (k == m.py)
+            v.y() = x;
+          else if (k == m.pz)
+            v.z() = x;
         }
-      } else if (fixed) {
-        cur.skip(el.count * min_item);  // checked above
-      } else {
-        for (std::uint64_t i = 0; i < el.count; ++i)
-          for (const Property& p : el.properties) {
-            if (!p.is_list) {
-              if (!cur.skip(scalar_size(p.type))) throw early(i);
-              continue;
-            }
-            double n = 0;
-            if (!cur.read(p.count_type, n) || n < 0) throw early(i);
-            const auto count = static_cast<std::uint64_t>(n);
-            if (count > cur.remaining() / scalar_size(p.type) || !cur.skip(count * scalar_size(p.type))) throw early(i);
-          }
+        mesh.add_vertex(v, i);
       }
-    }
-    if (cur.remaining() > 0)
-      out.warnings.push_back(name + ": " + std::to_string(cur.remaining()) +
-                             " bytes after the last PLY element were ignored");
-  } else {
-    AsciiCursor cur(data, pos, line_no + 1);
-    for (int e = 0; e < static_cast<int>(elements.size()); ++e) {
-      const Element& el = elements[e];
-      std::uint64_t item = 0;
-      auto number = [&]() {
-        const std::string_view t = cur.next();
-        if (t.empty())
-          throw InputError(name + ": PLY ends early in '" + el.name + "' item " + std::to_string(item) + " of " +
-                           std::to_string(el.count) + " (line " + std::to_string(cur.line()) +
-                           "); the file is truncated — re-export it");
-        std::string_view digits = t;
-        if (!digits.empty() && digits.front() == '+') digits.remove_prefix(1);
-        double x = 0;
-        const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), x);
-        if (ec != std::errc() || end != digits.data() + digits.size())
-          throw InputError(name + ": line " + std::to_string(cur.line()) + ": " + shown(t) + " in '" + el.name +
-                           "' item " + std::to_string(item) + " is not a number; the PLY is malformed — re-export it");
-        return x;
-      };
-      // Each ascii number takes at least 2 bytes (digit + separator): never reserve beyond that.
-      const std::uint64_t bound = cur.remaining() / 2;
-      if (e == vertex_el) out.mesh.vertices.reserve(std::min<std::uint64_t>(el.count, bound / 3));
-      if (e == face_el) out.mesh.faces.reserve(std::min<std::uint64_t>(el.count, bound / 4));
-      // An item without properties takes no text: its count (up to 2^31 - 1) must not drive a loop.
-      if (el.properties.empty()) continue;
-      for (item = 0; item < el.count; ++item) {
-        Vec3 v = Vec3::Zero();
-        corners.clear();
+    } else if (e == m.face_el) {
+      out.mesh.faces.reserve(el.count);  // bounded by the check above
+      for (std::uint64_t i = 0; i < el.count; ++i) {
         for (int k = 0; k < static_cast<int>(el.properties.size()); ++k) {
           const Property& p = el.properties[k];
           if (!p.is_list) {
-            const double x = number();
-            if (e == vertex_el) {
-              if (k == px)
-                v.x() = x;
-              else if (k == py)
-                v.y() = x;
-              else if (k == pz)
-                v.z() = x;
-            }
+            if (!cur.skip(scalar_size(p.type))) throw early(i);
             continue;
           }
-          const double n = number();
-          if (!(n >= 0) || std::floor(n) != n || n > static_cast<double>(cur.remaining()))
-            throw InputError(name + ": line " + std::to_string(cur.line()) + ": list length " + std::to_string(n) +
-                             " in '" + el.name + "' item " + std::to_string(item) +
-                             " is not a valid count; the PLY is malformed");
-          const bool wanted = e == face_el && k == pface;
-          for (std::uint64_t c = 0; c < static_cast<std::uint64_t>(n); ++c) {
-            const double x = number();
-            if (wanted) corners.push_back(to_index(x, item));
+          double n = 0;
+          if (!cur.read(p.count_type, n)) throw early(i);
+          if (n < 0)
+            throw InputError(name + ": PLY face " + std::to_string(i) +
+                             " has a negative corner count; the file is corrupt");
+          const auto count = static_cast<std::uint64_t>(n);
+          if (count > cur.remaining() / scalar_size(p.type)) throw early(i);
+          if (k != m.pface) {
+            cur.skip(count * scalar_size(p.type));
+            continue;
+          }
+          mesh.corners.clear();
+          for (std::uint64_t c = 0; c < count; ++c) {
+            double x = 0;
+            cur.read(p.type, x);  // cannot fail: the bytes were checked above
+            mesh.corners.push_back(mesh.to_index(x, i));
           }
         }
-        if (e == vertex_el) {
-          check_vertex(v, item);
-          out.mesh.vertices.push_back(v);
-        } else if (e == face_el) {
-          add_polygon(item);
+        mesh.add_polygon(i);
+      }
+    } else if (fixed) {
+      cur.skip(el.count * min_item);  // checked above
+    } else {
+      for (std::uint64_t i = 0; i < el.count; ++i)
+        for (const Property& p : el.properties) {
+          if (!p.is_list) {
+            if (!cur.skip(scalar_size(p.type))) throw early(i);
+            continue;
+          }
+          double n = 0;
+          if (!cur.read(p.count_type, n) || n < 0) throw early(i);
+          const auto count = static_cast<std::uint64_t>(n);
+          if (count > cur.remaining() / scalar_size(p.type) || !cur.skip(count * scalar_size(p.type))) throw early(i);
+        }
+    }
+  }
+  if (cur.remaining() > 0)
+    out.warnings.push_back(name + ": " + std::to_string(cur.remaining()) +
+                           " bytes after the last PLY element were ignored");
+}
+
+void read_ascii_body(std::string_view data, const Header& h, const MeshLayout& m, const std::string& name,
+                     ParsedMesh& out, MeshBuilder& mesh) {
+  AsciiCursor cur(data, h.body, h.body_line);
+  for (int e = 0; e < static_cast<int>(h.elements.size()); ++e) {
+    const Element& el = h.elements[e];
+    std::uint64_t item = 0;
+    auto number = [&]() {
+      const std::string_view t = cur.next();
+      if (t.empty())
+        throw InputError(name + ": PLY ends early in '" + el.name + "' item " + std::to_string(item) + " of " +
+                         std::to_string(el.count) + " (line " + std::to_string(cur.line()) +
+                         "); the file is truncated — re-export it");
+      std::string_view digits = t;
+      if (!digits.empty() && digits.front() == '+') digits.remove_prefix(1);
+      double x = 0;
+      const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), x);
+      if (ec != std::errc() || end != digits.data() + digits.size())
+        throw InputError(name + ": line " + std::to_string(cur.line()) + ": " + shown(t) + " in '" + el.name +
+                         "' item " + std::to_string(item) + " is not a number; the PLY is malformed — re-export it");
+      return x;
+    };
+    // Each ascii number takes at least 2 bytes (digit + separator): never reserve beyond that.
+    const std::uint64_t bound = cur.remaining() / 2;
+    if (e == m.vertex_el) out.mesh.vertices.reserve(std::min<std::uint64_t>(el.count, bound / 3));
+    if (e == m.face_el) out.mesh.faces.reserve(std::min<std::uint64_t>(el.count, bound / 4));
+    // An item without properties takes no text: its count (up to 2^31 - 1) must not drive a loop.
+    if (el.properties.empty()) continue;
+    for (item = 0; item < el.count; ++item) {
+      Vec3 v = Vec3::Zero();
+      mesh.corners.clear();
+      for (int k = 0; k < static_cast<int>(el.properties.size()); ++k) {
+        const Property& p = el.properties[k];
+        if (!p.is_list) {
+          const double x = number();
+          if (e == m.vertex_el) {
+            if (k == m.px)
+              v.x() = x;
+            else if (k == m.py)
+              v.y() = x;
+            else if (k == m.pz)
+              v.z() = x;
+          }
+          continue;
+        }
+        const double n = number();
+        if (!(n >= 0) || std::floor(n) != n || n > static_cast<double>(cur.remaining()))
+          throw InputError(name + ": line " + std::to_string(cur.line()) + ": list length " + std::to_string(n) +
+                           " in '" + el.name + "' item " + std::to_string(item) +
+                           " is not a valid count; the PLY is malformed");
+        const bool wanted = e == m.face_el && k == m.pface;
+        for (std::uint64_t c = 0; c < static_cast<std::uint64_t>(n); ++c) {
+          const double x = number();
+          if (wanted) mesh.corners.push_back(mesh.to_index(x, item));
         }
       }
+      if (e == m.vertex_el)
+        mesh.add_vertex(v, item);
+      else if (e == m.face_el)
+        mesh.add_polygon(item);
     }
-    if (!cur.next().empty())
-      out.warnings.push_back(name + ": data after the last PLY element (line " + std::to_string(cur.line()) +
-                             ") was ignored");
   }
-  if (short_faces > 0)
-    out.warnings.push_back(name + ": ignored " + std::to_string(short_faces) + " PLY faces with fewer than 3 corners");
+  if (!cur.next().empty())
+    out.warnings.push_back(name + ": data after the last PLY element (line " + std::to_string(cur.line()) +
+                           ") was ignored");
+}
+
+}  // namespace
+
+ParsedMesh parse_ply(std::string_view data, const std::string& name) {
+  const Header header = parse_header(data, name);
+  const MeshLayout layout = find_mesh_layout(header.elements, name);
+  ParsedMesh out;
+  out.format = header.encoding == Encoding::Ascii ? "ply-ascii" : "ply-binary";
+  for (const Element& el : header.elements)
+    if (el.properties.empty() && el.count > 0)
+      out.warnings.push_back(name + ": PLY header line " + std::to_string(el.header_line) + ": element '" + el.name +
+                             "' has " + std::to_string(el.count) + " items but no properties; skipped");
+  MeshBuilder mesh(out, name, header.elements[layout.vertex_el].count);
+  if (header.encoding == Encoding::Ascii)
+    read_ascii_body(data, header, layout, name, out, mesh);
+  else
+    read_binary_body(data, header, layout, name, out, mesh);
+  mesh.finish();
   return out;
 }
 
