@@ -163,170 +163,200 @@ DragResult Dmffd::drag(std::span<const int> handles, std::span<const Vec3> displ
   result.handles = k;
   if (k == 0) return result;
 
-  const int sx = deg_[0] + 1, sy = deg_[1] + 1, sz = deg_[2] + 1, st = stride_;
+  const int st = stride_;
   const int np = lattice_.num_control_points();
   hbasis_.resize(static_cast<size_t>(k) * st);
   for (int a = 0; a < k; ++a)
     std::copy_n(basis_.data() + static_cast<size_t>(handles[a]) * st, st, hbasis_.data() + static_cast<size_t>(a) * st);
-  const double* hb = hbasis_.data();
 
   Eigen::MatrixXd dv(k, 3);
   for (int a = 0; a < k; ++a) dv.row(a) = displacements[a].transpose();
 
-  std::vector<Vec3>& dp = dp_;
-  dp.assign(static_cast<size_t>(np), Vec3::Zero());
+  dp_.assign(static_cast<size_t>(np), Vec3::Zero());
   Eigen::MatrixXd achieved;
-  bool kernel_route = false;
-  if (k <= np) {
-    // G = B_h B_hᵀ from the separable kernel K(a,b) = Π_axis Σ_i b_i(s_a) b_i(s_b).
-    Eigen::MatrixXd g(k, k);
-    for (int a = 0; a < k; ++a) {
-      const double* ha = hb + static_cast<size_t>(a) * st;
-      for (int b = 0; b <= a; ++b) {
-        const double* hq = hb + static_cast<size_t>(b) * st;
-        g(a, b) = g(b, a) = dot(ha, hq, sx) * dot(ha + sx, hq + sx, sy) * dot(ha + sx + sy, hq + sx + sy, sz);
-      }
-    }
-    const TruncatedPinv gp(g, options_.regularization);
-    result.rank = gp.rank;
-    Eigen::MatrixXd y = gp.solve(dv);  // y = G⁺ ΔV_h
-    y += gp.solve(dv - g * y);         // one step of iterative refinement
-    achieved = g * y;
-    y_.resize(static_cast<size_t>(k) * 3);
-    for (int a = 0; a < k; ++a)
-      for (int c = 0; c < 3; ++c) y_[static_cast<size_t>(a) * 3 + c] = y(a, c);
-    // ΔP = B_hᵀ y (Eq. 4.5 through the closed form).
-    for (int a = 0; a < k; ++a) {
-      const double* h = hb + static_cast<size_t>(a) * st;
-      const Vec3 ya(y(a, 0), y(a, 1), y(a, 2));
-      Vec3* d = dp.data();
-      for (int kk = 0; kk < sz; ++kk)
-        for (int j = 0; j < sy; ++j) {
-          const Vec3 w = (h[sx + sy + kk] * h[sx + j]) * ya;
-          for (int i = 0; i < sx; ++i) *d++ += h[i] * w;
-        }
-    }
-    // Points: the kernel route costs ~k·(stride+8) per point, the ΔP route ~3·#P.
-    const long kernel_cost = static_cast<long>(k) * (st + 8);
-    const long eval_cost = 3L * (np + sy * sz + sz);
-    kernel_route = kernel_cost <= eval_cost;
-  } else {
-    // More handles than control points: ΔP = B_h⁺ ΔV_h = (B_hᵀ B_h)⁺ B_hᵀ ΔV_h, the #P-sized side.
-    // B_h (k x #P, column-major, kept between drags) is filled a column at a time: column (i, j, kk) is
-    // b_i(s_a) b_j(t_a) b_kk(u_a) over the handles a, so the writes run along memory.
-    bh_.resize(k, np);
-    column_.resize(k);
-    int q = 0;
-    for (int kk = 0; kk < sz; ++kk)
-      for (int j = 0; j < sy; ++j) {
-        for (int a = 0; a < k; ++a) {
-          const double* h = hb + static_cast<size_t>(a) * st;
-          column_[a] = h[sx + sy + kk] * h[sx + j];
-        }
-        for (int i = 0; i < sx; ++i, ++q) {
-          double* out = bh_.col(q).data();
-          for (int a = 0; a < k; ++a) out[a] = hb[static_cast<size_t>(a) * st + i] * column_[a];
-        }
-      }
-    // B_h = Q R by blocked Householder QR in place (no pivoting, so matrix-matrix speed on the tall
-    // matrix), then the rank-revealing complete orthogonal decomposition of the #P x #P factor R: Q's
-    // columns span B_h's range, so min |B_h x - dV| is min |R x - Q^T dV|, and R has B_h's column norms at
-    // every pivoting step and its singular values, so the minimum-norm solution and the truncation are
-    // B_h's (never B_h^T B_h, which would square its condition number). Pivots |R_ii| <= sqrt(thr)·|R_00|
-    // are treated as zero (the same truncation as σ <= sqrt(thr)·σ_max up to the pivoting's factor).
-    const double dim = static_cast<double>(np);
-    const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(bh_);
-    const Eigen::MatrixXd r = qr.matrixQR().topRows(np).triangularView<Eigen::Upper>();
-    const Eigen::MatrixXd qt_dv = (qr.householderQ().adjoint() * dv).topRows(np);
-    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod;
-    cod.setThreshold(std::sqrt(std::max(options_.regularization, dim * std::numeric_limits<double>::epsilon())));
-    cod.compute(r);
-    result.rank = static_cast<int>(cod.rank());
-    const Eigen::MatrixXd x = result.rank > 0 ? Eigen::MatrixXd(cod.solve(qt_dv)) : Eigen::MatrixXd::Zero(np, 3);
-    if (!x.allFinite()) throw SolveError("DMFFD: the least-squares solve of the handle system is not finite");
-    // What the handles reach, B_h x = Q [R x; 0] (B_h itself now holds the factorization).
-    Eigen::MatrixXd reached = Eigen::MatrixXd::Zero(k, 3);
-    reached.topRows(np) = r * x;
-    achieved = qr.householderQ() * reached;
-    for (int q = 0; q < np; ++q) dp[static_cast<size_t>(q)] = x.row(q).transpose();
-  }
+  if (k <= np)
+    solve_by_kernel(k, dv, result, achieved);
+  else
+    solve_by_qr(k, dv, result, achieved);
   for (int a = 0; a < k; ++a)
     result.max_handle_error = std::max(result.max_handle_error, (achieved.row(a) - dv.row(a)).norm());
-  lattice_.add_to_control_points(dp);  // P = P + ΔP
+  lattice_.add_to_control_points(dp_);  // P = P + ΔP
   if (result.rank == 0) return result;
 
-  const double* basis = basis_.data();
-  using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  using StridedMap = Eigen::Map<const RowMat, 0, Eigen::OuterStride<>>;
-  constexpr int kBlock = 256;  // points per block: the block's scratch stays in L2
-  if (kernel_route && k <= kMaxPowerHandles && !centred_[0].empty()) {
+  // Points: the kernel route costs ~k·(stride+8) per point, the ΔP route ~3·#P.
+  const int sy = deg_[1] + 1, sz = deg_[2] + 1;
+  const bool kernel_route = k <= np && static_cast<long>(k) * (st + 8) <= 3L * (np + sy * sz + sz);
+  if (kernel_route && k <= kMaxPowerHandles && !centred_[0].empty())
     drag_by_powers(k, points);
-  } else if (kernel_route && k <= 2) {
-    // ΔV(v) = Σ_q K(v, q) y_q, point by point (one or two handles: the interactive drag).
-    const double* yv = y_.data();
-    for (int v = 0; v < nv; ++v) {
-      const double* b = basis + static_cast<size_t>(v) * st;
-      double d0 = 0.0, d1 = 0.0, d2 = 0.0;
-      for (int a = 0; a < k; ++a) {
-        const double* h = hb + static_cast<size_t>(a) * st;
-        const double w = dot(b, h, sx) * dot(b + sx, h + sx, sy) * dot(b + sx + sy, h + sx + sy, sz);
-        d0 += w * yv[3 * static_cast<size_t>(a)];
-        d1 += w * yv[3 * static_cast<size_t>(a) + 1];
-        d2 += w * yv[3 * static_cast<size_t>(a) + 2];
-      }
-      points[static_cast<size_t>(v)] += Vec3(d0, d1, d2);  // frozen points have zero weights
-    }
-  } else if (kernel_route) {
-    // The same sum by blocks of points as matrix products: K_axis = B_axis,block H_axisᵀ (block × k),
-    // W = K_x ∘ K_y ∘ K_z, ΔV_block = W y.
-    const StridedMap hx(hb, k, sx, Eigen::OuterStride<>(st));
-    const StridedMap hy(hb + sx, k, sy, Eigen::OuterStride<>(st));
-    const StridedMap hz(hb + sx + sy, k, sz, Eigen::OuterStride<>(st));
-    const Eigen::Map<const RowMat> yv(y_.data(), k, 3);
-    for (int v0 = 0; v0 < nv; v0 += kBlock) {
-      const int c = std::min(kBlock, nv - v0);
-      const double* b = basis + static_cast<size_t>(v0) * st;
-      kx_.noalias() = StridedMap(b, c, sx, Eigen::OuterStride<>(st)) * hx.transpose();
-      ky_.noalias() = StridedMap(b + sx, c, sy, Eigen::OuterStride<>(st)) * hy.transpose();
-      kz_.noalias() = StridedMap(b + sx + sy, c, sz, Eigen::OuterStride<>(st)) * hz.transpose();
-      kx_.array() *= ky_.array() * kz_.array();
-      dv_block_.noalias() = kx_ * yv;
-      for (int r = 0; r < c; ++r) points[static_cast<size_t>(v0) + r] += dv_block_.row(r).transpose();
-    }
-  } else {
-    // ΔV(v) = B_v ΔP, Eq. 4.4 applied to ΔP: the x contraction for a block of points as one matrix product
-    // T = B_x,block · ΔP(i; j, k, xyz), then the y and z contractions point by point.
-    dp_mat_.resize(sx, static_cast<Eigen::Index>(sy) * sz * 3);
-    size_t p = 0;  // dp's flat index i + sx * (j + sy * kk): this loop runs in that order
-    for (int kk = 0; kk < sz; ++kk)
-      for (int j = 0; j < sy; ++j)
-        for (int i = 0; i < sx; ++i, ++p)
-          for (int cc = 0; cc < 3; ++cc) dp_mat_(i, (j + sy * kk) * 3 + cc) = dp[p][cc];
-    for (int v0 = 0; v0 < nv; v0 += kBlock) {
-      const int c = std::min(kBlock, nv - v0);
-      const double* b = basis + static_cast<size_t>(v0) * st;
-      t_.noalias() = StridedMap(b, c, sx, Eigen::OuterStride<>(st)) * dp_mat_;
-      for (int r = 0; r < c; ++r) {
-        const double* by = b + static_cast<size_t>(r) * st + sx;
-        const double* bz = by + sy;
-        const double* t = t_.data() + static_cast<size_t>(r) * t_.cols();
-        double a0 = 0.0, a1 = 0.0, a2 = 0.0;
-        for (int kk = 0; kk < sz; ++kk) {
-          double c0 = 0.0, c1 = 0.0, c2 = 0.0;
-          for (int j = 0; j < sy; ++j, t += 3) {
-            c0 += by[j] * t[0];
-            c1 += by[j] * t[1];
-            c2 += by[j] * t[2];
-          }
-          a0 += bz[kk] * c0;
-          a1 += bz[kk] * c1;
-          a2 += bz[kk] * c2;
-        }
-        points[static_cast<size_t>(v0) + r] += Vec3(a0, a1, a2);
-      }
+  else if (kernel_route && k <= 2)
+    drag_by_kernel_pointwise(k, points);
+  else if (kernel_route)
+    drag_by_kernel_blocks(k, points);
+  else
+    drag_by_control_points(points);
+  return result;
+}
+
+void Dmffd::solve_by_kernel(int k, const Eigen::MatrixXd& dv, DragResult& result, Eigen::MatrixXd& achieved) {
+  const int sx = deg_[0] + 1, sy = deg_[1] + 1, sz = deg_[2] + 1, st = stride_;
+  const double* hb = hbasis_.data();
+  // G = B_h B_hᵀ from the separable kernel K(a,b) = Π_axis Σ_i b_i(s_a) b_i(s_b).
+  Eigen::MatrixXd g(k, k);
+  for (int a = 0; a < k; ++a) {
+    const double* ha = hb + static_cast<size_t>(a) * st;
+    for (int b = 0; b <= a; ++b) {
+      const double* hq = hb + static_cast<size_t>(b) * st;
+      g(a, b) = g(b, a) = dot(ha, hq, sx) * dot(ha + sx, hq + sx, sy) * dot(ha + sx + sy, hq + sx + sy, sz);
     }
   }
-  return result;
+  const TruncatedPinv gp(g, options_.regularization);
+  result.rank = gp.rank;
+  Eigen::MatrixXd y = gp.solve(dv);  // y = G⁺ ΔV_h
+  y += gp.solve(dv - g * y);         // one step of iterative refinement
+  achieved = g * y;
+  y_.resize(static_cast<size_t>(k) * 3);
+  for (int a = 0; a < k; ++a)
+    for (int c = 0; c < 3; ++c) y_[static_cast<size_t>(a) * 3 + c] = y(a, c);
+  // ΔP = B_hᵀ y (Eq. 4.5 through the closed form).
+  for (int a = 0; a < k; ++a) {
+    const double* h = hb + static_cast<size_t>(a) * st;
+    const Vec3 ya(y(a, 0), y(a, 1), y(a, 2));
+    Vec3* d = dp_.data();
+    for (int kk = 0; kk < sz; ++kk)
+      for (int j = 0; j < sy; ++j) {
+        const Vec3 w = (h[sx + sy + kk] * h[sx + j]) * ya;
+        for (int i = 0; i < sx; ++i) *d++ += h[i] * w;
+      }
+  }
+}
+
+void Dmffd::solve_by_qr(int k, const Eigen::MatrixXd& dv, DragResult& result, Eigen::MatrixXd& achieved) {
+  const int sx = deg_[0] + 1, sy = deg_[1] + 1, sz = deg_[2] + 1, st = stride_;
+  const int np = lattice_.num_control_points();
+  const double* hb = hbasis_.data();
+  // More handles than control points: ΔP = B_h⁺ ΔV_h = (B_hᵀ B_h)⁺ B_hᵀ ΔV_h, the #P-sized side.
+  // B_h (k x #P, column-major, kept between drags) is filled a column at a time: column (i, j, kk) is
+  // b_i(s_a) b_j(t_a) b_kk(u_a) over the handles a, so the writes run along memory.
+  bh_.resize(k, np);
+  column_.resize(k);
+  int q = 0;
+  for (int kk = 0; kk < sz; ++kk)
+    for (int j = 0; j < sy; ++j) {
+      for (int a = 0; a < k; ++a) {
+        const double* h = hb + static_cast<size_t>(a) * st;
+        column_[a] = h[sx + sy + kk] * h[sx + j];
+      }
+      for (int i = 0; i < sx; ++i, ++q) {
+        double* out = bh_.col(q).data();
+        for (int a = 0; a < k; ++a) out[a] = hb[static_cast<size_t>(a) * st + i] * column_[a];
+      }
+    }
+  // B_h = Q R by blocked Householder QR in place (no pivoting, so matrix-matrix speed on the tall
+  // matrix), then the rank-revealing complete orthogonal decomposition of the #P x #P factor R: Q's
+  // columns span B_h's range, so min |B_h x - dV| is min |R x - Q^T dV|, and R has B_h's column norms at
+  // every pivoting step and its singular values, so the minimum-norm solution and the truncation are
+  // B_h's (never B_h^T B_h, which would square its condition number). Pivots |R_ii| <= sqrt(thr)·|R_00|
+  // are treated as zero (the same truncation as σ <= sqrt(thr)·σ_max up to the pivoting's factor).
+  const double dim = static_cast<double>(np);
+  const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(bh_);
+  const Eigen::MatrixXd r = qr.matrixQR().topRows(np).triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd qt_dv = (qr.householderQ().adjoint() * dv).topRows(np);
+  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod;
+  cod.setThreshold(std::sqrt(std::max(options_.regularization, dim * std::numeric_limits<double>::epsilon())));
+  cod.compute(r);
+  result.rank = static_cast<int>(cod.rank());
+  const Eigen::MatrixXd x = result.rank > 0 ? Eigen::MatrixXd(cod.solve(qt_dv)) : Eigen::MatrixXd::Zero(np, 3);
+  if (!x.allFinite()) throw SolveError("DMFFD: the least-squares solve of the handle system is not finite");
+  // What the handles reach, B_h x = Q [R x; 0] (B_h itself now holds the factorization).
+  Eigen::MatrixXd reached = Eigen::MatrixXd::Zero(k, 3);
+  reached.topRows(np) = r * x;
+  achieved = qr.householderQ() * reached;
+  for (int p = 0; p < np; ++p) dp_[static_cast<size_t>(p)] = x.row(p).transpose();
+}
+
+namespace {
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using StridedMap = Eigen::Map<const RowMat, 0, Eigen::OuterStride<>>;
+constexpr int kBlock = 256;  // points per block: the block's scratch stays in L2
+}  // namespace
+
+void Dmffd::drag_by_kernel_pointwise(int k, std::vector<Vec3>& points) const {
+  const int sx = deg_[0] + 1, sy = deg_[1] + 1, sz = deg_[2] + 1, st = stride_;
+  const double* basis = basis_.data();
+  const double* hb = hbasis_.data();
+  // ΔV(v) = Σ_q K(v, q) y_q, point by point (one or two handles: the interactive drag).
+  const double* yv = y_.data();
+  for (int v = 0; v < num_points(); ++v) {
+    const double* b = basis + static_cast<size_t>(v) * st;
+    double d0 = 0.0, d1 = 0.0, d2 = 0.0;
+    for (int a = 0; a < k; ++a) {
+      const double* h = hb + static_cast<size_t>(a) * st;
+      const double w = dot(b, h, sx) * dot(b + sx, h + sx, sy) * dot(b + sx + sy, h + sx + sy, sz);
+      d0 += w * yv[3 * static_cast<size_t>(a)];
+      d1 += w * yv[3 * static_cast<size_t>(a) + 1];
+      d2 += w * yv[3 * static_cast<size_t>(a) + 2];
+    }
+    points[static_cast<size_t>(v)] += Vec3(d0, d1, d2);  // frozen points have zero weights
+  }
+}
+
+void Dmffd::drag_by_kernel_blocks(int k, std::vector<Vec3>& points) {
+  const int sx = deg_[0] + 1, sy = deg_[1] + 1, sz = deg_[2] + 1, st = stride_, nv = num_points();
+  const double* basis = basis_.data();
+  const double* hb = hbasis_.data();
+  // The same sum by blocks of points as matrix products: K_axis = B_axis,block H_axisᵀ (block × k),
+  // W = K_x ∘ K_y ∘ K_z, ΔV_block = W y.
+  const StridedMap hx(hb, k, sx, Eigen::OuterStride<>(st));
+  const StridedMap hy(hb + sx, k, sy, Eigen::OuterStride<>(st));
+  const StridedMap hz(hb + sx + sy, k, sz, Eigen::OuterStride<>(st));
+  const Eigen::Map<const RowMat> yv(y_.data(), k, 3);
+  for (int v0 = 0; v0 < nv; v0 += kBlock) {
+    const int c = std::min(kBlock, nv - v0);
+    const double* b = basis + static_cast<size_t>(v0) * st;
+    kx_.noalias() = StridedMap(b, c, sx, Eigen::OuterStride<>(st)) * hx.transpose();
+    ky_.noalias() = StridedMap(b + sx, c, sy, Eigen::OuterStride<>(st)) * hy.transpose();
+    kz_.noalias() = StridedMap(b + sx + sy, c, sz, Eigen::OuterStride<>(st)) * hz.transpose();
+    kx_.array() *= ky_.array() * kz_.array();
+    dv_block_.noalias() = kx_ * yv;
+    for (int r = 0; r < c; ++r) points[static_cast<size_t>(v0) + r] += dv_block_.row(r).transpose();
+  }
+}
+
+void Dmffd::drag_by_control_points(std::vector<Vec3>& points) {
+  const int sx = deg_[0] + 1, sy = deg_[1] + 1, sz = deg_[2] + 1, st = stride_, nv = num_points();
+  const double* basis = basis_.data();
+  const std::vector<Vec3>& dp = dp_;
+  // ΔV(v) = B_v ΔP, Eq. 4.4 applied to ΔP: the x contraction for a block of points as one matrix product
+  // T = B_x,block · ΔP(i; j, k, xyz), then the y and z contractions point by point.
+  dp_mat_.resize(sx, static_cast<Eigen::Index>(sy) * sz * 3);
+  size_t p = 0;  // dp's flat index i + sx * (j + sy * kk): this loop runs in that order
+  for (int kk = 0; kk < sz; ++kk)
+    for (int j = 0; j < sy; ++j)
+      for (int i = 0; i < sx; ++i, ++p)
+        for (int cc = 0; cc < 3; ++cc) dp_mat_(i, (j + sy * kk) * 3 + cc) = dp[p][cc];
+  for (int v0 = 0; v0 < nv; v0 += kBlock) {
+    const int c = std::min(kBlock, nv - v0);
+    const double* b = basis + static_cast<size_t>(v0) * st;
+    t_.noalias() = StridedMap(b, c, sx, Eigen::OuterStride<>(st)) * dp_mat_;
+    for (int r = 0; r < c; ++r) {
+      const double* by = b + static_cast<size_t>(r) * st + sx;
+      const double* bz = by + sy;
+      const double* t = t_.data() + static_cast<size_t>(r) * t_.cols();
+      double a0 = 0.0, a1 = 0.0, a2 = 0.0;
+      for (int kk = 0; kk < sz; ++kk) {
+        double c0 = 0.0, c1 = 0.0, c2 = 0.0;
+        for (int j = 0; j < sy; ++j, t += 3) {
+          c0 += by[j] * t[0];
+          c1 += by[j] * t[1];
+          c2 += by[j] * t[2];
+        }
+        a0 += bz[kk] * c0;
+        a1 += bz[kk] * c1;
+        a2 += bz[kk] * c2;
+      }
+      points[static_cast<size_t>(v0) + r] += Vec3(a0, a1, a2);
+    }
+  }
 }
 
 void Dmffd::drag_by_powers(int k, std::vector<Vec3>& points) const {

@@ -70,8 +70,18 @@ class Dmffd {
   [[nodiscard]] const DmffdOptions& options() const { return options_; }
 
  private:
-  /// Every point by the k handles of the last solve (hbasis_, y_; k <= 24), through the power form.
+  // ΔP = B_h⁺ ΔV_h (Eq. 4.5) for the k handles whose basis rows are in hbasis_ (ΔV_h: dv, k × 3): each
+  // adds ΔP to dp_ (zero before) and sets result.rank and `achieved` (k × 3: B_h ΔP, what the handles reach).
+  /// k <= #P: through G = B_h B_hᵀ from the separable kernel, y = G⁺ ΔV_h (kept in y_), ΔP = B_hᵀ y.
+  void solve_by_kernel(int k, const Eigen::MatrixXd& dv, DragResult& result, Eigen::MatrixXd& achieved);
+  /// k > #P: a Householder QR of B_h, then the complete orthogonal decomposition of its #P × #P factor.
+  void solve_by_qr(int k, const Eigen::MatrixXd& dv, DragResult& result, Eigen::MatrixXd& achieved);
+  // Every point moved by the solve (Eq. 4.4): by the kernel sum over the k handles (y_), through the power
+  // form (k <= 24), one point at a time or in blocks of matrix products; or by ΔP itself (dp_).
   void drag_by_powers(int k, std::vector<Vec3>& points) const;
+  void drag_by_kernel_pointwise(int k, std::vector<Vec3>& points) const;
+  void drag_by_kernel_blocks(int k, std::vector<Vec3>& points);
+  void drag_by_control_points(std::vector<Vec3>& points);
 
   BernsteinLattice lattice_;
   DmffdOptions options_;
