@@ -187,6 +187,11 @@ class App {
   void draw_export_step(const DesignSnapshot& d);
   void draw_warnings_and_history(const DesignSnapshot& d);
   void draw_thickness_panel();
+  // Its parts, in order (panels.cpp).
+  void draw_hover_thickness(const DesignSnapshot& d) const;
+  void draw_thickness_histogram(const DesignSnapshot& d, int region) const;
+  void draw_region_table(const DesignSnapshot& d);
+  void draw_update_timings(const DesignSnapshot& d) const;
   void draw_status_bar();
   void draw_overlays();
   void draw_modals();

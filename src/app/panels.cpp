@@ -619,8 +619,15 @@ void App::draw_thickness_panel() {
                      d.params.cement_gap,
                      d.params.transition_band > 0 ? ";\ntransition band, held to the minimum only." : ".");
   ImGui::Separator();
+  draw_hover_thickness(d);
+  for (int region = 0; region < 2; ++region) draw_thickness_histogram(d, region);
+  draw_region_table(d);
+  draw_update_timings(d);
+  ImGui::End();
+}
 
-  // Under the cursor.
+/// The thickness under the cursor, its region and its verdict.
+void App::draw_hover_thickness(const DesignSnapshot& d) const {
   if (state_.hover_valid && state_.hover) {
     const int v = state_.hover->nearest_vertex;
     const bool occ =
@@ -640,49 +647,52 @@ void App::draw_thickness_panel() {
   } else {
     ImGui::TextColored(kDim, "Under the cursor: -");
   }
+}
 
-  // Histograms per region.
-  const ThicknessRanges& ranges = d.params.ranges;
-  for (int region = 0; region < 2; ++region) {
-    const ThicknessRange& r = region == 1 ? ranges.occlusal : ranges.axial;
-    const float lo = static_cast<float>(r.lo), hi = static_cast<float>(r.hi), wr = std::max(hi - lo, 1e-3f);
-    const float v0 = std::max(0.0f, lo - wr), v1 = hi + wr;
-    constexpr int kBins = 30;
-    float bins[kBins] = {};
-    int counted = 0;
-    for (std::size_t i = 0; i < d.thickness.size() && i < d.occlusal.size(); ++i) {
-      if (d.occlusal[i] != region || (i < d.margin.size() && d.margin[i]) || !std::isfinite(d.thickness[i])) continue;
-      const float t = std::clamp((d.thickness[i] - v0) / (v1 - v0), 0.0f, 0.9999f);
-      bins[static_cast<int>(t * kBins)] += 1.0f;
-      ++counted;
-    }
-    // Bars in the heatmap's colours, the range bounds as white lines.
-    ImGui::Text("%s: %d vertices (%s apart)", region == 1 ? "Occlusal" : "Axial", counted,
-                d.params.transition_band > 0 ? "both bands" : "margin band");
-    ImDrawList* dl = ImGui::GetWindowDrawList();
-    const ImVec2 p0 = ImGui::GetCursorScreenPos();
-    const float hw = ImGui::GetContentRegionAvail().x - 8.0f * s, hh = 52.0f * s;
-    dl->AddRectFilled(p0, ImVec2(p0.x + hw, p0.y + hh), IM_COL32(30, 32, 38, 255));
-    float peak = 1.0f;
-    for (float b : bins) peak = std::max(peak, b);
-    for (int b = 0; b < kBins; ++b) {
-      const float x0 = p0.x + hw * static_cast<float>(b) / kBins, x1 = p0.x + hw * static_cast<float>(b + 1) / kBins;
-      const float centre = v0 + (static_cast<float>(b) + 0.5f) * (v1 - v0) / kBins;
-      const float y = p0.y + hh - (hh - 2.0f) * bins[b] / peak;
-      dl->AddRectFilled(ImVec2(x0 + 0.5f, y), ImVec2(x1 - 0.5f, p0.y + hh),
-                        to_u32(viewer::range_color(centre, lo, hi)));
-    }
-    for (float tick : {lo, hi}) {
-      const float x = p0.x + hw * (tick - v0) / (v1 - v0);
-      dl->AddLine(ImVec2(x, p0.y), ImVec2(x, p0.y + hh), IM_COL32(255, 255, 255, 200), 1.5f);
-    }
-    ImGui::Dummy(ImVec2(hw, hh));
-    ImGui::TextColored(kDim, "%.2f", v0);
-    ImGui::SameLine(hw - ImGui::CalcTextSize("0.00 mm").x);
-    ImGui::TextColored(kDim, "%.2f mm", v1);
+/// One region's histogram (region 0 axial, 1 occlusal; the bands apart): bars in the heatmap's colours,
+/// the range's bounds as white lines.
+void App::draw_thickness_histogram(const DesignSnapshot& d, int region) const {
+  const float s = state_.ui_scale;
+  const ThicknessRange& r = region == 1 ? d.params.ranges.occlusal : d.params.ranges.axial;
+  const float lo = static_cast<float>(r.lo), hi = static_cast<float>(r.hi), wr = std::max(hi - lo, 1e-3f);
+  const float v0 = std::max(0.0f, lo - wr), v1 = hi + wr;
+  constexpr int kBins = 30;
+  float bins[kBins] = {};
+  int counted = 0;
+  for (std::size_t i = 0; i < d.thickness.size() && i < d.occlusal.size(); ++i) {
+    if (d.occlusal[i] != region || (i < d.margin.size() && d.margin[i]) || !std::isfinite(d.thickness[i])) continue;
+    const float t = std::clamp((d.thickness[i] - v0) / (v1 - v0), 0.0f, 0.9999f);
+    bins[static_cast<int>(t * kBins)] += 1.0f;
+    ++counted;
   }
+  // Bars in the heatmap's colours, the range bounds as white lines.
+  ImGui::Text("%s: %d vertices (%s apart)", region == 1 ? "Occlusal" : "Axial", counted,
+              d.params.transition_band > 0 ? "both bands" : "margin band");
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  const ImVec2 p0 = ImGui::GetCursorScreenPos();
+  const float hw = ImGui::GetContentRegionAvail().x - 8.0f * s, hh = 52.0f * s;
+  dl->AddRectFilled(p0, ImVec2(p0.x + hw, p0.y + hh), IM_COL32(30, 32, 38, 255));
+  float peak = 1.0f;
+  for (float b : bins) peak = std::max(peak, b);
+  for (int b = 0; b < kBins; ++b) {
+    const float x0 = p0.x + hw * static_cast<float>(b) / kBins, x1 = p0.x + hw * static_cast<float>(b + 1) / kBins;
+    const float centre = v0 + (static_cast<float>(b) + 0.5f) * (v1 - v0) / kBins;
+    const float y = p0.y + hh - (hh - 2.0f) * bins[b] / peak;
+    dl->AddRectFilled(ImVec2(x0 + 0.5f, y), ImVec2(x1 - 0.5f, p0.y + hh), to_u32(viewer::range_color(centre, lo, hi)));
+  }
+  for (float tick : {lo, hi}) {
+    const float x = p0.x + hw * (tick - v0) / (v1 - v0);
+    dl->AddLine(ImVec2(x, p0.y), ImVec2(x, p0.y + hh), IM_COL32(255, 255, 255, 200), 1.5f);
+  }
+  ImGui::Dummy(ImVec2(hw, hh));
+  ImGui::TextColored(kDim, "%.2f", v0);
+  ImGui::SameLine(hw - ImGui::CalcTextSize("0.00 mm").x);
+  ImGui::TextColored(kDim, "%.2f mm", v1);
+}
 
-  // Table per region.
+/// Per region: count, min, max, mean, % in range and a "show" button framing the worst vertex; then how
+/// many of the too-thick vertices no abutment could fix (U).
+void App::draw_region_table(const DesignSnapshot& d) {
   const ThicknessReport& rep = d.report;
   ImGui::TextColored(rep.all_in_range ? kDone : kBad,
                      rep.all_in_range ? "All thickness in range" : "Some thickness out of range");
@@ -750,8 +760,11 @@ void App::draw_thickness_panel() {
             "(about a second on a molar).");
     }
   }
+}
 
-  // Timings like the paper's Table 1.
+/// The last update's timings like the paper's Table 1, the frame times and the engine's drag updates.
+void App::draw_update_timings(const DesignSnapshot& d) const {
+  const float s = state_.ui_scale;
   ImGui::Separator();
   const StageTimings& t = d.timings;
   ImGui::Text("Last update (ms)");
@@ -793,7 +806,6 @@ void App::draw_thickness_panel() {
   ImGui::TextWrapped("engine per drag update: %.1f ms (%lld computed, %lld mouse moves merged)",
                      worker_.last_drag_update_ms(), worker_.drag_updates_done(), worker_.drag_updates_coalesced());
   ImGui::PopStyleColor();
-  ImGui::End();
 }
 
 void App::draw_status_bar() {
