@@ -14,6 +14,8 @@
 #include <limits>
 #include <numbers>
 #include <string>
+#include <tuple>
+#include <utility>
 
 namespace crownlink {
 
@@ -77,20 +79,9 @@ int extreme(const TriMesh& mesh, const std::vector<int>& candidates, const Vec3&
   return best;
 }
 
-}  // namespace
-
-const char* to_string(ToothKind kind) {
-  return kind == ToothKind::Anterior ? "anterior" : "posterior";
-}
-
-AutoLandmarks auto_landmarks(const TriMesh& mesh, const MeshTopology& topology, const AutoOptions& options) {
-  if (mesh.faces.empty()) throw InputError("the mesh has no triangles; cannot place landmarks");
-  assert(topology.num_vertices() == mesh.num_vertices());
-  AutoLandmarks out;
-  const Vec3 n = occlusal_direction(mesh, topology, out.notes);
-  out.occlusal = n;
-
-  // Outline: area-weighted principal axes of the vertices projected along n.
+// The outline's principal axes seen along n (area-weighted, of the vertices projected on the plane
+// normal to n): major first, each with a canonical sign.
+std::pair<Vec3, Vec3> outline_axes(const TriMesh& mesh, const Vec3& n) {
   const auto area = mixed_voronoi_areas(mesh);
   const Vec3 u = n.unitOrthogonal(), w = n.cross(u);
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();
@@ -111,8 +102,13 @@ AutoLandmarks auto_landmarks(const TriMesh& mesh, const MeshTopology& topology, 
   const Vec3 minor = canonical_sign(n.cross(major));
   if (!(eig.eigenvalues()(0) > 1e-12 * total))
     throw InputError("the crown has no 2-D outline seen along its occlusal direction (it is a line or flat)");
+  return {major, minor};
+}
 
-  // Candidates: interior vertices clear of the margin (a scan's jagged gum line sticks out sideways).
+// The vertices a seed may be: interior vertices clear of the margin (a scan's jagged gum line sticks
+// out sideways), or any interior vertex when none is (with a note).
+std::vector<int> seed_candidates(const TriMesh& mesh, const MeshTopology& topology, const AutoOptions& options,
+                                 std::vector<std::string>& notes) {
   const auto to_margin = distance_to_margin(mesh, topology);
   std::vector<int> candidates;
   for (double clearance : {options.margin_clearance, 0.0}) {
@@ -120,10 +116,63 @@ AutoLandmarks auto_landmarks(const TriMesh& mesh, const MeshTopology& topology, 
       if (!topology.is_boundary_vertex(v) && !topology.vertex_faces(v).empty() && to_margin[v] > clearance)
         candidates.push_back(v);
     if (!candidates.empty()) break;
-    out.notes.push_back("no vertex is " + fmt(options.margin_clearance, 1) +
-                        " mm from the margin; seeds may sit on the margin");
+    notes.push_back("no vertex is " + fmt(options.margin_clearance, 1) +
+                    " mm from the margin; seeds may sit on the margin");
   }
   if (candidates.empty()) throw InputError("the mesh has no interior vertex to place landmarks on");
+  return candidates;
+}
+
+// The candidates' two extremes along ±d, level: Z = AB × CD tilts by the pair's height difference over its
+// span (a molar's lingual contour sits ~1.5 mm above the buccal one: 8°), so both ends are taken at the
+// pair's mean height (within ±level_band along n; 0: the plain extremes).
+std::pair<Vec3, Vec3> level_pair(const TriMesh& mesh, const std::vector<int>& candidates, const Vec3& n, const Vec3& d,
+                                 double level_band) {
+  Vec3 plus = mesh.vertices[extreme(mesh, candidates, d)];
+  Vec3 minus = mesh.vertices[extreme(mesh, candidates, -d)];
+  if (!(level_band > 0)) return {plus, minus};
+  const double level = 0.5 * (plus.dot(n) + minus.dot(n));
+  std::vector<int> band;
+  for (int v : candidates)
+    if (std::abs(mesh.vertices[v].dot(n) - level) <= level_band) band.push_back(v);
+  if (band.empty()) return {plus, minus};
+  return {mesh.vertices[extreme(mesh, band, d)], mesh.vertices[extreme(mesh, band, -d)]};
+}
+
+// A seed (a vertex of the mesh) reported as picked without SEF's refinement.
+SefResult unrefined_pick(const TriMesh& mesh, const GaussianCurvature& curvature, const Vec3& seed,
+                         const SefOptions& sef) {
+  SefResult r;
+  const auto [foot, face] = closest_surface_point(mesh, seed);
+  (void)face;
+  r.foot = foot;
+  r.seed = seed;
+  for (int v = 0; v < mesh.num_vertices(); ++v)
+    if (mesh.vertices[v] == seed) r.vertex = v;
+  assert(r.vertex >= 0);
+  r.point = seed;
+  r.gaussian_curvature = curvature.k[r.vertex];
+  r.criterion = sef.criterion;
+  r.reason = "automatic seed, not refined";
+  return r;
+}
+
+}  // namespace
+
+const char* to_string(ToothKind kind) {
+  return kind == ToothKind::Anterior ? "anterior" : "posterior";
+}
+
+AutoLandmarks auto_landmarks(const TriMesh& mesh, const MeshTopology& topology, const AutoOptions& options) {
+  if (mesh.faces.empty()) throw InputError("the mesh has no triangles; cannot place landmarks");
+  assert(topology.num_vertices() == mesh.num_vertices());
+  AutoLandmarks out;
+  const Vec3 n = occlusal_direction(mesh, topology, out.notes);
+  out.occlusal = n;
+
+  // Outline: area-weighted principal axes of the vertices projected along n.
+  const auto [major, minor] = outline_axes(mesh, n);
+  const std::vector<int> candidates = seed_candidates(mesh, topology, options, out.notes);
 
   // Heights along n measured from the margin centroid (from the lowest vertex on a closed mesh).
   double lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
@@ -194,46 +243,15 @@ AutoLandmarks auto_landmarks(const TriMesh& mesh, const MeshTopology& topology, 
   out.buccolingual = bl;
   out.mesiodistal = bl.cross(n);
 
-  // Each pair level: Z = AB × CD tilts by the pair's height difference over its span (a molar's lingual
-  // contour sits ~1.5 mm above the buccal one: 8°), so both ends are taken at the pair's mean height.
-  auto level_pair = [&](const Vec3& d, Vec3& plus, Vec3& minus) {
-    const int p0 = extreme(mesh, candidates, d), m0 = extreme(mesh, candidates, -d);
-    plus = mesh.vertices[p0];
-    minus = mesh.vertices[m0];
-    if (!(options.level_band > 0)) return;
-    const double level = 0.5 * (plus.dot(n) + minus.dot(n));
-    std::vector<int> band;
-    for (int v : candidates)
-      if (std::abs(mesh.vertices[v].dot(n) - level) <= options.level_band) band.push_back(v);
-    if (band.empty()) return;
-    plus = mesh.vertices[extreme(mesh, band, d)];
-    minus = mesh.vertices[extreme(mesh, band, -d)];
-  };
-  level_pair(bl, out.seeds.A, out.seeds.B);
-  level_pair(out.mesiodistal, out.seeds.D, out.seeds.C);
+  std::tie(out.seeds.A, out.seeds.B) = level_pair(mesh, candidates, n, bl, options.level_band);
+  std::tie(out.seeds.D, out.seeds.C) = level_pair(mesh, candidates, n, out.mesiodistal, options.level_band);
 
   const auto curvature = gaussian_curvature(mesh, topology);
   for (int i = 0; i < 4; ++i) {
     SefOptions sef = options.sef;
     sef.label = std::string("the automatic seed for ") + Landmarks::name(i);
-    if (options.refine) {
-      out.picks[i] = pick_feature(mesh, topology, curvature, out.seeds[i], sef);
-    } else {
-      // No refinement: the seed is a vertex already; report it as picked.
-      SefResult r;
-      const auto [foot, face] = closest_surface_point(mesh, out.seeds[i]);
-      (void)face;
-      r.foot = foot;
-      r.seed = out.seeds[i];
-      for (int v = 0; v < mesh.num_vertices(); ++v)
-        if (mesh.vertices[v] == out.seeds[i]) r.vertex = v;
-      assert(r.vertex >= 0);
-      r.point = out.seeds[i];
-      r.gaussian_curvature = curvature.k[r.vertex];
-      r.criterion = sef.criterion;
-      r.reason = "automatic seed, not refined";
-      out.picks[i] = r;
-    }
+    out.picks[i] = options.refine ? pick_feature(mesh, topology, curvature, out.seeds[i], sef)
+                                  : unrefined_pick(mesh, curvature, out.seeds[i], sef);
     out.points[i] = out.picks[i].point;
   }
 
