@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <numeric>
 #include <thread>
@@ -393,105 +394,150 @@ double reference_workload_ms(int runs) {
   return best;
 }
 
-BenchReport run_bench(const BenchOptions& options) {
+namespace {
+
+/// The bundled incisor and molar, then (unless quick or not wanted) the crowns in ../shared/teeth, by
+/// file name; a note when that folder is missing.
+std::vector<std::pair<std::string, std::string>> bench_teeth(const BenchOptions& options, BenchReport& report) {
   namespace fs = std::filesystem;
+  std::vector<std::pair<std::string, std::string>> teeth{
+      {"incisor-11", std::string(CROWNLINK_ASSET_DIR) + "/teeth/incisor-11.stl"},
+      {"molar-16", std::string(CROWNLINK_ASSET_DIR) + "/teeth/molar-16.stl"}};
+  if (!options.shared_teeth || options.quick) return teeth;
+  const fs::path dir = fs::path(CROWNLINK_SHARED_DIR) / "teeth";
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    report.notes.push_back("no shared teeth at " + dir.string() + ": bundled teeth only");
+    return teeth;
+  }
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string ext = e.path().extension().string();
+    if (e.is_regular_file() && (ext == ".stl" || ext == ".ply" || ext == ".obj")) files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  for (const fs::path& f : files) teeth.emplace_back(f.stem().string(), f.string());
+  return teeth;
+}
+
+/// The per-tooth rows (Table 1's rows and ours), each a median of `repeats` runs within `budget` ms.
+ToothRow measure_tooth(BenchTooth& t, const std::string& name, const BenchOptions& options, int repeats, double budget,
+                       const std::function<void(const std::string&)>& say) {
+  ToothRow row;
+  row.name = name;
+  row.vertices = t.crown.num_vertices();
+  row.triangles = t.crown.num_faces();
+  say("  " + name + ": DMFFD rows");
+  row.dmffd_crown_ms = median_ms(op_dmffd_crown(t), repeats * 3, budget);
+  row.dmffd_crown_brush_ms = median_ms(op_dmffd_crown_brush(t, &row.brush_handles), repeats, budget);
+  row.dmffd_abutment_ms = median_ms(op_dmffd_abutment(t, &row.abutment_handles), repeats, budget);
+  say("  " + name + ": dense baseline");
+  row.baseline_dmffd_crown_ms = median_ms(op_dmffd_crown_baseline(t), std::max(3, repeats / 2), budget);
+  row.speedup = row.dmffd_crown_ms > 0 ? row.baseline_dmffd_crown_ms / row.dmffd_crown_ms : 0.0;
+  say("  " + name + ": thickness and smoothing");
+  row.thickness_ms = median_ms(op_thickness(t.crown, t.abutment, ThicknessMethod::PointToSurface), repeats, budget);
+  row.thickness_nearest_ms =
+      median_ms(op_thickness(t.crown, t.abutment, ThicknessMethod::NearestVertex), repeats, budget);
+  row.thickness_queries_ms = median_ms(op_thickness_queries(t.crown, t.abutment), repeats, budget);
+  row.thickness_refit_ms = median_ms(op_thickness_refit(t.abutment), repeats * 3, budget);
+  row.thickness_index_ms = median_ms(op_thickness_index(t.abutment), repeats);
+  row.smoothing_ms = median_ms(op_smoothing(t.abutment), repeats);
+  say("  " + name + ": L-FFD update");
+  row.lffd_update_ms = median_ms(op_lffd_update(t, &row.iterations), std::max(3, repeats / 2), budget);
+  if (options.paper_loop && !options.quick) {  // last: it switches the session to the paper's loop
+    say("  " + name + ": L-FFD update with the paper's loop");
+    row.paper_loop_update_ms =
+        median_ms(op_lffd_update_paper(t, &row.paper_loop_iterations, &row.paper_loop_converged), 3, budget);
+  }
+  return row;
+}
+
+/// The scaling rows: the molar itself (its tooth row's figures), then refined to each of
+/// options.scaling_vertices (one level when quick). A level whose exact thickness or design the previous
+/// level predicts beyond the options' limits is left out with a note.
+void measure_scaling(const BenchTooth& m, const ToothRow& row, const BenchOptions& options, int repeats, double budget,
+                     const std::function<void(const std::string&)>& say, BenchReport& report) {
+  ScalingRow base;
+  base.vertices = row.vertices;
+  base.triangles = row.triangles;
+  base.dmffd_crown_ms = row.dmffd_crown_ms;
+  base.thickness_ms = row.thickness_ms;
+  base.generate_ms = m.generate_ms;
+  base.lffd_update_ms = row.lffd_update_ms;
+  base.iterations = row.iterations;
+  report.scaling.push_back(base);
+  const Vec3 at = m.crown.vertices[static_cast<size_t>(m.landmark_a)];
+  const ScalingRow* previous = &report.scaling.back();
+  double previous_design_ms = m.generate_ms + row.lffd_update_ms;
+  int previous_design_vertices = row.vertices;
+  const std::vector<int>& sizes = options.scaling_vertices;
+  const size_t levels = options.quick ? std::min<size_t>(1, sizes.size()) : sizes.size();
+  for (size_t level = 0; level < levels; ++level) {
+    const int target = sizes[level];
+    // The crown refined, the molar's abutment refined alike (vertex i stays under vertex i).
+    const Refinement refined = refine_longest_edges(m.crown, target);
+    const TriMesh& crown = refined.mesh;
+    const TriMesh abutment = apply_refinement(m.abutment, refined);
+    say("scaling: " + std::to_string(crown.num_vertices()) + " vertices");
+    ScalingRow s;
+    s.vertices = crown.num_vertices();
+    s.triangles = crown.num_faces();
+    const int r = std::max(3, repeats / (2 * static_cast<int>(level + 1)));
+    s.dmffd_crown_ms = median_ms(op_dmffd_crown(crown, m.session.frame(), at), r, budget);
+    const double growth = static_cast<double>(s.vertices) / previous->vertices;
+    const double predicted = previous->thickness_ms * 2.0 * growth;  // a deeper tree, cache misses: generous
+    if (previous->thickness_ms < 0 || predicted > options.max_scaling_thickness_ms) {
+      s.thickness_ms = -1;
+      report.notes.push_back("scaling: exact thickness at " + std::to_string(s.vertices) +
+                             " vertices not measured (predicted " + std::to_string(static_cast<int>(predicted / 1000)) +
+                             " s per run from the previous level)");
+    } else {
+      s.thickness_ms = median_ms(op_thickness(crown, abutment, ThicknessMethod::PointToSurface), r, budget);
+    }
+    if (options.scaling_update && !options.quick) {
+      const double predicted_design_ms =
+          previous_design_ms * std::pow(static_cast<double>(s.vertices) / previous_design_vertices, 1.5);
+      if (previous_design_ms < 0 || predicted_design_ms > 1000.0 * options.max_scaling_design_s) {
+        report.notes.push_back("scaling: the design at " + std::to_string(s.vertices) +
+                               " vertices not measured (predicted " +
+                               std::to_string(static_cast<int>(predicted_design_ms / 1000)) + " s, limit " +
+                               std::to_string(static_cast<int>(options.max_scaling_design_s)) + " s)");
+        previous_design_ms = -1;
+      } else {
+        say("scaling: designing the molar at " + std::to_string(s.vertices) + " vertices");
+        try {
+          auto t = prepare_refined_tooth(m, crown);
+          s.generate_ms = t->generate_ms;
+          say("scaling: L-FFD update at " + std::to_string(s.vertices) + " vertices");
+          s.lffd_update_ms = median_ms(op_lffd_update(*t, &s.iterations), 3, budget);
+          previous_design_ms = s.generate_ms + s.lffd_update_ms;
+          previous_design_vertices = s.vertices;
+        } catch (const std::exception& e) {
+          report.notes.push_back("scaling: the design at " + std::to_string(s.vertices) +
+                                 " vertices failed: " + e.what());
+          previous_design_ms = -1;
+        }
+      }
+    }
+    report.scaling.push_back(s);
+    previous = &report.scaling.back();
+  }
+}
+
+}  // namespace
+
+BenchReport run_bench(const BenchOptions& options) {
   BenchReport report;
   report.nproc = static_cast<int>(std::thread::hardware_concurrency());
   report.cpu_model = cpu_model();
   report.simd = CROWNLINK_SIMD_NAME;
   report.reference_start_ms = reference_workload_ms();
   const int repeats = options.quick ? 3 : std::max(1, options.repeats);
-  auto say = [&](const std::string& s) {
+  const std::function<void(const std::string&)> say = [&](const std::string& s) {
     if (options.progress) options.progress(s);
   };
-
-  std::vector<std::pair<std::string, std::string>> teeth{
-      {"incisor-11", std::string(CROWNLINK_ASSET_DIR) + "/teeth/incisor-11.stl"},
-      {"molar-16", std::string(CROWNLINK_ASSET_DIR) + "/teeth/molar-16.stl"}};
-  if (options.shared_teeth && !options.quick) {
-    const fs::path dir = fs::path(CROWNLINK_SHARED_DIR) / "teeth";
-    std::error_code ec;
-    if (fs::is_directory(dir, ec)) {
-      std::vector<fs::path> files;
-      for (const auto& e : fs::directory_iterator(dir, ec)) {
-        const std::string ext = e.path().extension().string();
-        if (e.is_regular_file() && (ext == ".stl" || ext == ".ply" || ext == ".obj")) files.push_back(e.path());
-      }
-      std::sort(files.begin(), files.end());
-      for (const fs::path& f : files) teeth.emplace_back(f.stem().string(), f.string());
-    } else {
-      report.notes.push_back("no shared teeth at " + dir.string() + ": bundled teeth only");
-    }
-  }
-
   const double budget = options.quick ? 1500.0 : 4000.0;
-  auto run_scaling = [&](const BenchTooth& m, const ToothRow& row) {
-    ScalingRow base;  // the molar itself: its tooth row's figures
-    base.vertices = row.vertices;
-    base.triangles = row.triangles;
-    base.dmffd_crown_ms = row.dmffd_crown_ms;
-    base.thickness_ms = row.thickness_ms;
-    base.generate_ms = m.generate_ms;
-    base.lffd_update_ms = row.lffd_update_ms;
-    base.iterations = row.iterations;
-    report.scaling.push_back(base);
-    const Vec3 at = m.crown.vertices[static_cast<size_t>(m.landmark_a)];
-    const ScalingRow* previous = &report.scaling.back();
-    double previous_design_ms = m.generate_ms + row.lffd_update_ms;
-    int previous_design_vertices = row.vertices;
-    const std::vector<int>& sizes = options.scaling_vertices;
-    const size_t levels = options.quick ? std::min<size_t>(1, sizes.size()) : sizes.size();
-    for (size_t level = 0; level < levels; ++level) {
-      const int target = sizes[level];
-      // The crown refined, the molar's abutment refined alike (vertex i stays under vertex i).
-      const Refinement refined = refine_longest_edges(m.crown, target);
-      const TriMesh& crown = refined.mesh;
-      const TriMesh abutment = apply_refinement(m.abutment, refined);
-      say("scaling: " + std::to_string(crown.num_vertices()) + " vertices");
-      ScalingRow s;
-      s.vertices = crown.num_vertices();
-      s.triangles = crown.num_faces();
-      const int r = std::max(3, repeats / (2 * static_cast<int>(level + 1)));
-      s.dmffd_crown_ms = median_ms(op_dmffd_crown(crown, m.session.frame(), at), r, budget);
-      const double growth = static_cast<double>(s.vertices) / previous->vertices;
-      const double predicted = previous->thickness_ms * 2.0 * growth;  // a deeper tree, cache misses: generous
-      if (previous->thickness_ms < 0 || predicted > options.max_scaling_thickness_ms) {
-        s.thickness_ms = -1;
-        report.notes.push_back(
-            "scaling: exact thickness at " + std::to_string(s.vertices) + " vertices not measured (predicted " +
-            std::to_string(static_cast<int>(predicted / 1000)) + " s per run from the previous level)");
-      } else {
-        s.thickness_ms = median_ms(op_thickness(crown, abutment, ThicknessMethod::PointToSurface), r, budget);
-      }
-      if (options.scaling_update && !options.quick) {
-        const double predicted_design_ms =
-            previous_design_ms * std::pow(static_cast<double>(s.vertices) / previous_design_vertices, 1.5);
-        if (previous_design_ms < 0 || predicted_design_ms > 1000.0 * options.max_scaling_design_s) {
-          report.notes.push_back("scaling: the design at " + std::to_string(s.vertices) +
-                                 " vertices not measured (predicted " +
-                                 std::to_string(static_cast<int>(predicted_design_ms / 1000)) + " s, limit " +
-                                 std::to_string(static_cast<int>(options.max_scaling_design_s)) + " s)");
-          previous_design_ms = -1;
-        } else {
-          say("scaling: designing the molar at " + std::to_string(s.vertices) + " vertices");
-          try {
-            auto t = prepare_refined_tooth(m, crown);
-            s.generate_ms = t->generate_ms;
-            say("scaling: L-FFD update at " + std::to_string(s.vertices) + " vertices");
-            s.lffd_update_ms = median_ms(op_lffd_update(*t, &s.iterations), 3, budget);
-            previous_design_ms = s.generate_ms + s.lffd_update_ms;
-            previous_design_vertices = s.vertices;
-          } catch (const std::exception& e) {
-            report.notes.push_back("scaling: the design at " + std::to_string(s.vertices) +
-                                   " vertices failed: " + e.what());
-            previous_design_ms = -1;
-          }
-        }
-      }
-      report.scaling.push_back(s);
-      previous = &report.scaling.back();
-    }
-  };
+  const std::vector<std::pair<std::string, std::string>> teeth = bench_teeth(options, report);
   const auto start = std::chrono::steady_clock::now();
   std::unique_ptr<BenchTooth> molar;
   for (size_t ti = 0; ti < teeth.size(); ++ti) {
@@ -510,40 +556,13 @@ BenchReport run_bench(const BenchOptions& options) {
       report.notes.push_back(name + " skipped: " + e.what());
       continue;
     }
-    ToothRow row;
-    row.name = name;
-    row.vertices = t->crown.num_vertices();
-    row.triangles = t->crown.num_faces();
-    say("  " + name + ": DMFFD rows");
-    row.dmffd_crown_ms = median_ms(op_dmffd_crown(*t), repeats * 3, budget);
-    row.dmffd_crown_brush_ms = median_ms(op_dmffd_crown_brush(*t, &row.brush_handles), repeats, budget);
-    row.dmffd_abutment_ms = median_ms(op_dmffd_abutment(*t, &row.abutment_handles), repeats, budget);
-    say("  " + name + ": dense baseline");
-    row.baseline_dmffd_crown_ms = median_ms(op_dmffd_crown_baseline(*t), std::max(3, repeats / 2), budget);
-    row.speedup = row.dmffd_crown_ms > 0 ? row.baseline_dmffd_crown_ms / row.dmffd_crown_ms : 0.0;
-    say("  " + name + ": thickness and smoothing");
-    row.thickness_ms = median_ms(op_thickness(t->crown, t->abutment, ThicknessMethod::PointToSurface), repeats, budget);
-    row.thickness_nearest_ms =
-        median_ms(op_thickness(t->crown, t->abutment, ThicknessMethod::NearestVertex), repeats, budget);
-    row.thickness_queries_ms = median_ms(op_thickness_queries(t->crown, t->abutment), repeats, budget);
-    row.thickness_refit_ms = median_ms(op_thickness_refit(t->abutment), repeats * 3, budget);
-    row.thickness_index_ms = median_ms(op_thickness_index(t->abutment), repeats);
-    row.smoothing_ms = median_ms(op_smoothing(t->abutment), repeats);
-    say("  " + name + ": L-FFD update");
-    row.lffd_update_ms = median_ms(op_lffd_update(*t, &row.iterations), std::max(3, repeats / 2), budget);
-    if (options.paper_loop && !options.quick) {  // last: it switches the session to the paper's loop
-      say("  " + name + ": L-FFD update with the paper's loop");
-      row.paper_loop_update_ms =
-          median_ms(op_lffd_update_paper(*t, &row.paper_loop_iterations, &row.paper_loop_converged), 3, budget);
-    }
-    report.teeth.push_back(row);
+    report.teeth.push_back(measure_tooth(*t, name, options, repeats, budget, say));
     if (name == "molar-16") molar = std::move(t);  // its scaling rows come last: the shared teeth's time budget
   }
-
   if (molar) {
     const auto it =
         std::find_if(report.teeth.begin(), report.teeth.end(), [](const ToothRow& r) { return r.name == "molar-16"; });
-    run_scaling(*molar, *it);
+    measure_scaling(*molar, *it, options, repeats, budget, say, report);
   }
   report.reference_end_ms = reference_workload_ms();
   return report;
