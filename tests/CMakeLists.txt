@@ -7,7 +7,8 @@ target_link_libraries(crownlink-tests PRIVATE crownlink_core GTest::gtest GTest:
 target_compile_options(crownlink-tests PRIVATE ${CROWNLINK_WARNINGS})
 target_compile_definitions(crownlink-tests PRIVATE
   CROWNLINK_CLI_PATH="$<TARGET_FILE:crownlink-cli>"
-  CROWNLINK_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  CROWNLINK_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  CROWNLINK_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(crownlink-tests crownlink-cli)
 gtest_discover_tests(crownlink-tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
