@@ -44,6 +44,15 @@ void print_human(const bench::BenchReport& r, std::ostream& out) {
         << "  smoothing, one pass:            " << fmt(t.smoothing_ms) << "\n"
         << "  L-FFD update after one drag:    " << fmt(t.lffd_update_ms, "%.1f") << "  (" << t.iterations
         << (t.iterations == 1 ? " iteration)\n" : " iterations)\n");
+    const StageTimings& u = t.lffd_update_parts;
+    if (u.total_ms > 0) {
+      const ErosionStageTimes& e = u.erosion;
+      const double other = u.total_ms - u.dmffd_crown_ms - u.thickness_ms - u.smoothing_ms - e.sum();
+      out << "    its last run (" << fmt(u.total_ms, "%.1f") << "): setup " << fmt(e.setup_ms, "%.1f") << ", placement "
+          << fmt(e.placement_ms, "%.1f") << ", crossing repair " << fmt(e.crossing_repair_ms, "%.1f") << ", relaxation "
+          << fmt(e.relaxation_ms, "%.1f") << ", corrections " << fmt(e.corrections_ms, "%.1f") << ", detection "
+          << fmt(u.thickness_ms, "%.1f") << ", the rest " << fmt(other, "%.1f") << "\n";
+    }
     if (t.paper_loop_update_ms >= 0 && t.paper_loop_iterations > 0)
       out << "  the same with the paper's loop: " << fmt(t.paper_loop_update_ms, "%.1f") << "  ("
           << t.paper_loop_iterations << (t.paper_loop_iterations == 1 ? " iteration, " : " iterations, ")

@@ -28,6 +28,7 @@ void add(StageTimings& sum, const StageTimings& t) {
   sum.thickness_ms += t.thickness_ms;
   sum.smoothing_ms += t.smoothing_ms;
   sum.total_ms += t.total_ms;
+  sum.erosion += t.erosion;
   sum.iterations += t.iterations;
 }
 

@@ -4,6 +4,7 @@
 #include <crownlink/deform/dmffd.h>
 #include <crownlink/deform/dmffd_reference.h>
 #include <crownlink/design/bench_rows.h>
+#include <crownlink/design/design_report.h>
 #include <crownlink/design/thickness.h>
 #include <crownlink/geometry/closest_point.h>
 #include <crownlink/geometry/smoothing.h>
@@ -287,7 +288,7 @@ RowOp op_smoothing(const TriMesh& abutment) {
   return {[s] { s->points = s->rest; }, [s] { smooth(s->points, s->topology, s->options); }};
 }
 
-RowOp op_lffd_update(BenchTooth& t, int* iterations) {
+RowOp op_lffd_update(BenchTooth& t, int* iterations, StageTimings* timings) {
   BenchTooth* tp = &t;
   auto applied = std::make_shared<bool>(false);
   // setup (untimed): undo the previous run's drag, then begin_drag; run: update_drag + end_drag.
@@ -296,11 +297,12 @@ RowOp op_lffd_update(BenchTooth& t, int* iterations) {
             *applied = false;
             tp->session.begin_drag(tp->landmark_a, 0.0);
           },
-          [tp, iterations, applied] {
+          [tp, iterations, timings, applied] {
             tp->session.update_drag(kDragMm * tp->normal_a);
             tp->session.end_drag();
             *applied = true;
             if (iterations) *iterations = tp->session.last_timings().iterations;
+            if (timings) *timings = tp->session.last_timings();
           }};
 }
 
@@ -443,7 +445,8 @@ ToothRow measure_tooth(BenchTooth& t, const std::string& name, const BenchOption
   row.thickness_index_ms = median_ms(op_thickness_index(t.abutment), repeats);
   row.smoothing_ms = median_ms(op_smoothing(t.abutment), repeats);
   say("  " + name + ": L-FFD update");
-  row.lffd_update_ms = median_ms(op_lffd_update(t, &row.iterations), std::max(3, repeats / 2), budget);
+  row.lffd_update_ms =
+      median_ms(op_lffd_update(t, &row.iterations, &row.lffd_update_parts), std::max(3, repeats / 2), budget);
   if (options.paper_loop && !options.quick) {  // last: it switches the session to the paper's loop
     say("  " + name + ": L-FFD update with the paper's loop");
     row.paper_loop_update_ms =
@@ -601,6 +604,7 @@ json::Value to_json(const BenchReport& report) {
     t["smoothing_ms"] = r.smoothing_ms;
     t["iterations"] = r.iterations;
     t["lffd_update_ms"] = r.lffd_update_ms;
+    t["lffd_update_parts_ms"] = timings_to_json(r.lffd_update_parts);  // the last run's, as in report.json
     t["baseline_dmffd_crown_ms"] = r.baseline_dmffd_crown_ms;
     t["speedup"] = r.speedup;
     // The paper's loop for the same drag (null in quick runs): the whole update, its iterations, and the

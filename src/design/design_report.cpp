@@ -14,6 +14,14 @@ json::Value timings_to_json(const StageTimings& t) {
   o["thickness"] = t.thickness_ms;
   o["smoothing"] = t.smoothing_ms;
   o["total"] = t.total_ms;
+  // Our loop's part of dmffd_abutment by stage (all 0 with the paper's loop).
+  json::Value e = json::Value::object();
+  e["setup"] = t.erosion.setup_ms;
+  e["placement"] = t.erosion.placement_ms;
+  e["crossing_repair"] = t.erosion.crossing_repair_ms;
+  e["relaxation"] = t.erosion.relaxation_ms;
+  e["corrections"] = t.erosion.corrections_ms;
+  o["erosion_stages"] = std::move(e);
   return o;
 }
 

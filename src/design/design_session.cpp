@@ -599,6 +599,7 @@ struct DesignSession::Impl {
     t.iterations += r.iterations - before.iterations;
     t.thickness_ms += r.thickness_ms - before.thickness_ms;
     t.dmffd_abutment_ms += r.dmffd_ms - before.dmffd_ms;
+    t.erosion += r.erosion - before.erosion;
     t.smoothing_ms += r.smoothing_ms - before.smoothing_ms;
     const auto t0 = Clock::now();
     // The solve measured its judged crown vertices on the meter's surface: the meter starts from those

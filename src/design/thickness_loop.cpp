@@ -253,6 +253,7 @@ bool ThicknessLoop::run(int iterations) {
   st.result.limited_vertices = st.held;
   st.result.thickness_ms = r.thickness_ms;
   st.result.dmffd_ms = r.solve_ms;
+  st.result.erosion = r.stages;
   return st.finished;
 }
 

@@ -292,8 +292,9 @@ const SurfaceDistance& crown_surface_of(const std::vector<Vec3>& crown, const Th
 /// place (`abutment`, #V, mm); the crown does not move.
 class ErosionSolve {
  public:
-  explicit ErosionSolve(ThicknessSolve::State& st)
-      : ErosionSolve(st, crown_balls(*st.crown, *st.abutment, st.in, st.options)) {}
+  /// `start`: when the solve began (the setup's lap starts there).
+  ErosionSolve(ThicknessSolve::State& st, Clock::time_point start)
+      : ErosionSolve(st, start, crown_balls(*st.crown, *st.abutment, st.in, st.options)) {}
 
   // The first placement.
   void place_on_rays();
@@ -325,8 +326,17 @@ class ErosionSolve {
   }
   void resume(const Paused& p);
 
+  /// Adds the time since the last lap (since start_lap(), or since the solve was made) to that stage
+  /// of the solve's time (ThicknessSolveResult::stages, which conclude() writes).
+  void lap(double ErosionStageTimes::*stage) {
+    const auto now = Clock::now();
+    stages_.*stage += std::chrono::duration<double, std::milli>(now - lap_start_).count();
+    lap_start_ = now;
+  }
+  void start_lap() { lap_start_ = Clock::now(); }
+
  private:
-  ErosionSolve(ThicknessSolve::State& st, CrownBalls&& balls);
+  ErosionSolve(ThicknessSolve::State& st, Clock::time_point start, CrownBalls&& balls);
 
   // ∂E and the crown.
   [[nodiscard]] double exit_from_ball(const Vec3& y, const Vec3& g, int k) const;
@@ -355,6 +365,10 @@ class ErosionSolve {
   const ThicknessSolveOptions& options_;
   const std::function<void(std::vector<Vec3>&)>& clamp_;
   ThicknessSolveResult& result_;
+  // The time so far, kept here (not in result_, which a pause puts back): conclude() writes it there.
+  Clock::time_point lap_start_;
+  ErosionStageTimes stages_;
+  double thickness_ms_ = 0;
   const int nv_, nf_;
   const double tol_;
   // mm: well past any wall a ball of a clinical radius fits in.
@@ -432,13 +446,14 @@ class ErosionSolve {
   std::vector<Vec3> round_start_;
 };
 
-ErosionSolve::ErosionSolve(ThicknessSolve::State& st, CrownBalls&& balls)
+ErosionSolve::ErosionSolve(ThicknessSolve::State& st, Clock::time_point start, CrownBalls&& balls)
     : crown_(*st.crown),
       abutment_(*st.abutment),
       in_(st.in),
       options_(st.options),
       clamp_(st.clamp),
       result_(st.result),
+      lap_start_(start),
       nv_(static_cast<int>(st.abutment->size())),
       nf_(static_cast<int>(st.in.faces->size())),
       tol_(std::max(st.options.tolerance, 1e-6)),
@@ -851,7 +866,7 @@ Score ErosionSolve::evaluate() {
     sq += e * e;
   }
   sc.rms = judged_.empty() ? 0.0 : std::sqrt(sq / static_cast<double>(judged_.size()));
-  result_.thickness_ms += ms_since(t1);
+  thickness_ms_ += ms_since(t1);
   last_crossing_ = crossing_faces();
   sc.crossing = static_cast<int>(last_crossing_.size());
   return sc;
@@ -999,7 +1014,7 @@ bool ErosionSolve::snap_thick_vertices() {
 // crossings the round made taken back, the reduction limit, and a measurement. False: the rounds stop
 // (nothing was left to change, or `patience` rounds in a row found no better state).
 bool ErosionSolve::round() {
-  const auto t0 = Clock::now();
+  start_lap();
   round_start_ = abutment_;
   const std::vector<int> crossing_at_start = last_crossing_;  // evaluate() measured this state
   // The corners of the faces too close to a crown vertex are what this round must move: taking their
@@ -1010,14 +1025,17 @@ bool ErosionSolve::round() {
       for (int c = 0; c < 3; ++c) keep_[(*in_.faces)[hits_[k].face][c]] = 1;
   const bool thickened = thicken_thin_vertices();
   const bool snapped = snap_thick_vertices();
-  if (!thickened && !snapped) return false;
+  if (!thickened && !snapped) {
+    lap(&ErosionStageTimes::corrections_ms);
+    return false;
+  }
   untangle(options_.untangle_passes / 3);
   // A correction that makes the abutment cross itself (a snapped vertex pulling its faces through a
   // neighbouring sheet, a grown ball pushing a fold over) is taken back where it does: the vertices of
   // the newly crossing faces, a ring wider each pass, return to where the round found them.
   undo_new_crossings(round_start_, crossing_at_start, /*unpin=*/true);
   clamp_and_repair();
-  result_.solve_ms += ms_since(t0);
+  lap(&ErosionStageTimes::corrections_ms);
   ++result_.iterations;
   current_ = evaluate();
   if (current_.better_than(best_score_)) {
@@ -1040,7 +1058,9 @@ void ErosionSolve::conclude() {
   // repair of the state kept, taken only if it scores better.
   if (current_.crossing > 0 && options_.crossing_repair_rounds > 0) {
     const std::vector<Vec3> kept = abutment_;
+    start_lap();
     repair_crossings(options_.crossing_repair_rounds);
+    lap(&ErosionStageTimes::crossing_repair_ms);
     const Score repaired = evaluate();
     if (repaired.better_than(current_))
       current_ = repaired;
@@ -1058,11 +1078,13 @@ void ErosionSolve::conclude() {
   result_.judged_hits = hits_;
   result_.hits_surface = in_.abutment_surface;  // null with a surface of its own, gone after the solve
   result_.hits_generation = hits_generation_;
+  result_.thickness_ms = thickness_ms_;
+  result_.stages = stages_;
+  result_.solve_ms = stages_.sum();
 }
 
 void ErosionSolve::resume(const Paused& p) {
   if (in_.crown_surface) in_.crown_surface->refit(crown_);  // in case another solve refitted it meanwhile
-  const double thickness_ms = result_.thickness_ms, solve_ms = result_.solve_ms;
   abutment_ = p.abutment;
   inward_ = p.inward;
   thickness_ = p.thickness;
@@ -1071,20 +1093,21 @@ void ErosionSolve::resume(const Paused& p) {
   last_crossing_ = p.last_crossing;
   current_ = p.current;
   result_ = p.result;
-  result_.thickness_ms = thickness_ms;
-  result_.solve_ms = solve_ms;
 }
 
 SolveTask solve_body(ThicknessSolve::State& st) {
-  const auto t0 = Clock::now();
-  ErosionSolve solve(st);
+  ErosionSolve solve(st, Clock::now());
+  solve.lap(&ErosionStageTimes::setup_ms);
   solve.place_on_rays();
+  solve.lap(&ErosionStageTimes::placement_ms);
   solve.repair_crossings(st.options.crossing_repair_rounds);
+  solve.lap(&ErosionStageTimes::crossing_repair_ms);
   solve.relax(st.options.relax_passes);
   solve.untangle(st.options.untangle_passes);
+  solve.lap(&ErosionStageTimes::relaxation_ms);
   solve.repair_crossings(st.options.crossing_repair_rounds);
   solve.clamp_and_repair();
-  st.result.solve_ms += ms_since(t0);
+  solve.lap(&ErosionStageTimes::crossing_repair_ms);
 
   solve.start_rounds();
   for (int it = 0; it < st.max_iterations && solve.anything_to_correct(); ++it) {

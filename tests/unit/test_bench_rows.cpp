@@ -27,12 +27,23 @@ TEST(BenchRows, ARunMeasuresEveryRowAndTheUpdateAtAScalingSize) {
     EXPECT_GT(t.thickness_ms, 0) << t.name;
     EXPECT_GT(t.lffd_update_ms, 0) << t.name;
     EXPECT_LT(t.paper_loop_update_ms, 0) << t.name;  // not asked for (its own test below)
+    // The last run's parts: the solve's stages, all of them at work in a drag's update, within the update.
+    const StageTimings& u = t.lffd_update_parts;
+    EXPECT_GT(u.erosion.placement_ms, 0) << t.name;
+    EXPECT_GT(u.erosion.relaxation_ms, 0) << t.name;
+    EXPECT_GT(u.thickness_ms, 0) << t.name;
+    EXPECT_LE(u.dmffd_crown_ms + u.erosion.sum() + u.thickness_ms, u.total_ms) << t.name;
+    EXPECT_NEAR(u.erosion.sum(), u.dmffd_abutment_ms, 0.05 * u.dmffd_abutment_ms) << t.name;  // + the linkage's DMFFD
   }
   const json::Value j = bench::to_json(r);
-  for (const json::Value& t : j.at("teeth").as_array())
+  for (const json::Value& t : j.at("teeth").as_array()) {
     for (const char* key :
          {"paper_loop_update_ms", "paper_loop_iterations", "paper_loop_converged", "paper_loop_iteration_ms"})
       EXPECT_TRUE(t.at(key).is_null()) << key;
+    const json::Value& parts = t.at("lffd_update_parts_ms");
+    EXPECT_GT(parts.at("total").as_number(), 0);
+    EXPECT_GT(parts.at("erosion_stages").at("placement").as_number(), 0);
+  }
   ASSERT_EQ(r.scaling.size(), 2u);  // the molar itself, then the refined one
   EXPECT_EQ(r.scaling[0].vertices, r.teeth[1].vertices);
   const bench::ScalingRow& s = r.scaling[1];

@@ -362,6 +362,49 @@ TEST(ThicknessSolve, PausingBetweenRoundsChangesNothing) {
   expect_same_result(solve.result(), whole_result, "at the end");
 }
 
+TEST(ThicknessSolve, ItsTimeIsTimedByStageAndKeptAcrossPauses) {
+  // The cusp without clearance (PausingBetweenRoundsChangesNothing): every stage does work, the repair
+  // (rays cross under the cusp) and the rounds (chords leave vertices thin) too. solve_ms is the sum of
+  // the stages, and a solve run one round at a time keeps the time of the rounds before each pause.
+  Shells s = shells(5.0, 3.0, 3.0);
+  cusp(s);
+  ThicknessSolveOptions options;
+  options.clearance = options.boundary_clearance = 0.0;
+  const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges, options);
+  const ThicknessSolveInput in = input(s, targets);
+  std::vector<Vec3> whole = s.abutment.vertices;
+  const ThicknessSolveResult w = solve_thickness(s.crown.vertices, whole, in, 30, options);
+  ASSERT_GE(w.iterations, 3);
+  EXPECT_GT(w.stages.setup_ms, 0.0);
+  EXPECT_GT(w.stages.placement_ms, 0.0);
+  EXPECT_GT(w.stages.crossing_repair_ms, 0.0);
+  EXPECT_GT(w.stages.relaxation_ms, 0.0);
+  EXPECT_GT(w.stages.corrections_ms, 0.0);
+  EXPECT_GT(w.thickness_ms, 0.0);
+  EXPECT_DOUBLE_EQ(w.solve_ms, w.stages.sum());
+
+  std::vector<Vec3> paused = s.abutment.vertices;
+  ThicknessSolve solve(s.crown.vertices, paused, in, 30, options);
+  ThicknessSolveResult before;
+  int runs = 0;
+  for (bool done = false; !done && runs < 40; ++runs) {
+    done = solve.run(1);
+    const ThicknessSolveResult& now = solve.result();
+    const std::string where = "after run " + std::to_string(runs + 1);
+    EXPECT_DOUBLE_EQ(now.solve_ms, now.stages.sum()) << where;
+    EXPECT_GT(now.stages.placement_ms, 0.0) << where;
+    if (runs > 0) {  // each later run starts a round, which ends with a measurement unless it stops the solve
+      EXPECT_GT(now.stages.corrections_ms, before.stages.corrections_ms) << where;
+      EXPECT_GE(now.stages.crossing_repair_ms, before.stages.crossing_repair_ms) << where;
+      if (!done) {
+        EXPECT_GT(now.thickness_ms, before.thickness_ms) << where;
+      }
+    }
+    before = now;
+  }
+  EXPECT_GE(runs, 3);
+}
+
 TEST(ThicknessSolve, TheResultsCrossingsAreThoseOfTheAbutmentItLeaves) {
   // result().crossings stands in for a search of the whole abutment (the session's crossing warning):
   // after every paused round and at the end it is exactly find_self_intersections() of the positions

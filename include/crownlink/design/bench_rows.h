@@ -65,8 +65,9 @@ RowOp op_thickness_index(const TriMesh& abutment);
 /// one uniform (Eq. 3.3) smoothing pass over the abutment (topology prebuilt)
 RowOp op_smoothing(const TriMesh& abutment);
 /// the whole L-FFD update after one drag: update_drag + end_drag of 0.3 mm along the normal at landmark A;
-/// undone (untimed) after each run. *iterations receives the thickness-loop iterations of the last run.
-RowOp op_lffd_update(BenchTooth& t, int* iterations);
+/// undone (untimed) after each run. *iterations receives the thickness-loop iterations of the last run,
+/// *timings (may be null) its DesignSession::last_timings(): where that update's time went.
+RowOp op_lffd_update(BenchTooth& t, int* iterations, StageTimings* timings = nullptr);
 /// The same update with the paper's loop (LoopVariant::Paper: Eq. 4.7 through the 5x5x5 lattice and a
 /// smoothing pass per iteration, until nothing is out of range or max_iterations): `t`'s session is
 /// switched to it first, which generates its abutment again with that loop (untimed; about 2 s on the
@@ -87,6 +88,8 @@ struct ToothRow {
   double thickness_queries_ms = 0, thickness_refit_ms = 0;
   int iterations = 0;
   double lffd_update_ms = 0, baseline_dmffd_crown_ms = 0, speedup = 0;
+  /// The last run of op_lffd_update by part: the crown's DMFFD, the solve by stage, the detection.
+  StageTimings lffd_update_parts;
   /// op_lffd_update_paper: the whole update with the paper's loop, its iterations and whether it converged
   /// (-1 ms: not measured, quick runs)
   double paper_loop_update_ms = -1;

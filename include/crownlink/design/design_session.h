@@ -11,6 +11,7 @@
 #include <crownlink/design/edits.h>
 #include <crownlink/design/thickness.h>
 #include <crownlink/design/thickness_bound.h>
+#include <crownlink/design/thickness_solve.h>
 #include <crownlink/frame/local_frame.h>
 #include <crownlink/frame/regions.h>
 #include <crownlink/mesh/self_intersection.h>
@@ -31,6 +32,9 @@ struct StageTimings {
   double thickness_ms = 0;       ///< thickness detection
   double smoothing_ms = 0;       ///< abutment smoothing
   double total_ms = 0;
+  /// dmffd_abutment_ms's erosion solve by stage (our loop; zero with the paper's, and the linkage's DMFFD
+  /// before our loop is not in it).
+  ErosionStageTimes erosion;
   int iterations = 0;     ///< thickness-loop iterations
   bool converged = true;  ///< everything outside the margin band in range
 };

@@ -141,6 +141,35 @@ struct ThicknessSolveInput {
   std::span<const int> warm_faces;
 };
 
+/// Where an erosion solve's time went, ms: ThicknessSolveResult::solve_ms by stage (the crown-side
+/// detection is ThicknessSolveResult::thickness_ms). docs/algorithms/lffd.md gives the stages.
+struct ErosionStageTimes {
+  double setup_ms = 0;            ///< the crown's surface built or refitted, the balls and their tree built
+  double placement_ms = 0;        ///< every free vertex along its ray onto ∂E, a membrane over the rest
+  double crossing_repair_ms = 0;  ///< re-filling where the abutment crosses itself, and the reduction limit
+  double relaxation_ms = 0;       ///< relaxing along ∂E and untangling, after the placement
+  double corrections_ms = 0;      ///< the rounds: larger balls, snaps, their untangling, new crossings undone
+  [[nodiscard]] double sum() const {
+    return setup_ms + placement_ms + crossing_repair_ms + relaxation_ms + corrections_ms;
+  }
+  ErosionStageTimes& operator+=(const ErosionStageTimes& o) {
+    setup_ms += o.setup_ms;
+    placement_ms += o.placement_ms;
+    crossing_repair_ms += o.crossing_repair_ms;
+    relaxation_ms += o.relaxation_ms;
+    corrections_ms += o.corrections_ms;
+    return *this;
+  }
+  friend ErosionStageTimes operator-(ErosionStageTimes a, const ErosionStageTimes& b) {
+    a.setup_ms -= b.setup_ms;
+    a.placement_ms -= b.placement_ms;
+    a.crossing_repair_ms -= b.crossing_repair_ms;
+    a.relaxation_ms -= b.relaxation_ms;
+    a.corrections_ms -= b.corrections_ms;
+    return a;
+  }
+};
+
 /// What one solve did.
 struct ThicknessSolveResult {
   int iterations = 0;
@@ -148,7 +177,8 @@ struct ThicknessSolveResult {
   int below = 0, above = 0;   ///< judged crown vertices under / over their range at the end
   double rms_error = 0.0;     ///< mm, RMS of t − t* over the judged vertices at the end
   double thickness_ms = 0.0;  ///< crown-side detection
-  double solve_ms = 0.0;      ///< projecting abutment vertices onto ∂E and relaxing them
+  double solve_ms = 0.0;      ///< everything but the detection: stages.sum()
+  ErosionStageTimes stages;   ///< solve_ms by stage
   int projected = 0;          ///< vertex projections done (all iterations)
   int unplaced = 0;           ///< free vertices no ray placed on ∂E (filled from their neighbours)
   int refilled = 0;           ///< vertex re-fills around faces that crossed other faces (all rounds)
