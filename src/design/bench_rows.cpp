@@ -468,6 +468,7 @@ void measure_scaling(const BenchTooth& m, const ToothRow& row, const BenchOption
   base.generate_ms = m.generate_ms;
   base.lffd_update_ms = row.lffd_update_ms;
   base.iterations = row.iterations;
+  base.lffd_update_parts = row.lffd_update_parts;
   report.scaling.push_back(base);
   const Vec3 at = m.crown.vertices[static_cast<size_t>(m.landmark_a)];
   const ScalingRow* previous = &report.scaling.back();
@@ -512,7 +513,7 @@ void measure_scaling(const BenchTooth& m, const ToothRow& row, const BenchOption
           auto t = prepare_refined_tooth(m, crown);
           s.generate_ms = t->generate_ms;
           say("scaling: L-FFD update at " + std::to_string(s.vertices) + " vertices");
-          s.lffd_update_ms = median_ms(op_lffd_update(*t, &s.iterations), 3, budget);
+          s.lffd_update_ms = median_ms(op_lffd_update(*t, &s.iterations, &s.lffd_update_parts), 3, budget);
           previous_design_ms = s.generate_ms + s.lffd_update_ms;
           previous_design_vertices = s.vertices;
         } catch (const std::exception& e) {
@@ -629,7 +630,10 @@ json::Value to_json(const BenchReport& report) {
     o["thickness_ms"] = measured(s.thickness_ms);
     o["generate_ms"] = measured(s.generate_ms);
     o["lffd_update_ms"] = measured(s.lffd_update_ms);
-    if (s.lffd_update_ms >= 0) o["iterations"] = s.iterations;
+    if (s.lffd_update_ms >= 0) {
+      o["iterations"] = s.iterations;
+      o["lffd_update_parts_ms"] = timings_to_json(s.lffd_update_parts);
+    }
     scaling.push_back(std::move(o));
   }
   j["scaling"] = std::move(scaling);

@@ -54,9 +54,11 @@ TEST(BenchRows, ARunMeasuresEveryRowAndTheUpdateAtAScalingSize) {
   EXPECT_GT(s.generate_ms, 0);  // designed at this size
   EXPECT_GT(s.lffd_update_ms, 0);
   EXPECT_GE(s.iterations, 0);
+  EXPECT_GT(s.lffd_update_parts.erosion.placement_ms, 0);  // its last run by part, as the teeth's
   const json::Value& row = j.at("scaling").as_array()[1];
   for (const char* key : {"vertices", "triangles", "dmffd_crown_ms", "thickness_ms", "generate_ms", "lffd_update_ms"})
     EXPECT_TRUE(row.at(key).is_number()) << key;
+  EXPECT_GT(row.at("lffd_update_parts_ms").at("erosion_stages").at("placement").as_number(), 0);
   EXPECT_TRUE(r.notes.empty()) << r.notes.front();
   // The host's speed before and after the rows, in the JSON's machine object.
   EXPECT_GT(r.reference_start_ms, 0);

@@ -89,7 +89,7 @@ struct ToothRow {
   int iterations = 0;
   double lffd_update_ms = 0, baseline_dmffd_crown_ms = 0, speedup = 0;
   /// The last run of op_lffd_update by part: the crown's DMFFD, the solve by stage, the detection.
-  StageTimings lffd_update_parts;
+  StageTimings lffd_update_parts{};
   /// op_lffd_update_paper: the whole update with the paper's loop, its iterations and whether it converged
   /// (-1 ms: not measured, quick runs)
   double paper_loop_update_ms = -1;
@@ -108,6 +108,7 @@ struct ScalingRow {
   /// L-FFD update after one drag (op_lffd_update)
   double generate_ms = -1, lffd_update_ms = -1;
   int iterations = 0;
+  StageTimings lffd_update_parts{};  ///< the last run's parts (as ToothRow's), when the update was measured
 };
 
 struct BenchReport {

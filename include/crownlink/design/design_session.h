@@ -34,7 +34,7 @@ struct StageTimings {
   double total_ms = 0;
   /// dmffd_abutment_ms's erosion solve by stage (our loop; zero with the paper's, and the linkage's DMFFD
   /// before our loop is not in it).
-  ErosionStageTimes erosion;
+  ErosionStageTimes erosion{};
   int iterations = 0;     ///< thickness-loop iterations
   bool converged = true;  ///< everything outside the margin band in range
 };

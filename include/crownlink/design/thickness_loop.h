@@ -54,7 +54,7 @@ struct LoopResult {
   bool converged = false;    ///< the variant's own criterion was met
   int limited_vertices = 0;  ///< abutment vertices held at max_abutment_reduction
   double thickness_ms = 0, dmffd_ms = 0, smoothing_ms = 0;
-  ErosionStageTimes erosion;  ///< the CrownLink variant's dmffd_ms by stage (zero for the paper's)
+  ErosionStageTimes erosion{};  ///< the CrownLink variant's dmffd_ms by stage (zero for the paper's)
 };
 
 /// Target thickness of a region: the middle of its range (DESIGN.md: D_demand).

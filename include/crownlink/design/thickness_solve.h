@@ -173,16 +173,16 @@ struct ErosionStageTimes {
 /// What one solve did.
 struct ThicknessSolveResult {
   int iterations = 0;
-  bool all_in_range = false;  ///< every judged crown vertex is within its region's range
-  int below = 0, above = 0;   ///< judged crown vertices under / over their range at the end
-  double rms_error = 0.0;     ///< mm, RMS of t − t* over the judged vertices at the end
-  double thickness_ms = 0.0;  ///< crown-side detection
-  double solve_ms = 0.0;      ///< everything but the detection: stages.sum()
-  ErosionStageTimes stages;   ///< solve_ms by stage
-  int projected = 0;          ///< vertex projections done (all iterations)
-  int unplaced = 0;           ///< free vertices no ray placed on ∂E (filled from their neighbours)
-  int refilled = 0;           ///< vertex re-fills around faces that crossed other faces (all rounds)
-  int crossing_faces = 0;     ///< abutment faces still crossing other abutment faces at the end
+  bool all_in_range = false;   ///< every judged crown vertex is within its region's range
+  int below = 0, above = 0;    ///< judged crown vertices under / over their range at the end
+  double rms_error = 0.0;      ///< mm, RMS of t − t* over the judged vertices at the end
+  double thickness_ms = 0.0;   ///< crown-side detection
+  double solve_ms = 0.0;       ///< everything but the detection: stages.sum()
+  ErosionStageTimes stages{};  ///< solve_ms by stage
+  int projected = 0;           ///< vertex projections done (all iterations)
+  int unplaced = 0;            ///< free vertices no ray placed on ∂E (filled from their neighbours)
+  int refilled = 0;            ///< vertex re-fills around faces that crossed other faces (all rounds)
+  int crossing_faces = 0;      ///< abutment faces still crossing other abutment faces at the end
   /// The judged crown vertices' closest abutment points as last measured: judged_hits[k] is crown vertex
   /// judged_vertices[k]'s, on `hits_surface` at its generation `hits_generation` (the state last
   /// evaluated; a CrownThicknessMeter on that surface starts from them: CrownThicknessMeter::seed()).
