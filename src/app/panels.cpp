@@ -777,10 +777,17 @@ void App::draw_update_timings(const DesignSnapshot& d) const {
                 {"thickness detection", t.thickness_ms},
                 {"smoothing", t.smoothing_ms},
                 {"total", t.total_ms}};
+    const ErosionStageTimes& e = t.erosion;
     for (const auto& row : rows) {
       ImGui::TableNextRow();
       ImGui::TableNextColumn();
       ImGui::TextUnformatted(row.name);
+      // Our loop's solve by stage (docs/algorithms/lffd.md); all zero with the paper's loop.
+      if (&row == &rows[1] && e.sum() > 0 && ImGui::IsItemHovered())
+        ImGui::SetTooltip(
+            "Our loop's solve by stage (ms):\n  setup %.1f\n  placement along the rays %.1f\n  crossing repair "
+            "%.1f\n  relaxation and untangling %.1f\n  correction rounds %.1f",
+            e.setup_ms, e.placement_ms, e.crossing_repair_ms, e.relaxation_ms, e.corrections_ms);
       ImGui::TableNextColumn();
       ImGui::Text("%8.1f", row.v);
     }

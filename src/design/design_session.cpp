@@ -444,6 +444,7 @@ struct DesignSession::Impl {
       timings = {};
       timings.thickness_ms = r.thickness_ms;
       timings.dmffd_abutment_ms = r.dmffd_ms;
+      timings.erosion = r.erosion;
       timings.smoothing_ms = r.smoothing_ms;
       timings.iterations = r.iterations;
       timings.total_ms = ms_since(t0);

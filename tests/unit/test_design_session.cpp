@@ -142,6 +142,22 @@ TEST(DesignSession, DraggedVertexReachesItsTargetAndUndoRedoRoundTrip) {
   EXPECT_LT(max_difference(s.abutment().vertices, after_abutment), 1e-12);
 }
 
+TEST(DesignSession, TheTimingsOfAGenerationAndOfADragGiveOurSolvesStages) {
+  // last_timings() (the GUI's table, report.json's timings_ms) carries the solve's stages for both,
+  // and they are its whole abutment time but for the drag's linkage DMFFD.
+  if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
+  DesignSession s = designed_molar();
+  const StageTimings generated = s.last_timings();
+  EXPECT_GT(generated.erosion.placement_ms, 0);
+  EXPECT_GT(generated.erosion.crossing_repair_ms, 0);
+  EXPECT_NEAR(generated.erosion.sum(), generated.dmffd_abutment_ms, 1e-9 * generated.dmffd_abutment_ms);
+  s.apply_edit(normal_edit_at('A', 0.3));
+  const StageTimings edited = s.last_timings();
+  EXPECT_GT(edited.erosion.placement_ms, 0);
+  EXPECT_LE(edited.erosion.sum(), edited.dmffd_abutment_ms);
+  EXPECT_GT(edited.erosion.sum(), 0.9 * edited.dmffd_abutment_ms);
+}
+
 TEST(DesignSession, AScriptedEditEndsWhereTheSameLiveDragEnds) {
   // apply_edit skips the live loop (end_drag places the abutment afresh): the result must be the drag's.
   if (!have_molar()) GTEST_SKIP() << "assets/teeth/molar-16.stl not generated yet";
