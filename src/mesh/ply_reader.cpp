@@ -284,6 +284,15 @@ Header parse_header(std::string_view data, const std::string& name) {
 struct MeshLayout {
   int vertex_el = -1, face_el = -1;
   int px = -1, py = -1, pz = -1, pface = -1;
+  /// Property k of a vertex item, value x: its coordinate if k is x, y or z.
+  void set_coordinate(Vec3& v, int k, double x) const {
+    if (k == px)
+      v.x() = x;
+    else if (k == py)
+      v.y() = x;
+    else if (k == pz)
+      v.z() = x;
+  }
 };
 
 MeshLayout find_mesh_layout(const std::vector<Element>& elements, const std::string& name) {
@@ -405,12 +414,7 @@ void read_binary_body(std::string_view data, const Header& h, const MeshLayout& 
           }
           double x = 0;
           if (!cur.read(p.type, x)) throw early(i);
-          if (k == m.px)
-            v.x() = x;
-          else if (k == m.py)
-            v.y() = x;
-          else if (k == m.pz)
-            v.z() = x;
+          m.set_coordinate(v, k, x);
         }
         mesh.add_vertex(v, i);
       }
@@ -498,14 +502,7 @@ void read_ascii_body(std::string_view data, const Header& h, const MeshLayout& m
         const Property& p = el.properties[k];
         if (!p.is_list) {
           const double x = number();
-          if (e == m.vertex_el) {
-            if (k == m.px)
-              v.x() = x;
-            else if (k == m.py)
-              v.y() = x;
-            else if (k == m.pz)
-              v.z() = x;
-          }
+          if (e == m.vertex_el) m.set_coordinate(v, k, x);
           continue;
         }
         const double n = number();

@@ -313,6 +313,19 @@ TEST(ThicknessSolve, RaysThatCrossUnderACuspDoNotFoldTheAbutment) {
 
 namespace {
 
+/// The cusp of cusp() with balls of exactly the minimum (no clearance): the abutment's chords leave
+/// vertices too thin, and their balls grow over about ten correction rounds.
+struct UnclearedCusp {
+  Shells s = shells(5.0, 3.0, 3.0);
+  ThicknessSolveOptions options;
+  std::vector<double> targets;
+  UnclearedCusp() {
+    cusp(s);
+    options.clearance = options.boundary_clearance = 0.0;
+    targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges, options);
+  }
+};
+
 void expect_same_result(const ThicknessSolveResult& a, const ThicknessSolveResult& b, const std::string& where) {
   EXPECT_EQ(a.iterations, b.iterations) << where;
   EXPECT_EQ(a.all_in_range, b.all_in_range) << where;
@@ -329,15 +342,11 @@ void expect_same_result(const ThicknessSolveResult& a, const ThicknessSolveResul
 
 TEST(ThicknessSolve, PausingBetweenRoundsChangesNothing) {
   // A solve run one round at a time ends bit for bit where the uninterrupted solve ends, and each pause
-  // shows what a solve capped at that many rounds returns.
-  // The cusp of cusp() with balls of exactly the minimum (no clearance): the abutment's chords leave
-  // vertices too thin, and their balls grow over about ten correction rounds.
-  Shells s = shells(5.0, 3.0, 3.0);
-  cusp(s);
-  ThicknessSolveOptions options;
-  options.clearance = options.boundary_clearance = 0.0;
-  const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges, options);
-  const ThicknessSolveInput in = input(s, targets);
+  // shows what a solve capped at that many rounds returns (UnclearedCusp: about ten rounds).
+  UnclearedCusp c;
+  Shells& s = c.s;
+  const ThicknessSolveOptions& options = c.options;
+  const ThicknessSolveInput in = input(s, c.targets);
   const std::vector<Vec3> start = s.abutment.vertices;
   std::vector<Vec3> whole = start;
   const ThicknessSolveResult whole_result = solve_thickness(s.crown.vertices, whole, in, 30, options);
@@ -363,15 +372,13 @@ TEST(ThicknessSolve, PausingBetweenRoundsChangesNothing) {
 }
 
 TEST(ThicknessSolve, ItsTimeIsTimedByStageAndKeptAcrossPauses) {
-  // The cusp without clearance (PausingBetweenRoundsChangesNothing): every stage does work, the repair
-  // (rays cross under the cusp) and the rounds (chords leave vertices thin) too. solve_ms is the sum of
-  // the stages, and a solve run one round at a time keeps the time of the rounds before each pause.
-  Shells s = shells(5.0, 3.0, 3.0);
-  cusp(s);
-  ThicknessSolveOptions options;
-  options.clearance = options.boundary_clearance = 0.0;
-  const std::vector<double> targets = thickness_targets(s.crown, s.topology, s.labels, s.ranges, options);
-  const ThicknessSolveInput in = input(s, targets);
+  // UnclearedCusp: every stage does work, the repair (rays cross under the cusp) and the rounds (chords
+  // leave vertices thin) too. solve_ms is the sum of the stages, and a solve run one round at a time
+  // keeps the time of the rounds before each pause.
+  UnclearedCusp c;
+  Shells& s = c.s;
+  const ThicknessSolveOptions& options = c.options;
+  const ThicknessSolveInput in = input(s, c.targets);
   std::vector<Vec3> whole = s.abutment.vertices;
   const ThicknessSolveResult w = solve_thickness(s.crown.vertices, whole, in, 30, options);
   ASSERT_GE(w.iterations, 3);
